@@ -1,0 +1,72 @@
+// The core's locators: the brute-force oracle, the grid index on its own, and the neighbouring
+// area search in the paper's order ("nas-zones") and ours ("nas").
+#pragma once
+
+#include "terrain/locator.h"
+
+namespace terrain {
+
+// Tests every triangle in index order and returns the first that contains the point: the
+// oracle of the tests (Performer's collision detection in the paper's table, in spirit).
+class BruteForceLocator final : public Locator {
+public:
+    using Locator::Locator;
+    [[nodiscard]] std::string_view name() const override { return "brute"; }
+    [[nodiscard]] size_t MemoryBytes() const override { return 0; }
+
+protected:
+    [[nodiscard]] Found Find(const Session& session, LatticePoint q,
+                             LocateCost& cost) const override;
+};
+
+// Every query through the global grid index, ignoring the session: the first-query cost.
+class GridIndexLocator final : public Locator {
+public:
+    using Locator::Locator;
+    [[nodiscard]] std::string_view name() const override { return "grid-index"; }
+    [[nodiscard]] size_t MemoryBytes() const override { return terrain_.index.MemoryBytes(); }
+
+protected:
+    [[nodiscard]] Found Find(const Session& session, LatticePoint q,
+                             LocateCost& cost) const override;
+};
+
+// The paper's neighbouring area search, in its order: zone 1 (the last triangle), zone 2 (its
+// edge-neighbours), zone 3 (the remaining triangles around its three vertices, found by turning
+// through the edge-neighbours), then the intermediate path (a walk from the last position).
+// Each triangle tested costs one test, as in the paper's table.
+class NasZonesLocator final : public Locator {
+public:
+    using Locator::Locator;
+    [[nodiscard]] std::string_view name() const override { return "nas-zones"; }
+    [[nodiscard]] size_t MemoryBytes() const override { return terrain_.index.MemoryBytes(); }
+
+protected:
+    [[nodiscard]] Found Find(const Session& session, LatticePoint q,
+                             LocateCost& cost) const override;
+};
+
+struct NasOptions {
+    // A move longer than this many mean edge lengths goes to the grid index instead of walking,
+    // when the terrain has no blocked triangles (with them, the path must be walked). 0: never.
+    double index_jump_edges = 0;
+};
+
+// Ours: the last triangle, then straight on along the path across the edge the point lies
+// beyond (one test per triangle entered), the grid index for a first query and for a path
+// that leaves the footprint. Applies the blocked rule along the path as it walks.
+class NasLocator final : public Locator {
+public:
+    explicit NasLocator(const Terrain& terrain, NasOptions options = {});
+    [[nodiscard]] std::string_view name() const override { return "nas"; }
+    [[nodiscard]] size_t MemoryBytes() const override { return terrain_.index.MemoryBytes(); }
+
+protected:
+    [[nodiscard]] Found Find(const Session& session, LatticePoint q,
+                             LocateCost& cost) const override;
+
+private:
+    double jump_lattice2_ = 0;  // squared index_jump_edges in lattice units, 0 for never
+};
+
+}  // namespace terrain

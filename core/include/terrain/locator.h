@@ -1,0 +1,103 @@
+// The locator interface: every way of finding the ground under an entity (the neighbouring area
+// search, its baselines, the oracle) answers through it, so they are compared on identical work.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "terrain/grid_index.h"
+#include "terrain/locate_cost.h"
+#include "terrain/mesh.h"
+#include "terrain/types.h"
+
+namespace terrain {
+
+// A mesh with its global index: what a locator needs, built once and shared read-only.
+struct Terrain {
+    TriangleMesh mesh;
+    GridIndex index;
+
+    [[nodiscard]] static Terrain Make(TriangleMesh mesh, double triangles_per_cell = 4);
+    // Bytes per triangle of the mesh's tables and the index, everything included.
+    [[nodiscard]] double BytesPerTriangle() const;
+};
+
+enum class LocateStatus : uint8_t {
+    kOk,
+    kOutside,          // not over the terrain (beyond its border or in a hole)
+    kBlocked,          // the move would enter or cross a blocked triangle
+    kInvalidPosition,  // NaN or infinite coordinate
+};
+
+[[nodiscard]] const char* ToString(LocateStatus status);
+
+// What a locator remembers of one entity between queries. [Size: 24 bytes]
+struct Session {
+    TriangleId triangle = kNoTriangle;  // the last triangle the entity stood on, or none yet
+    Vec2 position;                      // where it stood, in or on `triangle`
+};
+
+struct LocateResult {
+    LocateStatus status = LocateStatus::kOutside;
+    // kOk: the triangle under the position. kBlocked: the last allowed triangle (kNoTriangle if
+    // the entity had none). Otherwise kNoTriangle.
+    TriangleId triangle = kNoTriangle;
+    // kOk: the queried position. kBlocked: where the path meets the blocked triangle.
+    Vec2 position;
+    double height = 0;  // ground height at `position`; NaN when `triangle` is none
+    LocateCost cost;
+};
+
+class Locator {
+public:
+    explicit Locator(const Terrain& terrain) : terrain_(terrain) {}
+    virtual ~Locator() = default;
+    Locator(const Locator&) = delete;
+    Locator& operator=(const Locator&) = delete;
+
+    // The name used on command lines and in benchmark output ("nas", "brute", ...).
+    [[nodiscard]] virtual std::string_view name() const = 0;
+    // Bytes of this locator's own structures beyond the mesh (and, for those that use it, the
+    // shared grid index); see Terrain::BytesPerTriangle for the whole.
+    [[nodiscard]] virtual size_t MemoryBytes() const = 0;
+
+    // One query of an entity at world position p: finds the ground, applies the blocked rule
+    // along the path from the session's last position, and updates the session (unchanged when
+    // the answer is outside or invalid). Thread-safe for distinct sessions.
+    [[nodiscard]] LocateResult Follow(Session& session, Vec2 p) const;
+    // A query with no history.
+    [[nodiscard]] LocateResult Locate(Vec2 p) const {
+        Session fresh;
+        return Follow(fresh, p);
+    }
+
+    [[nodiscard]] const Terrain& terrain() const { return terrain_; }
+
+    // What Find reports (public so that helpers of implementations can build it).
+    struct Found {
+        TriangleId triangle = kNoTriangle;  // containing the target, or none (outside)
+        bool path_checked = false;          // the blocked rule was applied along the path
+        bool blocked = false;               // path_checked and the path meets a blocked triangle
+        TriangleId last_allowed = kNoTriangle;
+        int exit_edge = -1;  // edge of last_allowed where the path meets the blocked triangle
+    };
+
+protected:
+    // Finds the triangle containing q (p snapped to the lattice), starting from the session.
+    // Locators that walk the path may apply the blocked rule themselves (path_checked).
+    [[nodiscard]] virtual Found Find(const Session& session, LatticePoint q,
+                                     LocateCost& cost) const = 0;
+
+    const Terrain& terrain_;
+};
+
+// The locators of the core: "brute", "grid-index", "nas-zones", "nas". Returns null for any
+// other name (baselines with other dependencies live outside the core).
+[[nodiscard]] std::unique_ptr<Locator> MakeCoreLocator(std::string_view name,
+                                                       const Terrain& terrain);
+[[nodiscard]] std::vector<std::string> CoreLocatorNames();
+
+}  // namespace terrain

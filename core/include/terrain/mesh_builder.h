@@ -1,0 +1,68 @@
+// BuildMesh: validates an indexed triangle list and builds a TriangleMesh with its tables.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "terrain/mesh.h"
+#include "terrain/types.h"
+
+namespace terrain {
+
+// An indexed triangle list in the source CRS. Triangles may be given in either winding.
+struct MeshInput {
+    std::vector<Vec3> points;
+    std::vector<std::array<uint32_t, 3>> triangles;
+    // Empty, or one per input triangle.
+    std::vector<TriangleAttributes> attributes;
+};
+
+struct BuildOptions {
+    // Sort vertices and triangles in Morton (Z-curve) order of their plan position, so that
+    // triangles near each other on the ground are near each other in memory.
+    bool reorder = true;
+};
+
+// What the builder repaired, counted; repairs never change the surface.
+struct BuildReport {
+    uint32_t merged_duplicate_points = 0;  // same plan position and height: one vertex kept
+    uint32_t removed_degenerate = 0;       // zero area in plan view (repeated or collinear points)
+    uint32_t flipped_orientation = 0;      // clockwise in plan view: turned counter-clockwise
+    uint32_t unused_points = 0;            // referenced by no triangle: dropped
+    uint32_t border_edges = 0;
+    uint32_t components = 0;               // edge-connected pieces of the footprint
+    // input_triangle[t] is the input index of mesh triangle t.
+    std::vector<uint32_t> input_triangle;
+};
+
+enum class BuildError : uint8_t {
+    kNone,
+    kEmptyInput,
+    kBadAttributes,       // attributes given, but not one per triangle
+    kNonFinitePoint,      // NaN or infinite coordinate
+    kIndexOutOfRange,     // a triangle names a point that does not exist
+    kTooLarge,            // more than 2^31 triangles or points
+    kConflictingHeights,  // two points at one plan position with different heights
+    kNonManifoldEdge,     // an edge shared by more than two triangles
+    kOverlap,             // triangles overlap in plan view (folded edge, fan over 360 deg, ...)
+};
+
+[[nodiscard]] const char* ToString(BuildError error);
+
+struct BuildResult {
+    BuildError error = BuildError::kNone;
+    std::string message;  // what is wrong and where, for a person; empty on success
+    TriangleMesh mesh;
+    BuildReport report;
+    [[nodiscard]] bool ok() const { return error == BuildError::kNone; }
+};
+
+// Validates `input` and builds the mesh in O(n log n). Never throws for bad input: the result
+// names the fault. Degenerate triangles, duplicate points and clockwise triangles are repaired
+// and counted; everything else that is not a terrain (a single-valued surface over the plan)
+// is an error.
+[[nodiscard]] BuildResult BuildMesh(const MeshInput& input, const BuildOptions& options = {});
+
+}  // namespace terrain

@@ -1,0 +1,21 @@
+// The ground of a triangle: height, normal and slope by the plane through its three vertices.
+#pragma once
+
+#include "terrain/mesh.h"
+#include "terrain/types.h"
+
+namespace terrain {
+
+// Height at world position p by the plane of triangle t (p need not lie in t: the plane is
+// extended). Exactly the vertex height when p is a vertex of t. p must be within the lattice's
+// range (the terrain's bounds).
+[[nodiscard]] double HeightAt(const TriangleMesh& mesh, TriangleId t, Vec2 p);
+
+// Unit normal of triangle t, pointing up (z > 0). Assumes horizontal and vertical units agree
+// (metres and metres); for a geographic CRS the loader converts first.
+[[nodiscard]] Vec3 SurfaceNormal(const TriangleMesh& mesh, TriangleId t);
+
+// Slope of triangle t: the angle between its plane and the horizontal, in radians [0, pi/2).
+[[nodiscard]] double SlopeRadians(const TriangleMesh& mesh, TriangleId t);
+
+}  // namespace terrain

@@ -1,0 +1,91 @@
+#include "terrain/grid_index.h"
+
+#include <algorithm>
+
+#include "bucket_grid.h"
+#include "terrain/walk.h"
+
+namespace terrain {
+
+LatticePoint GridIndex::CellCentre(uint32_t cx, uint32_t cy) const {
+    return {static_cast<int32_t>(min_x_ + int64_t{cx} * cell_ + cell_ / 2),
+            static_cast<int32_t>(min_y_ + int64_t{cy} * cell_ + cell_ / 2)};
+}
+
+GridIndex GridIndex::Build(const TriangleMesh& mesh, double triangles_per_cell) {
+    const detail::BucketGrid buckets = detail::BucketGrid::Build(mesh, triangles_per_cell);
+    GridIndex index;
+    index.min_x_ = buckets.min_x;
+    index.min_y_ = buckets.min_y;
+    index.cell_ = buckets.cell;
+    index.nx_ = buckets.nx;
+    index.ny_ = buckets.ny;
+
+    // Cells touched by the bounding box of a border edge (closed boxes: conservative).
+    std::vector<uint8_t> touched(size_t{index.nx_} * index.ny_, 0);
+    for (TriangleId t = 0; t < mesh.triangle_count(); ++t) {
+        for (int k = 0; k < 3; ++k) {
+            if (mesh.neighbors(t)[static_cast<size_t>(k)] != kNoTriangle) continue;
+            const LatticePoint a = mesh.corner(t, k), b = mesh.corner(t, (k + 1) % 3);
+            for (uint32_t y = buckets.CellY(std::min(a.y, b.y)); y <= buckets.CellY(std::max(a.y, b.y)); ++y)
+                for (uint32_t x = buckets.CellX(std::min(a.x, b.x)); x <= buckets.CellX(std::max(a.x, b.x)); ++x)
+                    touched[size_t{y} * index.nx_ + x] = 1;
+        }
+    }
+    index.cells_.assign(touched.size(), kEmpty);
+    for (uint32_t cy = 0; cy < index.ny_; ++cy) {
+        for (uint32_t cx = 0; cx < index.nx_; ++cx) {
+            const uint32_t c = cy * index.nx_ + cx;
+            const uint32_t begin = buckets.offsets[c], end = buckets.offsets[c + 1];
+            if (touched[c]) {
+                if (index.border_offsets_.empty()) index.border_offsets_.push_back(0);
+                index.cells_[c] =
+                    kBorderBit | static_cast<uint32_t>(index.border_offsets_.size() - 1);
+                index.border_items_.insert(index.border_items_.end(), buckets.items.begin() + begin,
+                                           buckets.items.begin() + end);
+                index.border_offsets_.push_back(static_cast<uint32_t>(index.border_items_.size()));
+                continue;
+            }
+            const LatticePoint centre = index.CellCentre(cx, cy);
+            for (uint32_t i = begin; i < end; ++i) {
+                if (mesh.Contains(buckets.items[i], centre)) {
+                    index.cells_[c] = buckets.items[i];
+                    break;
+                }
+            }
+        }
+    }
+    return index;
+}
+
+TriangleId GridIndex::Find(const TriangleMesh& mesh, LatticePoint q, LocateCost& cost) const {
+    const auto cx = static_cast<uint32_t>(std::clamp<int64_t>((q.x - min_x_) / cell_, 0, nx_ - 1));
+    const auto cy = static_cast<uint32_t>(std::clamp<int64_t>((q.y - min_y_) / cell_, 0, ny_ - 1));
+    const uint32_t value = cells_[size_t{cy} * nx_ + cx];
+    ++cost.node_tests;
+    if (value == kEmpty) return kNoTriangle;
+    if (value & kBorderBit) {
+        const uint32_t list = value & ~kBorderBit;
+        for (uint32_t i = border_offsets_[list]; i < border_offsets_[list + 1]; ++i) {
+            ++cost.triangle_tests;
+            if (mesh.Contains(border_items_[i], q)) return border_items_[i];
+        }
+        return kNoTriangle;
+    }
+    // The segment from the centre to q stays in the cell, which the border does not touch.
+    const WalkOutcome walk =
+        WalkToward(mesh, value, CellCentre(cx, cy), q, false, mesh.triangle_count(), cost);
+    if (walk.end == WalkEnd::kFound) return walk.triangle;
+    // Unreachable on a mesh that passed BuildMesh's checks; answer correctly all the same.
+    for (TriangleId t = 0; t < mesh.triangle_count(); ++t) {
+        ++cost.triangle_tests;
+        if (mesh.Contains(t, q)) return t;
+    }
+    return kNoTriangle;
+}
+
+size_t GridIndex::MemoryBytes() const {
+    return (cells_.size() + border_offsets_.size() + border_items_.size()) * sizeof(uint32_t);
+}
+
+}  // namespace terrain

@@ -1,0 +1,6 @@
+# tf-demo: walks entities over a terrain and prints the heights (the quick start's main job
+# until the server exists).
+add_executable(tf-demo tf_demo.cpp)
+target_link_libraries(tf-demo PRIVATE terrain::core terrain::warnings)
+target_compile_definitions(tf-demo PRIVATE
+  TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")

@@ -1,0 +1,73 @@
+// The grid triangulation and the ESRI ASCII grid reader (the bundled default terrain).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include "gdal_grid.h"
+#include "terrain/height_grid.h"
+#include "terrain/mesh_builder.h"
+
+namespace terrain {
+namespace {
+
+std::string WriteTemp(const std::string& name, const std::string& text) {
+    const std::string path = ::testing::TempDir() + name;
+    std::ofstream(path) << text;
+    return path;
+}
+
+TEST(HeightGrid, BundledTerrainMatchesTheSourceGeoTiffBitForBit) {
+    const GridReadResult asc = ReadAsciiGrid(TERRAIN_DEFAULT_GRID);
+    ASSERT_TRUE(asc.ok()) << asc.error;
+    const HeightGrid tif = testing::ReadWithGdal(testing::SharedTerrain("dem/whiteboxR_DEM.tif"));
+    ASSERT_EQ(asc.grid.columns, tif.columns);
+    ASSERT_EQ(asc.grid.rows, tif.rows);
+    EXPECT_DOUBLE_EQ(asc.grid.x0, tif.x0);
+    EXPECT_DOUBLE_EQ(asc.grid.y0, tif.y0);
+    EXPECT_DOUBLE_EQ(asc.grid.dx, tif.dx);
+    EXPECT_DOUBLE_EQ(asc.grid.dy, tif.dy);
+    for (size_t i = 0; i < tif.heights.size(); ++i) ASSERT_EQ(asc.grid.heights[i], tif.heights[i]) << i;
+}
+
+TEST(HeightGrid, NodataSamplesBecomeHolesThatNoTriangleTouches) {
+    const std::string path = WriteTemp("holes.asc",
+                                       "ncols 4\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 10\n"
+                                       "NODATA_value -9999\n"
+                                       "1 2 3 4\n5 -9999 7 8\n9 10 11 12\n");
+    const GridReadResult r = ReadAsciiGrid(path);
+    ASSERT_TRUE(r.ok()) << r.error;
+    EXPECT_TRUE(std::isnan(r.grid.at(1, 1)));
+    EXPECT_DOUBLE_EQ(r.grid.x0, 5);   // cell centres
+    EXPECT_DOUBLE_EQ(r.grid.y0, 25);  // row 0 is the northern row
+    const MeshInput in = TriangulateGrid(r.grid);
+    const uint32_t hole = 1 * 4 + 1;
+    for (const auto& t : in.triangles)
+        for (uint32_t v : t) EXPECT_NE(v, hole);
+    // 12 triangles in a full 3 x 2-cell grid; the hole's sample is a corner of 6 of them
+    // (the diagonal rule puts it on 2 + 1 + 1 + 2 triangles of its 4 cells).
+    EXPECT_EQ(in.triangles.size(), 12u - 6u);
+    const BuildResult built = BuildMesh(in);
+    ASSERT_TRUE(built.ok()) << built.message;
+}
+
+TEST(HeightGrid, ReaderNamesTheFault) {
+    EXPECT_NE(ReadAsciiGrid("/nonexistent/x.asc").error.find("cannot open"), std::string::npos);
+    const auto short_file = WriteTemp("short.asc",
+                                      "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n4\n");
+    EXPECT_NE(ReadAsciiGrid(short_file).error.find("ends early"), std::string::npos);
+    const auto bad_value = WriteTemp("bad.asc",
+                                     "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 x\n");
+    EXPECT_NE(ReadAsciiGrid(bad_value).error.find("non-number"), std::string::npos);
+    const auto no_size = WriteTemp("nosize.asc", "ncols 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n");
+    EXPECT_NE(ReadAsciiGrid(no_size).error.find("header needs"), std::string::npos);
+    const auto unknown = WriteTemp("unknown.asc", "ncols 2\nbogus 3\n");
+    EXPECT_NE(ReadAsciiGrid(unknown).error.find("unknown header key 'bogus'"), std::string::npos);
+    const auto extra = WriteTemp("extra.asc",
+                                 "ncols 1\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n");
+    EXPECT_NE(ReadAsciiGrid(extra).error.find("more values"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace terrain

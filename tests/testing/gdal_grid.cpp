@@ -1,0 +1,48 @@
+#include "gdal_grid.h"
+
+#include <gdal_priv.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace terrain::testing {
+
+std::string SharedTerrain(const std::string& relative) {
+    return std::string(TERRAIN_SHARED_DATA) + "/" + relative;
+}
+
+HeightGrid ReadWithGdal(const std::string& path, int col0, int row0, int columns, int rows) {
+    GDALAllRegister();
+    HeightGrid grid;
+    GDALDatasetUniquePtr ds(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+    if (!ds) {
+        ADD_FAILURE() << "GDAL cannot open " << path;
+        return grid;
+    }
+    if (columns == 0) {
+        columns = ds->GetRasterXSize();
+        rows = ds->GetRasterYSize();
+    }
+    double gt[6];
+    ds->GetGeoTransform(gt);
+    GDALRasterBand* band = ds->GetRasterBand(1);
+    grid.columns = static_cast<uint32_t>(columns);
+    grid.rows = static_cast<uint32_t>(rows);
+    grid.dx = gt[1];
+    grid.dy = gt[5];
+    grid.x0 = gt[0] + (col0 + 0.5) * gt[1];
+    grid.y0 = gt[3] + (row0 + 0.5) * gt[5];
+    grid.heights.resize(size_t{grid.columns} * grid.rows);
+    if (band->RasterIO(GF_Read, col0, row0, columns, rows, grid.heights.data(), columns, rows,
+                       GDT_Float32, 0, 0) != CE_None) {
+        ADD_FAILURE() << "GDAL cannot read " << path;
+    }
+    int has_nodata = 0;
+    const double nodata = band->GetNoDataValue(&has_nodata);
+    if (has_nodata)
+        for (float& h : grid.heights)
+            if (h == static_cast<float>(nodata)) h = NAN;
+    return grid;
+}
+
+}  // namespace terrain::testing

@@ -1,0 +1,18 @@
+// Reads a real DEM with GDAL into a HeightGrid (tests only: the core itself has no GDAL).
+#pragma once
+
+#include <string>
+
+#include "terrain/height_grid.h"
+
+namespace terrain::testing {
+
+// The project's shared real data (../shared/data/terrain beside the checkout).
+std::string SharedTerrain(const std::string& relative);
+
+// Band 1 of `path`, or the window of `columns` x `rows` samples from (col0, row0) when columns
+// is non-zero. Nodata samples become NaN. Samples stand at pixel centres.
+HeightGrid ReadWithGdal(const std::string& path, int col0 = 0, int row0 = 0, int columns = 0,
+                        int rows = 0);
+
+}  // namespace terrain::testing
