@@ -16,7 +16,9 @@ option(TERRAIN_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 include(cmake/terrain_warnings.cmake)
 
 add_subdirectory(core)
+add_subdirectory(baseline)
 add_subdirectory(demo)
+add_subdirectory(bench)
 
 if(TERRAIN_BUILD_TESTS)
   enable_testing()

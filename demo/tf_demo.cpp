@@ -17,11 +17,12 @@
 namespace {
 
 void Usage(FILE* out) {
-    std::fprintf(out,
-                 "usage: tf-demo [--terrain FILE.asc] [--entities N] [--steps N] [--step-edges R]\n"
-                 "               [--locator nas|nas-zones|grid-index|brute] [--seed N] [--quiet]\n"
-                 "Walks N entities over the terrain (default: the bundled DEM), each towards random\n"
-                 "targets with a step of R mean edge lengths, and prints the height under each.\n");
+    std::fprintf(
+        out,
+        "usage: tf-demo [--terrain FILE.asc] [--entities N] [--steps N] [--step-edges R]\n"
+        "               [--locator nas|nas-zones|grid-index|brute] [--seed N] [--quiet]\n"
+        "Walks N entities over the terrain (default: the bundled DEM), each towards random\n"
+        "targets with a step of R mean edge lengths, and prints the height under each.\n");
 }
 
 bool ParseNumber(const char* text, double& out) {
@@ -98,10 +99,10 @@ int main(int argc, char** argv) {
     std::printf("terrain %s: %ux%u samples, %u triangles, %.1f bytes/triangle, built in %.0f ms\n",
                 path.c_str(), grid.grid.columns, grid.grid.rows, mesh.triangle_count(),
                 world.BytesPerTriangle(), build_ms);
-    std::printf("walk: %g entities, random waypoints, step %g mean edge lengths (%.2f), seed %g, "
-                "locator %s\n",
-                entities, step_edges, step_edges * mesh.mean_edge_length(), seed,
-                locator_name.c_str());
+    std::printf(
+        "walk: %g entities, random waypoints, step %g mean edge lengths (%.2f), seed %g, "
+        "locator %s\n",
+        entities, step_edges, step_edges * mesh.mean_edge_length(), seed, locator_name.c_str());
 
     std::mt19937_64 rng(static_cast<uint64_t>(seed));
     std::uniform_real_distribution<double> ux(b.min_x, b.max_x), uy(b.min_y, b.max_y);
@@ -130,11 +131,12 @@ int main(int argc, char** argv) {
             if (r.status != terrain::LocateStatus::kOk) ++outside;
             if (quiet) continue;
             if (r.status == terrain::LocateStatus::kOk) {
-                std::printf("step %3lld entity %2zu  x %.2f  y %.2f  z %.3f  triangle %u  "
-                            "slope %.1f deg  tests %u (%s)\n",
-                            static_cast<long long>(s), e, w.at.x, w.at.y, r.height, r.triangle,
-                            terrain::SlopeRadians(mesh, r.triangle) * 180 / M_PI,
-                            r.cost.triangle_tests, terrain::ToString(r.cost.zone));
+                std::printf(
+                    "step %3lld entity %2zu  x %.2f  y %.2f  z %.3f  triangle %u  "
+                    "slope %.1f deg  tests %u (%s)\n",
+                    static_cast<long long>(s), e, w.at.x, w.at.y, r.height, r.triangle,
+                    terrain::SlopeRadians(mesh, r.triangle) * 180 / M_PI, r.cost.triangle_tests,
+                    terrain::ToString(r.cost.zone));
             } else {
                 std::printf("step %3lld entity %2zu  x %.2f  y %.2f  %s\n",
                             static_cast<long long>(s), e, w.at.x, w.at.y,
@@ -142,9 +144,10 @@ int main(int argc, char** argv) {
             }
         }
     }
-    std::printf("summary: %llu queries, %.3f point-in-triangle tests per query, %llu not on the "
-                "terrain\n",
-                static_cast<unsigned long long>(queries), double(tests) / double(queries),
-                static_cast<unsigned long long>(outside));
+    std::printf(
+        "summary: %llu queries, %.3f point-in-triangle tests per query, %llu not on the "
+        "terrain\n",
+        static_cast<unsigned long long>(queries), double(tests) / double(queries),
+        static_cast<unsigned long long>(outside));
     return 0;
 }

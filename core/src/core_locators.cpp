@@ -38,7 +38,7 @@ Locator::Found NasZonesLocator::Find(const Session& session, LatticePoint q,
 
     cost.zone = Zone::kLastTriangle;
     ++cost.triangle_tests;
-    if (mesh.Contains(last, q)) return {last, true};
+    if (session.TriangleContains(q)) return {last, true};
 
     cost.zone = Zone::kEdgeNeighbor;
     const auto& edge_neighbors = mesh.neighbors(last);
@@ -62,31 +62,43 @@ Locator::Found NasZonesLocator::Find(const Session& session, LatticePoint q,
     if (hit != kNoTriangle) return {hit};
 
     cost.zone = Zone::kPath;
-    const WalkOutcome walk = WalkToward(mesh, last, mesh.frame().Snap(session.position), q,
-                                        mesh.has_blocked(), mesh.triangle_count(), cost);
+    const WalkOutcome walk =
+        WalkToward(mesh, last, session.lattice, q, mesh.has_blocked(), mesh.triangle_count(), cost);
     switch (walk.end) {
-        case WalkEnd::kFound: return {walk.triangle, true};
-        case WalkEnd::kBlocked: return {walk.blocked_triangle, true, true, walk.triangle, walk.exit_edge};
+        case WalkEnd::kFound:
+            return {walk.triangle, true};
+        case WalkEnd::kBlocked:
+            return {walk.blocked_triangle, true, true, walk.triangle, walk.exit_edge};
         case WalkEnd::kLeftMesh:
-        case WalkEnd::kStepLimit: break;
+        case WalkEnd::kStepLimit:
+            break;
     }
     return FromIndex(terrain_, q, cost);
 }
 
 NasLocator::NasLocator(const Terrain& terrain, NasOptions options) : Locator(terrain) {
-    const double edges = options.index_jump_edges / terrain.mesh.frame().quantum *
-                         terrain.mesh.mean_edge_length();
+    const double edges =
+        options.index_jump_edges / terrain.mesh.frame().quantum * terrain.mesh.mean_edge_length();
     jump_lattice2_ = edges * edges;
 }
 
 Locator::Found NasLocator::Find(const Session& session, LatticePoint q, LocateCost& cost) const {
     const TriangleMesh& mesh = terrain_.mesh;
     if (session.triangle == kNoTriangle) return FromIndex(terrain_, q, cost);
-    const LatticePoint from = mesh.frame().Snap(session.position);
+    const LatticePoint from = session.lattice;
     if (jump_lattice2_ > 0 && !mesh.has_blocked()) {
         const double dx = double(q.x) - from.x, dy = double(q.y) - from.y;
         if (dx * dx + dy * dy > jump_lattice2_) return FromIndex(terrain_, q, cost);
     }
+    // Zone 1 on its own first: most queries end here, and a plain containment test is cheaper
+    // than the walk's first step. The walk then re-reads the same triangle's edges, which is
+    // the same test, so it is not counted again.
+    ++cost.triangle_tests;
+    if (session.TriangleContains(q)) {
+        cost.zone = Zone::kLastTriangle;
+        return {session.triangle, true};
+    }
+    --cost.triangle_tests;
     const WalkOutcome walk = WalkToward(mesh, session.triangle, from, q, mesh.has_blocked(),
                                         mesh.triangle_count(), cost);
     switch (walk.end) {
@@ -97,7 +109,8 @@ Locator::Found NasLocator::Find(const Session& session, LatticePoint q, LocateCo
             cost.zone = Zone::kPath;
             return {walk.blocked_triangle, true, true, walk.triangle, walk.exit_edge};
         case WalkEnd::kLeftMesh:
-        case WalkEnd::kStepLimit: break;
+        case WalkEnd::kStepLimit:
+            break;
     }
     return FromIndex(terrain_, q, cost);
 }

@@ -18,6 +18,7 @@ GridIndex GridIndex::Build(const TriangleMesh& mesh, double triangles_per_cell) 
     index.min_x_ = buckets.min_x;
     index.min_y_ = buckets.min_y;
     index.cell_ = buckets.cell;
+    index.inverse_cell_ = 1.0 / double(buckets.cell);
     index.nx_ = buckets.nx;
     index.ny_ = buckets.ny;
 
@@ -27,8 +28,10 @@ GridIndex GridIndex::Build(const TriangleMesh& mesh, double triangles_per_cell) 
         for (int k = 0; k < 3; ++k) {
             if (mesh.neighbors(t)[static_cast<size_t>(k)] != kNoTriangle) continue;
             const LatticePoint a = mesh.corner(t, k), b = mesh.corner(t, (k + 1) % 3);
-            for (uint32_t y = buckets.CellY(std::min(a.y, b.y)); y <= buckets.CellY(std::max(a.y, b.y)); ++y)
-                for (uint32_t x = buckets.CellX(std::min(a.x, b.x)); x <= buckets.CellX(std::max(a.x, b.x)); ++x)
+            for (uint32_t y = buckets.CellY(std::min(a.y, b.y));
+                 y <= buckets.CellY(std::max(a.y, b.y)); ++y)
+                for (uint32_t x = buckets.CellX(std::min(a.x, b.x));
+                     x <= buckets.CellX(std::max(a.x, b.x)); ++x)
                     touched[size_t{y} * index.nx_ + x] = 1;
         }
     }
@@ -59,8 +62,13 @@ GridIndex GridIndex::Build(const TriangleMesh& mesh, double triangles_per_cell) 
 }
 
 TriangleId GridIndex::Find(const TriangleMesh& mesh, LatticePoint q, LocateCost& cost) const {
-    const auto cx = static_cast<uint32_t>(std::clamp<int64_t>((q.x - min_x_) / cell_, 0, nx_ - 1));
-    const auto cy = static_cast<uint32_t>(std::clamp<int64_t>((q.y - min_y_) / cell_, 0, ny_ - 1));
+    // A multiplication instead of two 64-bit divisions. Rounding can only move a point that lies
+    // exactly on a cell boundary into the neighbouring cell, whose closed box holds it too, and
+    // both cells list (or are wholly inside) every triangle that contains it.
+    const auto cx = static_cast<uint32_t>(std::clamp<int64_t>(
+        static_cast<int64_t>(double(q.x - min_x_) * inverse_cell_), 0, int64_t{nx_} - 1));
+    const auto cy = static_cast<uint32_t>(std::clamp<int64_t>(
+        static_cast<int64_t>(double(q.y - min_y_) * inverse_cell_), 0, int64_t{ny_} - 1));
     const uint32_t value = cells_[size_t{cy} * nx_ + cx];
     ++cost.node_tests;
     if (value == kEmpty) return kNoTriangle;

@@ -49,14 +49,22 @@ GridReadResult ReadAsciiGrid(const std::string& path) {
             return result;
         }
         for (auto& ch : key) ch = static_cast<char>(std::tolower(ch));
-        if (key == "ncols") ncols = value;
-        else if (key == "nrows") nrows = value;
-        else if (key == "xllcorner") xll = value;
-        else if (key == "xllcenter") xll = value, centre_x = true;
-        else if (key == "yllcorner") yll = value;
-        else if (key == "yllcenter") yll = value, centre_y = true;
-        else if (key == "cellsize") cellsize = value;
-        else if (key == "nodata_value") nodata = value, has_nodata = true;
+        if (key == "ncols")
+            ncols = value;
+        else if (key == "nrows")
+            nrows = value;
+        else if (key == "xllcorner")
+            xll = value;
+        else if (key == "xllcenter")
+            xll = value, centre_x = true;
+        else if (key == "yllcorner")
+            yll = value;
+        else if (key == "yllcenter")
+            yll = value, centre_y = true;
+        else if (key == "cellsize")
+            cellsize = value;
+        else if (key == "nodata_value")
+            nodata = value, has_nodata = true;
         else {
             result.error = path + ":" + std::to_string(line) + ": unknown header key '" + key + "'";
             return result;
@@ -64,8 +72,9 @@ GridReadResult ReadAsciiGrid(const std::string& path) {
     }
     if (!(ncols >= 1 && nrows >= 1 && ncols <= 1e6 && nrows <= 1e6 && std::isfinite(xll) &&
           std::isfinite(yll) && cellsize > 0 && std::isfinite(cellsize))) {
-        result.error = path + ": the header needs ncols, nrows (1 to 10^6), xllcorner or "
-                              "xllcenter, yllcorner or yllcenter and a positive cellsize";
+        result.error = path +
+                       ": the header needs ncols, nrows (1 to 10^6), xllcorner or "
+                       "xllcenter, yllcorner or yllcenter and a positive cellsize";
         return result;
     }
     HeightGrid& g = result.grid;
@@ -85,8 +94,8 @@ GridReadResult ReadAsciiGrid(const std::string& path) {
                            (in.eof() ? " (the file ends early)" : " (then a non-number)");
             return result;
         }
-        g.heights[i] = (has_nodata && v == nodata) || !std::isfinite(v) ? NAN
-                                                                          : static_cast<float>(v);
+        g.heights[i] =
+            (has_nodata && v == nodata) || !std::isfinite(v) ? NAN : static_cast<float>(v);
     }
     std::string extra;
     if (in >> extra) {

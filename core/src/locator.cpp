@@ -9,23 +9,34 @@ namespace terrain {
 
 const char* ToString(Zone zone) {
     switch (zone) {
-        case Zone::kNone: return "none";
-        case Zone::kLastTriangle: return "last";
-        case Zone::kEdgeNeighbor: return "edge";
-        case Zone::kVertexNeighbor: return "vertex";
-        case Zone::kPath: return "path";
-        case Zone::kIndex: return "index";
-        case Zone::kScan: return "scan";
+        case Zone::kNone:
+            return "none";
+        case Zone::kLastTriangle:
+            return "last";
+        case Zone::kEdgeNeighbor:
+            return "edge";
+        case Zone::kVertexNeighbor:
+            return "vertex";
+        case Zone::kPath:
+            return "path";
+        case Zone::kIndex:
+            return "index";
+        case Zone::kScan:
+            return "scan";
     }
     return "unknown";
 }
 
 const char* ToString(LocateStatus status) {
     switch (status) {
-        case LocateStatus::kOk: return "ok";
-        case LocateStatus::kOutside: return "outside";
-        case LocateStatus::kBlocked: return "blocked";
-        case LocateStatus::kInvalidPosition: return "invalid position";
+        case LocateStatus::kOk:
+            return "ok";
+        case LocateStatus::kOutside:
+            return "outside";
+        case LocateStatus::kBlocked:
+            return "blocked";
+        case LocateStatus::kInvalidPosition:
+            return "invalid position";
     }
     return "unknown";
 }
@@ -40,6 +51,26 @@ double Terrain::BytesPerTriangle() const {
     return double(mesh.MemoryBytes() + index.MemoryBytes()) / mesh.triangle_count();
 }
 
+namespace {
+
+// Points the session at triangle t, standing at q: copies t's geometry into it.
+void StandOn(const TriangleMesh& mesh, Session& session, TriangleId t, LatticePoint q) {
+    session.lattice = q;
+    if (session.triangle == t) return;
+    session.triangle = t;
+    const auto& tri = mesh.triangle(t);
+    const auto& nb = mesh.neighbors(t);
+    session.border_edges = 0;
+    for (size_t i = 0; i < 3; ++i) {
+        const MeshVertex& v = mesh.vertex(tri[i]);
+        session.corner[i] = v.xy;
+        session.z[i] = v.z;
+        if (nb[i] == kNoTriangle) session.border_edges |= static_cast<uint8_t>(1u << i);
+    }
+}
+
+}  // namespace
+
 LocateResult Locator::Follow(Session& session, Vec2 p) const {
     const TriangleMesh& mesh = terrain_.mesh;
     LocateResult result;
@@ -49,8 +80,8 @@ LocateResult Locator::Follow(Session& session, Vec2 p) const {
         result.status = LocateStatus::kInvalidPosition;
         return result;
     }
-    // Beyond the vertices' bounds (with half a lattice unit of slack for snapping): outside,
-    // and never snapped, so any finite coordinate is safe.
+    // Beyond the vertices' bounds (with a lattice unit of slack for snapping): outside, and
+    // never snapped, so any finite coordinate is safe.
     const Bounds& b = mesh.bounds();
     const double slack = mesh.frame().quantum;
     if (p.x < b.min_x - slack || p.x > b.max_x + slack || p.y < b.min_y - slack ||
@@ -65,9 +96,8 @@ LocateResult Locator::Follow(Session& session, Vec2 p) const {
         if (session.triangle != kNoTriangle && found.triangle != session.triangle) {
             // A locator that jumped straight to the target: check the path it did not walk.
             LocateCost path_cost;
-            const WalkOutcome walk =
-                WalkToward(mesh, session.triangle, mesh.frame().Snap(session.position), q, true,
-                           mesh.triangle_count(), path_cost);
+            const WalkOutcome walk = WalkToward(mesh, session.triangle, session.lattice, q, true,
+                                                mesh.triangle_count(), path_cost);
             result.cost.triangle_tests += path_cost.triangle_tests;
             result.cost.turn_tests += path_cost.turn_tests;
             if (walk.end == WalkEnd::kBlocked) {
@@ -86,13 +116,13 @@ LocateResult Locator::Follow(Session& session, Vec2 p) const {
         result.status = LocateStatus::kBlocked;
         result.triangle = found.last_allowed;
         if (found.last_allowed == kNoTriangle) return result;
+        const Vec2 from = mesh.frame().ToWorld(session.lattice.x, session.lattice.y);
         result.position = found.exit_edge >= 0
-                              ? PathExitPoint(mesh, found.last_allowed, found.exit_edge,
-                                              session.position, p)
-                              : session.position;
-        result.height = HeightAt(mesh, found.last_allowed, result.position);
-        session.triangle = found.last_allowed;
-        session.position = result.position;
+                              ? PathExitPoint(mesh, found.last_allowed, found.exit_edge, from, p)
+                              : from;
+        const LatticePoint stop = mesh.frame().Snap(result.position);
+        result.height = HeightAt(mesh, found.last_allowed, stop);
+        StandOn(mesh, session, found.last_allowed, stop);
         return result;
     }
     if (found.triangle == kNoTriangle) {
@@ -101,9 +131,10 @@ LocateResult Locator::Follow(Session& session, Vec2 p) const {
     }
     result.status = LocateStatus::kOk;
     result.triangle = found.triangle;
-    result.height = HeightAt(mesh, found.triangle, p);
-    session.triangle = found.triangle;
-    session.position = p;
+    // Still on the session's triangle: the height from its copy, bit for bit the same.
+    result.height = found.triangle == session.triangle ? PlaneHeight(session.corner, session.z, q)
+                                                       : HeightAt(mesh, found.triangle, q);
+    StandOn(mesh, session, found.triangle, q);
     return result;
 }
 

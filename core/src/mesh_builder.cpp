@@ -13,22 +13,31 @@ namespace terrain {
 
 const char* ToString(BuildError error) {
     switch (error) {
-        case BuildError::kNone: return "ok";
-        case BuildError::kEmptyInput: return "empty input";
-        case BuildError::kBadAttributes: return "bad attributes";
-        case BuildError::kNonFinitePoint: return "non-finite point";
-        case BuildError::kIndexOutOfRange: return "index out of range";
-        case BuildError::kTooLarge: return "too large";
-        case BuildError::kConflictingHeights: return "conflicting heights";
-        case BuildError::kNonManifoldEdge: return "non-manifold edge";
-        case BuildError::kOverlap: return "overlapping triangles";
+        case BuildError::kNone:
+            return "ok";
+        case BuildError::kEmptyInput:
+            return "empty input";
+        case BuildError::kBadAttributes:
+            return "bad attributes";
+        case BuildError::kNonFinitePoint:
+            return "non-finite point";
+        case BuildError::kIndexOutOfRange:
+            return "index out of range";
+        case BuildError::kTooLarge:
+            return "too large";
+        case BuildError::kConflictingHeights:
+            return "conflicting heights";
+        case BuildError::kNonManifoldEdge:
+            return "non-manifold edge";
+        case BuildError::kOverlap:
+            return "overlapping triangles";
     }
     return "unknown";
 }
 
 size_t TriangleMesh::MemoryBytes() const {
     return vertices_.size() * sizeof(MeshVertex) + triangles_.size() * sizeof(triangles_[0]) +
-           neighbors_.size() * sizeof(neighbors_[0]) + attributes_.size() * sizeof(attributes_[0]);
+           attributes_.size() * sizeof(attributes_[0]);
 }
 
 namespace {
@@ -75,7 +84,7 @@ std::string PointText(const Vec3& p) {
 
 // Fills a TriangleMesh's private tables; the only writer of TriangleMesh.
 class MeshAssembler {
-public:
+  public:
     static BuildResult Build(const MeshInput& input, const BuildOptions& options);
 };
 
@@ -83,14 +92,15 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
     const auto& pts = input.points;
     const auto& tris = input.triangles;
     if (pts.empty() || tris.empty()) {
-        return Fail(BuildError::kEmptyInput, "the input has " + std::to_string(pts.size()) +
-                                                 " points and " + std::to_string(tris.size()) +
-                                                 " triangles; a terrain needs at least one of each");
+        return Fail(BuildError::kEmptyInput,
+                    "the input has " + std::to_string(pts.size()) + " points and " +
+                        std::to_string(tris.size()) +
+                        " triangles; a terrain needs at least one of each");
     }
     if (!input.attributes.empty() && input.attributes.size() != tris.size()) {
-        return Fail(BuildError::kBadAttributes,
-                    std::to_string(input.attributes.size()) + " attributes for " +
-                        std::to_string(tris.size()) + " triangles");
+        return Fail(BuildError::kBadAttributes, std::to_string(input.attributes.size()) +
+                                                    " attributes for " +
+                                                    std::to_string(tris.size()) + " triangles");
     }
     if (pts.size() >= (1u << 31) || tris.size() >= (1u << 31)) {
         return Fail(BuildError::kTooLarge, "at most 2^31 - 1 points and triangles");
@@ -101,9 +111,9 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
     for (size_t t = 0; t < tris.size(); ++t) {
         for (uint32_t v : tris[t]) {
             if (v >= pts.size()) {
-                return Fail(BuildError::kIndexOutOfRange,
-                            "triangle " + std::to_string(t) + " names point " + std::to_string(v) +
-                                " of " + std::to_string(pts.size()));
+                return Fail(BuildError::kIndexOutOfRange, "triangle " + std::to_string(t) +
+                                                              " names point " + std::to_string(v) +
+                                                              " of " + std::to_string(pts.size()));
             }
             used[v] = 1;
         }
@@ -118,8 +128,8 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
         }
         const Vec3& p = pts[i];
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-            return Fail(BuildError::kNonFinitePoint, "point " + std::to_string(i) +
-                                                         " has a NaN or infinite coordinate");
+            return Fail(BuildError::kNonFinitePoint,
+                        "point " + std::to_string(i) + " has a NaN or infinite coordinate");
         }
         bounds.min_x = std::min(bounds.min_x, p.x);
         bounds.max_x = std::max(bounds.max_x, p.x);
@@ -132,6 +142,7 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
     mesh.frame_.origin_x = (bounds.min_x + bounds.max_x) / 2;
     mesh.frame_.origin_y = (bounds.min_y + bounds.max_y) / 2;
     mesh.frame_.quantum = ChooseQuantum(bounds);
+    mesh.frame_.inverse_quantum = 1 / mesh.frame_.quantum;
 
     // Snap, then merge points that share a lattice position.
     std::vector<uint32_t> order;
@@ -209,11 +220,11 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
         });
     }
     const auto n = static_cast<uint32_t>(kept.size());
-    mesh.triangles_.resize(n);
+    std::vector<std::array<uint32_t, 3>> corners(n);
     mesh.attributes_.resize(n);
     report.input_triangle.resize(n);
     for (uint32_t t = 0; t < n; ++t) {
-        mesh.triangles_[t] = kept[t].v;
+        corners[t] = kept[t].v;
         report.input_triangle[t] = kept[t].input;
         if (!input.attributes.empty()) mesh.attributes_[t] = input.attributes[kept[t].input];
         mesh.has_blocked_ = mesh.has_blocked_ || mesh.attributes_[t].blocked();
@@ -223,7 +234,7 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
     // Drop vertices that only degenerate triangles used, keeping the order.
     {
         std::vector<uint32_t> vmap(mesh.vertices_.size(), kNoTriangle);
-        for (const auto& tri : mesh.triangles_)
+        for (const auto& tri : corners)
             for (uint32_t v : tri) vmap[v] = 0;
         uint32_t next = 0;
         for (uint32_t v = 0; v < vmap.size(); ++v) {
@@ -235,19 +246,24 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
             vmap[v] = next++;
         }
         mesh.vertices_.resize(next);
-        for (auto& tri : mesh.triangles_)
+        for (auto& tri : corners)
             for (uint32_t& v : tri) v = vmap[v];
     }
 
-    if (std::string fault = detail::BuildNeighbors(mesh.triangles_, mesh.neighbors_);
-        !fault.empty()) {
+    std::vector<std::array<TriangleId, 3>> neighbors;
+    std::string fault = detail::BuildNeighbors(corners, neighbors);
+    mesh.triangles_.resize(n);
+    for (uint32_t t = 0; t < n; ++t) mesh.triangles_[t] = {corners[t], neighbors[t]};
+    corners = {};
+    neighbors = {};
+    if (!fault.empty()) {
         const bool overlap = fault.rfind("overlap", 0) == 0;
         return Fail(overlap ? BuildError::kOverlap : BuildError::kNonManifoldEdge,
                     fault.substr(fault.find(':') + 2));
     }
-    if (std::string fault = detail::CheckNoOverlap(mesh, report.border_edges, report.components);
-        !fault.empty()) {
-        return Fail(BuildError::kOverlap, std::move(fault));
+    if (std::string overlap = detail::CheckNoOverlap(mesh, report.border_edges, report.components);
+        !overlap.empty()) {
+        return Fail(BuildError::kOverlap, std::move(overlap));
     }
 
     double length_sum = 0;

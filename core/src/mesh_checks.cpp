@@ -32,7 +32,8 @@ bool SectorContains(const TriangleMesh& mesh, TriangleId t, int k, int64_t ux, i
 // Whether border edges (a, b) and (c, d), which share no vertex, cross or overlap.
 // Touching at a single point is allowed (two pieces of the footprint meeting at a point).
 bool Cross(LatticePoint a, LatticePoint b, LatticePoint c, LatticePoint d) {
-    const int o1 = Orient(a, b, c), o2 = Orient(a, b, d), o3 = Orient(c, d, a), o4 = Orient(c, d, b);
+    const int o1 = Orient(a, b, c), o2 = Orient(a, b, d), o3 = Orient(c, d, a),
+              o4 = Orient(c, d, b);
     if (o1 * o2 < 0 && o3 * o4 < 0) return true;
     if (o1 == 0 && o2 == 0) {  // collinear: overlap in more than a point?
         const bool horizontal = a.x == b.x;
@@ -96,8 +97,7 @@ std::string BuildNeighbors(const std::vector<std::array<uint32_t, 3>>& triangles
     return "";
 }
 
-std::string CheckNoOverlap(const TriangleMesh& mesh, uint32_t& border_edges,
-                           uint32_t& components) {
+std::string CheckNoOverlap(const TriangleMesh& mesh, uint32_t& border_edges, uint32_t& components) {
     const uint32_t n = mesh.triangle_count();
 
     // 1. Every fan around a vertex winds at most once: the direction just counter-clockwise of
@@ -149,7 +149,8 @@ std::string CheckNoOverlap(const TriangleMesh& mesh, uint32_t& border_edges,
             max_y = std::max<int64_t>({max_y, e.a.y, e.b.y});
         }
         const auto side = static_cast<int64_t>(std::ceil(std::sqrt(double(border.size()))));
-        const int64_t cell = std::max<int64_t>(1, (std::max(max_x - min_x, max_y - min_y) + 1) / side + 1);
+        const int64_t cell =
+            std::max<int64_t>(1, (std::max(max_x - min_x, max_y - min_y) + 1) / side + 1);
         const auto gx = static_cast<uint32_t>((max_x - min_x) / cell + 1);
         const auto gy = static_cast<uint32_t>((max_y - min_y) / cell + 1);
         std::vector<std::vector<uint32_t>> cells(size_t{gx} * gy);
@@ -168,7 +169,8 @@ std::string CheckNoOverlap(const TriangleMesh& mesh, uint32_t& border_edges,
                     const Edge &e = border[list[i]], &f = border[list[j]];
                     const bool share = e.va == f.va || e.va == f.vb || e.vb == f.va || e.vb == f.vb;
                     if (share) {
-                        // Sharing a vertex, they overlap only if collinear and pointing the same way.
+                        // Sharing a vertex, they overlap only if collinear and pointing the same
+                        // way.
                         const LatticePoint s = (e.va == f.va || e.va == f.vb) ? e.a : e.b;
                         const LatticePoint p = s == e.a ? e.b : e.a, q = s == f.a ? f.b : f.a;
                         const int64_t dot = (int64_t{p.x} - s.x) * (int64_t{q.x} - s.x) +
@@ -214,7 +216,8 @@ std::string CheckNoOverlap(const TriangleMesh& mesh, uint32_t& border_edges,
             // The rounded centroid of the piece's first triangle with one strictly inside.
             for (TriangleId t = first_of_piece[c]; t < n; ++t) {
                 if (piece[t] != c) continue;
-                const LatticePoint a = mesh.corner(t, 0), b = mesh.corner(t, 1), d = mesh.corner(t, 2);
+                const LatticePoint a = mesh.corner(t, 0), b = mesh.corner(t, 1),
+                                   d = mesh.corner(t, 2);
                 const LatticePoint p{static_cast<int32_t>((int64_t{a.x} + b.x + d.x) / 3),
                                      static_cast<int32_t>((int64_t{a.y} + b.y + d.y) / 3)};
                 if (Orient(a, b, p) <= 0 || Orient(b, d, p) <= 0 || Orient(d, a, p) <= 0) continue;
@@ -222,7 +225,8 @@ std::string CheckNoOverlap(const TriangleMesh& mesh, uint32_t& border_edges,
                 for (uint32_t i = grid.offsets[cell]; i < grid.offsets[cell + 1]; ++i) {
                     const TriangleId u = grid.items[i];
                     if (piece[u] == c) continue;
-                    const LatticePoint e = mesh.corner(u, 0), f = mesh.corner(u, 1), g = mesh.corner(u, 2);
+                    const LatticePoint e = mesh.corner(u, 0), f = mesh.corner(u, 1),
+                                       g = mesh.corner(u, 2);
                     if (Orient(e, f, p) >= 0 && Orient(f, g, p) >= 0 && Orient(g, e, p) >= 0) {
                         return "two pieces of the mesh lie over each other at " + Where(mesh, p);
                     }

@@ -7,49 +7,6 @@
 
 namespace terrain {
 
-WalkOutcome WalkToward(const TriangleMesh& mesh, TriangleId start, LatticePoint from,
-                       LatticePoint to, bool stop_at_blocked, uint32_t max_steps,
-                       LocateCost& cost) {
-    TriangleId t = start;
-    int entry = -1;  // the edge of t the walk came in by: `to` is known to lie on its inner side
-    for (uint32_t step = 0;; ++step) {
-        ++cost.triangle_tests;
-        const auto& tri = mesh.triangle(t);
-        const auto& nb = mesh.neighbors(t);
-        const LatticePoint v[3] = {mesh.vertex(tri[0]).xy, mesh.vertex(tri[1]).xy,
-                                   mesh.vertex(tri[2]).xy};
-        int beyond[2];
-        int count = 0;
-        for (int i = 0; i < 3; ++i) {
-            if (i == entry) continue;
-            if (!EdgeAdmits(v[i], v[(i + 1) % 3], to, nb[static_cast<size_t>(i)] == kNoTriangle))
-                beyond[count++] = i;
-        }
-        if (count == 0) return {WalkEnd::kFound, t, kNoTriangle, -1};
-        int exit = beyond[0];
-        if (count == 2) {
-            // The two edges share one vertex: edge `first` ends at it and edge `second` starts
-            // there. The path passes that vertex on one side, which picks the edge it crosses.
-            const bool consecutive = (beyond[0] + 1) % 3 == beyond[1];
-            const int first = consecutive ? beyond[0] : beyond[1];
-            const int second = consecutive ? beyond[1] : beyond[0];
-            const LatticePoint apex = v[(first + 1) % 3];
-            ++cost.turn_tests;
-            const int side = Orient(from, to, apex);
-            exit = side > 0 ? first : second;
-            // Exactly through the vertex: either edge is on the path; prefer one with a neighbour.
-            if (side == 0 && nb[static_cast<size_t>(exit)] == kNoTriangle) exit = first;
-        }
-        const TriangleId next = nb[static_cast<size_t>(exit)];
-        if (next == kNoTriangle) return {WalkEnd::kLeftMesh, t, kNoTriangle, exit};
-        if (stop_at_blocked && mesh.blocked(next)) return {WalkEnd::kBlocked, t, next, exit};
-        if (step >= max_steps) return {WalkEnd::kStepLimit, t, kNoTriangle, -1};
-        entry = mesh.EdgeTowards(next, t);
-        t = next;
-        ++cost.walk_triangles;
-    }
-}
-
 Vec2 PathExitPoint(const TriangleMesh& mesh, TriangleId t, int edge, Vec2 from, Vec2 to) {
     const LatticeFrame& f = mesh.frame();
     const LatticePoint a = mesh.corner(t, edge), b = mesh.corner(t, (edge + 1) % 3);

@@ -1,4 +1,6 @@
 // The grid triangulation and the ESRI ASCII grid reader (the bundled default terrain).
+#include "terrain/height_grid.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -6,7 +8,6 @@
 #include <fstream>
 
 #include "gdal_grid.h"
-#include "terrain/height_grid.h"
 #include "terrain/mesh_builder.h"
 
 namespace terrain {
@@ -28,7 +29,8 @@ TEST(HeightGrid, BundledTerrainMatchesTheSourceGeoTiffBitForBit) {
     EXPECT_DOUBLE_EQ(asc.grid.y0, tif.y0);
     EXPECT_DOUBLE_EQ(asc.grid.dx, tif.dx);
     EXPECT_DOUBLE_EQ(asc.grid.dy, tif.dy);
-    for (size_t i = 0; i < tif.heights.size(); ++i) ASSERT_EQ(asc.grid.heights[i], tif.heights[i]) << i;
+    for (size_t i = 0; i < tif.heights.size(); ++i)
+        ASSERT_EQ(asc.grid.heights[i], tif.heights[i]) << i;
 }
 
 TEST(HeightGrid, NodataSamplesBecomeHolesThatNoTriangleTouches) {
@@ -54,18 +56,19 @@ TEST(HeightGrid, NodataSamplesBecomeHolesThatNoTriangleTouches) {
 
 TEST(HeightGrid, ReaderNamesTheFault) {
     EXPECT_NE(ReadAsciiGrid("/nonexistent/x.asc").error.find("cannot open"), std::string::npos);
-    const auto short_file = WriteTemp("short.asc",
-                                      "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n4\n");
+    const auto short_file = WriteTemp(
+        "short.asc", "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n4\n");
     EXPECT_NE(ReadAsciiGrid(short_file).error.find("ends early"), std::string::npos);
-    const auto bad_value = WriteTemp("bad.asc",
-                                     "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 x\n");
+    const auto bad_value =
+        WriteTemp("bad.asc", "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 x\n");
     EXPECT_NE(ReadAsciiGrid(bad_value).error.find("non-number"), std::string::npos);
-    const auto no_size = WriteTemp("nosize.asc", "ncols 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n");
+    const auto no_size =
+        WriteTemp("nosize.asc", "ncols 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n");
     EXPECT_NE(ReadAsciiGrid(no_size).error.find("header needs"), std::string::npos);
     const auto unknown = WriteTemp("unknown.asc", "ncols 2\nbogus 3\n");
     EXPECT_NE(ReadAsciiGrid(unknown).error.find("unknown header key 'bogus'"), std::string::npos);
-    const auto extra = WriteTemp("extra.asc",
-                                 "ncols 1\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n");
+    const auto extra =
+        WriteTemp("extra.asc", "ncols 1\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n");
     EXPECT_NE(ReadAsciiGrid(extra).error.find("more values"), std::string::npos);
 }
 

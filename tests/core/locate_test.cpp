@@ -25,7 +25,7 @@ MeshInput FourTriangles() {
 }
 
 class FourTrianglesTest : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override { Rebuild(FourTriangles()); }
     void Rebuild(const MeshInput& in) {
         terrain_ = std::make_unique<Terrain>(Terrain::Make(testing::MustBuild(in)));
@@ -38,8 +38,7 @@ protected:
     // A session standing at p in its triangle.
     Session At(Vec2 p) const {
         Session s;
-        s.position = p;
-        s.triangle = BruteForceLocator(*terrain_).Locate(p).triangle;
+        EXPECT_EQ(BruteForceLocator(*terrain_).Follow(s, p).status, LocateStatus::kOk);
         return s;
     }
     std::unique_ptr<Terrain> terrain_;
@@ -47,7 +46,8 @@ protected:
 };
 
 TEST_F(FourTrianglesTest, SameTriangleCostsOneTest) {
-    for (const auto& loc : {MakeCoreLocator("nas", *terrain_), MakeCoreLocator("nas-zones", *terrain_)}) {
+    for (const auto& loc :
+         {MakeCoreLocator("nas", *terrain_), MakeCoreLocator("nas-zones", *terrain_)}) {
         Session s = At({5, 2});
         const LocateResult r = loc->Follow(s, {6, 1});
         EXPECT_EQ(r.status, LocateStatus::kOk);
@@ -60,7 +60,7 @@ TEST_F(FourTrianglesTest, SameTriangleCostsOneTest) {
 }
 
 TEST_F(FourTrianglesTest, EdgeNeighbourCostsTwoTestsOnTheWalk) {
-    NasLocator nas(*terrain_);
+    NasLocator nas(*terrain_, {.index_jump_edges = 0});
     Session s = At({5, 2});
     const LocateResult r = nas.Follow(s, {8, 4});  // in T1
     EXPECT_EQ(r.triangle, tri_[1]);
@@ -97,7 +97,7 @@ TEST_F(FourTrianglesTest, VertexNeighbourIsZoneThree) {
 }
 
 TEST_F(FourTrianglesTest, WalkCrossesOnlyTheTrianglesOnThePath) {
-    NasLocator nas(*terrain_);
+    NasLocator nas(*terrain_, {.index_jump_edges = 0});
     Session s = At({4.5, 1});
     // From (4.5, 1) to (6, 9): leaves T0 at (5.21, 4.79), right of the centre, through T1.
     const LocateResult r = nas.Follow(s, {6, 9});
@@ -109,11 +109,13 @@ TEST_F(FourTrianglesTest, WalkCrossesOnlyTheTrianglesOnThePath) {
 
 TEST_F(FourTrianglesTest, VerticesAndSharedEdgesBelongToExactlyOneTriangle) {
     const TriangleMesh& m = terrain_->mesh;
-    for (const Vec2 p : {Vec2{5, 5}, Vec2{7.5, 2.5}, Vec2{2.5, 7.5}, Vec2{7.5, 7.5}, Vec2{2.5, 2.5}}) {
+    for (const Vec2 p :
+         {Vec2{5, 5}, Vec2{7.5, 2.5}, Vec2{2.5, 7.5}, Vec2{7.5, 7.5}, Vec2{2.5, 2.5}}) {
         EXPECT_EQ(testing::AllContaining(m, m.frame().Snap(p)).size(), 1u) << p.x << " " << p.y;
     }
     // On the border: every point of the closed square has a triangle.
-    for (const Vec2 p : {Vec2{0, 0}, Vec2{10, 0}, Vec2{10, 10}, Vec2{0, 10}, Vec2{5, 0}, Vec2{10, 3}})
+    for (const Vec2 p :
+         {Vec2{0, 0}, Vec2{10, 0}, Vec2{10, 10}, Vec2{0, 10}, Vec2{5, 0}, Vec2{10, 3}})
         EXPECT_FALSE(testing::AllContaining(m, m.frame().Snap(p)).empty()) << p.x << " " << p.y;
     NasLocator nas(*terrain_);
     const LocateResult corner = nas.Locate({10, 10});
@@ -133,7 +135,7 @@ TEST_F(FourTrianglesTest, OutsideAndInvalidPositions) {
         EXPECT_EQ(loc->Follow(s, {5, INFINITY}).status, LocateStatus::kInvalidPosition) << name;
         EXPECT_TRUE(std::isnan(loc->Follow(s, {NAN, 5}).height));
         EXPECT_EQ(s.triangle, before.triangle) << "an unanswered query keeps the session";
-        EXPECT_EQ(s.position.x, before.position.x);
+        EXPECT_EQ(s.lattice, before.lattice);
     }
 }
 
@@ -179,7 +181,7 @@ TEST(Locate, PathThatLeavesAConcaveFootprintFallsBackToTheIndex) {
     }
     in.triangles = kept;
     const Terrain terrain = Terrain::Make(testing::MustBuild(in));
-    NasLocator nas(terrain);
+    NasLocator nas(terrain, {.index_jump_edges = 0});
     Session s;
     ASSERT_EQ(nas.Follow(s, {9.5, 1.5}).status, LocateStatus::kOk);
     const LocateResult r = nas.Follow(s, {1.5, 9.5});
@@ -192,7 +194,7 @@ TEST(Locate, PathThatLeavesAConcaveFootprintFallsBackToTheIndex) {
 TEST(Locate, LongJumpsCanGoToTheIndex) {
     const Terrain terrain = Terrain::Make(testing::MustBuild(
         testing::GridInput(50, 50, 1, 0, 0, [](double x, double y) { return x + 2 * y; })));
-    NasLocator walker(terrain), jumper(terrain, {.index_jump_edges = 4});
+    NasLocator walker(terrain, {.index_jump_edges = 0}), jumper(terrain, {.index_jump_edges = 4});
     Session a, b;
     (void)walker.Follow(a, {1, 1});
     (void)jumper.Follow(b, {1, 1});

@@ -1,9 +1,10 @@
 // BuildMesh: tables of hand-built meshes, repairs counted, every invalid input named.
+#include "terrain/mesh_builder.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "terrain/mesh_builder.h"
 #include "terrain/topology.h"
 #include "test_meshes.h"
 
@@ -54,9 +55,9 @@ TEST(BuildMesh, TurnsClockwiseTrianglesAndCountsThem) {
 
 TEST(BuildMesh, RemovesDegenerateTrianglesAndCountsThem) {
     MeshInput in = Square();
-    in.points.push_back({5, 5, 2});                             // on the diagonal
-    in.triangles.push_back({0, 2, 4});                          // collinear
-    in.triangles.push_back({1, 1, 3});                          // repeated point
+    in.points.push_back({5, 5, 2});     // on the diagonal
+    in.triangles.push_back({0, 2, 4});  // collinear
+    in.triangles.push_back({1, 1, 3});  // repeated point
     const BuildResult r = BuildMesh(in);
     ASSERT_TRUE(r.ok()) << r.message;
     EXPECT_EQ(r.report.removed_degenerate, 2u);
@@ -137,8 +138,8 @@ TEST(BuildMesh, RejectsAPieceLyingInsideAnother) {
 
 TEST(BuildMesh, AcceptsSeparatePiecesAndPiecesTouchingAtAPoint) {
     MeshInput in;
-    in.points = {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {10, 10, 0}, {20, 10, 0}, {10, 20, 0},
-                 {50, 50, 0}, {60, 50, 0}, {50, 60, 0}};
+    in.points = {{0, 0, 0},   {10, 0, 0},  {0, 10, 0},  {10, 10, 0}, {20, 10, 0},
+                 {10, 20, 0}, {50, 50, 0}, {60, 50, 0}, {50, 60, 0}};
     in.triangles = {{0, 1, 2}, {1, 3, 2}, {3, 4, 5}, {6, 7, 8}};
     const BuildResult r = BuildMesh(in);
     ASSERT_TRUE(r.ok()) << r.message;

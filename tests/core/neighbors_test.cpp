@@ -46,7 +46,8 @@ TEST(NeighborTables, MatchNaiveConstructionOnRegularGrids) {
 
 TEST(NeighborTables, MatchNaiveConstructionOnIrregularMeshes) {
     for (uint64_t seed = 1; seed <= 5; ++seed) {
-        const TriangleMesh m = testing::MustBuild(testing::IrregularInput(8, 8, 10, 0, 0, 0.35, seed));
+        const TriangleMesh m =
+            testing::MustBuild(testing::IrregularInput(8, 8, 10, 0, 0, 0.35, seed));
         ExpectTablesMatchNaive(m);
     }
 }
@@ -61,8 +62,8 @@ TEST(NeighborTables, MatchNaiveConstructionWithHoles) {
 }
 
 TEST(NeighborTables, AreaOfARegularGridIsItsExtent) {
-    const TriangleMesh m = testing::MustBuild(
-        testing::GridInput(16, 16, 1, 0, 0, [](double, double) { return 0.0; }, 3));
+    const TriangleMesh m = testing::MustBuild(testing::GridInput(
+        16, 16, 1, 0, 0, [](double, double) { return 0.0; }, 3));
     int64_t area2 = 0;
     for (TriangleId t = 0; t < m.triangle_count(); ++t)
         area2 += DoubleArea(m.corner(t, 0), m.corner(t, 1), m.corner(t, 2));

@@ -41,8 +41,8 @@ void CheckAllLocators(const Terrain& terrain, const std::string& label, int walk
                 for (int w = 0; w < walkers; ++w) {
                     const auto walk = testing::RandomWaypointWalk(
                         mesh.bounds(), ratio * mesh.mean_edge_length(), size_t(steps), rng);
-                    mismatches += CompareWithOracle(*locator, walk,
-                                                    label + " R=" + std::to_string(ratio));
+                    mismatches +=
+                        CompareWithOracle(*locator, walk, label + " R=" + std::to_string(ratio));
                 }
             }
         }
@@ -50,12 +50,13 @@ void CheckAllLocators(const Terrain& terrain, const std::string& label, int walk
                                         label + " special points");
         EXPECT_EQ(mismatches, 0) << label << " " << name;
     }
-    // nas with long jumps sent to the index, as tf-bench may configure it.
-    NasLocator jumper(terrain, {.index_jump_edges = 3});
+    // nas walking every path, however long (the default sends long jumps to the index).
+    NasLocator jumper(terrain, {.index_jump_edges = 0});
     for (double ratio : kStepRatios) {
-        const auto walk = testing::RandomWaypointWalk(mesh.bounds(), ratio * mesh.mean_edge_length(),
-                                                      size_t(steps), rng);
-        EXPECT_EQ(CompareWithOracle(jumper, walk, label + " jumps R=" + std::to_string(ratio)), 0);
+        const auto walk = testing::RandomWaypointWalk(
+            mesh.bounds(), ratio * mesh.mean_edge_length(), size_t(steps), rng);
+        EXPECT_EQ(CompareWithOracle(jumper, walk, label + " walking R=" + std::to_string(ratio)),
+                  0);
     }
 }
 
@@ -101,25 +102,26 @@ TEST(WalkProperty, VisitsExactlyTheTrianglesTheSegmentCrosses) {
     const Terrain terrain =
         Terrain::Make(testing::MustBuild(testing::IrregularInput(30, 30, 10, 0, 0, 0.25, 31)));
     const TriangleMesh& mesh = terrain.mesh;
-    NasLocator nas(terrain);
+    NasLocator nas(terrain, {.index_jump_edges = 0});
     std::mt19937_64 rng(5);
     for (double ratio : kStepRatios) {
-        const auto walk = testing::RandomWaypointWalk(mesh.bounds(), ratio * mesh.mean_edge_length(),
-                                                      150, rng);
+        const auto walk =
+            testing::RandomWaypointWalk(mesh.bounds(), ratio * mesh.mean_edge_length(), 150, rng);
         Session session;
         for (const Vec2 p : walk) {
             const Session before = session;
             const LocateResult r = nas.Follow(session, p);
             ASSERT_EQ(r.status, LocateStatus::kOk);
             if (before.triangle == kNoTriangle) continue;
-            const LatticePoint s = mesh.frame().Snap(before.position), q = mesh.frame().Snap(p);
+            const LatticePoint s = before.lattice, q = mesh.frame().Snap(p);
             // Brute force: triangles with an edge the segment crosses properly, or holding an end.
             uint32_t crossed = 0;
             for (TriangleId t = 0; t < mesh.triangle_count(); ++t) {
                 bool meets = mesh.Contains(t, s) || mesh.Contains(t, q);
                 for (int k = 0; k < 3 && !meets; ++k) {
                     const LatticePoint a = mesh.corner(t, k), b = mesh.corner(t, (k + 1) % 3);
-                    meets = Orient(s, q, a) * Orient(s, q, b) < 0 && Orient(a, b, s) * Orient(a, b, q) < 0;
+                    meets = Orient(s, q, a) * Orient(s, q, b) < 0 &&
+                            Orient(a, b, s) * Orient(a, b, q) < 0;
                 }
                 crossed += meets;
             }
@@ -131,8 +133,7 @@ TEST(WalkProperty, VisitsExactlyTheTrianglesTheSegmentCrosses) {
 
 TEST(OracleRealDem, WhiteboxVermontUtm) {
     // 237 x 188 samples at 90 m, EPSG:26918: 88,264 triangles.
-    const HeightGrid grid =
-        testing::ReadWithGdal(testing::SharedTerrain("dem/whiteboxR_DEM.tif"));
+    const HeightGrid grid = testing::ReadWithGdal(testing::SharedTerrain("dem/whiteboxR_DEM.tif"));
     ASSERT_EQ(grid.columns, 237u);
     const Terrain terrain = Terrain::Make(testing::MustBuild(TriangulateGrid(grid)));
     EXPECT_EQ(terrain.mesh.triangle_count(), 236u * 187u * 2u);
@@ -144,7 +145,8 @@ TEST(OracleRealDem, KauaiSrtmWithVoids) {
     const std::string path = testing::SharedTerrain("dem/N22W160.hgt");
     const HeightGrid whole = testing::ReadWithGdal(path);
     size_t first_void = 0;
-    while (first_void < whole.heights.size() && !std::isnan(whole.heights[first_void])) ++first_void;
+    while (first_void < whole.heights.size() && !std::isnan(whole.heights[first_void]))
+        ++first_void;
     ASSERT_LT(first_void, whole.heights.size());
     const int col = std::clamp(int(first_void % whole.columns) - 55, 0, int(whole.columns) - 110);
     const int row = std::clamp(int(first_void / whole.columns) - 55, 0, int(whole.rows) - 110);
@@ -161,9 +163,8 @@ TEST(OracleRealDem, KauaiSrtmWithVoids) {
 }
 
 TEST(OracleRealDem, GridPointsGetTheRastersOwnValues) {
-    const HeightGrid grid =
-        testing::ReadWithGdal(testing::SharedTerrain("dem/topotoolbox_srtm_bigtujunga30m_utm11.tif"),
-                              300, 200, 150, 120);
+    const HeightGrid grid = testing::ReadWithGdal(
+        testing::SharedTerrain("dem/topotoolbox_srtm_bigtujunga30m_utm11.tif"), 300, 200, 150, 120);
     const Terrain terrain = Terrain::Make(testing::MustBuild(TriangulateGrid(grid)));
     NasLocator nas(terrain);
     Session session;

@@ -1,10 +1,11 @@
 // Slope-adaptive stepping.
+#include "terrain/stride.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "terrain/core_locators.h"
-#include "terrain/stride.h"
 #include "test_meshes.h"
 
 namespace terrain {
@@ -20,12 +21,13 @@ TEST(Stride, ShortensWithTheCosineOfTheSlopeDownToAFloor) {
 TEST(Stride, SamplesSteepGroundMoreOften) {
     // Flat for x < 50, a 60-degree slope beyond.
     auto h = [](double x, double) { return x < 50 ? 0.0 : (x - 50) * std::sqrt(3.0); };
-    const Terrain terrain = Terrain::Make(testing::MustBuild(testing::GridInput(100, 4, 1, 0, 0, h)));
+    const Terrain terrain =
+        Terrain::Make(testing::MustBuild(testing::GridInput(100, 4, 1, 0, 0, h)));
     NasLocator nas(terrain);
     const StrideOptions o{.base_stride = 2, .min_fraction = 0.1};
     const auto flat = AdaptiveSamples(nas, {{1, 2}, {41, 2}}, o);
     const auto steep = AdaptiveSamples(nas, {{55, 2}, {95, 2}}, o);
-    EXPECT_EQ(flat.size(), 21u);   // 40 / 2 + the end
+    EXPECT_EQ(flat.size(), 21u);  // 40 / 2 + the end
     // 40 / 1 + the end, give or take the last one: the slope comes from float heights.
     EXPECT_NEAR(double(steep.size()), 41, 1);
     EXPECT_DOUBLE_EQ(steep.back().x, 95);

@@ -1,11 +1,12 @@
 // Heights, normals and slopes, exact where they must be, at real coordinate magnitudes.
+#include "terrain/surface.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
 #include "terrain/core_locators.h"
-#include "terrain/surface.h"
 #include "test_meshes.h"
 
 namespace terrain {
@@ -14,7 +15,9 @@ namespace {
 TEST(Surface, PlaneHeightsStayWithinAMicrometreAtLargeEastings) {
     // A tilted plane sampled by an irregular mesh at eastings over 2.1e7 m: every query's
     // height must match the plane itself, well under a millimetre.
-    auto plane = [](double x, double y) { return 14.82 + 0.031 * (x - 21530214) - 0.017 * (y - 6782504); };
+    auto plane = [](double x, double y) {
+        return 14.82 + 0.031 * (x - 21530214) - 0.017 * (y - 6782504);
+    };
     MeshInput in = testing::IrregularInput(30, 30, 36, 21530214, 6782504, 0.35, 9);
     for (Vec3& p : in.points) p.z = plane(p.x, p.y);
     const Terrain terrain = Terrain::Make(testing::MustBuild(in));

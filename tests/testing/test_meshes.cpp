@@ -115,10 +115,13 @@ std::vector<Vec2> SpecialPoints(const TriangleMesh& mesh, size_t count, std::mt1
         const int k = static_cast<int>(rng() % 3);
         const LatticePoint a = mesh.corner(t, k), b = mesh.corner(t, (k + 1) % 3);
         switch (rng() % 4) {
-            case 0: points.push_back(f.ToWorld(a.x, a.y)); break;  // a vertex
-            case 1: {                                              // on an edge, exactly
+            case 0:
+                points.push_back(f.ToWorld(a.x, a.y));
+                break;  // a vertex
+            case 1: {   // on an edge, exactly
                 const int64_t sx = int64_t{a.x} + b.x, sy = int64_t{a.y} + b.y;
-                if (sx % 2 == 0 && sy % 2 == 0) points.push_back(f.ToWorld(double(sx / 2), double(sy / 2)));
+                if (sx % 2 == 0 && sy % 2 == 0)
+                    points.push_back(f.ToWorld(double(sx / 2), double(sy / 2)));
                 break;
             }
             case 2: {  // on an edge, somewhere along it (snapped: on or beside it)
@@ -193,31 +196,38 @@ int CompareWithOracle(const Locator& locator, const std::vector<Vec2>& walk,
         const bool target_blocked = !truth.empty() && mesh.blocked(truth.front());
         PathContact contact = PathContact::kNone;
         if (mesh.has_blocked() && before.triangle != kNoTriangle && !truth.empty())
-            contact = BlockedContact(mesh, f.Snap(before.position), f.Snap(p));
+            contact = BlockedContact(mesh, before.lattice, f.Snap(p));
         switch (r.status) {
             case LocateStatus::kOk:
-                if (truth.empty()) fault = "ok, but the oracle finds no triangle";
+                if (truth.empty())
+                    fault = "ok, but the oracle finds no triangle";
                 else if (std::find(truth.begin(), truth.end(), r.triangle) == truth.end())
                     fault = "triangle " + std::to_string(r.triangle) + ", oracle " +
                             std::to_string(truth.front());
-                else if (target_blocked) fault = "ok on a blocked triangle";
-                else if (contact == PathContact::kCrosses) fault = "ok through a blocked triangle";
+                else if (target_blocked)
+                    fault = "ok on a blocked triangle";
+                else if (contact == PathContact::kCrosses)
+                    fault = "ok through a blocked triangle";
                 else {
                     const double z = HeightAt(mesh, truth.front(), p);
                     if (std::abs(r.height - z) > 1e-9 * (1 + std::abs(z)))
-                        fault = "height " + std::to_string(r.height) + ", oracle " + std::to_string(z);
+                        fault =
+                            "height " + std::to_string(r.height) + ", oracle " + std::to_string(z);
                 }
                 break;
             case LocateStatus::kOutside:
-                if (!truth.empty()) fault = "outside, oracle finds " + std::to_string(truth.front());
+                if (!truth.empty())
+                    fault = "outside, oracle finds " + std::to_string(truth.front());
                 break;
             case LocateStatus::kBlocked:
-                if (truth.empty()) fault = "blocked, but the oracle finds no triangle";
+                if (truth.empty())
+                    fault = "blocked, but the oracle finds no triangle";
                 else if (!target_blocked && contact == PathContact::kNone)
                     fault = "blocked, but nothing blocked is on the path";
                 else if (r.triangle != kNoTriangle) {
                     const double z = HeightAt(mesh, r.triangle, r.position);
-                    if (mesh.blocked(r.triangle)) fault = "last allowed triangle is blocked";
+                    if (mesh.blocked(r.triangle))
+                        fault = "last allowed triangle is blocked";
                     else if (std::abs(r.height - z) > 1e-9 * (1 + std::abs(z)))
                         fault = "blocked stop height is not the allowed triangle's";
                     else if (session.triangle != r.triangle)
@@ -230,7 +240,7 @@ int CompareWithOracle(const Locator& locator, const std::vector<Vec2>& walk,
         }
         if (fault.empty() && session.triangle != kNoTriangle) {
             // The session stands on its triangle (closed), so the next walk starts right.
-            const LatticePoint at = f.Snap(session.position);
+            const LatticePoint at = session.lattice;
             bool on = true;
             for (int k = 0; k < 3; ++k)
                 on = on && Orient(mesh.corner(session.triangle, k),
@@ -242,8 +252,7 @@ int CompareWithOracle(const Locator& locator, const std::vector<Vec2>& walk,
             if (mismatches <= 5) {
                 ADD_FAILURE() << label << " [" << locator.name() << "] query " << i << " at ("
                               << p.x << ", " << p.y << "): " << fault << " (status "
-                              << ToString(r.status) << ", from triangle " << before.triangle
-                              << ")";
+                              << ToString(r.status) << ", from triangle " << before.triangle << ")";
             }
         }
     }

@@ -9,24 +9,24 @@ namespace terrain {
 // Tests every triangle in index order and returns the first that contains the point: the
 // oracle of the tests (Performer's collision detection in the paper's table, in spirit).
 class BruteForceLocator final : public Locator {
-public:
+  public:
     using Locator::Locator;
     [[nodiscard]] std::string_view name() const override { return "brute"; }
     [[nodiscard]] size_t MemoryBytes() const override { return 0; }
 
-protected:
+  protected:
     [[nodiscard]] Found Find(const Session& session, LatticePoint q,
                              LocateCost& cost) const override;
 };
 
 // Every query through the global grid index, ignoring the session: the first-query cost.
 class GridIndexLocator final : public Locator {
-public:
+  public:
     using Locator::Locator;
     [[nodiscard]] std::string_view name() const override { return "grid-index"; }
     [[nodiscard]] size_t MemoryBytes() const override { return terrain_.index.MemoryBytes(); }
 
-protected:
+  protected:
     [[nodiscard]] Found Find(const Session& session, LatticePoint q,
                              LocateCost& cost) const override;
 };
@@ -36,12 +36,12 @@ protected:
 // through the edge-neighbours), then the intermediate path (a walk from the last position).
 // Each triangle tested costs one test, as in the paper's table.
 class NasZonesLocator final : public Locator {
-public:
+  public:
     using Locator::Locator;
     [[nodiscard]] std::string_view name() const override { return "nas-zones"; }
     [[nodiscard]] size_t MemoryBytes() const override { return terrain_.index.MemoryBytes(); }
 
-protected:
+  protected:
     [[nodiscard]] Found Find(const Session& session, LatticePoint q,
                              LocateCost& cost) const override;
 };
@@ -49,23 +49,23 @@ protected:
 struct NasOptions {
     // A move longer than this many mean edge lengths goes to the grid index instead of walking,
     // when the terrain has no blocked triangles (with them, the path must be walked). 0: never.
-    double index_jump_edges = 0;
+    double index_jump_edges = 0.75;
 };
 
 // Ours: the last triangle, then straight on along the path across the edge the point lies
 // beyond (one test per triangle entered), the grid index for a first query and for a path
 // that leaves the footprint. Applies the blocked rule along the path as it walks.
 class NasLocator final : public Locator {
-public:
+  public:
     explicit NasLocator(const Terrain& terrain, NasOptions options = {});
     [[nodiscard]] std::string_view name() const override { return "nas"; }
     [[nodiscard]] size_t MemoryBytes() const override { return terrain_.index.MemoryBytes(); }
 
-protected:
+  protected:
     [[nodiscard]] Found Find(const Session& session, LatticePoint q,
                              LocateCost& cost) const override;
 
-private:
+  private:
     double jump_lattice2_ = 0;  // squared index_jump_edges in lattice units, 0 for never
 };
 

@@ -17,7 +17,7 @@ namespace terrain {
 // edge touches keep the list of triangles whose bounding box meets them. That keeps the index at
 // about 4 / triangles_per_cell bytes per triangle on terrains with simple borders.
 class GridIndex {
-public:
+  public:
     GridIndex() = default;
     [[nodiscard]] static GridIndex Build(const TriangleMesh& mesh, double triangles_per_cell = 4);
 
@@ -30,15 +30,16 @@ public:
         return static_cast<uint32_t>(border_offsets_.empty() ? 0 : border_offsets_.size() - 1);
     }
 
-private:
+  private:
     static constexpr uint32_t kBorderBit = 0x80000000u;
     static constexpr uint32_t kEmpty = 0x7fffffffu;
 
     [[nodiscard]] LatticePoint CellCentre(uint32_t cx, uint32_t cy) const;
 
     int64_t min_x_ = 0, min_y_ = 0, cell_ = 1;
+    double inverse_cell_ = 1;
     uint32_t nx_ = 0, ny_ = 0;
-    std::vector<uint32_t> cells_;  // seed triangle, kEmpty, or kBorderBit | border list index
+    HugeVector<uint32_t> cells_;  // seed triangle, kEmpty, or kBorderBit | border list index
     std::vector<uint32_t> border_offsets_;
     std::vector<TriangleId> border_items_;
 };

@@ -11,6 +11,7 @@
 #include "terrain/grid_index.h"
 #include "terrain/locate_cost.h"
 #include "terrain/mesh.h"
+#include "terrain/predicates.h"
 #include "terrain/types.h"
 
 namespace terrain {
@@ -34,10 +35,24 @@ enum class LocateStatus : uint8_t {
 
 [[nodiscard]] const char* ToString(LocateStatus status);
 
-// What a locator remembers of one entity between queries. [Size: 24 bytes]
+// What a locator remembers of one entity between queries. [Size: 52 bytes]
+// Only Locator::Follow writes it; a fresh Session (no triangle) starts from the global index.
+// It keeps a copy of its triangle's corners, heights and border edges, so that the most common
+// query (still on the same triangle) reads no mesh memory at all: on a mesh of hundreds of MiB
+// that read is a cache and TLB miss.
 struct Session {
     TriangleId triangle = kNoTriangle;  // the last triangle the entity stood on, or none yet
-    Vec2 position;                      // where it stood, in or on `triangle`
+    LatticePoint lattice;               // where it stood, snapped; in or on `triangle`
+    LatticePoint corner[3];             // triangle's corners, counter-clockwise
+    float z[3] = {0, 0, 0};             // their heights
+    uint8_t border_edges = 0;           // bit i: edge (corner i, corner i+1) has no neighbour
+
+    // Whether q lies in the session's triangle (TriangleMesh::Contains on the copy).
+    [[nodiscard]] bool TriangleContains(LatticePoint q) const {
+        return EdgeAdmits(corner[0], corner[1], q, border_edges & 1) &&
+               EdgeAdmits(corner[1], corner[2], q, border_edges & 2) &&
+               EdgeAdmits(corner[2], corner[0], q, border_edges & 4);
+    }
 };
 
 struct LocateResult {
@@ -52,7 +67,7 @@ struct LocateResult {
 };
 
 class Locator {
-public:
+  public:
     explicit Locator(const Terrain& terrain) : terrain_(terrain) {}
     virtual ~Locator() = default;
     Locator(const Locator&) = delete;
@@ -85,7 +100,7 @@ public:
         int exit_edge = -1;  // edge of last_allowed where the path meets the blocked triangle
     };
 
-protected:
+  protected:
     // Finds the triangle containing q (p snapped to the lattice), starting from the session.
     // Locators that walk the path may apply the blocked rule themselves (path_checked).
     [[nodiscard]] virtual Found Find(const Session& session, LatticePoint q,

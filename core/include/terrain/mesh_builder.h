@@ -32,7 +32,7 @@ struct BuildReport {
     uint32_t flipped_orientation = 0;      // clockwise in plan view: turned counter-clockwise
     uint32_t unused_points = 0;            // referenced by no triangle: dropped
     uint32_t border_edges = 0;
-    uint32_t components = 0;               // edge-connected pieces of the footprint
+    uint32_t components = 0;  // edge-connected pieces of the footprint
     // input_triangle[t] is the input index of mesh triangle t.
     std::vector<uint32_t> input_triangle;
 };

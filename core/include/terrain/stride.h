@@ -20,7 +20,8 @@ struct StrideOptions {
 // Sample positions along the polyline `path`, each stride chosen from the slope of the
 // triangle under the previous sample (the base stride where that is off the terrain). Includes
 // the first and last points of the path. [Limit: 10^7 samples]
-[[nodiscard]] std::vector<Vec2> AdaptiveSamples(const Locator& locator, const std::vector<Vec2>& path,
+[[nodiscard]] std::vector<Vec2> AdaptiveSamples(const Locator& locator,
+                                                const std::vector<Vec2>& path,
                                                 const StrideOptions& options);
 
 }  // namespace terrain

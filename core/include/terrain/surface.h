@@ -10,6 +10,10 @@ namespace terrain {
 // extended). Exactly the vertex height when p is a vertex of t. p must be within the lattice's
 // range (the terrain's bounds).
 [[nodiscard]] double HeightAt(const TriangleMesh& mesh, TriangleId t, Vec2 p);
+// The same for p already snapped to the lattice.
+[[nodiscard]] double HeightAt(const TriangleMesh& mesh, TriangleId t, LatticePoint q);
+// The same from a triangle's corners and heights (what HeightAt computes, bit for bit).
+[[nodiscard]] double PlaneHeight(const LatticePoint corner[3], const float z[3], LatticePoint q);
 
 // Unit normal of triangle t, pointing up (z > 0). Assumes horizontal and vertical units agree
 // (metres and metres); for a geographic CRS the loader converts first.

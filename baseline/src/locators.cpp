@@ -1,0 +1,19 @@
+#include "terrain/locators.h"
+
+#include "terrain/embree_locator.h"
+#include "terrain/qota_locators.h"
+
+namespace terrain {
+
+std::unique_ptr<Locator> MakeLocator(std::string_view name, const Terrain& terrain) {
+    if (name == "qota") return std::make_unique<QotaLocator>(terrain);
+    if (name == "qota-local") return std::make_unique<QotaLocalLocator>(terrain);
+    if (name == "embree") return std::make_unique<EmbreeLocator>(terrain);
+    return MakeCoreLocator(name, terrain);
+}
+
+std::vector<std::string> AllLocatorNames() {
+    return {"nas", "nas-zones", "qota", "qota-local", "embree", "grid-index", "brute"};
+}
+
+}  // namespace terrain

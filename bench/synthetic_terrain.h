@@ -1,0 +1,18 @@
+// Terrains of a chosen size for the benchmark: regular DEM grids and irregular meshes.
+#pragma once
+
+#include <cstdint>
+
+#include "terrain/mesh_builder.h"
+
+namespace terrain::bench {
+
+// A DEM-like grid of about `triangles` triangles (cells split on one diagonal), 10 m spacing,
+// hilly heights.
+[[nodiscard]] MeshInput GridTerrain(uint64_t triangles);
+
+// An irregular mesh of about `triangles` triangles: the grid's points jittered by up to a
+// quarter of the spacing and every cell split on a random diagonal.
+[[nodiscard]] MeshInput IrregularTerrain(uint64_t triangles, uint64_t seed);
+
+}  // namespace terrain::bench

@@ -1,0 +1,407 @@
+// tf-bench: every locator on the same random-waypoint walks over DEM grids and irregular
+// meshes of the paper's sizes and larger; prints tests per query (the paper's comparisons),
+// ns per query (median of repetitions), mismatches against the brute-force oracle and bytes
+// per triangle, as a table or as JSON lines.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "synthetic_terrain.h"
+#include "terrain/core_locators.h"
+#include "terrain/embree_locator.h"
+#include "terrain/locators.h"
+#include "terrain/surface.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using terrain::LocateResult;
+using terrain::Locator;
+using terrain::Session;
+using terrain::Vec2;
+
+struct Options {
+    bool quick = false;
+    bool json = false;
+    int walkers = 256;
+    int reps = 5;
+    uint64_t queries = 200'000;  // per terrain, locator and step ratio
+    uint64_t seed = 1;
+    uint64_t max_triangles = 16'000'000;
+    std::vector<double> ratios{0.05, 0.1, 0.25, 0.5, 1, 2, 4, 16};
+    std::vector<std::string> locators = terrain::AllLocatorNames();
+    std::vector<std::string> kinds{"dem", "tin"};
+    std::vector<uint64_t> sizes{972, 3996, 13346, 1'000'000, 16'000'000};
+};
+
+void Usage(FILE* out) {
+    std::fprintf(
+        out,
+        "usage: tf-bench [--quick] [--json] [--walkers W] [--reps N] [--queries N]\n"
+        "                [--max-triangles N] [--locators a,b,...] [--kinds dem,tin]\n"
+        "                [--ratios r1,r2,...] [--sizes n1,n2,...] [--seed N]\n"
+        "Random-waypoint walkers (default 256), each stepping R mean edge lengths towards\n"
+        "a random target in the footprint, interleaved round-robin, one session each.\n"
+        "Terrains: DEM grids and irregular meshes of 972, 3,996, 13,346, ~1M and ~16M\n"
+        "triangles. --quick: small terrains and few queries (a smoke test, < 30 s).\n");
+}
+
+std::vector<std::string> Split(const std::string& s) {
+    std::vector<std::string> out;
+    size_t start = 0;
+    while (start <= s.size()) {
+        const size_t end = std::min(s.find(',', start), s.size());
+        if (end > start) out.push_back(s.substr(start, end - start));
+        start = end + 1;
+    }
+    return out;
+}
+
+bool ParseUnsigned(const char* text, uint64_t& out) {
+    char* end = nullptr;
+    const unsigned long long v = std::strtoull(text, &end, 10);
+    if (end == text || *end != '\0' || text[0] == '-') return false;
+    out = v;
+    return true;
+}
+
+// The walk: queries[i] is walker (i % W)'s (i / W)-th position; starts[w] seeds walker w.
+struct Walk {
+    std::vector<Vec2> starts;
+    std::vector<Vec2> queries;
+};
+
+Walk RandomWaypoints(const terrain::Bounds& box, double step, int walkers, uint64_t count,
+                     uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> ux(box.min_x, box.max_x), uy(box.min_y, box.max_y);
+    struct State {
+        Vec2 at, target;
+    };
+    std::vector<State> state(static_cast<size_t>(walkers));
+    Walk walk;
+    for (auto& s : state) {
+        s = {{ux(rng), uy(rng)}, {ux(rng), uy(rng)}};
+        walk.starts.push_back(s.at);
+    }
+    walk.queries.reserve(count);
+    for (uint64_t i = 0; i < count; ++i) {
+        State& s = state[i % state.size()];
+        const double dx = s.target.x - s.at.x, dy = s.target.y - s.at.y, d = std::hypot(dx, dy);
+        if (d <= step) {
+            s.at = s.target;
+            s.target = {ux(rng), uy(rng)};
+        } else {
+            s.at = {s.at.x + dx / d * step, s.at.y + dy / d * step};
+        }
+        walk.queries.push_back(s.at);
+    }
+    return walk;
+}
+
+double Millis(Clock::time_point since) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
+}
+
+struct Run {
+    double ns_per_query = 0;
+    double tests = 0, nodes = 0, walked = 0;
+    uint64_t not_ok = 0;
+};
+
+// One pass over the walk with fresh sessions seeded at the starts (not timed).
+Run Pass(const Locator& locator, const Walk& walk, std::vector<Session>& sessions) {
+    for (size_t w = 0; w < sessions.size(); ++w) {
+        sessions[w] = {};
+        (void)locator.Follow(sessions[w], walk.starts[w]);
+    }
+    Run run;
+    uint64_t tests = 0, nodes = 0, walked = 0, not_ok = 0;
+    const size_t w_count = sessions.size();
+    const auto t0 = Clock::now();
+    size_t w = 0;
+    for (const Vec2 p : walk.queries) {
+        const LocateResult r = locator.Follow(sessions[w], p);
+        tests += r.cost.triangle_tests;
+        nodes += r.cost.node_tests;
+        walked += r.cost.walk_triangles;
+        not_ok += r.status != terrain::LocateStatus::kOk;
+        if (++w == w_count) w = 0;
+    }
+    const double ns = std::chrono::duration<double, std::nano>(Clock::now() - t0).count();
+    const double n = double(walk.queries.size());
+    run.ns_per_query = ns / n;
+    run.tests = double(tests) / n;
+    run.nodes = double(nodes) / n;
+    run.walked = double(walked) / n;
+    run.not_ok = not_ok;
+    return run;
+}
+
+// The brute-force oracle's answer to each of the first `sample` queries: the first triangle
+// (in index order) that contains it, or kNoTriangle. The synthetic terrains have no blocked
+// triangles, so the answer does not depend on the path, and one oracle run serves every locator.
+std::vector<terrain::TriangleId> OracleAnswers(const terrain::TriangleMesh& mesh, const Walk& walk,
+                                               uint64_t sample) {
+    std::vector<terrain::TriangleId> answers;
+    const terrain::Bounds& b = mesh.bounds();
+    for (uint64_t i = 0; i < std::min<uint64_t>(sample, walk.queries.size()); ++i) {
+        const Vec2 p = walk.queries[i];
+        terrain::TriangleId found = terrain::kNoTriangle;
+        if (p.x >= b.min_x && p.x <= b.max_x && p.y >= b.min_y && p.y <= b.max_y) {
+            const terrain::LatticePoint q = mesh.frame().Snap(p);
+            for (terrain::TriangleId t = 0;
+                 t < mesh.triangle_count() && found == terrain::kNoTriangle; ++t)
+                if (mesh.Contains(t, q)) found = t;
+        }
+        answers.push_back(found);
+    }
+    return answers;
+}
+
+// Disagreements with the oracle on the sampled queries, run with the walk's own sessions.
+uint64_t Mismatches(const Locator& locator, const Walk& walk,
+                    const std::vector<terrain::TriangleId>& answers, size_t walkers) {
+    const terrain::TriangleMesh& mesh = locator.terrain().mesh;
+    std::vector<Session> sessions(walkers);
+    for (size_t w = 0; w < walkers; ++w) (void)locator.Follow(sessions[w], walk.starts[w]);
+    uint64_t bad = 0;
+    for (size_t i = 0; i < answers.size(); ++i) {
+        const LocateResult r = locator.Follow(sessions[i % walkers], walk.queries[i]);
+        const terrain::TriangleId truth = answers[i];
+        if (truth == terrain::kNoTriangle) {
+            bad += r.status != terrain::LocateStatus::kOutside;
+            continue;
+        }
+        const terrain::LatticePoint q = mesh.frame().Snap(walk.queries[i]);
+        const double z = terrain::HeightAt(mesh, truth, q);
+        // Ties: a border vertex may lie in two triangles, both with the same height there.
+        const bool ok = r.status == terrain::LocateStatus::kOk &&
+                        (r.triangle == truth || mesh.Contains(r.triangle, q)) &&
+                        std::abs(r.height - z) <= 1e-9 * (1 + std::abs(z));
+        bad += !ok;
+    }
+    return bad;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Options o;
+    bool walkers_set = false;
+    for (int i = 1; i < argc; ++i) {
+        const std::string arg = argv[i];
+        auto next = [&]() -> const char* {
+            if (i + 1 >= argc) {
+                std::fprintf(stderr, "tf-bench: %s needs a value\n", arg.c_str());
+                std::exit(2);
+            }
+            return argv[++i];
+        };
+        auto number = [&](uint64_t lo, uint64_t hi) {
+            uint64_t v = 0;
+            const char* text = next();
+            if (!ParseUnsigned(text, v) || v < lo || v > hi) {
+                std::fprintf(stderr,
+                             "tf-bench: %s takes a whole number from %llu to %llu, not '%s'\n",
+                             arg.c_str(), static_cast<unsigned long long>(lo),
+                             static_cast<unsigned long long>(hi), text);
+                std::exit(2);
+            }
+            return v;
+        };
+        if (arg == "--help" || arg == "-h") {
+            Usage(stdout);
+            return 0;
+        } else if (arg == "--quick") {
+            o.quick = true;
+        } else if (arg == "--json") {
+            o.json = true;
+        } else if (arg == "--walkers") {
+            o.walkers = static_cast<int>(number(1, 100000));
+            walkers_set = true;
+        } else if (arg == "--reps") {
+            o.reps = static_cast<int>(number(1, 1000));
+        } else if (arg == "--queries") {
+            o.queries = number(1, 100'000'000);
+        } else if (arg == "--seed") {
+            o.seed = number(0, UINT64_MAX);
+        } else if (arg == "--max-triangles") {
+            o.max_triangles = number(2, 100'000'000);
+        } else if (arg == "--locators") {
+            o.locators = Split(next());
+        } else if (arg == "--sizes") {
+            o.sizes.clear();
+            for (const std::string& t : Split(next())) {
+                uint64_t v = 0;
+                if (!ParseUnsigned(t.c_str(), v) || v < 2 || v > 100'000'000) {
+                    std::fprintf(
+                        stderr,
+                        "tf-bench: --sizes takes triangle counts from 2 to 10^8, not '%s'\n",
+                        t.c_str());
+                    return 2;
+                }
+                o.sizes.push_back(v);
+            }
+        } else if (arg == "--kinds") {
+            o.kinds = Split(next());
+        } else if (arg == "--ratios") {
+            o.ratios.clear();
+            for (const std::string& r : Split(next())) {
+                char* end = nullptr;
+                const double v = std::strtod(r.c_str(), &end);
+                if (*end != '\0' || !(v > 0) || !std::isfinite(v)) {
+                    std::fprintf(stderr, "tf-bench: --ratios takes positive numbers, not '%s'\n",
+                                 r.c_str());
+                    return 2;
+                }
+                o.ratios.push_back(v);
+            }
+        } else {
+            std::fprintf(stderr, "tf-bench: unknown argument '%s'\n", arg.c_str());
+            Usage(stderr);
+            return 2;
+        }
+    }
+    for (const std::string& k : o.kinds)
+        if (k != "dem" && k != "tin") {
+            std::fprintf(stderr, "tf-bench: unknown kind '%s' (dem, tin)\n", k.c_str());
+            return 2;
+        }
+    if (o.quick) {
+        o.queries = std::min<uint64_t>(o.queries, 20'000);
+        o.reps = std::min(o.reps, 3);
+        o.max_triangles = std::min<uint64_t>(o.max_triangles, 13'346);
+        if (!walkers_set) o.walkers = 64;
+    }
+    std::vector<uint64_t> sizes;
+    for (uint64_t s : o.sizes)
+        if (s <= o.max_triangles) sizes.push_back(s);
+
+    if (!o.json) {
+        std::printf(
+            "walk model: %d random-waypoint walkers, each stepping R mean edge lengths towards a "
+            "random target in the footprint (new target on arrival), interleaved round-robin, "
+            "one session each; %llu queries per run, median of %d runs; seed %llu\n",
+            o.walkers, static_cast<unsigned long long>(o.queries), o.reps,
+            static_cast<unsigned long long>(o.seed));
+        std::printf("%-12s %-4s %10s %-11s %6s %9s %8s %8s %8s %9s %5s %7s %7s %9s\n", "terrain",
+                    "kind", "triangles", "locator", "R", "queries", "tests/q", "nodes/q", "floor/q",
+                    "ns/q", "bad", "B/tri", "own B/t", "build ms");
+    }
+    for (const std::string& kind : o.kinds) {
+        for (uint64_t size : sizes) {
+            auto t0 = Clock::now();
+            terrain::BuildResult built =
+                terrain::BuildMesh(kind == "dem" ? terrain::bench::GridTerrain(size)
+                                                 : terrain::bench::IrregularTerrain(size, o.seed));
+            if (!built.ok()) {
+                std::fprintf(stderr, "tf-bench: %s\n", built.message.c_str());
+                return 1;
+            }
+            const terrain::Terrain world = terrain::Terrain::Make(std::move(built.mesh));
+            const double mesh_ms = Millis(t0);
+            const terrain::TriangleMesh& mesh = world.mesh;
+            const std::string name = kind + "-" + std::to_string(mesh.triangle_count());
+
+            // Each locator is built once per terrain (its build time is its own structure's,
+            // on top of the mesh's); the repetitions interleave them, so that the machine's
+            // slow phases (it is shared and noisy) fall on all of them alike.
+            struct Entry {
+                std::string name;
+                std::unique_ptr<Locator> locator;
+                double build_ms = 0;
+                std::vector<double> ns;
+                Run run;
+            };
+            std::vector<Entry> entries;
+            for (const std::string& loc_name : o.locators) {
+                // Brute force is quadratic in a benchmark: small meshes only.
+                if (loc_name == "brute" && mesh.triangle_count() > 20'000) continue;
+                t0 = Clock::now();
+                std::unique_ptr<Locator> locator;
+                try {
+                    locator = terrain::MakeLocator(loc_name, world);
+                } catch (const std::exception& e) {
+                    std::fprintf(stderr, "tf-bench: %s: %s\n", loc_name.c_str(), e.what());
+                    return 1;
+                }
+                if (!locator) {
+                    std::fprintf(stderr, "tf-bench: unknown locator '%s'\n", loc_name.c_str());
+                    return 2;
+                }
+                entries.push_back({loc_name, std::move(locator), Millis(t0), {}, {}});
+            }
+            terrain::NasLocator pure_walk(world, {.index_jump_edges = 0});  // floor: 1 + crossings
+
+            for (double ratio : o.ratios) {
+                const Walk walk = RandomWaypoints(mesh.bounds(), ratio * mesh.mean_edge_length(),
+                                                  o.walkers, o.queries, o.seed + 17);
+                Walk short_walk = walk;
+                short_walk.queries.resize(std::min<size_t>(walk.queries.size(), 2'000));
+                std::vector<Session> sessions(static_cast<size_t>(o.walkers));
+                const double floor = 1 + Pass(pure_walk, walk, sessions).walked;
+                const uint64_t sample =
+                    std::clamp<uint64_t>(400'000'000 / mesh.triangle_count(), 25, 2'000);
+                const std::vector<terrain::TriangleId> answers = OracleAnswers(mesh, walk, sample);
+                for (Entry& e : entries) e.ns.clear();
+                for (int rep = 0; rep < o.reps; ++rep) {
+                    for (Entry& e : entries) {
+                        e.run = Pass(*e.locator, e.name == "brute" ? short_walk : walk, sessions);
+                        e.ns.push_back(e.run.ns_per_query);
+                    }
+                }
+                for (Entry& e : entries) {
+                    const Walk& used = e.name == "brute" ? short_walk : walk;
+                    std::sort(e.ns.begin(), e.ns.end());
+                    const double median = e.ns[e.ns.size() / 2];
+                    const uint64_t bad = Mismatches(*e.locator, used, answers, sessions.size());
+                    const double structure =
+                        double(e.locator->MemoryBytes()) / mesh.triangle_count();
+                    const double bytes =
+                        double(mesh.MemoryBytes()) / mesh.triangle_count() + structure;
+                    const auto* embree =
+                        dynamic_cast<const terrain::EmbreeLocator*>(e.locator.get());
+                    const double peak =
+                        embree ? double(embree->peak_bytes()) / mesh.triangle_count() : structure;
+                    const Run& run = e.run;
+                    if (o.json) {
+                        std::printf(
+                            "{\"terrain\":\"%s\",\"kind\":\"%s\",\"triangles\":%u,\"locator\":\"%"
+                            "s\","
+                            "\"step_ratio\":%g,\"walkers\":%d,\"queries\":%zu,\"tests_per_query\":%"
+                            ".4f,"
+                            "\"node_tests_per_query\":%.4f,\"crossings_per_query\":%.4f,"
+                            "\"floor_tests_per_query\":%.4f,\"ns_per_query\":%.2f,\"reps\":%d,"
+                            "\"mismatches\":%llu,\"mismatch_sample\":%zu,\"bytes_per_triangle\":%."
+                            "2f,"
+                            "\"structure_bytes_per_triangle\":%.2f,\"peak_structure_bytes_per_"
+                            "triangle\":%.2f,"
+                            "\"mesh_build_ms\":%.1f,\"build_ms\":%.1f,\"not_ok\":%llu}\n",
+                            name.c_str(), kind.c_str(), mesh.triangle_count(), e.name.c_str(),
+                            ratio, o.walkers, used.queries.size(), run.tests, run.nodes, floor - 1,
+                            floor, median, o.reps, static_cast<unsigned long long>(bad),
+                            std::min(answers.size(), used.queries.size()), bytes, structure, peak,
+                            mesh_ms, e.build_ms, static_cast<unsigned long long>(run.not_ok));
+                    } else {
+                        std::printf(
+                            "%-12s %-4s %10u %-11s %6g %9zu %8.3f %8.3f %8.3f %9.1f %5llu %7.1f "
+                            "%7.1f %9.0f\n",
+                            name.c_str(), kind.c_str(), mesh.triangle_count(), e.name.c_str(),
+                            ratio, used.queries.size(), run.tests, run.nodes, floor, median,
+                            static_cast<unsigned long long>(bad), bytes, structure,
+                            e.build_ms + mesh_ms);
+                    }
+                    std::fflush(stdout);
+                }
+            }
+        }
+    }
+    return 0;
+}
