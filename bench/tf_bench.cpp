@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <memory>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -115,31 +116,39 @@ struct Run {
     uint64_t not_ok = 0;
 };
 
-// One pass over the walk with fresh sessions seeded at the starts (not timed).
+// One pass over the walk with fresh sessions seeded at the starts (not timed). Each round of
+// the walkers (one position each) goes to the locator as one batch, as a simulation host sends
+// one message per tick; locators without a batch path answer it one by one.
 Run Pass(const Locator& locator, const Walk& walk, std::vector<Session>& sessions) {
     for (size_t w = 0; w < sessions.size(); ++w) {
         sessions[w] = {};
         (void)locator.Follow(sessions[w], walk.starts[w]);
     }
-    Run run;
+    std::vector<Session*> pointers;
+    for (Session& s : sessions) pointers.push_back(&s);
+    std::vector<LocateResult> results(sessions.size());
     uint64_t tests = 0, nodes = 0, walked = 0, not_ok = 0;
     const size_t w_count = sessions.size();
     const auto t0 = Clock::now();
-    size_t w = 0;
-    for (const Vec2 p : walk.queries) {
-        const LocateResult r = locator.Follow(sessions[w], p);
-        tests += r.cost.triangle_tests;
-        nodes += r.cost.node_tests;
-        walked += r.cost.walk_triangles;
-        not_ok += r.status != terrain::LocateStatus::kOk;
-        if (++w == w_count) w = 0;
+    for (size_t begin = 0; begin < walk.queries.size(); begin += w_count) {
+        const size_t n = std::min(w_count, walk.queries.size() - begin);
+        locator.FollowBatch(std::span(pointers).first(n), std::span(walk.queries).subspan(begin, n),
+                            std::span(results).first(n));
+        for (size_t i = 0; i < n; ++i) {
+            const LocateResult& r = results[i];
+            tests += r.cost.triangle_tests;
+            nodes += r.cost.node_tests;
+            walked += r.cost.walk_triangles;
+            not_ok += r.status != terrain::LocateStatus::kOk;
+        }
     }
     const double ns = std::chrono::duration<double, std::nano>(Clock::now() - t0).count();
-    const double n = double(walk.queries.size());
-    run.ns_per_query = ns / n;
-    run.tests = double(tests) / n;
-    run.nodes = double(nodes) / n;
-    run.walked = double(walked) / n;
+    const double count = double(walk.queries.size());
+    Run run;
+    run.ns_per_query = ns / count;
+    run.tests = double(tests) / count;
+    run.nodes = double(nodes) / count;
+    run.walked = double(walked) / count;
     run.not_ok = not_ok;
     return run;
 }

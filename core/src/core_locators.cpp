@@ -82,25 +82,32 @@ NasLocator::NasLocator(const Terrain& terrain, NasOptions options) : Locator(ter
     jump_lattice2_ = edges * edges;
 }
 
+bool NasLocator::LongJump(LatticePoint from, LatticePoint q) const {
+    if (jump_lattice2_ <= 0 || terrain_.mesh.has_blocked()) return false;
+    const double dx = double(q.x) - from.x, dy = double(q.y) - from.y;
+    return dx * dx + dy * dy > jump_lattice2_;
+}
+
 Locator::Found NasLocator::Find(const Session& session, LatticePoint q, LocateCost& cost) const {
-    const TriangleMesh& mesh = terrain_.mesh;
     if (session.triangle == kNoTriangle) return FromIndex(terrain_, q, cost);
-    const LatticePoint from = session.lattice;
-    if (jump_lattice2_ > 0 && !mesh.has_blocked()) {
-        const double dx = double(q.x) - from.x, dy = double(q.y) - from.y;
-        if (dx * dx + dy * dy > jump_lattice2_) return FromIndex(terrain_, q, cost);
-    }
-    // Zone 1 on its own first: most queries end here, and a plain containment test is cheaper
-    // than the walk's first step. The walk then re-reads the same triangle's edges, which is
-    // the same test, so it is not counted again.
+    // Zone 1 first, on the session's copy of its triangle: most queries end here without
+    // reading the mesh.
     ++cost.triangle_tests;
     if (session.TriangleContains(q)) {
         cost.zone = Zone::kLastTriangle;
         return {session.triangle, true};
     }
+    if (LongJump(session.lattice, q)) return FromIndex(terrain_, q, cost);
+    // The walk's first step is the test just made, on the same triangle: not counted again.
     --cost.triangle_tests;
-    const WalkOutcome walk = WalkToward(mesh, session.triangle, from, q, mesh.has_blocked(),
-                                        mesh.triangle_count(), cost);
+    return Walk(session, q, session.triangle, -1, cost);
+}
+
+Locator::Found NasLocator::Walk(const Session& session, LatticePoint q, TriangleId start, int entry,
+                                LocateCost& cost) const {
+    const TriangleMesh& mesh = terrain_.mesh;
+    const WalkOutcome walk = WalkToward(mesh, start, session.lattice, q, mesh.has_blocked(),
+                                        mesh.triangle_count(), cost, entry);
     switch (walk.end) {
         case WalkEnd::kFound:
             cost.zone = walk.triangle == session.triangle ? Zone::kLastTriangle : Zone::kPath;
@@ -113,6 +120,72 @@ Locator::Found NasLocator::Find(const Session& session, LatticePoint q, LocateCo
             break;
     }
     return FromIndex(terrain_, q, cost);
+}
+
+void NasLocator::FollowBatch(std::span<Session* const> sessions, std::span<const Vec2> points,
+                             std::span<LocateResult> results) const {
+    // Three passes over a chunk of entities, so that the memory reads of one entity's walk
+    // overlap the others' work instead of stalling one after another: (1) test every entity's
+    // own triangle from its session copy, and for those that left it, pick the exit edge from
+    // the copy too and prefetch the neighbour across it; (2) with the neighbours' records in
+    // cache, prefetch their one vertex the session does not hold; (3) walk on from there. The
+    // same steps as Follow in the same order, so the answers are Follow's, bit for bit.
+    const TriangleMesh& mesh = terrain_.mesh;
+    if (mesh.has_blocked()) {
+        Locator::FollowBatch(sessions, points, results);
+        return;
+    }
+    constexpr size_t kChunk = 64;
+    struct Pending {
+        uint32_t index;
+        TriangleId next;
+        LatticePoint q;
+        LocateCost cost;
+    };
+    Pending pending[kChunk];
+    for (size_t base = 0; base < points.size(); base += kChunk) {
+        const size_t end = std::min(points.size(), base + kChunk);
+        size_t waiting = 0;
+        for (size_t i = base; i < end; ++i) {
+            Session& s = *sessions[i];
+            LocateResult& r = results[i];
+            LatticePoint q;
+            if (!Admit(points[i], q, r)) continue;
+            if (s.triangle == kNoTriangle) {
+                r = Follow(s, points[i]);
+                continue;
+            }
+            LocateCost cost;
+            ++cost.triangle_tests;
+            if (s.TriangleContains(q)) {
+                cost.zone = Zone::kLastTriangle;
+                r = Complete(s, points[i], q, {s.triangle, true}, cost);
+                continue;
+            }
+            const int exit = LongJump(s.lattice, q)
+                                 ? -1
+                                 : ExitEdge(s.corner, s.neighbor, -1, s.lattice, q, cost);
+            const TriangleId next = exit < 0 ? kNoTriangle : s.neighbor[exit];
+            if (next == kNoTriangle) {  // a long jump or the border: Follow's own way
+                r = Follow(s, points[i]);
+                continue;
+            }
+            __builtin_prefetch(&mesh.triangle(next));
+            pending[waiting++] = {static_cast<uint32_t>(i), next, q, cost};
+        }
+        for (size_t k = 0; k < waiting; ++k) {
+            const auto& tri = mesh.triangle(pending[k].next);
+            for (uint32_t v : tri) __builtin_prefetch(&mesh.vertex(v));
+        }
+        for (size_t k = 0; k < waiting; ++k) {
+            Pending& w = pending[k];
+            Session& s = *sessions[w.index];
+            ++w.cost.walk_triangles;
+            const int entry = mesh.EdgeTowards(w.next, s.triangle);
+            const Found found = Walk(s, w.q, w.next, entry, w.cost);
+            results[w.index] = Complete(s, points[w.index], w.q, found, w.cost);
+        }
+    }
 }
 
 std::unique_ptr<Locator> MakeCoreLocator(std::string_view name, const Terrain& terrain) {

@@ -65,20 +65,20 @@ void StandOn(const TriangleMesh& mesh, Session& session, TriangleId t, LatticePo
         const MeshVertex& v = mesh.vertex(tri[i]);
         session.corner[i] = v.xy;
         session.z[i] = v.z;
+        session.neighbor[i] = nb[i];
         if (nb[i] == kNoTriangle) session.border_edges |= static_cast<uint8_t>(1u << i);
     }
 }
 
 }  // namespace
 
-LocateResult Locator::Follow(Session& session, Vec2 p) const {
+bool Locator::Admit(Vec2 p, LatticePoint& q, LocateResult& result) const {
     const TriangleMesh& mesh = terrain_.mesh;
-    LocateResult result;
     result.position = p;
     result.height = NAN;
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
         result.status = LocateStatus::kInvalidPosition;
-        return result;
+        return false;
     }
     // Beyond the vertices' bounds (with a lattice unit of slack for snapping): outside, and
     // never snapped, so any finite coordinate is safe.
@@ -87,11 +87,33 @@ LocateResult Locator::Follow(Session& session, Vec2 p) const {
     if (p.x < b.min_x - slack || p.x > b.max_x + slack || p.y < b.min_y - slack ||
         p.y > b.max_y + slack) {
         result.status = LocateStatus::kOutside;
-        return result;
+        return false;
     }
-    const LatticePoint q = mesh.frame().Snap(p);
-    Found found = Find(session, q, result.cost);
+    q = mesh.frame().Snap(p);
+    return true;
+}
 
+LocateResult Locator::Follow(Session& session, Vec2 p) const {
+    LocateResult result;
+    LatticePoint q;
+    if (!Admit(p, q, result)) return result;
+    LocateCost cost;
+    const Found found = Find(session, q, cost);
+    return Complete(session, p, q, found, cost);
+}
+
+void Locator::FollowBatch(std::span<Session* const> sessions, std::span<const Vec2> points,
+                          std::span<LocateResult> results) const {
+    for (size_t i = 0; i < points.size(); ++i) results[i] = Follow(*sessions[i], points[i]);
+}
+
+LocateResult Locator::Complete(Session& session, Vec2 p, LatticePoint q, Found found,
+                               const LocateCost& cost) const {
+    const TriangleMesh& mesh = terrain_.mesh;
+    LocateResult result;
+    result.position = p;
+    result.height = NAN;
+    result.cost = cost;
     if (found.triangle != kNoTriangle && !found.path_checked && mesh.has_blocked()) {
         if (session.triangle != kNoTriangle && found.triangle != session.triangle) {
             // A locator that jumped straight to the target: check the path it did not walk.

@@ -131,6 +131,63 @@ TEST(WalkProperty, VisitsExactlyTheTrianglesTheSegmentCrosses) {
     }
 }
 
+// FollowBatch answers exactly as Follow does, entity by entity, for every core locator.
+void ExpectBatchEqualsFollow(const Terrain& terrain, const std::string& label) {
+    const TriangleMesh& mesh = terrain.mesh;
+    constexpr size_t kWalkers = 150;  // more than one of the batch's chunks
+    for (const std::string& name : CoreLocatorNames()) {
+        if (name == "brute") continue;
+        const auto locator = MakeCoreLocator(name, terrain);
+        for (double ratio : kStepRatios) {
+            std::mt19937_64 rng(77);
+            std::vector<std::vector<Vec2>> walks;
+            for (size_t w = 0; w < kWalkers; ++w)
+                walks.push_back(testing::RandomWaypointWalk(
+                    mesh.bounds(), ratio * mesh.mean_edge_length(), 40, rng));
+            walks[3][5] = {NAN, 1};                        // invalid
+            walks[4][6] = {mesh.bounds().max_x + 1e3, 0};  // outside
+            std::vector<Session> one(kWalkers), many(kWalkers);
+            std::vector<Session*> pointers;
+            for (Session& s : many) pointers.push_back(&s);
+            for (size_t step = 0; step < 40; ++step) {
+                std::vector<Vec2> points;
+                for (size_t w = 0; w < kWalkers; ++w) points.push_back(walks[w][step]);
+                std::vector<LocateResult> batch(kWalkers);
+                locator->FollowBatch(pointers, points, batch);
+                for (size_t w = 0; w < kWalkers; ++w) {
+                    const LocateResult a = locator->Follow(one[w], points[w]);
+                    const LocateResult& b = batch[w];
+                    const auto where = label + " " + name + " R=" + std::to_string(ratio);
+                    ASSERT_EQ(a.status, b.status) << where;
+                    ASSERT_EQ(a.triangle, b.triangle) << where;
+                    ASSERT_TRUE(a.height == b.height ||
+                                (std::isnan(a.height) && std::isnan(b.height)))
+                        << where;
+                    ASSERT_EQ(a.cost.triangle_tests, b.cost.triangle_tests) << where;
+                    ASSERT_EQ(a.cost.walk_triangles, b.cost.walk_triangles) << where;
+                    ASSERT_EQ(a.cost.turn_tests, b.cost.turn_tests) << where;
+                    ASSERT_EQ(a.cost.node_tests, b.cost.node_tests) << where;
+                    ASSERT_EQ(a.cost.zone, b.cost.zone) << where;
+                    ASSERT_EQ(one[w].triangle, many[w].triangle) << where;
+                    ASSERT_EQ(one[w].lattice, many[w].lattice) << where;
+                }
+            }
+        }
+    }
+}
+
+TEST(FollowBatch, AnswersExactlyAsFollow) {
+    ExpectBatchEqualsFollow(
+        Terrain::Make(testing::MustBuild(testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 3))),
+        "irregular");
+    ExpectBatchEqualsFollow(Terrain::Make(testing::MustBuild(Holed(
+                                testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 4), 0.08, 5))),
+                            "holes");
+    ExpectBatchEqualsFollow(Terrain::Make(testing::MustBuild(
+                                Blocked(testing::GridInput(40, 40, 10, 0, 0, testing::Hills), 6))),
+                            "blocked");
+}
+
 TEST(OracleRealDem, WhiteboxVermontUtm) {
     // 237 x 188 samples at 90 m, EPSG:26918: 88,264 triangles.
     const HeightGrid grid = testing::ReadWithGdal(testing::SharedTerrain("dem/whiteboxR_DEM.tif"));

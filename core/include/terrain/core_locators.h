@@ -60,12 +60,20 @@ class NasLocator final : public Locator {
     explicit NasLocator(const Terrain& terrain, NasOptions options = {});
     [[nodiscard]] std::string_view name() const override { return "nas"; }
     [[nodiscard]] size_t MemoryBytes() const override { return terrain_.index.MemoryBytes(); }
+    void FollowBatch(std::span<Session* const> sessions, std::span<const Vec2> points,
+                     std::span<LocateResult> results) const override;
 
   protected:
     [[nodiscard]] Found Find(const Session& session, LatticePoint q,
                              LocateCost& cost) const override;
 
   private:
+    [[nodiscard]] bool LongJump(LatticePoint from, LatticePoint q) const;
+    // The walk from `start` (entered by edge `entry`, or -1 at the session's own triangle),
+    // then the index if the path leaves the footprint.
+    [[nodiscard]] Found Walk(const Session& session, LatticePoint q, TriangleId start, int entry,
+                             LocateCost& cost) const;
+
     double jump_lattice2_ = 0;  // squared index_jump_edges in lattice units, 0 for never
 };
 

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -35,7 +36,7 @@ enum class LocateStatus : uint8_t {
 
 [[nodiscard]] const char* ToString(LocateStatus status);
 
-// What a locator remembers of one entity between queries. [Size: 52 bytes]
+// What a locator remembers of one entity between queries. [Size: 64 bytes]
 // Only Locator::Follow writes it; a fresh Session (no triangle) starts from the global index.
 // It keeps a copy of its triangle's corners, heights and border edges, so that the most common
 // query (still on the same triangle) reads no mesh memory at all: on a mesh of hundreds of MiB
@@ -45,7 +46,8 @@ struct Session {
     LatticePoint lattice;               // where it stood, snapped; in or on `triangle`
     LatticePoint corner[3];             // triangle's corners, counter-clockwise
     float z[3] = {0, 0, 0};             // their heights
-    uint8_t border_edges = 0;           // bit i: edge (corner i, corner i+1) has no neighbour
+    TriangleId neighbor[3] = {kNoTriangle, kNoTriangle, kNoTriangle};  // across each edge
+    uint8_t border_edges = 0;  // bit i: edge (corner i, corner i+1) has no neighbour
 
     // Whether q lies in the session's triangle (TriangleMesh::Contains on the copy).
     [[nodiscard]] bool TriangleContains(LatticePoint q) const {
@@ -88,6 +90,11 @@ class Locator {
         Session fresh;
         return Follow(fresh, p);
     }
+    // Queries of many entities at once (one message of a simulation host): results[i] is
+    // Follow(*sessions[i], points[i]), the same answers bit for bit; a locator may overlap the
+    // entities' memory accesses (nas does). The sessions must be distinct.
+    virtual void FollowBatch(std::span<Session* const> sessions, std::span<const Vec2> points,
+                             std::span<LocateResult> results) const;
 
     [[nodiscard]] const Terrain& terrain() const { return terrain_; }
 
@@ -105,6 +112,12 @@ class Locator {
     // Locators that walk the path may apply the blocked rule themselves (path_checked).
     [[nodiscard]] virtual Found Find(const Session& session, LatticePoint q,
                                      LocateCost& cost) const = 0;
+    // Everything Follow does after Find: the blocked rule, the height, the session update.
+    [[nodiscard]] LocateResult Complete(Session& session, Vec2 p, LatticePoint q, Found found,
+                                        const LocateCost& cost) const;
+    // Follow's checks before Find: sets result.status and returns false for an invalid or
+    // out-of-bounds position, else snaps p into q.
+    [[nodiscard]] bool Admit(Vec2 p, LatticePoint& q, LocateResult& result) const;
 
     const Terrain& terrain_;
 };

@@ -36,7 +36,33 @@ struct WalkOutcome {
 [[nodiscard]] inline WalkOutcome WalkToward(const TriangleMesh& mesh, TriangleId start,
                                             LatticePoint from, LatticePoint to,
                                             bool stop_at_blocked, uint32_t max_steps,
-                                            LocateCost& cost);
+                                            LocateCost& cost, int entry = -1);
+
+// One step of the walk in a triangle with corners v (counter-clockwise) and neighbours nb: -1
+// if `to` lies in it, else the edge by which the path from -> to leaves it. `entry` is the edge
+// the walk came in by (its test is skipped: `to` lies on its inner side), or -1.
+[[nodiscard]] inline int ExitEdge(const LatticePoint v[3], const TriangleId nb[3], int entry,
+                                  LatticePoint from, LatticePoint to, LocateCost& cost) {
+    int beyond[2];
+    int count = 0;
+    for (int i = 0; i < 3; ++i) {
+        if (i == entry) continue;
+        if (!EdgeAdmits(v[i], v[(i + 1) % 3], to, nb[i] == kNoTriangle)) beyond[count++] = i;
+    }
+    if (count == 0) return -1;
+    if (count == 1) return beyond[0];
+    // The two edges share one vertex: edge `first` ends at it and edge `second` starts there.
+    // The path passes that vertex on one side, which picks the edge it crosses.
+    const bool consecutive = (beyond[0] + 1) % 3 == beyond[1];
+    const int first = consecutive ? beyond[0] : beyond[1];
+    const int second = consecutive ? beyond[1] : beyond[0];
+    const LatticePoint apex = v[(first + 1) % 3];
+    ++cost.turn_tests;
+    const int side = Orient(from, to, apex);
+    const int exit = side > 0 ? first : second;
+    // Exactly through the vertex: either edge is on the path; prefer one with a neighbour.
+    return side == 0 && nb[exit] == kNoTriangle ? first : exit;
+}
 
 // Where the path from -> to leaves triangle t across edge `edge`, in world coordinates: the
 // last point of the path that, snapped, lies in t (the closed triangle), so that a session can
@@ -46,37 +72,16 @@ struct WalkOutcome {
 
 inline WalkOutcome WalkToward(const TriangleMesh& mesh, TriangleId start, LatticePoint from,
                               LatticePoint to, bool stop_at_blocked, uint32_t max_steps,
-                              LocateCost& cost) {
+                              LocateCost& cost, int entry) {
     TriangleId t = start;
-    int entry = -1;  // the edge of t the walk came in by: `to` is known to lie on its inner side
     for (uint32_t step = 0;; ++step) {
         ++cost.triangle_tests;
         const auto& tri = mesh.triangle(t);
         const auto& nb = mesh.neighbors(t);
         const LatticePoint v[3] = {mesh.vertex(tri[0]).xy, mesh.vertex(tri[1]).xy,
                                    mesh.vertex(tri[2]).xy};
-        int beyond[2];
-        int count = 0;
-        for (int i = 0; i < 3; ++i) {
-            if (i == entry) continue;
-            if (!EdgeAdmits(v[i], v[(i + 1) % 3], to, nb[static_cast<size_t>(i)] == kNoTriangle))
-                beyond[count++] = i;
-        }
-        if (count == 0) return {WalkEnd::kFound, t, kNoTriangle, -1};
-        int exit = beyond[0];
-        if (count == 2) {
-            // The two edges share one vertex: edge `first` ends at it and edge `second` starts
-            // there. The path passes that vertex on one side, which picks the edge it crosses.
-            const bool consecutive = (beyond[0] + 1) % 3 == beyond[1];
-            const int first = consecutive ? beyond[0] : beyond[1];
-            const int second = consecutive ? beyond[1] : beyond[0];
-            const LatticePoint apex = v[(first + 1) % 3];
-            ++cost.turn_tests;
-            const int side = Orient(from, to, apex);
-            exit = side > 0 ? first : second;
-            // Exactly through the vertex: either edge is on the path; prefer one with a neighbour.
-            if (side == 0 && nb[static_cast<size_t>(exit)] == kNoTriangle) exit = first;
-        }
+        const int exit = ExitEdge(v, nb.data(), entry, from, to, cost);
+        if (exit < 0) return {WalkEnd::kFound, t, kNoTriangle, -1};
         const TriangleId next = nb[static_cast<size_t>(exit)];
         if (next == kNoTriangle) return {WalkEnd::kLeftMesh, t, kNoTriangle, exit};
         if (stop_at_blocked && mesh.blocked(next)) return {WalkEnd::kBlocked, t, next, exit};
