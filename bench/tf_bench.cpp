@@ -16,6 +16,7 @@
 #include "synthetic_terrain.h"
 #include "terrain/core_locators.h"
 #include "terrain/embree_locator.h"
+#include "terrain/height_grid.h"
 #include "terrain/locators.h"
 #include "terrain/surface.h"
 
@@ -32,13 +33,14 @@ struct Options {
     bool json = false;
     int walkers = 256;
     int reps = 5;
-    uint64_t queries = 200'000;  // per terrain, locator and step ratio
+    uint64_t queries = 100'000;  // per terrain, locator and step ratio
     uint64_t seed = 1;
     uint64_t max_triangles = 16'000'000;
     std::vector<double> ratios{0.05, 0.1, 0.25, 0.5, 1, 2, 4, 16};
     std::vector<std::string> locators = terrain::AllLocatorNames();
     std::vector<std::string> kinds{"dem", "tin"};
     std::vector<uint64_t> sizes{972, 3996, 13346, 1'000'000, 16'000'000};
+    std::string real = TERRAIN_DEFAULT_GRID;  // a real DEM (ESRI ASCII grid); "" for none
 };
 
 void Usage(FILE* out) {
@@ -258,6 +260,9 @@ int main(int argc, char** argv) {
                 }
                 o.sizes.push_back(v);
             }
+        } else if (arg == "--real") {
+            o.real = next();
+            if (o.real == "none") o.real.clear();
         } else if (arg == "--kinds") {
             o.kinds = Split(next());
         } else if (arg == "--ratios") {
@@ -287,6 +292,7 @@ int main(int argc, char** argv) {
         o.queries = std::min<uint64_t>(o.queries, 20'000);
         o.reps = std::min(o.reps, 3);
         o.max_triangles = std::min<uint64_t>(o.max_triangles, 13'346);
+        o.real.clear();
         if (!walkers_set) o.walkers = 64;
     }
     std::vector<uint64_t> sizes;
@@ -304,12 +310,36 @@ int main(int argc, char** argv) {
                     "kind", "triangles", "locator", "R", "queries", "tests/q", "nodes/q", "floor/q",
                     "ns/q", "bad", "B/tri", "own B/t", "build ms");
     }
+    // Terrains: the synthetic sizes, then (for DEMs) the real one.
+    struct Spec {
+        std::string kind;
+        uint64_t size;  // 0: the real DEM at o.real
+    };
+    std::vector<Spec> specs;
     for (const std::string& kind : o.kinds) {
-        for (uint64_t size : sizes) {
+        for (uint64_t size : sizes) specs.push_back({kind, size});
+        if (kind == "dem" && !o.real.empty()) specs.push_back({kind, 0});
+    }
+    for (const Spec& spec : specs) {
+        const std::string& kind = spec.kind;
+        {
             auto t0 = Clock::now();
-            terrain::BuildResult built =
-                terrain::BuildMesh(kind == "dem" ? terrain::bench::GridTerrain(size)
-                                                 : terrain::bench::IrregularTerrain(size, o.seed));
+            terrain::MeshInput input;
+            std::string real_name;
+            if (spec.size == 0) {
+                const terrain::GridReadResult grid = terrain::ReadAsciiGrid(o.real);
+                if (!grid.ok()) {
+                    std::fprintf(stderr, "tf-bench: %s\n", grid.error.c_str());
+                    return 1;
+                }
+                input = terrain::TriangulateGrid(grid.grid);
+                real_name = "real";
+            } else {
+                input = kind == "dem" ? terrain::bench::GridTerrain(spec.size)
+                                      : terrain::bench::IrregularTerrain(spec.size, o.seed);
+            }
+            terrain::BuildResult built = terrain::BuildMesh(input);
+            input = {};
             if (!built.ok()) {
                 std::fprintf(stderr, "tf-bench: %s\n", built.message.c_str());
                 return 1;
@@ -317,7 +347,8 @@ int main(int argc, char** argv) {
             const terrain::Terrain world = terrain::Terrain::Make(std::move(built.mesh));
             const double mesh_ms = Millis(t0);
             const terrain::TriangleMesh& mesh = world.mesh;
-            const std::string name = kind + "-" + std::to_string(mesh.triangle_count());
+            const std::string name = (real_name.empty() ? kind : real_name) + "-" +
+                                     std::to_string(mesh.triangle_count());
 
             // Each locator is built once per terrain (its build time is its own structure's,
             // on top of the mesh's); the repetitions interleave them, so that the machine's

@@ -60,8 +60,6 @@ class NasLocator final : public Locator {
     explicit NasLocator(const Terrain& terrain, NasOptions options = {});
     [[nodiscard]] std::string_view name() const override { return "nas"; }
     [[nodiscard]] size_t MemoryBytes() const override { return terrain_.index.MemoryBytes(); }
-    void FollowBatch(std::span<Session* const> sessions, std::span<const Vec2> points,
-                     std::span<LocateResult> results) const override;
 
   protected:
     [[nodiscard]] Found Find(const Session& session, LatticePoint q,

@@ -91,8 +91,10 @@ class Locator {
         return Follow(fresh, p);
     }
     // Queries of many entities at once (one message of a simulation host): results[i] is
-    // Follow(*sessions[i], points[i]), the same answers bit for bit; a locator may overlap the
-    // entities' memory accesses (nas does). The sessions must be distinct.
+    // Follow(*sessions[i], points[i]), the same answers bit for bit. A locator may override it
+    // to overlap the entities' memory accesses; none does yet: a prefetching pipeline for nas
+    // measured no faster at 16M triangles and slower on small meshes. The sessions must be
+    // distinct.
     virtual void FollowBatch(std::span<Session* const> sessions, std::span<const Vec2> points,
                              std::span<LocateResult> results) const;
 
