@@ -3,6 +3,8 @@
 #include <cmath>
 #include <random>
 
+#include "terrain/height_grid.h"
+
 namespace terrain::bench {
 namespace {
 
@@ -30,16 +32,18 @@ double Hills(double x, double y) {
            15 * std::sin(x * 0.031 + y * 0.027);
 }
 
-MeshInput Grid(uint32_t nx, uint32_t ny, double jitter, uint64_t seed) {
-    constexpr double kSpacing = 10;
+// The grid's interior points jittered by up to a quarter of the spacing, every cell split on a
+// random diagonal.
+MeshInput Jittered(uint32_t nx, uint32_t ny, uint64_t seed) {
+    constexpr double kSpacing = 10, kJitter = 0.25;
     MeshInput input;
     input.points.reserve(size_t{nx + 1} * (ny + 1));
     std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(-jitter * kSpacing, jitter * kSpacing);
+    std::uniform_real_distribution<double> u(-kJitter * kSpacing, kJitter * kSpacing);
     for (uint32_t r = 0; r <= ny; ++r)
         for (uint32_t c = 0; c <= nx; ++c) {
             double x = 500000 + c * kSpacing, y = 4000000 + r * kSpacing;
-            if (jitter > 0 && r > 0 && c > 0 && r < ny && c < nx) {
+            if (r > 0 && c > 0 && r < ny && c < nx) {
                 x += u(rng);
                 y += u(rng);
             }
@@ -49,7 +53,7 @@ MeshInput Grid(uint32_t nx, uint32_t ny, double jitter, uint64_t seed) {
     for (uint32_t r = 0; r < ny; ++r)
         for (uint32_t c = 0; c < nx; ++c) {
             const uint32_t a = r * (nx + 1) + c, b = a + 1, d = a + nx + 1, e = d + 1;
-            if (jitter > 0 && (rng() & 1)) {
+            if (rng() & 1) {
                 input.triangles.push_back({a, b, d});
                 input.triangles.push_back({b, e, d});
             } else {
@@ -65,13 +69,26 @@ MeshInput Grid(uint32_t nx, uint32_t ny, double jitter, uint64_t seed) {
 MeshInput GridTerrain(uint64_t triangles) {
     uint32_t nx = 0, ny = 0;
     Shape(triangles, nx, ny);
-    return Grid(nx, ny, 0, 0);
+    // A DEM: samples on the grid, triangulated by the core's own diagonal rule.
+    HeightGrid grid;
+    grid.columns = nx + 1;
+    grid.rows = ny + 1;
+    grid.dx = 10;
+    grid.dy = -10;
+    grid.x0 = 500000;
+    grid.y0 = 4000000 + 10.0 * ny;
+    grid.heights.resize(size_t{grid.columns} * grid.rows);
+    for (uint32_t r = 0; r < grid.rows; ++r)
+        for (uint32_t c = 0; c < grid.columns; ++c)
+            grid.heights[size_t{r} * grid.columns + c] =
+                static_cast<float>(Hills(grid.x0 + c * grid.dx, grid.y0 + r * grid.dy));
+    return TriangulateGrid(grid);
 }
 
 MeshInput IrregularTerrain(uint64_t triangles, uint64_t seed) {
     uint32_t nx = 0, ny = 0;
     Shape(triangles, nx, ny);
-    return Grid(nx, ny, 0.25, seed);
+    return Jittered(nx, ny, seed);
 }
 
 }  // namespace terrain::bench

@@ -26,40 +26,16 @@ using testing::CompareWithOracle;
 
 constexpr double kStepRatios[] = {0.05, 0.25, 1, 4, 16, 100};  // step / mean edge length
 
-struct Case {
-    std::string name;
-    std::function<MeshInput()> make;
-    friend void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
-};
-
-MeshInput Blocked(MeshInput in, uint64_t seed) {
-    testing::BlockSome(in, 0.06, seed);
-    return in;
-}
-
-MeshInput Holed(MeshInput in, double fraction, uint64_t seed) {
-    testing::PunchHoles(in, fraction, seed);
-    return in;
-}
-
-Case GridCase() {
-    return {"grid", [] { return testing::GridInput(40, 30, 10, 500000, 4e6, testing::Hills); }};
-}
-Case IrregularCase() {
-    return {"irregular", [] { return testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 11); }};
-}
-Case FarEastCase() {  // eastings over 2.1e7 m, as in the Finnish LandXML TIN
-    return {"irregular_far_east",
-            [] { return testing::IrregularInput(40, 30, 25, 21530214.0, 6782504.0, 0.25, 12); }};
-}
+using testing::MeshCase;
+using testing::OracleMeshCase;
 
 // ---------------------------------------------------------------------------------------------
 // QOTA and QOTA with locality: exact, like every core locator.
 
-class QotaOracle : public ::testing::TestWithParam<Case> {};
+class QotaOracle : public ::testing::TestWithParam<MeshCase> {};
 
 TEST_P(QotaOracle, AgreesWithBruteForceAtEveryStepLength) {
-    const Case& c = GetParam();
+    const MeshCase& c = GetParam();
     const Terrain terrain = Terrain::Make(testing::MustBuild(c.make()));
     const TriangleMesh& mesh = terrain.mesh;
     std::mt19937_64 rng(42);
@@ -81,22 +57,8 @@ TEST_P(QotaOracle, AgreesWithBruteForceAtEveryStepLength) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Meshes, QotaOracle,
-    ::testing::Values(
-        GridCase(),
-        Case{"grid_random_diagonals",
-             [] { return testing::GridInput(35, 35, 7, 0, 0, testing::Hills, 5); }},
-        IrregularCase(), FarEastCase(),
-        Case{"irregular_holes",
-             [] { return Holed(testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 13), 0.08, 3); }},
-        Case{"grid_holes",
-             [] { return Holed(testing::GridInput(40, 40, 10, 0, 0, testing::Hills), 0.15, 4); }},
-        Case{"grid_blocked",
-             [] { return Blocked(testing::GridInput(40, 40, 10, 0, 0, testing::Hills), 21); }},
-        Case{"irregular_blocked",
-             [] { return Blocked(testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 14), 22); }}),
-    [](const auto& param_info) { return param_info.param.name; });
+INSTANTIATE_TEST_SUITE_P(Meshes, QotaOracle, ::testing::ValuesIn(testing::OracleMeshCases()),
+                         [](const auto& param_info) { return param_info.param.name; });
 
 // A 3 x 3 grid of unit cells from (0, 0), kept in input order (cell (r, c) holds triangles
 // 2(3r + c), below its diagonal, and 2(3r + c) + 1, above it), so every count can be worked out
@@ -340,10 +302,10 @@ void CheckEmbree(const EmbreeLocator& embree, const std::vector<Vec2>& points,
     }
 }
 
-class EmbreeOracle : public ::testing::TestWithParam<Case> {};
+class EmbreeOracle : public ::testing::TestWithParam<MeshCase> {};
 
 TEST_P(EmbreeOracle, AgreesWithBruteForceWithinFloatTolerance) {
-    const Case& c = GetParam();
+    const MeshCase& c = GetParam();
     const Terrain terrain = Terrain::Make(testing::MustBuild(c.make()));
     const TriangleMesh& mesh = terrain.mesh;
     const EmbreeLocator embree(terrain);
@@ -375,15 +337,12 @@ TEST_P(EmbreeOracle, AgreesWithBruteForceWithinFloatTolerance) {
         std::max(walks.max_tolerated_distance, special.max_tolerated_distance));
 }
 
+// Embree has no blocked rule of its own to compare exactly (a neighbouring triangle on a shared
+// edge can change the outcome), so only the meshes without blocked triangles.
 INSTANTIATE_TEST_SUITE_P(Meshes, EmbreeOracle,
-                         ::testing::Values(GridCase(), IrregularCase(), FarEastCase(),
-                                           Case{"grid_holes",
-                                                [] {
-                                                    return Holed(
-                                                        testing::GridInput(40, 40, 10, 0, 0,
-                                                                           testing::Hills),
-                                                        0.15, 4);
-                                                }}),
+                         ::testing::Values(OracleMeshCase("grid"), OracleMeshCase("irregular"),
+                                           OracleMeshCase("irregular_far_east"),
+                                           OracleMeshCase("grid_holes")),
                          [](const auto& param_info) { return param_info.param.name; });
 
 TEST(EmbreeLocatorTest, ReportsMemoryAndCosts) {

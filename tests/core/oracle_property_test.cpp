@@ -21,12 +21,6 @@ using testing::CompareWithOracle;
 
 constexpr double kStepRatios[] = {0.05, 0.1, 0.25, 1, 4, 16, 100};
 
-struct Case {
-    std::string name;
-    std::function<MeshInput()> make;
-    friend void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
-};
-
 // Walks of `walkers` x `steps` queries per step ratio, plus the special points, for every core
 // locator except brute (the oracle itself, checked once on the special points).
 void CheckAllLocators(const Terrain& terrain, const std::string& label, int walkers, int steps,
@@ -60,42 +54,16 @@ void CheckAllLocators(const Terrain& terrain, const std::string& label, int walk
     }
 }
 
-class OracleProperty : public ::testing::TestWithParam<Case> {};
+class OracleProperty : public ::testing::TestWithParam<testing::MeshCase> {};
 
 TEST_P(OracleProperty, EveryLocatorAgreesWithBruteForce) {
-    const Case& c = GetParam();
+    const testing::MeshCase& c = GetParam();
     const Terrain terrain = Terrain::Make(testing::MustBuild(c.make()));
     CheckAllLocators(terrain, c.name, 8, 200, 42);
 }
 
-MeshInput Blocked(MeshInput in, uint64_t seed) {
-    testing::BlockSome(in, 0.06, seed);
-    return in;
-}
-
-MeshInput Holed(MeshInput in, double fraction, uint64_t seed) {
-    testing::PunchHoles(in, fraction, seed);
-    return in;
-}
-
-INSTANTIATE_TEST_SUITE_P(
-    Meshes, OracleProperty,
-    ::testing::Values(
-        Case{"grid", [] { return testing::GridInput(40, 30, 10, 500000, 4e6, testing::Hills); }},
-        Case{"grid_random_diagonals",
-             [] { return testing::GridInput(35, 35, 7, 0, 0, testing::Hills, 5); }},
-        Case{"irregular", [] { return testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 11); }},
-        Case{"irregular_far_east",  // eastings over 2.1e7 m, as in the Finnish LandXML TIN
-             [] { return testing::IrregularInput(40, 30, 25, 21530214.0, 6782504.0, 0.25, 12); }},
-        Case{"irregular_holes",
-             [] { return Holed(testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 13), 0.08, 3); }},
-        Case{"grid_holes",
-             [] { return Holed(testing::GridInput(40, 40, 10, 0, 0, testing::Hills), 0.15, 4); }},
-        Case{"grid_blocked",
-             [] { return Blocked(testing::GridInput(40, 40, 10, 0, 0, testing::Hills), 21); }},
-        Case{"irregular_blocked",
-             [] { return Blocked(testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 14), 22); }}),
-    [](const auto& param_info) { return param_info.param.name; });
+INSTANTIATE_TEST_SUITE_P(Meshes, OracleProperty, ::testing::ValuesIn(testing::OracleMeshCases()),
+                         [](const auto& param_info) { return param_info.param.name; });
 
 // The walk enters exactly the triangles whose inside the segment passes through, one test each.
 TEST(WalkProperty, VisitsExactlyTheTrianglesTheSegmentCrosses) {
@@ -177,15 +145,10 @@ void ExpectBatchEqualsFollow(const Terrain& terrain, const std::string& label) {
 }
 
 TEST(FollowBatch, AnswersExactlyAsFollow) {
-    ExpectBatchEqualsFollow(
-        Terrain::Make(testing::MustBuild(testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 3))),
-        "irregular");
-    ExpectBatchEqualsFollow(Terrain::Make(testing::MustBuild(Holed(
-                                testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 4), 0.08, 5))),
-                            "holes");
-    ExpectBatchEqualsFollow(Terrain::Make(testing::MustBuild(
-                                Blocked(testing::GridInput(40, 40, 10, 0, 0, testing::Hills), 6))),
-                            "blocked");
+    for (const char* name : {"irregular", "irregular_holes", "grid_blocked"}) {
+        ExpectBatchEqualsFollow(
+            Terrain::Make(testing::MustBuild(testing::OracleMeshCase(name).make())), name);
+    }
 }
 
 TEST(OracleRealDem, WhiteboxVermontUtm) {

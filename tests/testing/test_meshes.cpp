@@ -87,6 +87,36 @@ TriangleMesh MustBuild(const MeshInput& input) {
     return std::move(built.mesh);
 }
 
+std::vector<MeshCase> OracleMeshCases() {
+    auto holed = [](MeshInput in, double fraction, uint64_t seed) {
+        PunchHoles(in, fraction, seed);
+        return in;
+    };
+    auto blocked = [](MeshInput in, uint64_t seed) {
+        BlockSome(in, 0.06, seed);
+        return in;
+    };
+    return {
+        {"grid", [] { return GridInput(40, 30, 10, 500000, 4e6, Hills); }},
+        {"grid_random_diagonals", [] { return GridInput(35, 35, 7, 0, 0, Hills, 5); }},
+        {"irregular", [] { return IrregularInput(40, 40, 10, 0, 0, 0.25, 11); }},
+        {"irregular_far_east",
+         [] { return IrregularInput(40, 30, 25, 21530214.0, 6782504.0, 0.25, 12); }},
+        {"irregular_holes",
+         [=] { return holed(IrregularInput(40, 40, 10, 0, 0, 0.25, 13), 0.08, 3); }},
+        {"grid_holes", [=] { return holed(GridInput(40, 40, 10, 0, 0, Hills), 0.15, 4); }},
+        {"grid_blocked", [=] { return blocked(GridInput(40, 40, 10, 0, 0, Hills), 21); }},
+        {"irregular_blocked",
+         [=] { return blocked(IrregularInput(40, 40, 10, 0, 0, 0.25, 14), 22); }},
+    };
+}
+
+MeshCase OracleMeshCase(const std::string& name) {
+    for (MeshCase& c : OracleMeshCases())
+        if (c.name == name) return c;
+    throw std::invalid_argument("no test mesh named " + name);
+}
+
 std::vector<Vec2> RandomWaypointWalk(const Bounds& box, double step, size_t count,
                                      std::mt19937_64& rng) {
     std::uniform_real_distribution<double> ux(box.min_x, box.max_x), uy(box.min_y, box.max_y);

@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -33,6 +34,21 @@ void PunchHoles(MeshInput& input, double fraction, uint64_t seed);
 void BlockSome(MeshInput& input, double fraction, uint64_t seed);
 
 TriangleMesh MustBuild(const MeshInput& input);
+
+// A named mesh for parameterised tests.
+struct MeshCase {
+    std::string name;
+    std::function<MeshInput()> make;
+    friend void PrintTo(const MeshCase& c, std::ostream* os) { *os << c.name; }
+};
+
+// The meshes every exact locator is checked on against the oracle: regular grids (one and random
+// diagonals), irregular meshes, eastings over 2.1e7 m (as in the Finnish LandXML TIN), holes and
+// blocked areas.
+std::vector<MeshCase> OracleMeshCases();
+// The ones without blocked triangles or holes, by name: "grid", "irregular", "irregular_far_east",
+// "grid_holes", ...
+MeshCase OracleMeshCase(const std::string& name);
 
 // Random-waypoint walk: `count` positions of one walker from a random start in `box`, each a
 // step of `step` towards a random target inside `box`, with a new target on arrival.
