@@ -92,6 +92,61 @@ TriangleId GridIndex::Find(const TriangleMesh& mesh, LatticePoint q, LocateCost&
     return kNoTriangle;
 }
 
+GridIndexTables GridIndex::Tables() const {
+    return {min_x_,
+            min_y_,
+            cell_,
+            nx_,
+            ny_,
+            std::vector<uint32_t>(cells_.begin(), cells_.end()),
+            border_offsets_,
+            border_items_};
+}
+
+GridIndex GridIndex::FromTables(GridIndexTables t, uint32_t triangle_count, std::string& error) {
+    GridIndex index;
+    error.clear();
+    const uint64_t cells = uint64_t{t.nx} * t.ny;
+    if (t.cell < 1 || t.nx == 0 || t.ny == 0 || t.cells.size() != cells) {
+        error = "grid of " + std::to_string(t.nx) + " x " + std::to_string(t.ny) + " cells with " +
+                std::to_string(t.cells.size()) + " entries";
+        return {};
+    }
+    const size_t lists = t.border_offsets.empty() ? 0 : t.border_offsets.size() - 1;
+    for (size_t i = 0; i < lists; ++i) {
+        if (t.border_offsets[i] > t.border_offsets[i + 1] ||
+            t.border_offsets[i + 1] > t.border_items.size()) {
+            error = "border list " + std::to_string(i) + " out of range";
+            return {};
+        }
+    }
+    for (uint32_t v : t.cells) {
+        const bool ok =
+            v == kEmpty || ((v & kBorderBit) ? (v & ~kBorderBit) < lists : v < triangle_count);
+        if (!ok) {
+            error = "a cell names " + std::to_string(v) + ", not a triangle or border list";
+            return {};
+        }
+    }
+    for (TriangleId item : t.border_items) {
+        if (item >= triangle_count) {
+            error = "a border list names triangle " + std::to_string(item) + " of " +
+                    std::to_string(triangle_count);
+            return {};
+        }
+    }
+    index.min_x_ = t.min_x;
+    index.min_y_ = t.min_y;
+    index.cell_ = t.cell;
+    index.inverse_cell_ = 1.0 / double(t.cell);
+    index.nx_ = t.nx;
+    index.ny_ = t.ny;
+    index.cells_.assign(t.cells.begin(), t.cells.end());
+    index.border_offsets_ = std::move(t.border_offsets);
+    index.border_items_ = std::move(t.border_items);
+    return index;
+}
+
 size_t GridIndex::MemoryBytes() const {
     return (cells_.size() + border_offsets_.size() + border_items_.size()) * sizeof(uint32_t);
 }

@@ -17,13 +17,19 @@ MeshInput TriangulateGrid(const HeightGrid& grid) {
     if (grid.columns < 2 || grid.rows < 2) return input;
     input.triangles.reserve(size_t{grid.columns - 1} * (grid.rows - 1) * 2);
     auto valid = [&](uint32_t i) { return !std::isnan(input.points[i].z); };
+    const bool ccw = grid.dx * grid.dy > 0;
     for (uint32_t r = 0; r + 1 < grid.rows; ++r) {
         for (uint32_t c = 0; c + 1 < grid.columns; ++c) {
             const uint32_t a = r * grid.columns + c, b = a + 1;
             const uint32_t d = a + grid.columns, e = d + 1;  // d below a, e below b
-            // Winding is fixed by the builder; the diagonal is a-e.
-            if (valid(a) && valid(b) && valid(e)) input.triangles.push_back({a, b, e});
-            if (valid(a) && valid(e) && valid(d)) input.triangles.push_back({a, e, d});
+            // The diagonal is a-e; counter-clockwise in plan for either sign of dx * dy (rows
+            // run south for north-up rasters), so the builder has nothing to turn.
+            if (valid(a) && valid(b) && valid(e))
+                input.triangles.push_back(ccw ? std::array<uint32_t, 3>{a, b, e}
+                                              : std::array<uint32_t, 3>{a, e, b});
+            if (valid(a) && valid(e) && valid(d))
+                input.triangles.push_back(ccw ? std::array<uint32_t, 3>{a, e, d}
+                                              : std::array<uint32_t, 3>{a, d, e});
         }
     }
     return input;

@@ -36,8 +36,14 @@ const char* ToString(BuildError error) {
 }
 
 size_t TriangleMesh::MemoryBytes() const {
-    return vertices_.size() * sizeof(MeshVertex) + triangles_.size() * sizeof(triangles_[0]) +
-           attributes_.size() * sizeof(attributes_[0]);
+    return size_t{t_.vertex_count} * sizeof(MeshVertex) +
+           size_t{t_.triangle_count} * (sizeof(TriangleRecord) + sizeof(TriangleAttributes));
+}
+
+TriangleMesh TriangleMesh::FromTables(MeshTables tables) {
+    TriangleMesh mesh;
+    mesh.t_ = std::move(tables);
+    return mesh;
 }
 
 namespace {
@@ -86,6 +92,18 @@ std::string PointText(const Vec3& p) {
 class MeshAssembler {
   public:
     static BuildResult Build(const MeshInput& input, const BuildOptions& options);
+
+  private:
+    struct Storage {
+        HugeVector<MeshVertex> vertices;
+        HugeVector<TriangleRecord> triangles;
+        HugeVector<TriangleAttributes> attributes;
+    };
+    static void Publish(MeshTables& tables, const std::shared_ptr<Storage>& storage,
+                        uint32_t surface_triangles);
+    static void PadShards(MeshTables& tables, Storage& storage,
+                          const std::vector<uint32_t>& tile_of, uint32_t tiles_x,
+                          BuildReport& report);
 };
 
 BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& options) {
@@ -138,11 +156,15 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
     }
 
     TriangleMesh& mesh = result.mesh;
-    mesh.bounds_ = bounds;
-    mesh.frame_.origin_x = (bounds.min_x + bounds.max_x) / 2;
-    mesh.frame_.origin_y = (bounds.min_y + bounds.max_y) / 2;
-    mesh.frame_.quantum = ChooseQuantum(bounds);
-    mesh.frame_.inverse_quantum = 1 / mesh.frame_.quantum;
+    MeshTables& tables = mesh.t_;
+    tables.bounds = bounds;
+    LatticeFrame& frame = tables.frame;
+    frame.origin_x = (bounds.min_x + bounds.max_x) / 2;
+    frame.origin_y = (bounds.min_y + bounds.max_y) / 2;
+    frame.quantum = ChooseQuantum(bounds);
+    frame.inverse_quantum = 1 / frame.quantum;
+    auto storage = std::make_shared<Storage>();
+    auto& vertices = storage->vertices;
 
     // Snap, then merge points that share a lattice position.
     std::vector<uint32_t> order;
@@ -150,7 +172,7 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
     std::vector<LatticePoint> snapped(pts.size());
     for (uint32_t i = 0; i < pts.size(); ++i) {
         if (!used[i]) continue;
-        snapped[i] = mesh.frame_.Snap({pts[i].x, pts[i].y});
+        snapped[i] = frame.Snap({pts[i].x, pts[i].y});
         order.push_back(i);
     }
     auto lattice_less = [&](uint32_t a, uint32_t b) {
@@ -181,24 +203,35 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
             remap[i] = first_of.back().first;
             continue;
         }
-        const auto v = static_cast<uint32_t>(mesh.vertices_.size());
-        mesh.vertices_.push_back({snapped[i], static_cast<float>(pts[i].z)});
+        const auto v = static_cast<uint32_t>(vertices.size());
+        vertices.push_back({snapped[i], static_cast<float>(pts[i].z)});
         first_of.emplace_back(v, i);
         remap[i] = v;
+    }
+
+    // The shard grid: square tiles of shard_size from the bounds' lower-left corner.
+    const bool sharded = options.shard_size > 0 && std::isfinite(options.shard_size);
+    const auto tiles_x =
+        sharded ? static_cast<int64_t>(bounds.width() / options.shard_size) + 1 : 1;
+    const auto tiles_y =
+        sharded ? static_cast<int64_t>(bounds.height() / options.shard_size) + 1 : 1;
+    if (tiles_x * tiles_y > 1'000'000) {
+        return Fail(BuildError::kTooLarge, "shard size " + std::to_string(options.shard_size) +
+                                               " makes more than 10^6 shards");
     }
 
     // Triangles: drop degenerate ones, turn clockwise ones.
     struct Candidate {
         std::array<uint32_t, 3> v;
         uint32_t input;
+        uint32_t tile;
         uint64_t key;
     };
     std::vector<Candidate> kept;
     kept.reserve(tris.size());
     for (uint32_t t = 0; t < tris.size(); ++t) {
         std::array<uint32_t, 3> v{remap[tris[t][0]], remap[tris[t][1]], remap[tris[t][2]]};
-        const LatticePoint a = mesh.vertices_[v[0]].xy, b = mesh.vertices_[v[1]].xy,
-                           c = mesh.vertices_[v[2]].xy;
+        const LatticePoint a = vertices[v[0]].xy, b = vertices[v[1]].xy, c = vertices[v[2]].xy;
         const int64_t area2 = DoubleArea(a, b, c);
         if (area2 == 0) {
             ++report.removed_degenerate;
@@ -209,53 +242,77 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
             ++report.flipped_orientation;
         }
         const int64_t cx = (int64_t{a.x} + b.x + c.x) / 3, cy = (int64_t{a.y} + b.y + c.y) / 3;
-        kept.push_back({v, t, options.reorder ? Morton(cx, cy) : t});
+        uint32_t tile = 0;
+        if (sharded) {
+            const Vec2 w = frame.ToWorld(double(cx), double(cy));
+            const int64_t tx = std::clamp<int64_t>(
+                static_cast<int64_t>((w.x - bounds.min_x) / options.shard_size), 0, tiles_x - 1);
+            const int64_t ty = std::clamp<int64_t>(
+                static_cast<int64_t>((w.y - bounds.min_y) / options.shard_size), 0, tiles_y - 1);
+            tile = static_cast<uint32_t>(ty * tiles_x + tx);
+        }
+        kept.push_back({v, t, tile, options.reorder ? Morton(cx, cy) : t});
     }
     if (kept.empty()) {
         return Fail(BuildError::kEmptyInput, "every triangle has zero area in plan view");
     }
-    if (options.reorder) {
-        std::sort(kept.begin(), kept.end(), [](const Candidate& a, const Candidate& b) {
-            return a.key != b.key ? a.key < b.key : a.input < b.input;
+    if (options.reorder || sharded) {
+        std::stable_sort(kept.begin(), kept.end(), [](const Candidate& a, const Candidate& b) {
+            return a.tile != b.tile ? a.tile < b.tile : a.key < b.key;
         });
     }
     const auto n = static_cast<uint32_t>(kept.size());
     std::vector<std::array<uint32_t, 3>> corners(n);
-    mesh.attributes_.resize(n);
+    std::vector<uint32_t> tile_of(n);
+    auto& attributes = storage->attributes;
+    attributes.resize(n);
     report.input_triangle.resize(n);
     for (uint32_t t = 0; t < n; ++t) {
         corners[t] = kept[t].v;
+        tile_of[t] = kept[t].tile;
         report.input_triangle[t] = kept[t].input;
-        if (!input.attributes.empty()) mesh.attributes_[t] = input.attributes[kept[t].input];
-        mesh.has_blocked_ = mesh.has_blocked_ || mesh.attributes_[t].blocked();
+        if (!input.attributes.empty()) attributes[t] = input.attributes[kept[t].input];
+        tables.has_blocked = tables.has_blocked || attributes[t].blocked();
     }
     kept = {};
 
-    // Drop vertices that only degenerate triangles used, keeping the order.
+    // Drop vertices that only degenerate triangles used, keeping the order; with shards, put
+    // each vertex in the shard of the first triangle that uses it.
     {
-        std::vector<uint32_t> vmap(mesh.vertices_.size(), kNoTriangle);
-        for (const auto& tri : corners)
-            for (uint32_t v : tri) vmap[v] = 0;
-        uint32_t next = 0;
-        for (uint32_t v = 0; v < vmap.size(); ++v) {
-            if (vmap[v] == kNoTriangle) {
+        std::vector<uint32_t> owner(vertices.size(), UINT32_MAX);
+        for (uint32_t t = 0; t < n; ++t)
+            for (uint32_t v : corners[t]) owner[v] = std::min(owner[v], tile_of[t]);
+        std::vector<uint32_t> keep;
+        for (uint32_t v = 0; v < vertices.size(); ++v) {
+            if (owner[v] == UINT32_MAX) {
                 ++report.unused_points;
-                continue;
+            } else {
+                keep.push_back(v);
             }
-            mesh.vertices_[next] = mesh.vertices_[v];
-            vmap[v] = next++;
         }
-        mesh.vertices_.resize(next);
+        if (sharded) {
+            std::stable_sort(keep.begin(), keep.end(),
+                             [&](uint32_t a, uint32_t b) { return owner[a] < owner[b]; });
+        }
+        std::vector<uint32_t> vmap(vertices.size(), 0);
+        HugeVector<MeshVertex> ordered(keep.size());
+        for (uint32_t k = 0; k < keep.size(); ++k) {
+            ordered[k] = vertices[keep[k]];
+            vmap[keep[k]] = k;
+        }
+        vertices = std::move(ordered);
         for (auto& tri : corners)
             for (uint32_t& v : tri) v = vmap[v];
     }
 
     std::vector<std::array<TriangleId, 3>> neighbors;
     std::string fault = detail::BuildNeighbors(corners, neighbors);
-    mesh.triangles_.resize(n);
-    for (uint32_t t = 0; t < n; ++t) mesh.triangles_[t] = {corners[t], neighbors[t]};
+    auto& records = storage->triangles;
+    records.resize(n);
+    for (uint32_t t = 0; t < n; ++t) records[t] = {corners[t], neighbors[t]};
     corners = {};
     neighbors = {};
+    Publish(tables, storage, n);
     if (!fault.empty()) {
         const bool overlap = fault.rfind("overlap", 0) == 0;
         return Fail(overlap ? BuildError::kOverlap : BuildError::kNonManifoldEdge,
@@ -273,8 +330,97 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
             length_sum += std::hypot(double(b.x) - a.x, double(b.y) - a.y);
         }
     }
-    mesh.mean_edge_length_ = length_sum / (3.0 * n) * mesh.frame_.quantum;
+    tables.mean_edge_length = length_sum / (3.0 * n) * frame.quantum;
+    if (sharded) {
+        tables.shard_size = options.shard_size;
+        tables.shard_origin = {bounds.min_x, bounds.min_y};
+        PadShards(tables, *storage, tile_of, static_cast<uint32_t>(tiles_x), report);
+        Publish(tables, storage, n);
+    }
     return result;
+}
+
+void MeshAssembler::Publish(MeshTables& tables, const std::shared_ptr<Storage>& storage,
+                            uint32_t surface_triangles) {
+    tables.vertices = storage->vertices.data();
+    tables.vertex_count = static_cast<uint32_t>(storage->vertices.size());
+    tables.triangles = storage->triangles.data();
+    tables.attributes = storage->attributes.data();
+    tables.triangle_count = static_cast<uint32_t>(storage->triangles.size());
+    tables.surface_triangle_count = surface_triangles;
+    if (tables.shards.empty())
+        tables.shards = {{0, 0, 0, tables.triangle_count, 0, tables.vertex_count}};
+    tables.storage = storage;
+}
+
+// Spreads the shards' id ranges to multiples of kShardAlignment, filling the gaps with padding:
+// a padding triangle's corners are one vertex and its neighbours itself, so its edges are not
+// border edges and no point lies in it; a padding vertex is a copy of a real one, used by none.
+void MeshAssembler::PadShards(MeshTables& tables, Storage& storage,
+                              const std::vector<uint32_t>& tile_of, uint32_t tiles_x,
+                              BuildReport& report) {
+    constexpr uint32_t kAlign = TriangleMesh::kShardAlignment;
+    auto align = [](uint64_t v) { return (v + kAlign - 1) / kAlign * kAlign; };
+    const auto n = static_cast<uint32_t>(storage.triangles.size());
+    // Vertex owners, in the (already sorted) vertex order: the tile of the first triangle.
+    std::vector<uint32_t> vertex_tile(storage.vertices.size(), UINT32_MAX);
+    for (uint32_t t = 0; t < n; ++t)
+        for (uint32_t v : storage.triangles[t].v)
+            vertex_tile[v] = std::min(vertex_tile[v], tile_of[t]);
+
+    std::vector<MeshShard> shards;
+    std::vector<uint32_t> tmap(n), vmap(storage.vertices.size());
+    uint64_t next_t = 0, next_v = 0;
+    uint32_t t = 0, v = 0;
+    while (t < n) {
+        const uint32_t tile = tile_of[t];
+        MeshShard shard;
+        shard.tile_x = static_cast<int32_t>(tile % tiles_x);
+        shard.tile_y = static_cast<int32_t>(tile / tiles_x);
+        shard.first_triangle = static_cast<uint32_t>(next_t);
+        shard.first_vertex = static_cast<uint32_t>(next_v);
+        for (; t < n && tile_of[t] == tile; ++t) tmap[t] = static_cast<uint32_t>(next_t++);
+        for (; v < vertex_tile.size() && vertex_tile[v] == tile; ++v)
+            vmap[v] = static_cast<uint32_t>(next_v++);
+        next_t = align(next_t);
+        next_v = align(next_v);
+        shard.triangle_count = static_cast<uint32_t>(next_t) - shard.first_triangle;
+        shard.vertex_count = static_cast<uint32_t>(next_v) - shard.first_vertex;
+        shards.push_back(shard);
+    }
+    HugeVector<TriangleRecord> records(next_t);
+    HugeVector<TriangleAttributes> attributes(next_t);
+    HugeVector<MeshVertex> vertices(next_v);
+    std::vector<uint32_t> input(next_t, UINT32_MAX);
+    for (const MeshShard& shard : shards) {
+        for (uint32_t k = 0; k < shard.triangle_count; ++k) {
+            const TriangleId id = shard.first_triangle + k;
+            records[id] = {{shard.first_vertex, shard.first_vertex, shard.first_vertex},
+                           {id, id, id}};
+        }
+    }
+    for (uint32_t old = 0; old < n; ++old) {
+        TriangleRecord r = storage.triangles[old];
+        for (uint32_t& c : r.v) c = vmap[c];
+        for (TriangleId& nb : r.n)
+            if (nb != kNoTriangle) nb = tmap[nb];
+        records[tmap[old]] = r;
+        attributes[tmap[old]] = storage.attributes[old];
+        input[tmap[old]] = report.input_triangle[old];
+    }
+    std::vector<uint8_t> real(next_v, 0);
+    for (uint32_t old = 0; old < storage.vertices.size(); ++old) {
+        vertices[vmap[old]] = storage.vertices[old];
+        real[vmap[old]] = 1;
+    }
+    // Padding vertices copy a real one, so that the vertices' bounds stay the surface's.
+    for (uint32_t k = 0; k < next_v; ++k)
+        if (!real[k]) vertices[k] = vertices[vmap[0]];
+    storage.triangles = std::move(records);
+    storage.attributes = std::move(attributes);
+    storage.vertices = std::move(vertices);
+    report.input_triangle = std::move(input);
+    tables.shards = std::move(shards);
 }
 
 BuildResult BuildMesh(const MeshInput& input, const BuildOptions& options) {

@@ -38,8 +38,10 @@ bool Cross(LatticePoint a, LatticePoint b, LatticePoint c, LatticePoint d) {
     if (o1 == 0 && o2 == 0) {  // collinear: overlap in more than a point?
         const bool horizontal = a.x == b.x;
         auto key = [&](LatticePoint p) { return horizontal ? p.y : p.x; };
-        const auto [lo1, hi1] = std::minmax(key(a), key(b));
-        const auto [lo2, hi2] = std::minmax(key(c), key(d));
+        // The initializer-list overload returns values: the two-argument one would return
+        // references to the temporaries key() makes.
+        const auto [lo1, hi1] = std::minmax({key(a), key(b)});
+        const auto [lo2, hi2] = std::minmax({key(c), key(d)});
         return std::max(lo1, lo2) < std::min(hi1, hi2);
     }
     return false;

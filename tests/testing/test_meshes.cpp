@@ -223,7 +223,9 @@ int CompareWithOracle(const Locator& locator, const std::vector<Vec2>& walk,
         const std::vector<TriangleId> truth =
             in_range ? AllContaining(mesh, f.Snap(p)) : std::vector<TriangleId>{};
         std::string fault;
-        const bool target_blocked = !truth.empty() && mesh.blocked(truth.front());
+        // A border vertex may lie in two triangles: blocked if any of them is.
+        const bool target_blocked =
+            std::any_of(truth.begin(), truth.end(), [&](TriangleId t) { return mesh.blocked(t); });
         PathContact contact = PathContact::kNone;
         if (mesh.has_blocked() && before.triangle != kNoTriangle && !truth.empty())
             contact = BlockedContact(mesh, before.lattice, f.Snap(p));
@@ -234,7 +236,7 @@ int CompareWithOracle(const Locator& locator, const std::vector<Vec2>& walk,
                 else if (std::find(truth.begin(), truth.end(), r.triangle) == truth.end())
                     fault = "triangle " + std::to_string(r.triangle) + ", oracle " +
                             std::to_string(truth.front());
-                else if (target_blocked)
+                else if (mesh.blocked(r.triangle))
                     fault = "ok on a blocked triangle";
                 else if (contact == PathContact::kCrosses)
                     fault = "ok through a blocked triangle";

@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "terrain/locate_cost.h"
@@ -16,10 +17,24 @@ namespace terrain {
 // and the walk stays inside the cell, so it cannot meet the border. Only cells that a border
 // edge touches keep the list of triangles whose bounding box meets them. That keeps the index at
 // about 4 / triangles_per_cell bytes per triangle on terrains with simple borders.
+// The index's tables, for storing it in a pack and loading it back.
+struct GridIndexTables {
+    int64_t min_x = 0, min_y = 0, cell = 1;
+    uint32_t nx = 0, ny = 0;
+    std::vector<uint32_t> cells;
+    std::vector<uint32_t> border_offsets;
+    std::vector<TriangleId> border_items;
+};
+
 class GridIndex {
   public:
     GridIndex() = default;
     [[nodiscard]] static GridIndex Build(const TriangleMesh& mesh, double triangles_per_cell = 4);
+    // From stored tables, or "" and an empty index with the reason why they are not an index for
+    // a mesh of `triangle_count` triangle ids.
+    [[nodiscard]] static GridIndex FromTables(GridIndexTables tables, uint32_t triangle_count,
+                                              std::string& error);
+    [[nodiscard]] GridIndexTables Tables() const;
 
     // The triangle that contains lattice point q (by TriangleMesh::Contains), or kNoTriangle.
     [[nodiscard]] TriangleId Find(const TriangleMesh& mesh, LatticePoint q, LocateCost& cost) const;

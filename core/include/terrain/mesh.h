@@ -4,6 +4,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "terrain/huge_page_allocator.h"
@@ -58,74 +59,112 @@ struct LatticeFrame {
 //
 // Built only by BuildMesh (mesh_builder.h), which validates the input; immutable afterwards, so
 // any number of threads may query one mesh without locks.
+// One shard of a mesh: a square tile of the plan and the contiguous id ranges of the triangles
+// (by centroid) and vertices (by the first triangle that uses them) that belong to it. A pack
+// (loader/pack) stores each shard in its own file. Ranges start at multiples of kShardAlignment
+// ids (unused ids are padding: a padding triangle contains no point), so that each shard's part
+// of every table can be memory-mapped in place.
+struct MeshShard {
+    int32_t tile_x = 0, tile_y = 0;                   // the tile's column and row in the shard grid
+    uint32_t first_triangle = 0, triangle_count = 0;  // with padding
+    uint32_t first_vertex = 0, vertex_count = 0;      // with padding
+};
+
+// A triangle's corners and neighbours side by side: a walk step into a triangle reads one
+// 24-byte record (and the one new vertex), not two tables.
+struct TriangleRecord {
+    std::array<uint32_t, 3> v;
+    std::array<TriangleId, 3> n;
+};
+
+// The tables of a mesh, for building one from storage it does not own (a memory-mapped pack).
+struct MeshTables {
+    LatticeFrame frame;
+    Bounds bounds;
+    const MeshVertex* vertices = nullptr;
+    uint32_t vertex_count = 0;
+    const TriangleRecord* triangles = nullptr;
+    const TriangleAttributes* attributes = nullptr;
+    uint32_t triangle_count = 0;          // ids, padding included
+    uint32_t surface_triangle_count = 0;  // real triangles
+    bool has_blocked = false;
+    double mean_edge_length = 0;
+    double shard_size = 0;  // tile side in source-CRS units; 0: one shard
+    Vec2 shard_origin;      // lower-left corner of tile (0, 0)
+    std::vector<MeshShard> shards;
+    std::shared_ptr<const void> storage;  // keeps the tables alive
+};
+
+// Triangles are counter-clockwise in plan view. neighbors(t)[i] is the triangle across edge
+// (v_i, v_{i+1 mod 3}) of t, or kNoTriangle on the footprint's border (Detour's convention:
+// "the entry at index n represents the edge data for vertex[n] to vertex[n+1]").
+//
+// Built by BuildMesh (mesh_builder.h), which validates the input, or over the tables of a pack;
+// immutable afterwards, so any number of threads may query one mesh without locks. Copies share
+// the tables.
 class TriangleMesh {
   public:
     static constexpr int32_t kLatticeLimit = 1 << 29;
+    static constexpr uint32_t kShardAlignment = 4096;
 
     TriangleMesh() = default;
+    // Over existing tables (checked by the caller: loader/pack validates a pack's).
+    [[nodiscard]] static TriangleMesh FromTables(MeshTables tables);
 
-    [[nodiscard]] uint32_t triangle_count() const {
-        return static_cast<uint32_t>(triangles_.size());
-    }
-    [[nodiscard]] uint32_t vertex_count() const { return static_cast<uint32_t>(vertices_.size()); }
-    [[nodiscard]] const LatticeFrame& frame() const { return frame_; }
+    // Triangle ids run from 0 to triangle_count() - 1, padding between shards included.
+    [[nodiscard]] uint32_t triangle_count() const { return t_.triangle_count; }
+    // The triangles of the surface itself, without padding.
+    [[nodiscard]] uint32_t surface_triangle_count() const { return t_.surface_triangle_count; }
+    [[nodiscard]] uint32_t vertex_count() const { return t_.vertex_count; }
+    [[nodiscard]] const LatticeFrame& frame() const { return t_.frame; }
     // Bounds of the vertices in the source CRS.
-    [[nodiscard]] const Bounds& bounds() const { return bounds_; }
+    [[nodiscard]] const Bounds& bounds() const { return t_.bounds; }
+    [[nodiscard]] const MeshTables& tables() const { return t_; }
 
     [[nodiscard]] const std::array<uint32_t, 3>& triangle(TriangleId t) const {
-        return triangles_[t].v;
+        return t_.triangles[t].v;
     }
     [[nodiscard]] const std::array<TriangleId, 3>& neighbors(TriangleId t) const {
-        return triangles_[t].n;
+        return t_.triangles[t].n;
     }
-    [[nodiscard]] const MeshVertex& vertex(uint32_t v) const { return vertices_[v]; }
+    [[nodiscard]] const TriangleRecord& record(TriangleId t) const { return t_.triangles[t]; }
+    [[nodiscard]] const MeshVertex& vertex(uint32_t v) const { return t_.vertices[v]; }
     [[nodiscard]] LatticePoint corner(TriangleId t, int i) const {
-        return vertices_[triangles_[t].v[static_cast<size_t>(i)]].xy;
+        return t_.vertices[t_.triangles[t].v[static_cast<size_t>(i)]].xy;
     }
-    [[nodiscard]] TriangleAttributes attributes(TriangleId t) const { return attributes_[t]; }
-    [[nodiscard]] bool blocked(TriangleId t) const { return attributes_[t].blocked(); }
+    [[nodiscard]] TriangleAttributes attributes(TriangleId t) const { return t_.attributes[t]; }
+    [[nodiscard]] bool blocked(TriangleId t) const { return t_.attributes[t].blocked(); }
     // Whether any triangle is blocked: locators skip path checks on meshes with none.
-    [[nodiscard]] bool has_blocked() const { return has_blocked_; }
+    [[nodiscard]] bool has_blocked() const { return t_.has_blocked; }
 
     // Whether lattice point p lies in triangle t, under the tie-break of EdgeAdmits: every point
     // of the footprint's interior lies in exactly one triangle; a point on the footprint's border
     // lies in at least one (at a border vertex, possibly two).
     [[nodiscard]] bool Contains(TriangleId t, LatticePoint p) const {
-        const auto& v = triangles_[t].v;
-        const auto& n = triangles_[t].n;
-        const LatticePoint a = vertices_[v[0]].xy, b = vertices_[v[1]].xy, c = vertices_[v[2]].xy;
+        const auto& v = t_.triangles[t].v;
+        const auto& n = t_.triangles[t].n;
+        const LatticePoint a = t_.vertices[v[0]].xy, b = t_.vertices[v[1]].xy,
+                           c = t_.vertices[v[2]].xy;
         return EdgeAdmits(a, b, p, n[0] == kNoTriangle) &&
                EdgeAdmits(b, c, p, n[1] == kNoTriangle) && EdgeAdmits(c, a, p, n[2] == kNoTriangle);
     }
 
     // The index i with neighbors(n)[i] == t; -1 if t and n are not neighbours.
     [[nodiscard]] int EdgeTowards(TriangleId n, TriangleId t) const {
-        const auto& nb = triangles_[n].n;
+        const auto& nb = t_.triangles[n].n;
         return nb[0] == t ? 0 : nb[1] == t ? 1 : nb[2] == t ? 2 : -1;
     }
 
     // Mean plan length of the triangles' edges, in source-CRS units.
-    [[nodiscard]] double mean_edge_length() const { return mean_edge_length_; }
+    [[nodiscard]] double mean_edge_length() const { return t_.mean_edge_length; }
+    [[nodiscard]] const std::vector<MeshShard>& shards() const { return t_.shards; }
 
     // Bytes of the mesh's own tables (vertices, triangles, neighbours, attributes).
     [[nodiscard]] size_t MemoryBytes() const;
 
   private:
     friend class MeshAssembler;
-
-    LatticeFrame frame_;
-    Bounds bounds_;
-    // A triangle's corners and neighbours side by side: a walk step into a triangle reads one
-    // 24-byte record (and the one new vertex), not two tables.
-    struct TriangleRecord {
-        std::array<uint32_t, 3> v;
-        std::array<TriangleId, 3> n;
-    };
-    HugeVector<MeshVertex> vertices_;
-    HugeVector<TriangleRecord> triangles_;
-    HugeVector<TriangleAttributes> attributes_;
-    bool has_blocked_ = false;
-    double mean_edge_length_ = 0;
+    MeshTables t_;
 };
 
 }  // namespace terrain

@@ -23,6 +23,11 @@ struct BuildOptions {
     // Sort vertices and triangles in Morton (Z-curve) order of their plan position, so that
     // triangles near each other on the ground are near each other in memory.
     bool reorder = true;
+    // Split the mesh into square shards of this side (source-CRS units), each triangle in the
+    // shard of its centroid and each vertex in the shard of the first triangle that uses it;
+    // ids of a shard are contiguous and start at a multiple of TriangleMesh::kShardAlignment.
+    // 0: one shard, no padding.
+    double shard_size = 0;
 };
 
 // What the builder repaired, counted; repairs never change the surface.
@@ -33,7 +38,7 @@ struct BuildReport {
     uint32_t unused_points = 0;            // referenced by no triangle: dropped
     uint32_t border_edges = 0;
     uint32_t components = 0;  // edge-connected pieces of the footprint
-    // input_triangle[t] is the input index of mesh triangle t.
+    // input_triangle[t] is the input index of mesh triangle t (UINT32_MAX for padding).
     std::vector<uint32_t> input_triangle;
 };
 
