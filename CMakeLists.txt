@@ -17,6 +17,7 @@ include(cmake/terrain_warnings.cmake)
 
 add_subdirectory(core)
 add_subdirectory(baseline)
+add_subdirectory(loader)
 add_subdirectory(demo)
 add_subdirectory(bench)
 

@@ -42,3 +42,5 @@ set_tests_properties(demo.reports_a_missing_terrain PROPERTIES WILL_FAIL TRUE)
 add_test(NAME bench.quick_run_parses_and_agrees_with_the_oracle
          COMMAND ${CMAKE_COMMAND} -DTF_BENCH=$<TARGET_FILE:tf-bench>
                  -P ${PROJECT_SOURCE_DIR}/bench/check_quick_run.cmake)
+
+add_subdirectory(loader)

@@ -1,0 +1,124 @@
+#include "terrain/raster_reader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <vector>
+
+#include "gdal_support.h"
+#include "terrain/load_error.h"
+
+namespace terrain {
+namespace {
+
+// The core's meshes hold at most 2^31 triangles, two per cell.
+constexpr uint64_t kMaxSamples = uint64_t{1} << 30;
+// Rows are read in chunks of about this many samples (as doubles: 32 MB).
+constexpr uint64_t kChunkSamples = uint64_t{1} << 22;
+
+std::string Num(double v) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%.17g", v);
+    return buffer;
+}
+
+}  // namespace
+
+RasterTerrain ReadRaster(const std::string& path, int band_number) {
+    detail::GdalErrorCapture errors;
+    GDALDatasetUniquePtr ds = detail::OpenRasterDataset(path, errors);
+    RasterTerrain out;
+    out.source = path;
+
+    const int band_count = ds->GetRasterCount();
+    if (band_number < 1 || band_number > band_count)
+        throw LoadError(path + ": band " + std::to_string(band_number) +
+                        " does not exist (the raster has " + std::to_string(band_count) +
+                        (band_count == 1 ? " band)" : " bands)"));
+    GDALRasterBand* band = ds->GetRasterBand(band_number);
+    const std::string where = path + ": band " + std::to_string(band_number);
+
+    double gt[6];
+    if (ds->GetGeoTransform(gt) != CE_None)
+        throw LoadError(path + ": the raster has no geotransform (no georeferencing)");
+    if (gt[2] != 0 || gt[4] != 0)
+        throw LoadError(path + ": the geotransform is rotated or sheared (rotation terms " +
+                        Num(gt[2]) + ", " + Num(gt[4]) +
+                        "); only north-up grids are read: warp it first (gdalwarp)");
+    if (!(std::isfinite(gt[0]) && std::isfinite(gt[3]) && std::isfinite(gt[1]) &&
+          std::isfinite(gt[5]) && gt[1] != 0 && gt[5] != 0))
+        throw LoadError(path + ": the geotransform has a zero or non-finite term");
+
+    const int columns = ds->GetRasterXSize(), rows = ds->GetRasterYSize();
+    if (columns < 1 || rows < 1) throw LoadError(path + ": the raster has no samples");
+    const uint64_t samples = uint64_t(unsigned(columns)) * unsigned(rows);
+    if (samples > kMaxSamples)
+        throw LoadError(path + ": " + std::to_string(columns) + " x " + std::to_string(rows) +
+                        " samples is more than the 2^30 a mesh can hold: read a window or "
+                        "resample it first");
+
+    HeightGrid& grid = out.grid;
+    grid.columns = static_cast<uint32_t>(columns);
+    grid.rows = static_cast<uint32_t>(rows);
+    grid.x0 = gt[0] + 0.5 * gt[1];
+    grid.y0 = gt[3] + 0.5 * gt[5];
+    grid.dx = gt[1];
+    grid.dy = gt[5];
+
+    out.crs = detail::CrsFromSpatialRef(ds->GetSpatialRef());
+    if (const char* unit = band->GetUnitType(); unit != nullptr && *unit != '\0')
+        out.crs.vertical_unit = unit;
+    int has_scale = 0, has_offset = 0, has_nodata = 0;
+    const double scale = band->GetScale(&has_scale);
+    const double offset = band->GetOffset(&has_offset);
+    out.crs.scale = has_scale ? scale : 1;
+    out.crs.offset = has_offset ? offset : 0;
+    if (!std::isfinite(out.crs.scale) || !std::isfinite(out.crs.offset))
+        throw LoadError(where + ": non-finite scale or offset");
+    const double nodata = band->GetNoDataValue(&has_nodata);
+    // A Float32 band's nodata value may be written with fewer digits than a float has: compare
+    // as float there, as GDAL's own mask bands do. Other types convert to double exactly.
+    const bool float_band = band->GetRasterDataType() == GDT_Float32;
+    const float nodata_float = has_nodata && std::isfinite(nodata) &&
+                                       std::fabs(nodata) <= std::numeric_limits<float>::max()
+                                   ? static_cast<float>(nodata)
+                                   : std::numeric_limits<float>::quiet_NaN();
+    const bool apply = out.crs.scale != 1 || out.crs.offset != 0;
+
+    grid.heights.resize(samples);
+    const int chunk_rows = static_cast<int>(
+        std::clamp<uint64_t>(kChunkSamples / unsigned(columns), 1, unsigned(rows)));
+    std::vector<double> buffer(size_t(unsigned(chunk_rows)) * unsigned(columns));
+    for (int r0 = 0; r0 < rows; r0 += chunk_rows) {
+        const int n = std::min(chunk_rows, rows - r0);
+        // Float64 holds every sample type exactly (64-bit integers aside), so nodata compares
+        // and the scale apply to the stored values.
+        if (band->RasterIO(GF_Read, 0, r0, columns, n, buffer.data(), columns, n, GDT_Float64, 0, 0,
+                           nullptr) != CE_None)
+            throw LoadError(where + ": cannot read rows " + std::to_string(r0) + ".." +
+                            std::to_string(r0 + n - 1) + errors.Suffix());
+        float* dst = grid.heights.data() + size_t(unsigned(r0)) * unsigned(columns);
+        const size_t count = size_t(unsigned(n)) * unsigned(columns);
+        for (size_t i = 0; i < count; ++i) {
+            const double v = buffer[i];
+            bool missing = !std::isfinite(v);
+            if (has_nodata && !missing)
+                missing = float_band ? static_cast<float>(v) == nodata_float : v == nodata;
+            if (missing) {
+                dst[i] = std::numeric_limits<float>::quiet_NaN();
+                ++out.nodata_samples;
+                continue;
+            }
+            const double h = apply ? v * out.crs.scale + out.crs.offset : v;
+            dst[i] = static_cast<float>(h);
+            if (!std::isfinite(dst[i]))
+                throw LoadError(where + ": sample (" + std::to_string(i % unsigned(columns)) +
+                                ", " + std::to_string(unsigned(r0) + i / unsigned(columns)) +
+                                ") = " + Num(h) + " does not fit a float height");
+        }
+    }
+    return out;
+}
+
+}  // namespace terrain
