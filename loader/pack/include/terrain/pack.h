@@ -1,0 +1,92 @@
+// The terrain pack: a mesh with its tables and index, preprocessed once and memory-mapped by the
+// server at start instead of rebuilt. Format: docs/pack-format.md.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "terrain/locator.h"
+
+namespace terrain {
+
+inline constexpr uint32_t kPackFormatVersion = 1;
+
+// What a pack records of its source, besides the mesh.
+struct PackMetadata {
+    std::string source_name;       // the input's file name
+    uint64_t source_checksum = 0;  // XXH3-64 of the input file
+    std::string build_options;     // how it was built, for people ("band=1 shard=1000 ...")
+    std::string crs_wkt;           // the source CRS; coordinates stay in it
+    int32_t epsg = 0;              // 0: unknown
+    std::string crs_name;
+    bool geographic = false;
+    std::string horizontal_unit, vertical_unit;
+    double vertical_scale = 1, vertical_offset = 0;  // already applied to the heights
+};
+
+struct PackShardEntry {
+    std::string file;  // relative to the pack's folder
+    MeshShard shard;
+    uint64_t file_bytes = 0;
+    uint64_t checksum = 0;  // XXH3-64 of the file's payload
+};
+
+// The manifest: everything about a pack but its tables.
+struct PackInfo {
+    uint32_t format_version = 0;
+    uint64_t pack_id = 0;  // XXH3-64 of the tables: names the pack (hints carry it)
+    uint32_t vertex_count = 0, triangle_count = 0, surface_triangle_count = 0;
+    LatticeFrame frame;
+    Bounds bounds;
+    double mean_edge_length = 0;
+    bool has_blocked = false;
+    double shard_size = 0;
+    Vec2 shard_origin;
+    std::vector<PackShardEntry> shards;
+    std::string index_file;
+    uint64_t index_bytes = 0, index_checksum = 0;
+    PackMetadata metadata;
+};
+
+// A pack that cannot be written or read: the message names the file and the fault.
+class PackError : public std::runtime_error {
+  public:
+    using std::runtime_error::runtime_error;
+};
+
+// Writes `terrain` as a pack into the folder `dir` (created; files of an older pack there are
+// replaced; the manifest last, so a pack with a manifest is complete). The mesh must have been
+// built with BuildOptions::shard_size. `on_shard(done, total)` reports progress. Throws PackError.
+PackInfo WritePack(const std::string& dir, const Terrain& terrain, const PackMetadata& metadata,
+                   const std::function<void(uint32_t, uint32_t)>& on_shard = {});
+
+struct PackOpenOptions {
+    // Check every shard's checksum at open (reads the whole pack once). Off: only the headers
+    // and sizes are checked and pages are read when first used, for packs larger than memory.
+    bool verify_checksums = true;
+};
+
+struct OpenedPack {
+    Terrain terrain;  // the mesh's tables are the pack's files, memory-mapped read-only
+    PackInfo info;
+};
+
+// Opens the pack in `dir`. Throws PackError for a missing, truncated, corrupted or
+// wrong-version file, or a manifest that does not match its shards.
+[[nodiscard]] OpenedPack OpenPack(const std::string& dir, const PackOpenOptions& options = {});
+
+// The manifest alone (cheap). Throws PackError.
+[[nodiscard]] PackInfo ReadPackInfo(const std::string& dir);
+
+// The full check: opens with checksums, then checks every table entry (indices in range,
+// neighbours symmetric, triangles counter-clockwise, the index's seeds). Returns the faults
+// found, empty when the pack is sound; a pack that does not open gives its PackError message.
+[[nodiscard]] std::vector<std::string> VerifyPack(const std::string& dir);
+
+// XXH3-64 of a file's bytes. Throws PackError.
+[[nodiscard]] uint64_t FileChecksum(const std::string& path);
+
+}  // namespace terrain

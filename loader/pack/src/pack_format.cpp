@@ -1,0 +1,117 @@
+#include "pack_format.h"
+
+#include <xxhash.h>
+
+#include <cstdio>
+
+namespace terrain::pack {
+
+uint64_t Checksum(const void* data, size_t bytes) { return XXH3_64bits(data, bytes); }
+
+std::string ShardFileName(uint32_t shard) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "shard-%05u.tfp", shard);
+    return name;
+}
+
+std::string SerializeManifest(const PackInfo& info) {
+    Writer w;
+    w.Put(info.vertex_count);
+    w.Put(info.triangle_count);
+    w.Put(info.surface_triangle_count);
+    w.Put(info.frame.origin_x);
+    w.Put(info.frame.origin_y);
+    w.Put(info.frame.quantum);
+    w.Put(info.bounds.min_x);
+    w.Put(info.bounds.min_y);
+    w.Put(info.bounds.max_x);
+    w.Put(info.bounds.max_y);
+    w.Put(info.mean_edge_length);
+    w.Put(static_cast<uint8_t>(info.has_blocked));
+    w.Put(info.shard_size);
+    w.Put(info.shard_origin.x);
+    w.Put(info.shard_origin.y);
+    w.Put(static_cast<uint32_t>(info.shards.size()));
+    for (const PackShardEntry& e : info.shards) {
+        w.PutString(e.file);
+        w.Put(e.shard.tile_x);
+        w.Put(e.shard.tile_y);
+        w.Put(e.shard.first_triangle);
+        w.Put(e.shard.triangle_count);
+        w.Put(e.shard.first_vertex);
+        w.Put(e.shard.vertex_count);
+        w.Put(e.file_bytes);
+        w.Put(e.checksum);
+    }
+    w.PutString(info.index_file);
+    w.Put(info.index_bytes);
+    w.Put(info.index_checksum);
+    const PackMetadata& m = info.metadata;
+    w.PutString(m.source_name);
+    w.Put(m.source_checksum);
+    w.PutString(m.build_options);
+    w.PutString(m.crs_wkt);
+    w.Put(m.epsg);
+    w.PutString(m.crs_name);
+    w.Put(static_cast<uint8_t>(m.geographic));
+    w.PutString(m.horizontal_unit);
+    w.PutString(m.vertical_unit);
+    w.Put(m.vertical_scale);
+    w.Put(m.vertical_offset);
+    return w.bytes();
+}
+
+PackInfo ParseManifest(std::string_view payload, const std::string& file) {
+    Reader r(payload, file);
+    PackInfo info;
+    info.vertex_count = r.Get<uint32_t>();
+    info.triangle_count = r.Get<uint32_t>();
+    info.surface_triangle_count = r.Get<uint32_t>();
+    info.frame.origin_x = r.Get<double>();
+    info.frame.origin_y = r.Get<double>();
+    info.frame.quantum = r.Get<double>();
+    info.frame.inverse_quantum = 1 / info.frame.quantum;
+    info.bounds.min_x = r.Get<double>();
+    info.bounds.min_y = r.Get<double>();
+    info.bounds.max_x = r.Get<double>();
+    info.bounds.max_y = r.Get<double>();
+    info.mean_edge_length = r.Get<double>();
+    info.has_blocked = r.Get<uint8_t>() != 0;
+    info.shard_size = r.Get<double>();
+    info.shard_origin.x = r.Get<double>();
+    info.shard_origin.y = r.Get<double>();
+    const auto shards = r.Get<uint32_t>();
+    if (shards == 0 || shards > 1'000'000) r.Fail(std::to_string(shards) + " shards");
+    for (uint32_t i = 0; i < shards; ++i) {
+        PackShardEntry e;
+        e.file = r.GetString();
+        e.shard.tile_x = r.Get<int32_t>();
+        e.shard.tile_y = r.Get<int32_t>();
+        e.shard.first_triangle = r.Get<uint32_t>();
+        e.shard.triangle_count = r.Get<uint32_t>();
+        e.shard.first_vertex = r.Get<uint32_t>();
+        e.shard.vertex_count = r.Get<uint32_t>();
+        e.file_bytes = r.Get<uint64_t>();
+        e.checksum = r.Get<uint64_t>();
+        info.shards.push_back(std::move(e));
+    }
+    info.index_file = r.GetString();
+    info.index_bytes = r.Get<uint64_t>();
+    info.index_checksum = r.Get<uint64_t>();
+    PackMetadata& m = info.metadata;
+    m.source_name = r.GetString();
+    m.source_checksum = r.Get<uint64_t>();
+    m.build_options = r.GetString();
+    m.crs_wkt = r.GetString();
+    m.epsg = r.Get<int32_t>();
+    m.crs_name = r.GetString();
+    m.geographic = r.Get<uint8_t>() != 0;
+    m.horizontal_unit = r.GetString();
+    m.vertical_unit = r.GetString();
+    m.vertical_scale = r.Get<double>();
+    m.vertical_offset = r.Get<double>();
+    if (!r.done()) r.Fail("unexpected bytes after the manifest's last field");
+    return info;
+}
+
+}  // namespace terrain::pack

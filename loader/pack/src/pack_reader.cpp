@@ -1,0 +1,311 @@
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <xxhash.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pack_format.h"
+#include "terrain/pack.h"
+
+namespace terrain {
+namespace {
+
+using pack::FileHeader;
+
+std::string Errno() { return std::strerror(errno); }
+
+// A file descriptor that closes itself.
+struct File {
+    int fd = -1;
+    ~File() {
+        if (fd >= 0) close(fd);
+    }
+};
+
+// The address space the tables are mapped into: one reservation per table, each shard's part
+// mapped over it in place. Unmapped when the last mesh using it goes.
+struct Mapping {
+    void* base = MAP_FAILED;
+    size_t bytes = 0;
+    ~Mapping() {
+        if (base != MAP_FAILED) munmap(base, bytes);
+    }
+};
+
+std::string ReadWhole(const std::string& path) {
+    File f;
+    f.fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (f.fd < 0) throw PackError(path + ": cannot open (" + Errno() + ")");
+    struct stat st {};
+    if (fstat(f.fd, &st) != 0) throw PackError(path + ": cannot stat (" + Errno() + ")");
+    if (st.st_size > (int64_t{1} << 34)) throw PackError(path + ": implausibly large");
+    std::string bytes(static_cast<size_t>(st.st_size), '\0');
+    size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n =
+            pread(f.fd, bytes.data() + done, bytes.size() - done, static_cast<off_t>(done));
+        if (n <= 0)
+            throw PackError(path + ": read failed (" + (n == 0 ? "end of file" : Errno()) + ")");
+        done += static_cast<size_t>(n);
+    }
+    return bytes;
+}
+
+// Checks a file's header against what the manifest expects; returns it.
+FileHeader CheckHeader(const std::string& path, std::string_view head, const char (&magic)[8],
+                       uint64_t file_bytes) {
+    if (head.size() < sizeof(FileHeader)) {
+        throw PackError(path + ": truncated: " + std::to_string(head.size()) +
+                        " bytes, shorter than its 64-byte header");
+    }
+    FileHeader h;
+    std::memcpy(&h, head.data(), sizeof(h));
+    if (std::memcmp(h.magic, magic, sizeof(h.magic)) != 0) {
+        throw PackError(path + ": not a terrain pack file of this kind (bad magic number)");
+    }
+    if (h.format_version != kPackFormatVersion) {
+        throw PackError(path + ": pack format version " + std::to_string(h.format_version) +
+                        ", this build reads version " + std::to_string(kPackFormatVersion) +
+                        " (rebuild the pack with this tf-pack)");
+    }
+    if (h.payload_offset != pack::kPage || h.payload_offset + h.payload_bytes != file_bytes) {
+        throw PackError(path + ": truncated or padded: the header describes " +
+                        std::to_string(h.payload_offset + h.payload_bytes) +
+                        " bytes, the file has " + std::to_string(file_bytes));
+    }
+    return h;
+}
+
+void Reserve(Mapping& m, size_t bytes, const std::string& what) {
+    m.bytes = std::max<size_t>(bytes, pack::kPage);
+    m.base = mmap(nullptr, m.bytes, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    if (m.base == MAP_FAILED)
+        throw PackError("cannot reserve address space for the " + what + " (" + Errno() + ")");
+}
+
+void MapAt(const Mapping& m, size_t offset, size_t bytes, int fd, uint64_t file_offset,
+           const std::string& path) {
+    if (bytes == 0) return;
+    void* at = static_cast<char*>(m.base) + offset;
+    if (mmap(at, bytes, PROT_READ, MAP_SHARED | MAP_FIXED, fd, static_cast<off_t>(file_offset)) ==
+        MAP_FAILED) {
+        throw PackError(path + ": cannot map (" + Errno() + ")");
+    }
+}
+
+struct PackStorage {
+    Mapping vertices, triangles, attributes;
+};
+
+PackInfo ReadManifest(const std::string& dir) {
+    const std::string path = (std::filesystem::path(dir) / pack::kManifestFile).string();
+    if (!std::filesystem::exists(path)) {
+        throw PackError(path + ": no manifest: not a terrain pack, or an unfinished one");
+    }
+    const std::string bytes = ReadWhole(path);
+    const FileHeader h = CheckHeader(path, bytes, pack::kManifestMagic, bytes.size());
+    const std::string_view payload(bytes.data() + h.payload_offset, h.payload_bytes);
+    if (pack::Checksum(payload.data(), payload.size()) != h.payload_checksum) {
+        throw PackError(path + ": checksum mismatch: the manifest is corrupted");
+    }
+    PackInfo info = pack::ParseManifest(payload, path);
+    info.format_version = h.format_version;
+    info.pack_id = h.pack_id;
+    // The shards must tile the id ranges in order, aligned for mapping.
+    uint64_t next_t = 0, next_v = 0;
+    for (const PackShardEntry& e : info.shards) {
+        const MeshShard& s = e.shard;
+        const bool aligned = s.first_triangle % TriangleMesh::kShardAlignment == 0 &&
+                             s.triangle_count % TriangleMesh::kShardAlignment == 0 &&
+                             s.first_vertex % TriangleMesh::kShardAlignment == 0 &&
+                             s.vertex_count % TriangleMesh::kShardAlignment == 0;
+        if (!aligned || s.first_triangle != next_t || s.first_vertex != next_v ||
+            e.file.find('/') != std::string::npos || e.file.empty()) {
+            throw PackError(path + ": bad manifest: shard " + e.file +
+                            " does not follow the one before it");
+        }
+        next_t += s.triangle_count;
+        next_v += s.vertex_count;
+    }
+    if (next_t != info.triangle_count || next_v != info.vertex_count ||
+        info.surface_triangle_count > info.triangle_count || !(info.frame.quantum > 0)) {
+        throw PackError(path + ": bad manifest: the shards' counts do not add up to the pack's");
+    }
+    return info;
+}
+
+}  // namespace
+
+PackInfo ReadPackInfo(const std::string& dir) { return ReadManifest(dir); }
+
+uint64_t FileChecksum(const std::string& path) {
+    const std::string bytes = ReadWhole(path);
+    return pack::Checksum(bytes.data(), bytes.size());
+}
+
+OpenedPack OpenPack(const std::string& dir, const PackOpenOptions& options) {
+    OpenedPack opened;
+    opened.info = ReadManifest(dir);
+    const PackInfo& info = opened.info;
+    auto storage = std::make_shared<PackStorage>();
+    Reserve(storage->vertices, size_t{info.vertex_count} * sizeof(MeshVertex), "vertices");
+    Reserve(storage->triangles, size_t{info.triangle_count} * sizeof(TriangleRecord), "triangles");
+    Reserve(storage->attributes, size_t{info.triangle_count}, "attributes");
+
+    for (uint32_t i = 0; i < info.shards.size(); ++i) {
+        const PackShardEntry& e = info.shards[i];
+        const MeshShard& s = e.shard;
+        const std::string path = (std::filesystem::path(dir) / e.file).string();
+        File f;
+        f.fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+        if (f.fd < 0)
+            throw PackError(path + ": missing shard " + std::to_string(i) + " (" + Errno() + ")");
+        struct stat st {};
+        if (fstat(f.fd, &st) != 0) throw PackError(path + ": cannot stat (" + Errno() + ")");
+        const auto size = static_cast<uint64_t>(st.st_size);
+        if (size != e.file_bytes) {
+            throw PackError(path + ": " + (size < e.file_bytes ? "truncated" : "wrong size") +
+                            ": " + std::to_string(size) + " bytes, the manifest says " +
+                            std::to_string(e.file_bytes));
+        }
+        char head[sizeof(FileHeader)];
+        if (pread(f.fd, head, sizeof(head), 0) != static_cast<ssize_t>(sizeof(head)))
+            throw PackError(path + ": cannot read the header (" + Errno() + ")");
+        const FileHeader h =
+            CheckHeader(path, std::string_view(head, sizeof(head)), pack::kShardMagic, size);
+        const uint64_t vbytes = uint64_t{s.vertex_count} * sizeof(MeshVertex);
+        const uint64_t tbytes = uint64_t{s.triangle_count} * sizeof(TriangleRecord);
+        const uint64_t abytes = s.triangle_count;
+        if (h.shard != i || h.pack_id != info.pack_id || h.payload_checksum != e.checksum ||
+            h.payload_bytes != vbytes + tbytes + abytes) {
+            throw PackError(path +
+                            ": this shard belongs to another pack or another place in it "
+                            "(its header does not match the manifest)");
+        }
+        MapAt(storage->vertices, size_t{s.first_vertex} * sizeof(MeshVertex), vbytes, f.fd,
+              pack::kPage, path);
+        MapAt(storage->triangles, size_t{s.first_triangle} * sizeof(TriangleRecord), tbytes, f.fd,
+              pack::kPage + vbytes, path);
+        MapAt(storage->attributes, s.first_triangle, abytes, f.fd, pack::kPage + vbytes + tbytes,
+              path);
+        if (options.verify_checksums) {
+            XXH3_state_t* state = XXH3_createState();
+            XXH3_64bits_reset(state);
+            XXH3_64bits_update(
+                state, static_cast<char*>(storage->vertices.base) + size_t{s.first_vertex} * 12,
+                vbytes);
+            XXH3_64bits_update(
+                state, static_cast<char*>(storage->triangles.base) + size_t{s.first_triangle} * 24,
+                tbytes);
+            XXH3_64bits_update(
+                state, static_cast<char*>(storage->attributes.base) + s.first_triangle, abytes);
+            const uint64_t sum = XXH3_64bits_digest(state);
+            XXH3_freeState(state);
+            if (sum != e.checksum)
+                throw PackError(path + ": checksum mismatch: the shard is corrupted");
+        }
+    }
+
+    MeshTables t;
+    t.frame = info.frame;
+    t.bounds = info.bounds;
+    t.vertices = static_cast<const MeshVertex*>(storage->vertices.base);
+    t.vertex_count = info.vertex_count;
+    t.triangles = static_cast<const TriangleRecord*>(storage->triangles.base);
+    t.attributes = static_cast<const TriangleAttributes*>(storage->attributes.base);
+    t.triangle_count = info.triangle_count;
+    t.surface_triangle_count = info.surface_triangle_count;
+    t.has_blocked = info.has_blocked;
+    t.mean_edge_length = info.mean_edge_length;
+    t.shard_size = info.shard_size;
+    t.shard_origin = info.shard_origin;
+    for (const PackShardEntry& e : info.shards) t.shards.push_back(e.shard);
+    t.storage = storage;
+    if (options.verify_checksums) {
+        // Indices in range, so that no corruption the checksum missed can send a query astray.
+        for (uint32_t i = 0; i < t.triangle_count; ++i) {
+            for (int k = 0; k < 3; ++k) {
+                const uint32_t v = t.triangles[i].v[static_cast<size_t>(k)];
+                const TriangleId n = t.triangles[i].n[static_cast<size_t>(k)];
+                if (v >= t.vertex_count || (n != kNoTriangle && n >= t.triangle_count)) {
+                    throw PackError(dir + ": triangle " + std::to_string(i) +
+                                    " names a vertex or neighbour out of range");
+                }
+            }
+        }
+    }
+    opened.terrain.mesh = TriangleMesh::FromTables(std::move(t));
+
+    const std::string index_path = (std::filesystem::path(dir) / info.index_file).string();
+    const std::string bytes = ReadWhole(index_path);
+    const FileHeader h = CheckHeader(index_path, bytes, pack::kIndexMagic, bytes.size());
+    const std::string_view payload(bytes.data() + h.payload_offset, h.payload_bytes);
+    if (h.pack_id != info.pack_id || bytes.size() != info.index_bytes ||
+        pack::Checksum(payload.data(), payload.size()) != info.index_checksum) {
+        throw PackError(index_path +
+                        ": checksum mismatch: the index is corrupted or from another pack");
+    }
+    pack::Reader r(payload, index_path);
+    GridIndexTables it;
+    it.min_x = r.Get<int64_t>();
+    it.min_y = r.Get<int64_t>();
+    it.cell = r.Get<int64_t>();
+    it.nx = r.Get<uint32_t>();
+    it.ny = r.Get<uint32_t>();
+    for (auto* list : {&it.cells, &it.border_offsets, &it.border_items}) {
+        const auto n = r.Get<uint64_t>();
+        if (n > payload.size() / 4) r.Fail("a list longer than the file");
+        list->resize(n);
+        for (uint32_t& v : *list) v = r.Get<uint32_t>();
+    }
+    std::string error;
+    opened.terrain.index = GridIndex::FromTables(std::move(it), info.triangle_count, error);
+    if (!error.empty()) throw PackError(index_path + ": bad index: " + error);
+    return opened;
+}
+
+std::vector<std::string> VerifyPack(const std::string& dir) {
+    std::vector<std::string> faults;
+    OpenedPack opened;
+    try {
+        opened = OpenPack(dir, {.verify_checksums = true});
+    } catch (const PackError& e) {
+        return {e.what()};
+    }
+    const TriangleMesh& mesh = opened.terrain.mesh;
+    auto fault = [&](const std::string& f) {
+        if (faults.size() < 20) faults.push_back(f);
+    };
+    uint32_t surface = 0;
+    for (TriangleId t = 0; t < mesh.triangle_count(); ++t) {
+        const auto& v = mesh.triangle(t);
+        const auto& n = mesh.neighbors(t);
+        const bool padding = v[0] == v[1] && v[1] == v[2] && n[0] == t && n[1] == t && n[2] == t;
+        if (padding) continue;
+        ++surface;
+        if (DoubleArea(mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2)) <= 0)
+            fault("triangle " + std::to_string(t) + " is not counter-clockwise");
+        for (int k = 0; k < 3; ++k) {
+            const TriangleId u = n[static_cast<size_t>(k)];
+            if (u == kNoTriangle) continue;
+            const int back = mesh.EdgeTowards(u, t);
+            if (back < 0 ||
+                mesh.triangle(u)[static_cast<size_t>(back)] != v[static_cast<size_t>((k + 1) % 3)])
+                fault("triangles " + std::to_string(t) + " and " + std::to_string(u) +
+                      " disagree about their shared edge");
+        }
+    }
+    if (surface != mesh.surface_triangle_count())
+        fault(std::to_string(surface) + " triangles, the manifest says " +
+              std::to_string(mesh.surface_triangle_count()));
+    return faults;
+}
+
+}  // namespace terrain

@@ -1,0 +1,120 @@
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "pack_format.h"
+#include "terrain/pack.h"
+
+namespace terrain {
+namespace {
+
+using pack::FileHeader;
+
+// Writes header + payload, the payload at a page-aligned offset so that it can be mapped in
+// place. Returns the file's size.
+uint64_t WriteFile(const std::filesystem::path& path, const char (&magic)[8], uint32_t shard,
+                   uint64_t pack_id, const std::string& payload) {
+    FileHeader h{};
+    std::memcpy(h.magic, magic, sizeof(h.magic));
+    h.format_version = kPackFormatVersion;
+    h.shard = shard;
+    h.payload_offset = pack::kPage;
+    h.payload_bytes = payload.size();
+    h.payload_checksum = pack::Checksum(payload.data(), payload.size());
+    h.pack_id = pack_id;
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    if (!out)
+        throw PackError(path.string() + ": cannot create the file (" + std::strerror(errno) + ")");
+    std::string head(pack::kPage, '\0');
+    std::memcpy(head.data(), &h, sizeof(h));
+    out.write(head.data(), static_cast<std::streamsize>(head.size()));
+    out.write(payload.data(), static_cast<std::streamsize>(payload.size()));
+    out.close();
+    if (!out) throw PackError(path.string() + ": write failed (" + std::strerror(errno) + ")");
+    return pack::kPage + payload.size();
+}
+
+template <class T>
+void Append(std::string& bytes, const T* data, size_t count) {
+    bytes.append(reinterpret_cast<const char*>(data), count * sizeof(T));
+}
+
+}  // namespace
+
+PackInfo WritePack(const std::string& dir, const Terrain& terrain, const PackMetadata& metadata,
+                   const std::function<void(uint32_t, uint32_t)>& on_shard) {
+    const TriangleMesh& mesh = terrain.mesh;
+    const MeshTables& t = mesh.tables();
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw PackError(dir + ": cannot create the pack's folder (" + ec.message() + ")");
+    for (const MeshShard& s : t.shards) {
+        if (s.first_triangle % TriangleMesh::kShardAlignment != 0 ||
+            s.first_vertex % TriangleMesh::kShardAlignment != 0 ||
+            s.triangle_count % TriangleMesh::kShardAlignment != 0 ||
+            s.vertex_count % TriangleMesh::kShardAlignment != 0) {
+            throw PackError(dir +
+                            ": the mesh's shards are not aligned for mapping (build it with "
+                            "BuildOptions::shard_size)");
+        }
+    }
+
+    PackInfo info;
+    info.format_version = kPackFormatVersion;
+    info.vertex_count = t.vertex_count;
+    info.triangle_count = t.triangle_count;
+    info.surface_triangle_count = t.surface_triangle_count;
+    info.frame = t.frame;
+    info.bounds = t.bounds;
+    info.mean_edge_length = t.mean_edge_length;
+    info.has_blocked = t.has_blocked;
+    info.shard_size = t.shard_size;
+    info.shard_origin = t.shard_origin;
+    info.metadata = metadata;
+    // The pack's name: a checksum of all its tables, so that a rebuild from the same input
+    // gets the same id and any change gets another.
+    uint64_t id = pack::Checksum(t.vertices, size_t{t.vertex_count} * sizeof(MeshVertex));
+    id ^= pack::Checksum(t.triangles, size_t{t.triangle_count} * sizeof(TriangleRecord)) * 31;
+    id ^= pack::Checksum(t.attributes, t.triangle_count) * 131;
+    info.pack_id = id;
+
+    const std::filesystem::path folder(dir);
+    for (uint32_t i = 0; i < t.shards.size(); ++i) {
+        const MeshShard& s = t.shards[i];
+        std::string payload;
+        payload.reserve(size_t{s.vertex_count} * 12 + size_t{s.triangle_count} * 25);
+        Append(payload, t.vertices + s.first_vertex, s.vertex_count);
+        Append(payload, t.triangles + s.first_triangle, s.triangle_count);
+        Append(payload, t.attributes + s.first_triangle, s.triangle_count);
+        PackShardEntry e;
+        e.file = pack::ShardFileName(i);
+        e.shard = s;
+        e.checksum = pack::Checksum(payload.data(), payload.size());
+        e.file_bytes = WriteFile(folder / e.file, pack::kShardMagic, i, id, payload);
+        info.shards.push_back(e);
+        if (on_shard) on_shard(i + 1, static_cast<uint32_t>(t.shards.size()));
+    }
+
+    const GridIndexTables index = terrain.index.Tables();
+    pack::Writer w;
+    w.Put(index.min_x);
+    w.Put(index.min_y);
+    w.Put(index.cell);
+    w.Put(index.nx);
+    w.Put(index.ny);
+    for (const auto* list : {&index.cells, &index.border_offsets, &index.border_items}) {
+        w.Put(static_cast<uint64_t>(list->size()));
+        for (uint32_t v : *list) w.Put(v);
+    }
+    info.index_file = pack::kIndexFile;
+    info.index_checksum = pack::Checksum(w.bytes().data(), w.bytes().size());
+    info.index_bytes = WriteFile(folder / info.index_file, pack::kIndexMagic, 0, id, w.bytes());
+
+    // The manifest last: a pack whose manifest is there is complete.
+    WriteFile(folder / pack::kManifestFile, pack::kManifestMagic, 0, id,
+              pack::SerializeManifest(info));
+    return info;
+}
+
+}  // namespace terrain

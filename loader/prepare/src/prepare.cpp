@@ -1,0 +1,114 @@
+#include "terrain/prepare.h"
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "terrain/blocked_areas.h"
+#include "terrain/load_error.h"
+#include "terrain/raster_reader.h"
+#include "terrain/terrain_reader.h"
+#include "terrain/tin_simplifier.h"
+
+namespace terrain {
+namespace {
+
+void Stage(const PrepareOptions& o, std::string_view stage) {
+    if (o.progress) o.progress(stage);
+}
+
+// A tile side that puts about 2^20 triangles in a shard: big enough that padding (under 4096
+// ids a shard) stays below half a percent, small enough that a shard maps in a few milliseconds.
+double AutoShardSize(const MeshInput& input) {
+    double min_x = INFINITY, min_y = INFINITY, max_x = -INFINITY, max_y = -INFINITY;
+    for (const Vec3& p : input.points) {
+        if (!std::isfinite(p.z)) continue;
+        min_x = std::min(min_x, p.x);
+        max_x = std::max(max_x, p.x);
+        min_y = std::min(min_y, p.y);
+        max_y = std::max(max_y, p.y);
+    }
+    const double area = std::max((max_x - min_x) * (max_y - min_y), 1e-300);
+    const double per_triangle = area / std::max<double>(1, double(input.triangles.size()));
+    return std::sqrt(per_triangle * double(1u << 20));
+}
+
+}  // namespace
+
+PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
+    PreparedTerrain prepared;
+    PackMetadata& meta = prepared.metadata;
+    Stage(o, "reading");
+    const TerrainFormat format = DetectTerrainFormat(o.input);
+    MeshInput input;
+    CrsInfo crs;
+    std::ostringstream options;
+    options << "format=" << ToString(format);
+    if (format == TerrainFormat::kRaster) {
+        RasterTerrain raster = ReadRaster(o.input, o.band);
+        crs = raster.crs;
+        options << " band=" << o.band;
+        if (o.tin_max_error > 0 || o.tin_triangles > 0) {
+            Stage(o, "simplifying into a TIN");
+            SimplifyResult tin = SimplifyGrid(raster.grid, {.max_vertical_error = o.tin_max_error,
+                                                            .target_triangles = o.tin_triangles});
+            if (!tin.error.empty()) throw LoadError(o.input + ": " + tin.error);
+            input = std::move(tin.mesh);
+            prepared.tin_max_error = tin.max_error;
+            prepared.tin_rms_error = tin.rms_error;
+            options << " tin_max_error=" << o.tin_max_error << " tin_triangles=" << o.tin_triangles;
+        } else {
+            Stage(o, "triangulating the grid");
+            input = TriangulateGrid(raster.grid);
+            options << " diagonal=(c,r)-(c+1,r+1)";
+        }
+    } else {
+        if (o.tin_max_error > 0 || o.tin_triangles > 0)
+            throw LoadError(o.input +
+                            ": --tin options simplify rasters; this input is a TIN already");
+        AnyTerrain any = ReadTerrain(o.input);
+        input = std::move(any.mesh);
+        crs = any.crs;
+    }
+    if (!o.blocked_polygons.empty()) {
+        Stage(o, "marking blocked areas");
+        MarkBlockedByPolygons(input, o.blocked_polygons);
+        options << " blocked=" << std::filesystem::path(o.blocked_polygons).filename().string();
+    }
+    if (!o.blocked_mask.empty()) {
+        Stage(o, "marking blocked areas");
+        MarkBlockedByMask(input, o.blocked_mask);
+        options << " blocked_mask=" << std::filesystem::path(o.blocked_mask).filename().string();
+    }
+    if (!o.materials.empty()) {
+        Stage(o, "reading materials");
+        SetMaterialsFromRaster(input, o.materials);
+        options << " materials=" << std::filesystem::path(o.materials).filename().string();
+    }
+    const double shard = o.shard_size > 0 ? o.shard_size : AutoShardSize(input);
+    options << " shard_size=" << shard;
+
+    Stage(o, "building the neighbour tables");
+    BuildResult built = BuildMesh(input, {.reorder = true, .shard_size = shard});
+    input = {};
+    if (!built.ok()) throw LoadError(o.input + ": " + built.message);
+    prepared.report = std::move(built.report);
+    Stage(o, "building the index");
+    prepared.terrain = Terrain::Make(std::move(built.mesh));
+
+    Stage(o, "checksumming the input");
+    meta.source_name = std::filesystem::path(o.input).filename().string();
+    meta.source_checksum = FileChecksum(o.input);
+    meta.build_options = options.str();
+    meta.crs_wkt = crs.wkt;
+    meta.epsg = crs.epsg;
+    meta.crs_name = crs.name;
+    meta.geographic = crs.geographic;
+    meta.horizontal_unit = crs.horizontal_unit;
+    meta.vertical_unit = crs.vertical_unit;
+    meta.vertical_scale = crs.scale;
+    meta.vertical_offset = crs.offset;
+    return prepared;
+}
+
+}  // namespace terrain

@@ -1,0 +1,18 @@
+add_executable(pack_tests ${CMAKE_CURRENT_SOURCE_DIR}/pack_test.cpp)
+target_link_libraries(pack_tests PRIVATE terrain_testing terrain::prepare terrain::loader
+                      GTest::gtest_main terrain::warnings)
+target_compile_options(pack_tests PRIVATE -ffp-contract=off)
+gtest_discover_tests(pack_tests DISCOVERY_TIMEOUT 60)
+
+# tf-pack on the bundled terrain: build, info, verify; bad input exits non-zero with a message.
+set(TF_PACK_OUT ${CMAKE_CURRENT_BINARY_DIR}/bundled.pack)
+add_test(NAME tf_pack.build_bundled COMMAND tf-pack build ${PROJECT_SOURCE_DIR}/data/default_terrain.asc -o ${TF_PACK_OUT})
+add_test(NAME tf_pack.info_bundled COMMAND tf-pack info ${TF_PACK_OUT})
+add_test(NAME tf_pack.verify_bundled COMMAND tf-pack verify ${TF_PACK_OUT})
+set_tests_properties(tf_pack.info_bundled tf_pack.verify_bundled PROPERTIES DEPENDS tf_pack.build_bundled)
+set_tests_properties(tf_pack.info_bundled PROPERTIES PASS_REGULAR_EXPRESSION "checksums   ok")
+add_test(NAME tf_pack.missing_input_fails COMMAND tf-pack build missing.tif -o ${CMAKE_CURRENT_BINARY_DIR}/x.pack)
+add_test(NAME tf_pack.info_of_no_pack_fails COMMAND tf-pack info ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME tf_pack.unknown_command_fails COMMAND tf-pack frobnicate)
+set_tests_properties(tf_pack.missing_input_fails tf_pack.info_of_no_pack_fails tf_pack.unknown_command_fails
+                     PROPERTIES WILL_FAIL TRUE)
