@@ -19,8 +19,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// A new folder for this test alone: ctest runs tests in parallel, so names carry the test's.
 std::string Fresh(const std::string& name) {
-    const fs::path dir = fs::path(::testing::TempDir()) / name;
+    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+    const fs::path dir = fs::path(::testing::TempDir()) /
+                         (std::string(test->test_suite_name()) + "." + test->name() + "." + name);
     fs::remove_all(dir);
     return dir.string();
 }
