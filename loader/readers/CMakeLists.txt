@@ -1,6 +1,7 @@
 # terrain_loader: the file readers. Rasters through GDAL, LandXML TINs through expat, Wavefront
-# OBJ by hand, OGR vector TINs, blocked areas and classes from polygons and rasters. Everything
-# comes out as the core's HeightGrid / MeshInput; errors are terrain::LoadError.
+# OBJ and Stanford PLY by hand, OGR vector TINs, blocked areas and classes from polygons and
+# rasters. Everything comes out as the core's HeightGrid / MeshInput; errors are
+# terrain::LoadError.
 find_package(GDAL CONFIG REQUIRED)
 find_package(EXPAT REQUIRED)
 
@@ -10,6 +11,7 @@ add_library(terrain_loader
   src/landxml_reader.cpp
   src/obj_reader.cpp
   src/ogr_tin_reader.cpp
+  src/ply_reader.cpp
   src/raster_reader.cpp
   src/terrain_reader.cpp
   src/text_numbers.cpp

@@ -260,6 +260,21 @@ TEST_F(PackCorruption, CorruptedIndex) {
     ExpectOpenFails(index, "checksum mismatch");
 }
 
+TEST(Pack, RewritingAPackLeavesAnOpenOneIntact) {
+    const std::string dir = Fresh("rewrite.pack");
+    const Terrain first = ShardedTerrain(testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 1), 90);
+    (void)WritePack(dir, first, {});
+    const OpenedPack opened = OpenPack(dir);
+    // A smaller terrain into the same folder, as a rebuild would: fewer shards.
+    const Terrain second = ShardedTerrain(testing::IrregularInput(10, 10, 10, 0, 0, 0.25, 2), 1000);
+    (void)WritePack(dir, second, {});
+    ExpectSameTerrain(first, opened.terrain);  // still mapped from the old files' inodes
+    const OpenedPack reopened = OpenPack(dir);
+    EXPECT_EQ(reopened.info.shards.size(), second.mesh.shards().size());
+    EXPECT_FALSE(fs::exists(fs::path(dir) / "shard-00001.tfp"));
+    EXPECT_TRUE(VerifyPack(dir).empty());
+}
+
 TEST(Pack, WritingAnUnshardedMeshIsRefused) {
     const Terrain terrain =
         Terrain::Make(testing::MustBuild(testing::IrregularInput(8, 8, 10, 0, 0, 0.25, 1)));

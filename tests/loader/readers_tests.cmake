@@ -5,6 +5,7 @@ add_executable(readers_tests
   ${CMAKE_CURRENT_LIST_DIR}/readers_test_landxml.cpp
   ${CMAKE_CURRENT_LIST_DIR}/readers_test_obj.cpp
   ${CMAKE_CURRENT_LIST_DIR}/readers_test_ogr.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/readers_test_ply.cpp
 )
 target_link_libraries(readers_tests PRIVATE terrain_testing terrain::loader GTest::gtest_main
                       terrain::warnings)

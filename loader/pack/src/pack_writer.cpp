@@ -23,15 +23,21 @@ uint64_t WriteFile(const std::filesystem::path& path, const char (&magic)[8], ui
     h.payload_bytes = payload.size();
     h.payload_checksum = pack::Checksum(payload.data(), payload.size());
     h.pack_id = pack_id;
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    // Written beside and renamed over: a server that has the old file mapped keeps reading the
+    // old inode instead of faulting on a truncated one.
+    const std::filesystem::path temp = path.string() + ".tmp";
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
     if (!out)
-        throw PackError(path.string() + ": cannot create the file (" + std::strerror(errno) + ")");
+        throw PackError(temp.string() + ": cannot create the file (" + std::strerror(errno) + ")");
     std::string head(pack::kPage, '\0');
     std::memcpy(head.data(), &h, sizeof(h));
     out.write(head.data(), static_cast<std::streamsize>(head.size()));
     out.write(payload.data(), static_cast<std::streamsize>(payload.size()));
     out.close();
-    if (!out) throw PackError(path.string() + ": write failed (" + std::strerror(errno) + ")");
+    if (!out) throw PackError(temp.string() + ": write failed (" + std::strerror(errno) + ")");
+    std::error_code ec;
+    std::filesystem::rename(temp, path, ec);
+    if (ec) throw PackError(path.string() + ": cannot replace the file (" + ec.message() + ")");
     return pack::kPage + payload.size();
 }
 
@@ -114,6 +120,11 @@ PackInfo WritePack(const std::string& dir, const Terrain& terrain, const PackMet
     // The manifest last: a pack whose manifest is there is complete.
     WriteFile(folder / pack::kManifestFile, pack::kManifestMagic, 0, id,
               pack::SerializeManifest(info));
+    // Shards an older, larger pack left behind.
+    for (auto i = static_cast<uint32_t>(t.shards.size());; ++i) {
+        std::error_code gone;
+        if (!std::filesystem::remove(folder / pack::ShardFileName(i), gone)) break;
+    }
     return info;
 }
 

@@ -9,6 +9,7 @@
 #include "terrain/load_error.h"
 #include "terrain/obj_reader.h"
 #include "terrain/ogr_tin_reader.h"
+#include "terrain/ply_reader.h"
 #include "terrain/raster_reader.h"
 
 namespace terrain {
@@ -36,6 +37,8 @@ const char* ToString(TerrainFormat format) {
             return "OBJ";
         case TerrainFormat::kOgrTin:
             return "OGR TIN";
+        case TerrainFormat::kPly:
+            return "PLY";
     }
     return "?";
 }
@@ -44,6 +47,7 @@ TerrainFormat DetectTerrainFormat(const std::string& path) {
     const std::string ext = LowerExtension(path);
     if (ext == "xml" || ext == "landxml") return TerrainFormat::kLandXml;
     if (ext == "obj") return TerrainFormat::kObj;
+    if (ext == "ply") return TerrainFormat::kPly;
     detail::EnsureGdalRegistered();
     detail::GdalErrorCapture errors;
     GDALDatasetUniquePtr ds(GDALDataset::Open(
@@ -51,8 +55,8 @@ TerrainFormat DetectTerrainFormat(const std::string& path) {
         nullptr, nullptr, nullptr));
     if (!ds)
         throw LoadError(path +
-                        ": not LandXML (.xml, .landxml) or OBJ (.obj), and GDAL cannot "
-                        "open it as a raster or vector dataset" +
+                        ": not LandXML (.xml, .landxml), OBJ (.obj) or PLY (.ply), and GDAL "
+                        "cannot open it as a raster or vector dataset" +
                         errors.Suffix());
     // A dataset with raster bands is a DEM even if it has vector layers too (a GeoPackage may).
     if (ds->GetRasterCount() > 0) return TerrainFormat::kRaster;
@@ -80,6 +84,9 @@ AnyTerrain ReadTerrain(const std::string& path) {
             break;
         case TerrainFormat::kOgrTin:
             tin = ReadOgrTin(path);
+            break;
+        case TerrainFormat::kPly:
+            tin = ReadPly(path);
             break;
     }
     out.mesh = std::move(tin.mesh);

@@ -14,12 +14,13 @@ enum class TerrainFormat : uint8_t {
     kLandXml,  // .xml, .landxml: ReadLandXml (first TIN surface)
     kObj,      // .obj: ReadObj
     kOgrTin,   // a vector dataset GDAL opens (and no raster bands): ReadOgrTin (first layer)
+    kPly,      // .ply: ReadPly
 };
 
 [[nodiscard]] const char* ToString(TerrainFormat format);
 
-// The format ReadTerrain would use: by extension (case-insensitive) for LandXML and OBJ, else
-// by what GDAL opens the file as. Throws LoadError when neither applies.
+// The format ReadTerrain would use: by extension (case-insensitive) for LandXML, OBJ and PLY,
+// else by what GDAL opens the file as. Throws LoadError when neither applies.
 [[nodiscard]] TerrainFormat DetectTerrainFormat(const std::string& path);
 
 struct AnyTerrain {
