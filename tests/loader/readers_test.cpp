@@ -16,6 +16,7 @@
 #include <unordered_set>
 
 #include "gdal_grid.h"
+#include "readers_test_support.h"
 #include "terrain/height_grid.h"
 #include "terrain/load_error.h"
 #include "terrain/mesh_builder.h"
@@ -26,29 +27,6 @@ namespace terrain {
 namespace {
 
 using testing::SharedTerrain;
-
-void RegisterGdal() {
-    static const bool once = [] {
-        GDALAllRegister();
-        return true;
-    }();
-    (void)once;
-}
-
-// Runs `f` and returns the LoadError's message; a test failure if it does not throw one.
-std::string LoadErrorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const LoadError& e) {
-        return e.what();
-    }
-    ADD_FAILURE() << "no LoadError";
-    return "";
-}
-
-bool Contains(const std::string& text, const std::string& part) {
-    return text.find(part) != std::string::npos;
-}
 
 // A GeoTIFF in the temp folder: `bands` bands of `values` (row-major, the same for every
 // band), `setup` called on each band before writing. `gt` null: no geotransform.

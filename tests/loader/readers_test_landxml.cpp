@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include "gdal_grid.h"
+#include "readers_test_support.h"
 #include "terrain/landxml_reader.h"
 #include "terrain/load_error.h"
 #include "terrain/mesh_builder.h"
@@ -20,26 +21,6 @@ using testing::SharedTerrain;
 
 const std::string kFinnish = "tin/InfraModel_M3_Terrain.mm.xml";
 const std::string kSwedish = "tin/qgis-landxml_3D_modell_underlag_skyfall_20230915.xml";
-
-std::string WriteTemp(const std::string& name, const std::string& text) {
-    const std::string path = ::testing::TempDir() + name;
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-}
-
-std::string LoadErrorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const LoadError& e) {
-        return e.what();
-    }
-    ADD_FAILURE() << "no LoadError";
-    return "";
-}
-
-bool Contains(const std::string& text, const std::string& part) {
-    return text.find(part) != std::string::npos;
-}
 
 Bounds Extent(const std::vector<Vec3>& points, double& z_min, double& z_max) {
     Bounds b{INFINITY, INFINITY, -INFINITY, -INFINITY};

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <functional>
 
+#include "readers_test_support.h"
 #include "terrain/load_error.h"
 #include "terrain/mesh_builder.h"
 #include "terrain/obj_reader.h"
@@ -12,12 +13,6 @@ namespace terrain {
 namespace {
 
 using Tri = std::array<uint32_t, 3>;
-
-std::string WriteTemp(const std::string& name, const std::string& text) {
-    const std::string path = ::testing::TempDir() + name;
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-}
 
 std::string ObjErrorOf(const std::string& name, const std::string& text) {
     const std::string path = WriteTemp(name, text);

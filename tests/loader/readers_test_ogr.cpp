@@ -15,6 +15,7 @@
 #include <memory>
 #include <set>
 
+#include "readers_test_support.h"
 #include "terrain/blocked_areas.h"
 #include "terrain/height_grid.h"
 #include "terrain/load_error.h"
@@ -23,34 +24,6 @@
 
 namespace terrain {
 namespace {
-
-void RegisterGdal() {
-    static const bool once = [] {
-        GDALAllRegister();
-        return true;
-    }();
-    (void)once;
-}
-
-std::string LoadErrorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const LoadError& e) {
-        return e.what();
-    }
-    ADD_FAILURE() << "no LoadError";
-    return "";
-}
-
-bool Contains(const std::string& text, const std::string& part) {
-    return text.find(part) != std::string::npos;
-}
-
-std::string WriteTemp(const std::string& name, const std::string& text) {
-    const std::string path = ::testing::TempDir() + name;
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-}
 
 // A new vector dataset in the temp folder (an old one of the same name is replaced).
 GDALDatasetUniquePtr CreateVector(const char* driver_name, const std::string& path) {

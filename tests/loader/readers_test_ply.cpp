@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 
+#include "readers_test_support.h"
 #include "terrain/load_error.h"
 #include "terrain/mesh_builder.h"
 #include "terrain/ply_reader.h"
@@ -17,12 +18,6 @@ namespace terrain {
 namespace {
 
 using Tri = std::array<uint32_t, 3>;
-
-std::string WriteTemp(const std::string& name, const std::string& bytes) {
-    const std::string path = ::testing::TempDir() + name;
-    std::ofstream(path, std::ios::binary) << bytes;
-    return path;
-}
 
 // The LoadError's message after the path it starts with; a test failure if there is none.
 std::string PlyErrorOf(const std::string& name, const std::string& bytes) {

@@ -1,0 +1,45 @@
+// Small helpers shared by the readers' tests.
+#pragma once
+
+#include <gdal_priv.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <functional>
+#include <string>
+
+#include "terrain/load_error.h"
+
+namespace terrain {
+
+// Writes `text` to a file named `name` in the test's temporary folder; returns its path.
+inline std::string WriteTemp(const std::string& name, const std::string& text) {
+    const std::string path = ::testing::TempDir() + name;
+    std::ofstream(path, std::ios::binary) << text;
+    return path;
+}
+
+// Runs `f` and returns the LoadError's message; a test failure if it does not throw one.
+inline std::string LoadErrorOf(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const LoadError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "no LoadError";
+    return "";
+}
+
+inline bool Contains(const std::string& text, const std::string& part) {
+    return text.find(part) != std::string::npos;
+}
+
+inline void RegisterGdal() {
+    static const bool once = [] {
+        GDALAllRegister();
+        return true;
+    }();
+    (void)once;
+}
+
+}  // namespace terrain
