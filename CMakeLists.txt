@@ -18,6 +18,8 @@ include(cmake/terrain_warnings.cmake)
 add_subdirectory(core)
 add_subdirectory(baseline)
 add_subdirectory(loader)
+add_subdirectory(proto)
+add_subdirectory(server)
 add_subdirectory(demo)
 add_subdirectory(bench)
 

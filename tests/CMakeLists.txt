@@ -44,3 +44,4 @@ add_test(NAME bench.quick_run_parses_and_agrees_with_the_oracle
                  -P ${PROJECT_SOURCE_DIR}/bench/check_quick_run.cmake)
 
 add_subdirectory(loader)
+add_subdirectory(server)

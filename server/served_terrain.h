@@ -1,0 +1,59 @@
+// The terrain the service answers from: immutable once built, shared by every stream and call.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "server_config.h"
+#include "status_mapping.h"
+#include "terrain/locator.h"
+#include "terrain/pack.h"
+#include "terrain/surface.h"
+#include "terrain/v1/terrain.pb.h"
+
+namespace terrain::server {
+
+struct ServedTerrain {
+    Terrain terrain;
+    // Names this terrain build in TriangleRefs: the pack's id, or MeshChecksum for a terrain
+    // built in memory at start (deterministic, so a restart on the same input keeps its hints).
+    uint64_t pack_id = 0;
+    uint32_t pack_format_version = 0;  // 0: not from a pack
+    PackMetadata metadata;
+    std::unique_ptr<Locator> locator;  // over `terrain`, so a ServedTerrain never moves
+};
+
+// FNV-1a 64 of the mesh's vertex, triangle and attribute tables (in memory, in id order).
+[[nodiscard]] uint64_t MeshChecksum(const TriangleMesh& mesh);
+
+// `terrain` with the locator `locator_name` and pack_id = MeshChecksum. Throws
+// std::runtime_error for an unknown locator.
+[[nodiscard]] std::unique_ptr<ServedTerrain> MakeServedTerrain(Terrain terrain,
+                                                               const std::string& locator_name);
+
+// The terrain `config` names (--pack, --terrain or the bundled default), logging each stage.
+// Throws (PackError, LoadError, std::runtime_error) with a message naming the file: start-up only.
+[[nodiscard]] std::unique_ptr<ServedTerrain> LoadServedTerrain(const ServerConfig& config);
+
+// The ground part of a result, shared by HeightResult and EntityResult (same field names).
+template <typename Result>
+void FillGround(const ServedTerrain& served, const LocateResult& located, Result& out) {
+    out.set_status(ToProto(located.status));
+    out.set_tests(located.cost.triangle_tests);
+    out.set_height(located.triangle == kNoTriangle ? std::nan("") : located.height);
+    if (located.triangle == kNoTriangle) return;
+    v1::TriangleRef& ref = *out.mutable_triangle();
+    ref.set_pack_id(served.pack_id);
+    ref.set_triangle(located.triangle);
+    const TriangleMesh& mesh = served.terrain.mesh;
+    const Vec3 n = SurfaceNormal(mesh, located.triangle);
+    v1::Vector3& normal = *out.mutable_normal();
+    normal.set_x(n.x);
+    normal.set_y(n.y);
+    normal.set_z(n.z);
+    out.set_slope_degrees(SlopeRadians(mesh, located.triangle) * (180.0 / M_PI));
+}
+
+}  // namespace terrain::server

@@ -1,0 +1,89 @@
+#include "server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <pthread.h>
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <cstring>
+#include <exception>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace terrain::server {
+namespace {
+
+constexpr std::chrono::seconds kShutdownDeadline{5};
+constexpr const char* kServiceName = "terrain.v1.TerrainService";
+
+}  // namespace
+
+RunningServer::~RunningServer() { Shutdown(std::chrono::milliseconds(0)); }
+
+void RunningServer::Shutdown(std::chrono::milliseconds deadline) {
+    if (!server) return;
+    if (grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService()) {
+        health->SetServingStatus(false);  // load balancers stop sending before we stop taking
+    }
+    server->Shutdown(std::chrono::system_clock::now() + deadline);
+    server->Wait();
+    server.reset();
+}
+
+std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
+                                           std::shared_ptr<const ServedTerrain> served) {
+    // Both are process-wide switches that take effect for builders created afterwards.
+    grpc::EnableDefaultHealthCheckService(true);
+    if (config.reflection) grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+
+    auto running = std::make_unique<RunningServer>();
+    running->service = std::make_unique<TerrainServiceImpl>(std::move(served), config);
+    grpc::ServerBuilder builder;
+    builder.AddListeningPort(config.listen_address, grpc::InsecureServerCredentials(),
+                             &running->port);
+    builder.RegisterService(running->service.get());
+    builder.SetMaxReceiveMessageSize(static_cast<int>(config.max_message_bytes));
+    if (config.threads > 0) {
+        grpc::ResourceQuota quota("terrain-server");
+        quota.SetMaxThreads(static_cast<int>(config.threads));
+        builder.SetResourceQuota(quota);
+    }
+    running->server = builder.BuildAndStart();
+    if (!running->server || running->port == 0) {
+        throw std::runtime_error("cannot listen on " + config.listen_address);
+    }
+    running->server->GetHealthCheckService()->SetServingStatus(kServiceName, true);
+    return running;
+}
+
+int RunServer(const ServerConfig& config) {
+    // Block the stop signals in this thread before gRPC starts any: its threads inherit the
+    // mask, so the signals wait for sigwait below instead of hitting a handler mid-call.
+    sigset_t stop_signals;
+    sigemptyset(&stop_signals);
+    sigaddset(&stop_signals, SIGTERM);
+    sigaddset(&stop_signals, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+    spdlog::info("config: {}", Describe(config));
+    std::unique_ptr<RunningServer> running;
+    try {
+        running = BuildServer(config, LoadServedTerrain(config));
+    } catch (const std::exception& e) {
+        spdlog::critical("{}", e.what());
+        return 1;
+    }
+    spdlog::info("serving {} on port {}", kServiceName, running->port);
+
+    int signal = 0;
+    sigwait(&stop_signals, &signal);
+    spdlog::info("{} received: draining for up to {} s", strsignal(signal),
+                 kShutdownDeadline.count());
+    running->Shutdown(kShutdownDeadline);
+    spdlog::info("stopped");
+    return 0;
+}
+
+}  // namespace terrain::server

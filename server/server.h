@@ -1,0 +1,41 @@
+// Building, running and stopping tf-server: BuildServer for tests (any port, in-process),
+// RunServer for main (signals, graceful shutdown).
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <memory>
+
+#include "served_terrain.h"
+#include "server_config.h"
+#include "terrain_service.h"
+
+namespace terrain::server {
+
+struct RunningServer {
+    // Declared first so that it is destroyed last: the server must stop before its service.
+    std::unique_ptr<TerrainServiceImpl> service;
+    std::unique_ptr<grpc::Server> server;
+    int port = 0;  // the bound port (config.listen_address may ask for port 0)
+
+    RunningServer() = default;
+    RunningServer(const RunningServer&) = delete;
+    RunningServer& operator=(const RunningServer&) = delete;
+    ~RunningServer();
+
+    // Health NOT_SERVING, then refuse new calls and let the running ones finish until
+    // `deadline` from now (after which they are cancelled). Idempotent.
+    void Shutdown(std::chrono::milliseconds deadline);
+};
+
+// Serves `served` as `config` says (listen address, limits, threads). Throws std::runtime_error
+// when the address cannot be bound.
+[[nodiscard]] std::unique_ptr<RunningServer> BuildServer(
+    const ServerConfig& config, std::shared_ptr<const ServedTerrain> served);
+
+// tf-server's life: loads the terrain, serves until SIGTERM or SIGINT, shuts down gracefully.
+// `config` must be valid. Returns the exit code: 0, or 1 when the terrain or address fails.
+int RunServer(const ServerConfig& config);
+
+}  // namespace terrain::server

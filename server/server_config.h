@@ -1,0 +1,32 @@
+// ServerConfig: everything tf-server can be told, with its defaults, validated in one place.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace terrain::server {
+
+struct ServerConfig {
+    std::string pack_path{};     // --pack: a pack folder (tf-pack build)
+    std::string terrain_path{};  // --terrain: any input tf-pack accepts, prepared at start
+    // Neither: the bundled default terrain (data/default_terrain.asc).
+    std::string listen_address = "127.0.0.1:50051";  // loopback: expose it on purpose
+    std::string locator = "nas";
+    uint32_t max_batch_updates = 10'000;         // updates per Follow message, points per query
+    uint32_t max_entities_per_stream = 100'000;  // live sessions of one stream
+    uint32_t max_message_bytes = 16u << 20;      // one received message
+    uint32_t idle_session_seconds = 300;         // 0: sessions never expire
+    uint32_t max_path_samples = 100'000;         // samples of one SamplePath
+    uint32_t threads = 0;                        // gRPC's thread cap; 0: gRPC's default
+    std::string log_level = "info";              // trace, debug, info, warn, error, critical, off
+    bool reflection = true;                      // server reflection (grpcurl)
+};
+
+// Every problem of `config`, one sentence each; empty when it can be served.
+[[nodiscard]] std::vector<std::string> Validate(const ServerConfig& config);
+
+// The effective configuration on one line, for the start-up log.
+[[nodiscard]] std::string Describe(const ServerConfig& config);
+
+}  // namespace terrain::server

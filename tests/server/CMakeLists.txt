@@ -1,0 +1,14 @@
+# The server in-process on a loopback port, called through the generated stubs on a real channel.
+add_executable(server_tests server_test.cpp)
+target_link_libraries(server_tests PRIVATE terrain_testing terrain_server terrain_proto
+                      terrain::baseline GTest::gtest_main terrain::warnings)
+gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+add_test(NAME server.help_runs COMMAND tf-server --help)
+add_test(NAME server.rejects_unknown_arguments COMMAND tf-server --bogus)
+set_tests_properties(server.rejects_unknown_arguments PROPERTIES WILL_FAIL TRUE)
+add_test(NAME server.rejects_an_unknown_locator COMMAND tf-server --locator nope)
+set_tests_properties(server.rejects_an_unknown_locator PROPERTIES WILL_FAIL TRUE)
+add_test(NAME server.sigterm_shuts_down_cleanly
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sigterm_drains.sh $<TARGET_FILE:tf-server>)
+set_tests_properties(server.sigterm_shuts_down_cleanly PROPERTIES TIMEOUT 60)
