@@ -4,3 +4,11 @@ add_executable(tf-bench tf_bench.cpp synthetic_terrain.cpp)
 target_link_libraries(tf-bench PRIVATE terrain::baseline terrain::warnings)
 target_compile_definitions(tf-bench PRIVATE
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")
+
+# server-bench: per-update cost of tf-server, in process (no gRPC) and over a loopback Follow
+# stream with messages of 1, 100 and 1,000 updates.
+add_executable(server-bench server_bench.cpp)
+target_link_libraries(server-bench PRIVATE terrain_server terrain_proto terrain::warnings)
+target_compile_definitions(server-bench PRIVATE
+  TERRAIN_BUILD_TYPE="$<CONFIG>"
+  TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")

@@ -4,6 +4,7 @@ find_package(CLI11 CONFIG REQUIRED)
 
 add_library(terrain_server
   follow_reactor.cpp
+  metrics.cpp
   served_terrain.cpp
   server.cpp
   server_config.cpp

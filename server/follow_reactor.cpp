@@ -10,13 +10,14 @@
 namespace terrain::server {
 
 FollowReactor::FollowReactor(const ServedTerrain& served, const ServerConfig& config,
-                             std::string peer)
-    : served_(served), config_(config), peer_(std::move(peer)) {
+                             Metrics& metrics, std::string peer)
+    : served_(served), config_(config), metrics_(metrics), peer_(std::move(peer)) {
     spdlog::info("follow stream opened: peer={}", peer_);
     StartRead(&request_);
 }
 
 void FollowReactor::OnReadDone(bool ok) {
+    read_at_ = Clock::now();
     if (!ok) {  // the client finished writing (or the call was cancelled)
         End(cancelled_ ? grpc::Status::CANCELLED : grpc::Status::OK);
         return;
@@ -34,6 +35,7 @@ void FollowReactor::OnWriteDone(bool ok) {
         End(grpc::Status::CANCELLED);
         return;
     }
+    metrics_.ObserveMessageLatency(Clock::now() - read_at_);
     StartRead(&request_);
 }
 
@@ -55,6 +57,8 @@ void FollowReactor::OnDone() {
         by_status_[3],
         updates_ == 0 ? 0.0 : static_cast<double>(tests_) / static_cast<double>(updates_),
         released_, expired_, entities_.size(), peak_entities_, end_status_);
+    metrics_.AddSessions(-static_cast<int64_t>(reported_sessions_));
+    metrics_.CloseStream();
     delete this;
 }
 
@@ -71,6 +75,7 @@ grpc::Status FollowReactor::Process() {
     ExpireIdle(now_s);
 
     const Locator& locator = *served_.locator;
+    MessageCounts counts;  // this message's, added to the shared metrics once at the end
     response_.mutable_results()->Reserve(updates.size());
     // In order: an entity updated twice in one message is answered twice, in that order.
     for (const v1::EntityUpdate& update : updates) {
@@ -95,11 +100,19 @@ grpc::Status FollowReactor::Process() {
         position.set_x(moved ? located.position.x : update.x());
         position.set_y(moved ? located.position.y : update.y());
 
-        ++by_status_[static_cast<size_t>(located.status)];
-        tests_ += located.cost.triangle_tests;
+        ++counts.by_status[static_cast<size_t>(located.status)];
+        counts.tests += located.cost.triangle_tests;
     }
-    updates_ += static_cast<uint64_t>(updates.size());
+    counts.updates = static_cast<uint64_t>(updates.size());
     for (const uint64_t id : request_.released_entity_ids()) released_ += entities_.erase(id);
+
+    for (size_t i = 0; i < counts.by_status.size(); ++i) by_status_[i] += counts.by_status[i];
+    tests_ += counts.tests;
+    updates_ += counts.updates;
+    counts.session_delta =
+        static_cast<int64_t>(entities_.size()) - static_cast<int64_t>(reported_sessions_);
+    reported_sessions_ = entities_.size();
+    metrics_.AddFollowMessage(counts);
     return grpc::Status::OK;
 }
 

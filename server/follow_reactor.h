@@ -9,7 +9,9 @@
 #include <cstdint>
 #include <string>
 #include <unordered_map>
+#include <utility>
 
+#include "metrics.h"
 #include "served_terrain.h"
 #include "server_config.h"
 #include "terrain/v1/terrain.grpc.pb.h"
@@ -18,8 +20,10 @@ namespace terrain::server {
 
 class FollowReactor final : public grpc::ServerBidiReactor<v1::FollowRequest, v1::FollowResponse> {
   public:
-    // `served` and `config` outlive the reactor (the server waits for every stream to end).
-    FollowReactor(const ServedTerrain& served, const ServerConfig& config, std::string peer);
+    // `served`, `config` and `metrics` outlive the reactor (the server waits for every stream
+    // to end). The stream is already counted in metrics' open streams; OnDone uncounts it.
+    FollowReactor(const ServedTerrain& served, const ServerConfig& config, Metrics& metrics,
+                  std::string peer);
 
     void OnReadDone(bool ok) override;
     void OnWriteDone(bool ok) override;
@@ -36,6 +40,13 @@ class FollowReactor final : public grpc::ServerBidiReactor<v1::FollowRequest, v1
         uint32_t last_update_s = 0;
     };
 
+  public:
+    // Memory of one entity's session, estimated: the unordered_map node (key, Entity and the
+    // next pointer) plus one bucket pointer (load factor <= 1). Allocator overhead not counted.
+    static constexpr size_t kSessionBytes =
+        sizeof(std::pair<const uint64_t, Entity>) + 2 * sizeof(void*);
+
+  private:
     // Answers request_ into response_; a non-OK status ends the stream.
     [[nodiscard]] grpc::Status Process();
     // Starts a new entity's session on its hint's triangle, when the hint names one of ours.
@@ -45,6 +56,7 @@ class FollowReactor final : public grpc::ServerBidiReactor<v1::FollowRequest, v1
 
     const ServedTerrain& served_;
     const ServerConfig& config_;
+    Metrics& metrics_;
     const std::string peer_;
     const Clock::time_point opened_ = Clock::now();
 
@@ -55,6 +67,8 @@ class FollowReactor final : public grpc::ServerBidiReactor<v1::FollowRequest, v1
     std::unordered_map<uint64_t, Entity> entities_;
     uint32_t last_sweep_s_ = 0;
     bool cancelled_ = false;
+    Clock::time_point read_at_{};   // when the message being answered was read
+    size_t reported_sessions_ = 0;  // this stream's share of the terrain_sessions gauge
 
     // For the close log line.
     uint64_t messages_ = 0, updates_ = 0, tests_ = 0, released_ = 0, expired_ = 0;

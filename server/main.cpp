@@ -19,6 +19,7 @@ constexpr int kUsageError = 2;
 
 int main(int argc, char** argv) {
     terrain::server::ServerConfig config;
+    config.metrics_listen = terrain::server::kDefaultMetricsListen;
     CLI::App app{"tf-server: the terrain-height service (gRPC terrain.v1.TerrainService)"};
     app.add_option("--pack", config.pack_path, "Serve this pack folder (tf-pack build)")
         ->envname("TERRAIN_PACK");
@@ -43,6 +44,9 @@ int main(int argc, char** argv) {
                    "Live entities per Follow stream")
         ->envname("TERRAIN_MAX_ENTITIES")
         ->capture_default_str();
+    app.add_option("--max-streams", config.max_streams, "Open Follow streams of the server")
+        ->envname("TERRAIN_MAX_STREAMS")
+        ->capture_default_str();
     app.add_option("--max-message-bytes", config.max_message_bytes, "Largest message received")
         ->envname("TERRAIN_MAX_MESSAGE_BYTES")
         ->capture_default_str();
@@ -59,6 +63,10 @@ int main(int argc, char** argv) {
     app.add_option("--log-level", config.log_level,
                    "trace, debug, info, warn, error, critical or off")
         ->envname("TERRAIN_LOG_LEVEL")
+        ->capture_default_str();
+    app.add_option("--metrics-listen", config.metrics_listen,
+                   "Prometheus GET /metrics on host:port (\"\" or off: none)")
+        ->envname("TERRAIN_METRICS_LISTEN")
         ->capture_default_str();
     app.add_flag("!--no-reflection", config.reflection, "Do not offer server reflection")
         ->envname("TERRAIN_NO_REFLECTION");

@@ -12,6 +12,8 @@
 #include <string>
 #include <utility>
 
+#include "follow_reactor.h"
+
 namespace terrain::server {
 namespace {
 
@@ -23,13 +25,15 @@ constexpr const char* kServiceName = "terrain.v1.TerrainService";
 RunningServer::~RunningServer() { Shutdown(std::chrono::milliseconds(0)); }
 
 void RunningServer::Shutdown(std::chrono::milliseconds deadline) {
-    if (!server) return;
-    if (grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService()) {
-        health->SetServingStatus(false);  // load balancers stop sending before we stop taking
+    if (server) {
+        if (grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService()) {
+            health->SetServingStatus(false);  // load balancers stop sending before we stop taking
+        }
+        server->Shutdown(std::chrono::system_clock::now() + deadline);
+        server->Wait();
+        server.reset();
     }
-    server->Shutdown(std::chrono::system_clock::now() + deadline);
-    server->Wait();
-    server.reset();
+    metrics.reset();  // joins its thread
 }
 
 std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
@@ -54,6 +58,11 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
     if (!running->server || running->port == 0) {
         throw std::runtime_error("cannot listen on " + config.listen_address);
     }
+    if (!MetricsDisabled(config.metrics_listen)) {
+        running->metrics =
+            std::make_unique<MetricsEndpoint>(config.metrics_listen, running->service->metrics());
+        running->metrics_port = running->metrics->port();
+    }
     running->server->GetHealthCheckService()->SetServingStatus(kServiceName, true);
     return running;
 }
@@ -75,7 +84,11 @@ int RunServer(const ServerConfig& config) {
         spdlog::critical("{}", e.what());
         return 1;
     }
-    spdlog::info("serving {} on port {}", kServiceName, running->port);
+    spdlog::info(
+        "serving {} on port {}; metrics {}; session memory {} B per entity", kServiceName,
+        running->port,
+        running->metrics ? "on port " + std::to_string(running->metrics_port) : std::string("off"),
+        FollowReactor::kSessionBytes);
 
     int signal = 0;
     sigwait(&stop_signals, &signal);

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <memory>
 
+#include "metrics.h"
 #include "served_terrain.h"
 #include "server_config.h"
 #include "terrain_service.h"
@@ -16,8 +17,11 @@ namespace terrain::server {
 struct RunningServer {
     // Declared first so that it is destroyed last: the server must stop before its service.
     std::unique_ptr<TerrainServiceImpl> service;
+    // GET /metrics on config.metrics_listen; null when that is off. Reads service's counters.
+    std::unique_ptr<MetricsEndpoint> metrics;
     std::unique_ptr<grpc::Server> server;
-    int port = 0;  // the bound port (config.listen_address may ask for port 0)
+    int port = 0;          // the bound port (config.listen_address may ask for port 0)
+    int metrics_port = 0;  // the metrics endpoint's bound port; 0 when off
 
     RunningServer() = default;
     RunningServer(const RunningServer&) = delete;
@@ -25,12 +29,13 @@ struct RunningServer {
     ~RunningServer();
 
     // Health NOT_SERVING, then refuse new calls and let the running ones finish until
-    // `deadline` from now (after which they are cancelled). Idempotent.
+    // `deadline` from now (after which they are cancelled), then stop the metrics endpoint
+    // (it answers during the drain). Idempotent.
     void Shutdown(std::chrono::milliseconds deadline);
 };
 
-// Serves `served` as `config` says (listen address, limits, threads). Throws std::runtime_error
-// when the address cannot be bound.
+// Serves `served` as `config` says (listen address, limits, threads, metrics endpoint). Throws
+// std::runtime_error when the address or the metrics address cannot be bound.
 [[nodiscard]] std::unique_ptr<RunningServer> BuildServer(
     const ServerConfig& config, std::shared_ptr<const ServedTerrain> served);
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 
+#include "metrics.h"
 #include "terrain/locators.h"
 
 namespace terrain::server {
@@ -20,6 +21,12 @@ std::vector<std::string> Validate(const ServerConfig& config) {
         std::string known;
         for (const std::string& name : names) known += (known.empty() ? "" : ", ") + name;
         problems.push_back(fmt::format("unknown locator '{}' (one of: {})", config.locator, known));
+    }
+    if (config.max_streams == 0) problems.emplace_back("--max-streams must be at least 1");
+    if (!MetricsDisabled(config.metrics_listen) &&
+        config.metrics_listen.find(':') == std::string::npos) {
+        problems.push_back(
+            fmt::format("--metrics-listen '{}' is not host:port (or off)", config.metrics_listen));
     }
     if (config.max_batch_updates == 0) problems.emplace_back("--max-batch must be at least 1");
     if (config.max_entities_per_stream == 0) {
@@ -44,13 +51,15 @@ std::string Describe(const ServerConfig& config) {
                                : !config.terrain_path.empty() ? "terrain " + config.terrain_path
                                                               : std::string("default terrain");
     return fmt::format(
-        "{}, listen {}, locator {}, max batch {}, max entities/stream {}, max message {} B, "
-        "idle session {} s, max path samples {}, threads {}, reflection {}",
+        "{}, listen {}, locator {}, max batch {}, max entities/stream {}, max streams {}, "
+        "max message {} B, idle session {} s, max path samples {}, threads {}, reflection {}, "
+        "metrics {}",
         source, config.listen_address, config.locator, config.max_batch_updates,
-        config.max_entities_per_stream, config.max_message_bytes, config.idle_session_seconds,
-        config.max_path_samples,
+        config.max_entities_per_stream, config.max_streams, config.max_message_bytes,
+        config.idle_session_seconds, config.max_path_samples,
         config.threads == 0 ? std::string("default") : std::to_string(config.threads),
-        config.reflection ? "on" : "off");
+        config.reflection ? "on" : "off",
+        MetricsDisabled(config.metrics_listen) ? std::string("off") : config.metrics_listen);
 }
 
 }  // namespace terrain::server

@@ -36,6 +36,15 @@ grpc::Status TooManyEntities(size_t limit) {
     return {grpc::StatusCode::RESOURCE_EXHAUSTED, message};
 }
 
+grpc::Status TooManyStreams(uint32_t limit) {
+    const std::string message = fmt::format(
+        "terrain service: the server already serves max_streams = {} Follow streams; retry "
+        "later or use another server",
+        limit);
+    spdlog::debug("{}", message);
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED, message};
+}
+
 grpc::Status BadPath(const char* why) {
     const std::string message = fmt::format("terrain service: SamplePath: {}", why);
     spdlog::debug("{}", message);

@@ -24,6 +24,9 @@ namespace terrain::server {
 // RESOURCE_EXHAUSTED (the session table of the stream is full).
 [[nodiscard]] grpc::Status TooManyEntities(size_t limit);
 
+// A Follow stream opened while max_streams are open: RESOURCE_EXHAUSTED, ended at once.
+[[nodiscard]] grpc::Status TooManyStreams(uint32_t limit);
+
 // SamplePath's own faults: INVALID_ARGUMENT naming the field.
 [[nodiscard]] grpc::Status BadPath(const char* why);
 [[nodiscard]] grpc::Status PathTooLong(double samples, uint32_t limit);

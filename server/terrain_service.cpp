@@ -46,6 +46,7 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::GetTerrainInfo(
     r.set_max_message_bytes(config_.max_message_bytes);
     r.set_idle_session_seconds(config_.idle_session_seconds);
     r.set_max_path_samples(config_.max_path_samples);
+    r.set_session_bytes(static_cast<uint32_t>(FollowReactor::kSessionBytes));
     grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
     reactor->Finish(grpc::Status::OK);
     return reactor;
@@ -65,6 +66,7 @@ grpc::Status TerrainServiceImpl::AnswerQueryHeights(const v1::QueryHeightsReques
     if (count > config_.max_batch_updates) {
         return BatchTooLarge("QueryHeightsRequest.points", count, config_.max_batch_updates);
     }
+    metrics_.AddQueryPoints(count);
     response.mutable_results()->Reserve(request.points_size());
     for (const v1::Point2& p : request.points()) {
         FillGround(*served_, served_->locator->Locate({p.x(), p.y()}), *response.add_results());
@@ -72,9 +74,24 @@ grpc::Status TerrainServiceImpl::AnswerQueryHeights(const v1::QueryHeightsReques
     return grpc::Status::OK;
 }
 
+namespace {
+
+// A Follow stream refused at its start: finished at once with `status`, reads nothing.
+class RefusedStream final : public grpc::ServerBidiReactor<v1::FollowRequest, v1::FollowResponse> {
+  public:
+    explicit RefusedStream(const grpc::Status& status) { Finish(status); }
+    void OnDone() override { delete this; }
+};
+
+}  // namespace
+
 grpc::ServerBidiReactor<v1::FollowRequest, v1::FollowResponse>* TerrainServiceImpl::Follow(
     grpc::CallbackServerContext* context) {
-    return new FollowReactor(*served_, config_, context->peer());  // deletes itself in OnDone
+    // Both delete themselves in OnDone; a FollowReactor uncounts its stream there.
+    if (!metrics_.TryOpenStream(config_.max_streams)) {
+        return new RefusedStream(TooManyStreams(config_.max_streams));
+    }
+    return new FollowReactor(*served_, config_, metrics_, context->peer());
 }
 
 grpc::ServerUnaryReactor* TerrainServiceImpl::SamplePath(grpc::CallbackServerContext* context,

@@ -6,6 +6,7 @@
 
 #include <memory>
 
+#include "metrics.h"
 #include "served_terrain.h"
 #include "server_config.h"
 #include "terrain/v1/terrain.grpc.pb.h"
@@ -15,6 +16,9 @@ namespace terrain::server {
 class TerrainServiceImpl final : public v1::TerrainService::CallbackService {
   public:
     TerrainServiceImpl(std::shared_ptr<const ServedTerrain> served, ServerConfig config);
+
+    // The service's counters, for the metrics endpoint (and tests).
+    [[nodiscard]] const Metrics& metrics() const { return metrics_; }
 
     grpc::ServerUnaryReactor* GetTerrainInfo(grpc::CallbackServerContext* context,
                                              const v1::GetTerrainInfoRequest* request,
@@ -37,6 +41,7 @@ class TerrainServiceImpl final : public v1::TerrainService::CallbackService {
 
     const std::shared_ptr<const ServedTerrain> served_;
     const ServerConfig config_;
+    mutable Metrics metrics_;  // atomics: counted from const handlers too
 };
 
 }  // namespace terrain::server

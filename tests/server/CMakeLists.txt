@@ -1,5 +1,5 @@
 # The server in-process on a loopback port, called through the generated stubs on a real channel.
-add_executable(server_tests server_test.cpp)
+add_executable(server_tests server_test.cpp metrics_test.cpp)
 target_link_libraries(server_tests PRIVATE terrain_testing terrain_server terrain_proto
                       terrain::baseline GTest::gtest_main terrain::warnings)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
@@ -12,3 +12,13 @@ set_tests_properties(server.rejects_an_unknown_locator PROPERTIES WILL_FAIL TRUE
 add_test(NAME server.sigterm_shuts_down_cleanly
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sigterm_drains.sh $<TARGET_FILE:tf-server>)
 set_tests_properties(server.sigterm_shuts_down_cleanly PROPERTIES TIMEOUT 60)
+
+# More integration tests: a real DEM pack against the oracle, reflection, SIGTERM draining a real
+# tf-server process, idle session expiry, SamplePath stopping at a blocked strip.
+add_executable(server_more_tests server_more_test.cpp)
+target_link_libraries(server_more_tests PRIVATE terrain_testing terrain_server terrain_proto
+                      terrain::baseline terrain::prepare terrain::pack GTest::gtest_main
+                      terrain::warnings)
+target_compile_definitions(server_more_tests PRIVATE TF_SERVER_BINARY="$<TARGET_FILE:tf-server>")
+add_dependencies(server_more_tests tf-server)
+gtest_discover_tests(server_more_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -3,7 +3,7 @@
 set -u
 server=$1
 log=$(mktemp)
-"$server" --listen 127.0.0.1:0 >"$log" 2>&1 &
+"$server" --listen 127.0.0.1:0 --metrics-listen off >"$log" 2>&1 &
 pid=$!
 for _ in $(seq 100); do
   grep -q 'serving terrain.v1.TerrainService' "$log" && break

@@ -1,0 +1,202 @@
+// server-bench: what one entity update costs in tf-server. Starts the server in-process on
+// 127.0.0.1:0 over the bundled terrain and measures
+//  (a) in process, without gRPC: the body of the Follow update path (Locator::Follow on the
+//      entity's session, then FillGround into an EntityResult), as the reactor runs it;
+//  (b) over loopback: one Follow stream, messages of 1, 100 and 1,000 updates for 256
+//      random-waypoint entities at 0.1 mean edge lengths per step, round trip per message.
+// Each figure is the median of 5 runs; the whole program takes a few seconds.
+#include <grpcpp/grpcpp.h>
+#include <sched.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "server.h"
+#include "terrain/v1/terrain.grpc.pb.h"
+
+namespace {
+
+using terrain::Bounds;
+using terrain::Vec2;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kEntities = 256;
+constexpr int kRuns = 5;
+constexpr double kStepEdges = 0.1;
+
+// Random-waypoint walkers: each moves `step` towards its target, a new one on arrival.
+struct Walkers {
+    Bounds box;
+    double step;
+    std::mt19937_64 rng;
+    std::vector<Vec2> position, target;
+
+    Walkers(const Bounds& b, double s, uint64_t seed) : box(b), step(s), rng(seed) {
+        for (int e = 0; e < kEntities; ++e) {
+            position.push_back(Random());
+            target.push_back(Random());
+        }
+    }
+    Vec2 Random() {
+        std::uniform_real_distribution<double> ux(box.min_x, box.max_x), uy(box.min_y, box.max_y);
+        const double x = ux(rng);
+        return {x, uy(rng)};
+    }
+    Vec2 Next(size_t e) {
+        Vec2& p = position[e];
+        const double dx = target[e].x - p.x, dy = target[e].y - p.y;
+        const double d = std::hypot(dx, dy);
+        if (d <= step) {
+            p = target[e];
+            target[e] = Random();
+        } else {
+            p = {p.x + dx / d * step, p.y + dy / d * step};
+        }
+        return p;
+    }
+};
+
+double Median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
+int AvailableCpus() {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    if (sched_getaffinity(0, sizeof set, &set) != 0) return 0;
+    return CPU_COUNT(&set);
+}
+
+}  // namespace
+
+int main() {
+    using namespace terrain;
+    using namespace terrain::server;
+    spdlog::set_level(spdlog::level::warn);  // no stream open/close lines in the table
+
+    ServerConfig config;
+    config.listen_address = "127.0.0.1:0";
+    std::shared_ptr<const ServedTerrain> served = LoadServedTerrain(config);
+    std::unique_ptr<RunningServer> running = BuildServer(config, served);
+    const TriangleMesh& mesh = served->terrain.mesh;
+    const Bounds box = mesh.bounds();
+    const double step = kStepEdges * mesh.mean_edge_length();
+
+    std::printf("server-bench: nproc=%d build=%s terrain=%s triangles=%u locator=%s\n",
+                AvailableCpus(), TERRAIN_BUILD_TYPE, TERRAIN_DEFAULT_GRID,
+                mesh.surface_triangle_count(), std::string(served->locator->name()).c_str());
+    std::printf(
+        "%d entities, random-waypoint steps of %.1f mean edge lengths (%.3f units); "
+        "median of %d runs\n\n",
+        kEntities, kStepEdges, step, kRuns);
+    std::printf("%-34s %10s %12s %14s %10s\n", "path", "updates", "ns/update", "updates/s",
+                "tests/upd");
+
+    // (a) In process: the reactor's per-update body without gRPC or the session map.
+    {
+        constexpr int kSteps = 2000;
+        std::vector<Session> sessions(kEntities);
+        Walkers walkers(box, step, 1);
+        std::vector<Vec2> points;
+        points.reserve(static_cast<size_t>(kEntities) * kSteps * (kRuns + 1));
+        for (int i = 0; i < kEntities * kSteps * (kRuns + 1); ++i) {
+            points.push_back(walkers.Next(static_cast<size_t>(i % kEntities)));
+        }
+        v1::EntityResult result;
+        std::vector<double> ns;
+        uint64_t tests = 0, updates = 0;
+        double sink = 0;
+        for (int run = 0; run <= kRuns; ++run) {  // run 0 warms the sessions up
+            const size_t base = static_cast<size_t>(run) * kEntities * kSteps;
+            const auto start = Clock::now();
+            for (size_t i = 0; i < static_cast<size_t>(kEntities) * kSteps; ++i) {
+                Session& session = sessions[i % kEntities];
+                const LocateResult located = served->locator->Follow(session, points[base + i]);
+                FillGround(*served, located, result);
+                sink += result.height();
+                if (run > 0) tests += located.cost.triangle_tests;
+            }
+            const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+            if (run > 0) {
+                ns.push_back(seconds * 1e9 / (kEntities * kSteps));
+                updates += static_cast<uint64_t>(kEntities) * kSteps;
+            }
+        }
+        const double median = Median(ns);
+        std::printf("%-34s %10d %12.1f %14.0f %10.2f\n", "in-process Follow+FillGround",
+                    kEntities * kSteps, median, 1e9 / median,
+                    static_cast<double>(tests) / static_cast<double>(updates));
+        if (sink == 42.4242) std::printf(" ");  // keeps the loop's results alive
+    }
+
+    // (b) Over loopback: one Follow stream, a message of `batch` updates, its answer, repeat.
+    auto stub = v1::TerrainService::NewStub(grpc::CreateChannel(
+        "127.0.0.1:" + std::to_string(running->port), grpc::InsecureChannelCredentials()));
+    struct Case {
+        int batch, messages;
+    };
+    // Sized so that each run takes a few tenths of a second at most.
+    for (const Case c : {Case{1, 3000}, Case{100, 300}, Case{1000, 100}}) {
+        grpc::ClientContext context;
+        auto stream = stub->Follow(&context);
+        Walkers walkers(box, step, 2);
+        uint64_t sequence = 0;
+        size_t next_entity = 0;
+        std::vector<double> ns;
+        uint64_t tests = 0, updates = 0;
+        bool failed = false;
+        for (int run = 0; run <= kRuns && !failed; ++run) {  // run 0 opens the sessions
+            std::vector<v1::FollowRequest> requests(static_cast<size_t>(c.messages));
+            for (v1::FollowRequest& request : requests) {
+                for (int u = 0; u < c.batch; ++u) {
+                    const size_t e = next_entity;
+                    next_entity = (next_entity + 1) % kEntities;
+                    const Vec2 p = walkers.Next(e);
+                    v1::EntityUpdate& update = *request.add_updates();
+                    update.set_entity_id(e);
+                    update.set_sequence(sequence++);
+                    update.set_x(p.x);
+                    update.set_y(p.y);
+                }
+            }
+            v1::FollowResponse response;
+            uint64_t run_tests = 0;
+            const auto start = Clock::now();
+            for (const v1::FollowRequest& request : requests) {
+                if (!stream->Write(request) || !stream->Read(&response) ||
+                    response.results_size() != c.batch) {
+                    failed = true;
+                    break;
+                }
+                for (const v1::EntityResult& r : response.results()) run_tests += r.tests();
+            }
+            const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+            if (run > 0) {
+                ns.push_back(seconds * 1e9 / (static_cast<double>(c.messages) * c.batch));
+                tests += run_tests;
+                updates += static_cast<uint64_t>(c.messages) * static_cast<uint64_t>(c.batch);
+            }
+        }
+        stream->WritesDone();
+        const grpc::Status status = stream->Finish();
+        if (failed || !status.ok()) {
+            std::printf("loopback batch %d: stream failed: %s\n", c.batch,
+                        status.error_message().c_str());
+            return 1;
+        }
+        const double median = Median(ns);
+        const std::string label = "loopback Follow, " + std::to_string(c.batch) + " upd/message";
+        std::printf("%-34s %10d %12.1f %14.0f %10.2f\n", label.c_str(), c.messages * c.batch,
+                    median, 1e9 / median,
+                    static_cast<double>(tests) / static_cast<double>(updates));
+    }
+    running->Shutdown(std::chrono::milliseconds(1000));
+    return 0;
+}

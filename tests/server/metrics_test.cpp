@@ -1,0 +1,260 @@
+// The Prometheus endpoint (scraped over a raw socket), the --max-streams limit and the reported
+// session memory, on in-process servers on loopback ports.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "server.h"
+#include "terrain/v1/terrain.grpc.pb.h"
+#include "test_meshes.h"
+
+namespace terrain::server {
+namespace {
+
+std::shared_ptr<const ServedTerrain> SmallTerrain() {
+    const MeshInput input = testing::GridInput(20, 20, 10.0, 0.0, 0.0, testing::Hills, 3);
+    return MakeServedTerrain(Terrain::Make(testing::MustBuild(input)), "nas");
+}
+
+std::unique_ptr<RunningServer> Start(ServerConfig config) {
+    config.listen_address = "127.0.0.1:0";
+    return BuildServer(config, SmallTerrain());
+}
+
+std::unique_ptr<v1::TerrainService::Stub> StubFor(const RunningServer& running) {
+    return v1::TerrainService::NewStub(grpc::CreateChannel(
+        "127.0.0.1:" + std::to_string(running.port), grpc::InsecureChannelCredentials()));
+}
+
+// The whole HTTP response to GET `path` on 127.0.0.1:port ("" when it cannot connect).
+std::string HttpGet(int port, const std::string& path) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    if (fd < 0) return "";
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_port = htons(static_cast<uint16_t>(port));
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    std::string response;
+    if (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0) {
+        const std::string request = "GET " + path + " HTTP/1.1\r\nHost: localhost\r\n\r\n";
+        if (::send(fd, request.data(), request.size(), MSG_NOSIGNAL) ==
+            static_cast<ssize_t>(request.size())) {
+            char buffer[4096];
+            ssize_t n = 0;
+            while ((n = ::recv(fd, buffer, sizeof buffer, 0)) > 0) {
+                response.append(buffer, static_cast<size_t>(n));
+            }
+        }
+    }
+    ::close(fd);
+    return response;
+}
+
+// The value of the sample `series` (name with its labels) in a scrape; NaN when absent.
+double Sample(const std::string& scrape, const std::string& series) {
+    const std::string key = "\n" + series + " ";
+    const size_t at = scrape.find(key);
+    if (at == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
+    return std::stod(scrape.substr(at + key.size()));
+}
+
+// Scrapes until `done` holds for the scrape (the server's bookkeeping after a call may lag the
+// client by a moment), at most two seconds; returns the last scrape.
+template <typename Done>
+std::string ScrapeUntil(int port, Done done) {
+    std::string scrape;
+    for (int i = 0; i < 200; ++i) {
+        scrape = HttpGet(port, "/metrics");
+        if (done(scrape)) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return scrape;
+}
+
+v1::EntityUpdate Update(uint64_t id, uint64_t sequence, double x, double y) {
+    v1::EntityUpdate u;
+    u.set_entity_id(id);
+    u.set_sequence(sequence);
+    u.set_x(x);
+    u.set_y(y);
+    return u;
+}
+
+TEST(MetricsTest, TheEndpointCountsFollowUpdatesByStatusAndGaugesStreamsAndSessions) {
+    ServerConfig config;
+    config.metrics_listen = "127.0.0.1:0";
+    auto running = Start(config);
+    ASSERT_GT(running->metrics_port, 0);
+    const int port = running->metrics_port;
+    auto stub = StubFor(*running);
+
+    grpc::ClientContext context;
+    auto stream = stub->Follow(&context);
+    v1::FollowResponse response;
+    // Message 1: three entities on the ground. Message 2: one of them again, a NaN and one off
+    // the terrain (200 m x 200 m, from the origin). Message 3: entity 1 released.
+    v1::FollowRequest request;
+    for (uint64_t e = 1; e <= 3; ++e) {
+        *request.add_updates() = Update(e, 1, 10.0 * static_cast<double>(e), 50);
+    }
+    ASSERT_TRUE(stream->Write(request));
+    ASSERT_TRUE(stream->Read(&response));
+    request.Clear();
+    *request.add_updates() = Update(1, 2, 12, 51);
+    *request.add_updates() = Update(4, 1, std::nan(""), 5);
+    *request.add_updates() = Update(5, 1, 500, 5);
+    ASSERT_TRUE(stream->Write(request));
+    ASSERT_TRUE(stream->Read(&response));
+    request.Clear();
+    request.add_released_entity_ids(1);
+    ASSERT_TRUE(stream->Write(request));
+    ASSERT_TRUE(stream->Read(&response));
+
+    // Three messages; the third's latency is observed once its write completes on the server.
+    std::string scrape = ScrapeUntil(port, [](const std::string& s) {
+        return Sample(s, "terrain_update_latency_seconds_count") == 3;
+    });
+    EXPECT_NE(scrape.find("HTTP/1.1 200 OK\r\n"), std::string::npos) << scrape;
+    EXPECT_NE(scrape.find("Content-Type: text/plain; version=0.0.4"), std::string::npos);
+    EXPECT_NE(scrape.find("# TYPE terrain_updates_total counter"), std::string::npos);
+    EXPECT_NE(scrape.find("# TYPE terrain_update_latency_seconds histogram"), std::string::npos);
+    EXPECT_EQ(Sample(scrape, "terrain_messages_total"), 3);
+    EXPECT_EQ(Sample(scrape, "terrain_updates_total"), 6);
+    EXPECT_EQ(Sample(scrape, "terrain_results_total{status=\"ok\"}"), 4);
+    EXPECT_EQ(Sample(scrape, "terrain_results_total{status=\"outside\"}"), 1);
+    EXPECT_EQ(Sample(scrape, "terrain_results_total{status=\"blocked\"}"), 0);
+    EXPECT_EQ(Sample(scrape, "terrain_results_total{status=\"invalid_position\"}"), 1);
+    EXPECT_GE(Sample(scrape, "terrain_point_tests_total"), 4);  // at least one per ok result
+    EXPECT_EQ(Sample(scrape, "terrain_update_latency_seconds_bucket{le=\"+Inf\"}"), 3);
+    EXPECT_GT(Sample(scrape, "terrain_update_latency_seconds_sum"), 0);
+    EXPECT_EQ(Sample(scrape, "terrain_streams"), 1);
+    // Entities 1..5 each got a session (NaN and outside ones too); 1 was released.
+    EXPECT_EQ(Sample(scrape, "terrain_sessions"), 4);
+    EXPECT_EQ(Sample(scrape, "terrain_query_points_total"), 0);
+
+    stream->WritesDone();
+    ASSERT_TRUE(stream->Finish().ok());
+
+    v1::QueryHeightsRequest query;
+    for (int i = 0; i < 7; ++i) query.add_points();
+    grpc::ClientContext query_context;
+    v1::QueryHeightsResponse answer;
+    ASSERT_TRUE(stub->QueryHeights(&query_context, query, &answer).ok());
+
+    scrape = ScrapeUntil(port, [](const std::string& s) {
+        return Sample(s, "terrain_streams") == 0 && Sample(s, "terrain_sessions") == 0;
+    });
+    EXPECT_EQ(Sample(scrape, "terrain_streams"), 0);
+    EXPECT_EQ(Sample(scrape, "terrain_sessions"), 0);
+    EXPECT_EQ(Sample(scrape, "terrain_query_points_total"), 7);
+    EXPECT_EQ(Sample(scrape, "terrain_updates_total"), 6);  // counters do not go back
+
+    const std::string other = HttpGet(port, "/");
+    EXPECT_NE(other.find("HTTP/1.1 404 Not Found\r\n"), std::string::npos) << other;
+
+    running->Shutdown(std::chrono::milliseconds(100));
+    EXPECT_EQ(HttpGet(port, "/metrics"), "");  // the endpoint stopped with the server
+}
+
+TEST(MetricsTest, OffOrEmptyMeansNoEndpoint) {
+    for (const char* address : {"", "off"}) {
+        ServerConfig config;
+        config.metrics_listen = address;
+        auto running = Start(config);
+        EXPECT_EQ(running->metrics, nullptr) << address;
+        EXPECT_EQ(running->metrics_port, 0) << address;
+    }
+}
+
+TEST(MetricsTest, AnUnbindableMetricsAddressFailsTheStart) {
+    ServerConfig config;
+    config.metrics_listen = "127.0.0.1:0";
+    auto first = Start(config);
+    config.metrics_listen = "127.0.0.1:" + std::to_string(first->metrics_port);
+    EXPECT_THROW((void)Start(config), std::runtime_error);
+}
+
+TEST(MetricsTest, RenderedHistogramBucketsAreCumulative) {
+    Metrics metrics;
+    metrics.ObserveMessageLatency(std::chrono::nanoseconds(500));  // <= 1e-6
+    metrics.ObserveMessageLatency(std::chrono::microseconds(30));  // <= 5e-5
+    metrics.ObserveMessageLatency(std::chrono::seconds(1));        // +Inf only
+    const std::string text = "\n" + metrics.Render();
+    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"1e-06\"}"), 1);
+    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"2.5e-05\"}"), 1);
+    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"5e-05\"}"), 2);
+    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"0.1\"}"), 2);
+    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"+Inf\"}"), 3);
+    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_count"), 3);
+    EXPECT_NEAR(Sample(text, "terrain_update_latency_seconds_sum"), 1.0000305, 1e-9);
+}
+
+TEST(StreamLimitTest, AStreamBeyondMaxStreamsIsResourceExhaustedNamingTheLimit) {
+    ServerConfig config;
+    config.max_streams = 2;
+    auto running = Start(config);
+    auto stub = StubFor(*running);
+    v1::FollowRequest request;
+    *request.add_updates() = Update(1, 1, 50, 50);
+    v1::FollowResponse response;
+
+    // Two streams, each answered once, so that both are open on the server.
+    grpc::ClientContext c1, c2;
+    auto s1 = stub->Follow(&c1);
+    auto s2 = stub->Follow(&c2);
+    ASSERT_TRUE(s1->Write(request) && s1->Read(&response));
+    ASSERT_TRUE(s2->Write(request) && s2->Read(&response));
+
+    {
+        grpc::ClientContext c3;
+        auto s3 = stub->Follow(&c3);
+        s3->Write(request);  // may fail: the server finishes the stream at once
+        EXPECT_FALSE(s3->Read(&response));
+        const grpc::Status status = s3->Finish();
+        EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+        EXPECT_NE(status.error_message().find("max_streams = 2"), std::string::npos)
+            << status.error_message();
+    }
+
+    // The open ones are unaffected; once one closes, a new stream is served (the server
+    // uncounts a stream when it is done, a moment after the client's Finish returns).
+    ASSERT_TRUE(s1->Write(request) && s1->Read(&response));
+    s2->WritesDone();
+    ASSERT_TRUE(s2->Finish().ok());
+    bool served = false;
+    for (int attempt = 0; attempt < 100 && !served; ++attempt) {
+        grpc::ClientContext c4;
+        auto s4 = stub->Follow(&c4);
+        served = s4->Write(request) && s4->Read(&response);
+        s4->WritesDone();
+        const grpc::Status status = s4->Finish();
+        served = served && status.ok();
+        if (!served) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    EXPECT_TRUE(served);
+    s1->WritesDone();
+    EXPECT_TRUE(s1->Finish().ok());
+}
+
+TEST(SessionMemoryTest, GetTerrainInfoReportsASmallNonZeroSessionSize) {
+    auto running = Start(ServerConfig{});
+    grpc::ClientContext context;
+    v1::GetTerrainInfoResponse info;
+    ASSERT_TRUE(StubFor(*running)->GetTerrainInfo(&context, {}, &info).ok());
+    EXPECT_GT(info.session_bytes(), 0u);
+    EXPECT_LT(info.session_bytes(), 256u);
+    EXPECT_GE(info.session_bytes(), sizeof(Session));
+    RecordProperty("session_bytes", static_cast<int>(info.session_bytes()));
+}
+
+}  // namespace
+}  // namespace terrain::server
