@@ -142,8 +142,10 @@ void FollowReactor::ExpireIdle(uint32_t now_s) {
     // A sweep walks every entity, so it runs at most every quarter of the idle time.
     if (idle == 0 || now_s - last_sweep_s_ < std::max(idle / 4, 1u)) return;
     last_sweep_s_ = now_s;
+    // Whole seconds: an entity updated at 0.99 s has last_update_s 0, so `>= idle` could drop it
+    // after 10 ms. `> idle` keeps every session at least its idle time (at most a second more).
     expired_ += std::erase_if(
-        entities_, [&](const auto& entry) { return now_s - entry.second.last_update_s >= idle; });
+        entities_, [&](const auto& entry) { return now_s - entry.second.last_update_s > idle; });
 }
 
 }  // namespace terrain::server

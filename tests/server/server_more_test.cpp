@@ -445,7 +445,8 @@ TEST(ServerMoreTest, SigtermAnswersEveryReceivedUpdateRefusesNewStreamsAndExitsZ
 }
 
 // ---------------------------------------------------------------------------------------------
-// d. Idle sessions expire: an entity not updated for idle_session_seconds starts afresh.
+// d. Idle sessions expire: an entity not updated for more than idle_session_seconds (counted
+// in whole seconds, so up to one more) starts afresh.
 
 TEST(ServerMoreTest, IdleSessionsExpire) {
     std::shared_ptr<const ServedTerrain> served =
@@ -493,7 +494,7 @@ TEST(ServerMoreTest, IdleSessionsExpire) {
     ASSERT_EQ(r.results_size(), 1);
     EXPECT_EQ(r.results(0).tests(), 1u);
 
-    std::this_thread::sleep_for(1500ms);
+    std::this_thread::sleep_for(2500ms);  // over idle + 1 s: sessions live at least idle s
     // Another entity's update runs the sweep; then entity 1 again, at the same place.
     r = send({Update(2, 0, p.x, p.y), Update(1, 2, p.x, p.y)});
     ASSERT_EQ(r.results_size(), 2);
