@@ -15,6 +15,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "server.h"
@@ -196,6 +197,85 @@ int main() {
         std::printf("%-34s %10d %12.1f %14.0f %10.2f\n", label.c_str(), c.messages * c.batch,
                     median, 1e9 / median,
                     static_cast<double>(tests) / static_cast<double>(updates));
+    }
+    // (c) Scale: a million sessions in all, 10 streams of 100,000 entities each (the default
+    // per-stream limit), every entity updated twice in messages of 1,000; every answer checked.
+    {
+        constexpr int kStreams = 10, kPerStream = 100'000, kBatch = 1000, kRounds = 2;
+        auto resident = [] {
+            long pages = 0, rss = 0;
+            if (FILE* f = std::fopen("/proc/self/statm", "r")) {
+                if (std::fscanf(f, "%ld %ld", &pages, &rss) != 2) rss = 0;
+                std::fclose(f);
+            }
+            return static_cast<double>(rss) * 4096.0;
+        };
+        const double before = resident();
+        std::vector<std::thread> threads;
+        std::vector<uint64_t> answered(kStreams, 0);
+        std::vector<int> ok(kStreams, 0);
+        std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
+        using Stream = grpc::ClientReaderWriter<v1::FollowRequest, v1::FollowResponse>;
+        std::vector<std::unique_ptr<Stream>> streams;
+        for (int t = 0; t < kStreams; ++t) {
+            contexts.push_back(std::make_unique<grpc::ClientContext>());
+            streams.push_back(stub->Follow(contexts.back().get()));
+        }
+        double peak = before;
+        const auto start = Clock::now();
+        for (int t = 0; t < kStreams; ++t) {
+            threads.emplace_back([&, t] {
+                std::mt19937_64 rng(100 + static_cast<uint64_t>(t));
+                std::uniform_real_distribution<double> ux(box.min_x, box.max_x),
+                    uy(box.min_y, box.max_y);
+                v1::FollowResponse response;
+                bool good = true;
+                for (int round = 0; round < kRounds && good; ++round) {
+                    for (int first = 0; first < kPerStream && good; first += kBatch) {
+                        v1::FollowRequest request;
+                        for (int e = first; e < first + kBatch; ++e) {
+                            v1::EntityUpdate& u = *request.add_updates();
+                            u.set_entity_id(static_cast<uint64_t>(e));
+                            u.set_sequence(static_cast<uint64_t>(round));
+                            u.set_x(ux(rng));
+                            u.set_y(uy(rng));
+                        }
+                        good = streams[static_cast<size_t>(t)]->Write(request) &&
+                               streams[static_cast<size_t>(t)]->Read(&response) &&
+                               response.results_size() == kBatch;
+                        for (int i = 0; good && i < kBatch; ++i)
+                            good = response.results(i).entity_id() ==
+                                       static_cast<uint64_t>(first + i) &&
+                                   response.results(i).sequence() == static_cast<uint64_t>(round);
+                        if (good) answered[static_cast<size_t>(t)] += kBatch;
+                    }
+                }
+                ok[static_cast<size_t>(t)] = good ? 1 : 0;
+            });
+        }
+        for (std::thread& th : threads) th.join();
+        const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+        peak = std::max(peak, resident());  // the sessions are still open here
+        uint64_t total = 0;
+        bool all_ok = true;
+        for (int t = 0; t < kStreams; ++t) {
+            total += answered[static_cast<size_t>(t)];
+            all_ok = all_ok && ok[static_cast<size_t>(t)] == 1;
+        }
+        for (auto& st : streams) {
+            st->WritesDone();
+            (void)st->Finish();
+        }
+        std::printf(
+            "\nscale: %d streams x %d entities = %d sessions, %d rounds in messages of %d: "
+            "%llu of %llu updates answered in order (%s), %.2f s, %.0f updates/s, "
+            "resident memory +%.0f MB (%.0f B per session, server and client together)\n",
+            kStreams, kPerStream, kStreams * kPerStream, kRounds, kBatch,
+            static_cast<unsigned long long>(total),
+            static_cast<unsigned long long>(uint64_t{kStreams} * kPerStream * kRounds),
+            all_ok ? "ok" : "FAILED", seconds, static_cast<double>(total) / seconds,
+            (peak - before) / 1e6, (peak - before) / (kStreams * kPerStream));
+        if (!all_ok) return 1;
     }
     running->Shutdown(std::chrono::milliseconds(1000));
     return 0;
