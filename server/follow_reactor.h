@@ -5,6 +5,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <string>
@@ -66,7 +67,7 @@ class FollowReactor final : public grpc::ServerBidiReactor<v1::FollowRequest, v1
     v1::FollowResponse response_;
     std::unordered_map<uint64_t, Entity> entities_;
     uint32_t last_sweep_s_ = 0;
-    bool cancelled_ = false;
+    std::atomic<bool> cancelled_{false};  // OnCancel may run beside the other reactions
     Clock::time_point read_at_{};   // when the message being answered was read
     size_t reported_sessions_ = 0;  // this stream's share of the terrain_sessions gauge
 
