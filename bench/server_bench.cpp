@@ -4,7 +4,9 @@
 //      entity's session, then FillGround into an EntityResult), as the reactor runs it;
 //  (b) over loopback: one Follow stream, messages of 1, 100 and 1,000 updates for 256
 //      random-waypoint entities at 0.1 mean edge lengths per step, round trip per message.
-// Each figure is the median of 5 runs; the whole program takes a few seconds.
+//  (c) a million sessions: 10 streams of 100,000 entities, every answer checked;
+//  (d) 2,000 Follow streams open at once, one entity each.
+// Each timing of (a) and (b) is the median of 5 runs; the whole program takes a few seconds.
 #include <grpcpp/grpcpp.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
@@ -276,6 +278,62 @@ int main() {
             all_ok ? "ok" : "FAILED", seconds, static_cast<double>(total) / seconds,
             (peak - before) / 1e6, (peak - before) / (kStreams * kPerStream));
         if (!all_ok) return 1;
+    }
+    // (d) Many streams: 2,000 Follow streams open at once (a VR room per stream, one entity
+    // each), served by the server's few threads; 20 rounds of one update per stream.
+    {
+        constexpr int kThreads = 10, kPerThread = 200, kSteps = 20;
+        std::vector<std::thread> threads;
+        std::vector<uint64_t> answered(kThreads, 0);
+        const auto start = Clock::now();
+        for (int t = 0; t < kThreads; ++t) {
+            threads.emplace_back([&, t] {
+                using Stream = grpc::ClientReaderWriter<v1::FollowRequest, v1::FollowResponse>;
+                std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
+                std::vector<std::unique_ptr<Stream>> mine;
+                for (int i = 0; i < kPerThread; ++i) {
+                    contexts.push_back(std::make_unique<grpc::ClientContext>());
+                    mine.push_back(stub->Follow(contexts.back().get()));
+                }
+                Walkers walkers(box, step, 200 + static_cast<uint64_t>(t));
+                v1::FollowResponse response;
+                for (int s = 0; s < kSteps; ++s) {
+                    for (int i = 0; i < kPerThread; ++i) {  // every stream's update first...
+                        const Vec2 p = walkers.Next(static_cast<size_t>(i % kEntities));
+                        v1::FollowRequest request;
+                        v1::EntityUpdate& u = *request.add_updates();
+                        u.set_entity_id(1);
+                        u.set_sequence(static_cast<uint64_t>(s));
+                        u.set_x(p.x);
+                        u.set_y(p.y);
+                        if (!mine[static_cast<size_t>(i)]->Write(request)) return;
+                    }
+                    for (int i = 0; i < kPerThread; ++i) {  // ...then every answer
+                        if (!mine[static_cast<size_t>(i)]->Read(&response) ||
+                            response.results_size() != 1 ||
+                            response.results(0).sequence() != static_cast<uint64_t>(s))
+                            return;
+                        ++answered[static_cast<size_t>(t)];
+                    }
+                }
+                for (auto& st : mine) {
+                    st->WritesDone();
+                    (void)st->Finish();
+                }
+            });
+        }
+        for (std::thread& th : threads) th.join();
+        const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+        uint64_t total = 0;
+        for (uint64_t a : answered) total += a;
+        const uint64_t expected = uint64_t{kThreads} * kPerThread * kSteps;
+        std::printf(
+            "streams: %d Follow streams open at once, %d rounds of one update each: %llu "
+            "of %llu answered in order (%s), %.2f s with opening, %.0f updates/s\n",
+            kThreads * kPerThread, kSteps, static_cast<unsigned long long>(total),
+            static_cast<unsigned long long>(expected), total == expected ? "ok" : "FAILED", seconds,
+            static_cast<double>(total) / seconds);
+        if (total != expected) return 1;
     }
     running->Shutdown(std::chrono::milliseconds(1000));
     return 0;
