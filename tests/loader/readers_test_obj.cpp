@@ -15,16 +15,7 @@ namespace {
 using Tri = std::array<uint32_t, 3>;
 
 std::string ObjErrorOf(const std::string& name, const std::string& text) {
-    const std::string path = WriteTemp(name, text);
-    try {
-        (void)ReadObj(path);
-    } catch (const LoadError& e) {
-        const std::string message = e.what();
-        EXPECT_EQ(message.rfind(path, 0), 0u) << message;  // names the file first
-        return message.substr(path.size());
-    }
-    ADD_FAILURE() << "no LoadError for " << name;
-    return "";
+    return ErrorAfterPath(name, text, [](const std::string& path) { (void)(ReadObj(path)); });
 }
 
 TEST(ReadObj, SquareOfTwoTriangles) {

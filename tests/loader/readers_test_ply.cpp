@@ -19,18 +19,8 @@ namespace {
 
 using Tri = std::array<uint32_t, 3>;
 
-// The LoadError's message after the path it starts with; a test failure if there is none.
 std::string PlyErrorOf(const std::string& name, const std::string& bytes) {
-    const std::string path = WriteTemp(name, bytes);
-    try {
-        (void)ReadPly(path);
-    } catch (const LoadError& e) {
-        const std::string message = e.what();
-        EXPECT_EQ(message.rfind(path, 0), 0u) << message;  // names the file first
-        return message.substr(path.size());
-    }
-    ADD_FAILURE() << "no LoadError for " << name;
-    return "";
+    return ErrorAfterPath(name, bytes, [](const std::string& path) { (void)(ReadPly(path)); });
 }
 
 // Appends `value` in little- or big-endian byte order.

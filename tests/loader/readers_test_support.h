@@ -30,6 +30,22 @@ inline std::string LoadErrorOf(const std::function<void()>& f) {
     return "";
 }
 
+// Writes `text` to `name`, reads it with `read` and returns the LoadError's message after the
+// path it must start with; a test failure if there is none.
+inline std::string ErrorAfterPath(const std::string& name, const std::string& text,
+                                  const std::function<void(const std::string&)>& read) {
+    const std::string path = WriteTemp(name, text);
+    try {
+        read(path);
+    } catch (const LoadError& e) {
+        const std::string message = e.what();
+        EXPECT_EQ(message.rfind(path, 0), 0u) << message;  // names the file first
+        return message.substr(path.size());
+    }
+    ADD_FAILURE() << "no LoadError for " << name;
+    return "";
+}
+
 inline bool Contains(const std::string& text, const std::string& part) {
     return text.find(part) != std::string::npos;
 }
