@@ -3,6 +3,7 @@ find_package(spdlog CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 
 add_library(terrain_server
+  cpu_pinning.cpp
   follow_reactor.cpp
   metrics.cpp
   served_terrain.cpp

@@ -35,7 +35,8 @@ void FollowReactor::OnWriteDone(bool ok) {
         End(grpc::Status::CANCELLED);
         return;
     }
-    metrics_.ObserveMessageLatency(Clock::now() - read_at_);
+    metrics_.ObserveMessageLatency(Clock::now() - read_at_,
+                                   static_cast<uint64_t>(response_.results_size()));
     StartRead(&request_);
 }
 

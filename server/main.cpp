@@ -57,8 +57,9 @@ int main(int argc, char** argv) {
     app.add_option("--max-path-samples", config.max_path_samples, "Samples of one SamplePath")
         ->envname("TERRAIN_MAX_PATH_SAMPLES")
         ->capture_default_str();
-    app.add_option("--threads", config.threads, "gRPC thread cap (0: gRPC's default)")
-        ->envname("TERRAIN_THREADS")
+    app.add_option("--cpus", config.cpus,
+                   "Run on this many CPUs (0: all); gRPC's worker threads share them")
+        ->envname("TERRAIN_CPUS")
         ->capture_default_str();
     app.add_option("--log-level", config.log_level,
                    "trace, debug, info, warn, error, critical or off")

@@ -27,15 +27,34 @@ void Metrics::AddFollowMessage(const MessageCounts& counts) {
     if (counts.session_delta != 0) sessions_.fetch_add(counts.session_delta, kRelaxed);
 }
 
-void Metrics::ObserveMessageLatency(std::chrono::nanoseconds latency) {
+void LatencyHistogram::Observe(std::chrono::nanoseconds latency, uint64_t weight) {
+    if (weight == 0) return;
     const double seconds = std::chrono::duration<double>(latency).count();
     const auto bucket = static_cast<size_t>(
-        std::lower_bound(kLatencyBounds.begin(), kLatencyBounds.end(), seconds) -
-        kLatencyBounds.begin());
-    latency_buckets_[bucket].fetch_add(1, kRelaxed);
-    latency_count_.fetch_add(1, kRelaxed);
-    latency_sum_ns_.fetch_add(static_cast<uint64_t>(std::max<int64_t>(latency.count(), 0)),
-                              kRelaxed);
+        std::lower_bound(kBounds.begin(), kBounds.end(), seconds) - kBounds.begin());
+    buckets_[bucket].fetch_add(weight, kRelaxed);
+    sum_ns_.fetch_add(static_cast<uint64_t>(std::max<int64_t>(latency.count(), 0)) * weight,
+                      kRelaxed);
+}
+
+void LatencyHistogram::Render(std::string& out, const char* name, const char* help) const {
+    auto back = std::back_inserter(out);
+    fmt::format_to(back, "# HELP {} {}\n# TYPE {} histogram\n", name, help, name);
+    uint64_t cumulative = 0;
+    for (size_t i = 0; i < kBounds.size(); ++i) {
+        cumulative += buckets_[i].load(kRelaxed);
+        fmt::format_to(back, "{}_bucket{{le=\"{}\"}} {}\n", name, kBounds[i], cumulative);
+    }
+    cumulative += buckets_.back().load(kRelaxed);
+    // +Inf and _count from the same sum, so that they agree within one scrape.
+    fmt::format_to(back, "{}_bucket{{le=\"+Inf\"}} {}\n", name, cumulative);
+    fmt::format_to(back, "{}_sum {}\n", name, static_cast<double>(sum_ns_.load(kRelaxed)) * 1e-9);
+    fmt::format_to(back, "{}_count {}\n", name, cumulative);
+}
+
+void Metrics::ObserveMessageLatency(std::chrono::nanoseconds latency, uint64_t updates) {
+    message_latency_.Observe(latency);
+    update_latency_.Observe(latency, updates);
 }
 
 bool Metrics::TryOpenStream(uint32_t limit) {
@@ -69,21 +88,11 @@ std::string Metrics::Render() const {
     header("terrain_query_points_total", "counter", "Points asked by QueryHeights.");
     fmt::format_to(back, "terrain_query_points_total {}\n", query_points_.load(kRelaxed));
 
-    header("terrain_update_latency_seconds", "histogram",
-           "Per Follow message (not per update): time from the message read to its response "
-           "written.");
-    uint64_t cumulative = 0;
-    for (size_t i = 0; i < kLatencyBounds.size(); ++i) {
-        cumulative += latency_buckets_[i].load(kRelaxed);
-        fmt::format_to(back, "terrain_update_latency_seconds_bucket{{le=\"{}\"}} {}\n",
-                       kLatencyBounds[i], cumulative);
-    }
-    cumulative += latency_buckets_.back().load(kRelaxed);
-    // +Inf and _count from the same sum, so that they agree within one scrape.
-    fmt::format_to(back, "terrain_update_latency_seconds_bucket{{le=\"+Inf\"}} {}\n", cumulative);
-    fmt::format_to(back, "terrain_update_latency_seconds_sum {}\n",
-                   static_cast<double>(latency_sum_ns_.load(kRelaxed)) * 1e-9);
-    fmt::format_to(back, "terrain_update_latency_seconds_count {}\n", cumulative);
+    message_latency_.Render(out, "terrain_message_latency_seconds",
+                            "Follow messages: time from a message read to its response written.");
+    update_latency_.Render(out, "terrain_update_latency_seconds",
+                           "Follow updates: time each update spent in the server, from its "
+                           "message read to the response written (one observation per update).");
 
     header("terrain_streams", "gauge", "Open Follow streams.");
     fmt::format_to(back, "terrain_streams {}\n", streams_.load(kRelaxed));

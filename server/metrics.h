@@ -25,18 +25,33 @@ struct MessageCounts {
     int64_t session_delta = 0;            // sessions created minus released and expired
 };
 
+// A Prometheus histogram of latencies, lock-free. Observe may carry a weight: a message's
+// latency is every one of its updates' latency, counted once per update.
+class LatencyHistogram {
+  public:
+    // Upper bounds (seconds) of the buckets: 1, 2.5, 5 per decade, 1e-6 .. 1e-1; one more
+    // bucket counts the rest (+Inf).
+    static constexpr std::array<double, 16> kBounds = {1e-6, 2.5e-6, 5e-6, 1e-5, 2.5e-5, 5e-5,
+                                                       1e-4, 2.5e-4, 5e-4, 1e-3, 2.5e-3, 5e-3,
+                                                       1e-2, 2.5e-2, 5e-2, 1e-1};
+
+    void Observe(std::chrono::nanoseconds latency, uint64_t weight = 1);
+    // `name`'s _bucket, _sum and _count lines, after its HELP and TYPE.
+    void Render(std::string& out, const char* name, const char* help) const;
+
+  private:
+    static constexpr std::memory_order kRelaxed = std::memory_order_relaxed;
+    std::array<std::atomic<uint64_t>, kBounds.size() + 1> buckets_{};  // not cumulative
+    std::atomic<uint64_t> sum_ns_{0};
+};
+
 class Metrics {
   public:
-    // Upper bounds (seconds) of the latency histogram's buckets: 1, 2.5, 5 per decade,
-    // 1e-6 .. 1e-1; one more bucket counts the rest (+Inf).
-    static constexpr std::array<double, 16> kLatencyBounds = {
-        1e-6, 2.5e-6, 5e-6,   1e-5, 2.5e-5, 5e-5,   1e-4, 2.5e-4,
-        5e-4, 1e-3,   2.5e-3, 5e-3, 1e-2,   2.5e-2, 5e-2, 1e-1};
-
     // A Follow message answered (its response about to be written).
     void AddFollowMessage(const MessageCounts& counts);
-    // The time from a Follow message read to its response written.
-    void ObserveMessageLatency(std::chrono::nanoseconds latency);
+    // The time from a Follow message read to its response written, which each of its
+    // `updates` spent in the server too.
+    void ObserveMessageLatency(std::chrono::nanoseconds latency, uint64_t updates);
     void AddQueryPoints(uint64_t points) { query_points_.fetch_add(points, kRelaxed); }
     void AddSessions(int64_t delta) { sessions_.fetch_add(delta, kRelaxed); }
 
@@ -54,9 +69,7 @@ class Metrics {
 
     std::atomic<uint64_t> messages_{0}, updates_{0}, tests_{0}, query_points_{0};
     std::array<std::atomic<uint64_t>, 4> results_{};
-    std::array<std::atomic<uint64_t>, kLatencyBounds.size() + 1> latency_buckets_{};  // not
-                                                                                      // cumulative
-    std::atomic<uint64_t> latency_count_{0}, latency_sum_ns_{0};
+    LatencyHistogram message_latency_, update_latency_;
     std::atomic<uint32_t> streams_{0};
     std::atomic<int64_t> sessions_{0};
 };

@@ -12,6 +12,7 @@
 #include <string>
 #include <utility>
 
+#include "cpu_pinning.h"
 #include "follow_reactor.h"
 
 namespace terrain::server {
@@ -49,11 +50,6 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
                              &running->port);
     builder.RegisterService(running->service.get());
     builder.SetMaxReceiveMessageSize(static_cast<int>(config.max_message_bytes));
-    if (config.threads > 0) {
-        grpc::ResourceQuota quota("terrain-server");
-        quota.SetMaxThreads(static_cast<int>(config.threads));
-        builder.SetResourceQuota(quota);
-    }
     running->server = builder.BuildAndStart();
     if (!running->server || running->port == 0) {
         throw std::runtime_error("cannot listen on " + config.listen_address);
@@ -79,6 +75,7 @@ int RunServer(const ServerConfig& config) {
     spdlog::info("config: {}", Describe(config));
     std::unique_ptr<RunningServer> running;
     try {
+        if (config.cpus > 0) spdlog::info("pinned to CPUs {}", PinProcessToCpus(config.cpus));
         running = BuildServer(config, LoadServedTerrain(config));
     } catch (const std::exception& e) {
         spdlog::critical("{}", e.what());

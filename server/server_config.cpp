@@ -38,7 +38,7 @@ std::vector<std::string> Validate(const ServerConfig& config) {
                                        config.max_message_bytes));
     }
     if (config.max_path_samples < 2) problems.emplace_back("--max-path-samples must be >= 2");
-    if (config.threads > 1024) problems.emplace_back("--threads must be at most 1024");
+    if (config.cpus > 4096) problems.emplace_back("--cpus must be at most 4096");
     if (spdlog::level::from_str(config.log_level) == spdlog::level::off &&
         config.log_level != "off") {
         problems.push_back(fmt::format("unknown log level '{}'", config.log_level));
@@ -52,12 +52,12 @@ std::string Describe(const ServerConfig& config) {
                                                               : std::string("default terrain");
     return fmt::format(
         "{}, listen {}, locator {}, max batch {}, max entities/stream {}, max streams {}, "
-        "max message {} B, idle session {} s, max path samples {}, threads {}, reflection {}, "
+        "max message {} B, idle session {} s, max path samples {}, cpus {}, reflection {}, "
         "metrics {}",
         source, config.listen_address, config.locator, config.max_batch_updates,
         config.max_entities_per_stream, config.max_streams, config.max_message_bytes,
         config.idle_session_seconds, config.max_path_samples,
-        config.threads == 0 ? std::string("default") : std::to_string(config.threads),
+        config.cpus == 0 ? std::string("all") : std::to_string(config.cpus),
         config.reflection ? "on" : "off",
         MetricsDisabled(config.metrics_listen) ? std::string("off") : config.metrics_listen);
 }

@@ -22,7 +22,7 @@ struct ServerConfig {
     uint32_t max_message_bytes = 16u << 20;      // one received message
     uint32_t idle_session_seconds = 300;         // 0: sessions never expire
     uint32_t max_path_samples = 100'000;         // samples of one SamplePath
-    uint32_t threads = 0;                        // gRPC's thread cap; 0: gRPC's default
+    uint32_t cpus = 0;                           // tf-server runs on this many CPUs; 0: all
     std::string log_level = "info";              // trace, debug, info, warn, error, critical, off
     bool reflection = true;                      // server reflection (grpcurl)
     // Prometheus GET /metrics, host:port (port 0 picks one); "" or "off": no endpoint. Off in

@@ -12,6 +12,9 @@ set_tests_properties(server.rejects_an_unknown_locator PROPERTIES WILL_FAIL TRUE
 add_test(NAME server.sigterm_shuts_down_cleanly
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sigterm_drains.sh $<TARGET_FILE:tf-server>)
 set_tests_properties(server.sigterm_shuts_down_cleanly PROPERTIES TIMEOUT 60)
+add_test(NAME server.cpus_pins_every_thread
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cpus_pins_threads.sh $<TARGET_FILE:tf-server>)
+set_tests_properties(server.cpus_pins_every_thread PROPERTIES TIMEOUT 60)
 
 # More integration tests: a real DEM pack against the oracle, reflection, SIGTERM draining a real
 # tf-server process, idle session expiry, SamplePath stopping at a blocked strip.

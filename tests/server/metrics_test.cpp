@@ -1,5 +1,5 @@
-// The Prometheus endpoint (scraped over a raw socket), the --max-streams limit and the reported
-// session memory, on in-process servers on loopback ports.
+// The Prometheus endpoint (scraped over a raw socket), the --max-streams and message-size limits
+// and the reported session memory, on in-process servers on loopback ports.
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
@@ -121,7 +121,7 @@ TEST(MetricsTest, TheEndpointCountsFollowUpdatesByStatusAndGaugesStreamsAndSessi
 
     // Three messages; the third's latency is observed once its write completes on the server.
     std::string scrape = ScrapeUntil(port, [](const std::string& s) {
-        return Sample(s, "terrain_update_latency_seconds_count") == 3;
+        return Sample(s, "terrain_message_latency_seconds_count") == 3;
     });
     EXPECT_NE(scrape.find("HTTP/1.1 200 OK\r\n"), std::string::npos) << scrape;
     EXPECT_NE(scrape.find("Content-Type: text/plain; version=0.0.4"), std::string::npos);
@@ -134,8 +134,13 @@ TEST(MetricsTest, TheEndpointCountsFollowUpdatesByStatusAndGaugesStreamsAndSessi
     EXPECT_EQ(Sample(scrape, "terrain_results_total{status=\"blocked\"}"), 0);
     EXPECT_EQ(Sample(scrape, "terrain_results_total{status=\"invalid_position\"}"), 1);
     EXPECT_GE(Sample(scrape, "terrain_point_tests_total"), 4);  // at least one per ok result
-    EXPECT_EQ(Sample(scrape, "terrain_update_latency_seconds_bucket{le=\"+Inf\"}"), 3);
-    EXPECT_GT(Sample(scrape, "terrain_update_latency_seconds_sum"), 0);
+    EXPECT_EQ(Sample(scrape, "terrain_message_latency_seconds_bucket{le=\"+Inf\"}"), 3);
+    EXPECT_GT(Sample(scrape, "terrain_message_latency_seconds_sum"), 0);
+    // Per update: 3 + 3 + 0 (the release-only message has none).
+    EXPECT_NE(scrape.find("# TYPE terrain_update_latency_seconds histogram"), std::string::npos);
+    EXPECT_EQ(Sample(scrape, "terrain_update_latency_seconds_count"), 6);
+    EXPECT_GE(Sample(scrape, "terrain_update_latency_seconds_sum"),
+              Sample(scrape, "terrain_message_latency_seconds_sum"));
     EXPECT_EQ(Sample(scrape, "terrain_streams"), 1);
     // Entities 1..5 each got a session (NaN and outside ones too); 1 was released.
     EXPECT_EQ(Sample(scrape, "terrain_sessions"), 4);
@@ -185,17 +190,32 @@ TEST(MetricsTest, AnUnbindableMetricsAddressFailsTheStart) {
 
 TEST(MetricsTest, RenderedHistogramBucketsAreCumulative) {
     Metrics metrics;
-    metrics.ObserveMessageLatency(std::chrono::nanoseconds(500));  // <= 1e-6
-    metrics.ObserveMessageLatency(std::chrono::microseconds(30));  // <= 5e-5
-    metrics.ObserveMessageLatency(std::chrono::seconds(1));        // +Inf only
+    metrics.ObserveMessageLatency(std::chrono::nanoseconds(500), 1);  // <= 1e-6
+    metrics.ObserveMessageLatency(std::chrono::microseconds(30), 1);  // <= 5e-5
+    metrics.ObserveMessageLatency(std::chrono::seconds(1), 1);        // +Inf only
     const std::string text = "\n" + metrics.Render();
-    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"1e-06\"}"), 1);
-    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"2.5e-05\"}"), 1);
-    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"5e-05\"}"), 2);
-    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"0.1\"}"), 2);
-    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"+Inf\"}"), 3);
-    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_count"), 3);
-    EXPECT_NEAR(Sample(text, "terrain_update_latency_seconds_sum"), 1.0000305, 1e-9);
+    for (const char* name : {"terrain_message_latency_seconds", "terrain_update_latency_seconds"}) {
+        const std::string n(name);
+        EXPECT_EQ(Sample(text, n + "_bucket{le=\"1e-06\"}"), 1) << n;
+        EXPECT_EQ(Sample(text, n + "_bucket{le=\"2.5e-05\"}"), 1) << n;
+        EXPECT_EQ(Sample(text, n + "_bucket{le=\"5e-05\"}"), 2) << n;
+        EXPECT_EQ(Sample(text, n + "_bucket{le=\"0.1\"}"), 2) << n;
+        EXPECT_EQ(Sample(text, n + "_bucket{le=\"+Inf\"}"), 3) << n;
+        EXPECT_EQ(Sample(text, n + "_count"), 3) << n;
+        EXPECT_NEAR(Sample(text, n + "_sum"), 1.0000305, 1e-9) << n;
+    }
+}
+
+TEST(MetricsTest, AMessageCountsOncePerMessageAndOncePerUpdate) {
+    Metrics metrics;
+    metrics.ObserveMessageLatency(std::chrono::microseconds(200), 1000);  // <= 2.5e-4
+    metrics.ObserveMessageLatency(std::chrono::microseconds(3), 0);       // releases only
+    const std::string text = "\n" + metrics.Render();
+    EXPECT_EQ(Sample(text, "terrain_message_latency_seconds_count"), 2);
+    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_count"), 1000);
+    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"0.0001\"}"), 0);
+    EXPECT_EQ(Sample(text, "terrain_update_latency_seconds_bucket{le=\"0.00025\"}"), 1000);
+    EXPECT_NEAR(Sample(text, "terrain_update_latency_seconds_sum"), 0.2, 1e-9);
 }
 
 TEST(StreamLimitTest, AStreamBeyondMaxStreamsIsResourceExhaustedNamingTheLimit) {
@@ -243,6 +263,53 @@ TEST(StreamLimitTest, AStreamBeyondMaxStreamsIsResourceExhaustedNamingTheLimit) 
     EXPECT_TRUE(served);
     s1->WritesDone();
     EXPECT_TRUE(s1->Finish().ok());
+}
+
+TEST(MessageSizeLimitTest, AMessageOverTheLimitIsResourceExhaustedAndSmallerOnesAreServed) {
+    ServerConfig config;
+    config.max_message_bytes = 4096;
+    auto running = Start(config);
+    auto stub = StubFor(*running);
+    v1::FollowRequest small, large;
+    *small.add_updates() = Update(1, 1, 50, 50);
+    for (uint64_t s = 1; s <= 400; ++s) *large.add_updates() = Update(2, s, 50, 50);
+    ASSERT_GT(large.ByteSizeLong(), 4096u);
+
+    {  // A Follow message over the limit ends its stream, naming both sizes.
+        grpc::ClientContext context;
+        auto stream = stub->Follow(&context);
+        v1::FollowResponse response;
+        ASSERT_TRUE(stream->Write(small) && stream->Read(&response));
+        stream->Write(large);  // may fail: the server ends the stream
+        EXPECT_FALSE(stream->Read(&response));
+        const grpc::Status status = stream->Finish();
+        EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+        EXPECT_NE(status.error_message().find(std::to_string(large.ByteSizeLong())),
+                  std::string::npos)
+            << status.error_message();
+        EXPECT_NE(status.error_message().find("4096"), std::string::npos) << status.error_message();
+    }
+    {  // So does a QueryHeights request.
+        v1::QueryHeightsRequest query;
+        for (int i = 0; i < 400; ++i) {
+            v1::Point2& p = *query.add_points();
+            p.set_x(50);
+            p.set_y(50);
+        }
+        grpc::ClientContext context;
+        v1::QueryHeightsResponse answer;
+        const grpc::Status status = stub->QueryHeights(&context, query, &answer);
+        EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    }
+    {  // The server goes on serving messages under the limit.
+        grpc::ClientContext context;
+        auto stream = stub->Follow(&context);
+        v1::FollowResponse response;
+        ASSERT_TRUE(stream->Write(small) && stream->Read(&response));
+        EXPECT_EQ(response.results_size(), 1);
+        stream->WritesDone();
+        EXPECT_TRUE(stream->Finish().ok());
+    }
 }
 
 TEST(SessionMemoryTest, GetTerrainInfoReportsASmallNonZeroSessionSize) {
