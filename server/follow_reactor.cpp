@@ -75,7 +75,6 @@ grpc::Status FollowReactor::Process() {
         std::chrono::duration_cast<std::chrono::seconds>(Clock::now() - opened_).count());
     ExpireIdle(now_s);
 
-    const Locator& locator = *served_.locator;
     MessageCounts counts;  // this message's, added to the shared metrics once at the end
     response_.mutable_results()->Reserve(updates.size());
     // In order: an entity updated twice in one message is answered twice, in that order.
@@ -90,7 +89,7 @@ grpc::Status FollowReactor::Process() {
             peak_entities_ = std::max(peak_entities_, entities_.size());
         }
         it->second.last_update_s = now_s;
-        const LocateResult located = locator.Follow(it->second.session, {update.x(), update.y()});
+        const LocateResult located = served_.Follow(it->second.session, {update.x(), update.y()});
 
         v1::EntityResult& result = *response_.add_results();
         result.set_entity_id(update.entity_id());

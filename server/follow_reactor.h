@@ -68,8 +68,8 @@ class FollowReactor final : public grpc::ServerBidiReactor<v1::FollowRequest, v1
     std::unordered_map<uint64_t, Entity> entities_;
     uint32_t last_sweep_s_ = 0;
     std::atomic<bool> cancelled_{false};  // OnCancel may run beside the other reactions
-    Clock::time_point read_at_{};   // when the message being answered was read
-    size_t reported_sessions_ = 0;  // this stream's share of the terrain_sessions gauge
+    Clock::time_point read_at_{};         // when the message being answered was read
+    size_t reported_sessions_ = 0;        // this stream's share of the terrain_sessions gauge
 
     // For the close log line.
     uint64_t messages_ = 0, updates_ = 0, tests_ = 0, released_ = 0, expired_ = 0;

@@ -30,10 +30,12 @@ int main(int argc, char** argv) {
         ->envname("TERRAIN_LISTEN")
         ->capture_default_str();
     std::string locators;
-    for (const std::string& name : terrain::AllLocatorNames()) {
+    for (const std::string& name : terrain::server::ServedLocatorNames()) {
         locators += (locators.empty() ? "" : "|") + name;
     }
-    app.add_option("--locator", config.locator, "Point-location algorithm: " + locators)
+    app.add_option("--locator", config.locator,
+                   "Point-location algorithm: " + locators +
+                       " (null: no terrain work, the load tests' ceiling)")
         ->envname("TERRAIN_LOCATOR")
         ->capture_default_str();
     app.add_option("--max-batch", config.max_batch_updates,

@@ -53,7 +53,8 @@ std::unique_ptr<ServedTerrain> MakeServedTerrain(Terrain terrain, const std::str
     auto served = std::make_unique<ServedTerrain>();
     served->terrain = std::move(terrain);
     served->pack_id = MeshChecksum(served->terrain.mesh);
-    served->locator = MakeLocator(locator_name, served->terrain);
+    served->null_answers = locator_name == kNullLocator;
+    served->locator = MakeLocator(served->null_answers ? "nas" : locator_name, served->terrain);
     if (!served->locator) throw std::runtime_error("unknown locator '" + locator_name + "'");
     return served;
 }
@@ -94,7 +95,7 @@ std::unique_ptr<ServedTerrain> LoadServedTerrain(const ServerConfig& config) {
         "serving {} triangles ({} vertices, {:.1f} B/triangle), pack id {:016x}, "
         "locator {}",
         mesh.surface_triangle_count(), mesh.vertex_count(), served->terrain.BytesPerTriangle(),
-        served->pack_id, served->locator->name());
+        served->pack_id, served->locator_name());
     return served;
 }
 

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include "server_config.h"
 #include "status_mapping.h"
@@ -23,6 +24,18 @@ struct ServedTerrain {
     uint32_t pack_format_version = 0;  // 0: not from a pack
     PackMetadata metadata;
     std::unique_ptr<Locator> locator;  // over `terrain`, so a ServedTerrain never moves
+    // --locator null: Follow and QueryHeights answer without terrain work (see kNullLocator);
+    // `locator` is then nas, for SamplePath.
+    bool null_answers = false;
+
+    [[nodiscard]] std::string_view locator_name() const {
+        return null_answers ? std::string_view(kNullLocator) : locator->name();
+    }
+    // The answer to an entity at p: the locator's, or the null service's fixed one.
+    [[nodiscard]] LocateResult Follow(Session& session, Vec2 p) const {
+        if (null_answers) return {LocateStatus::kOk, 0, p, 0.0, {}};
+        return locator->Follow(session, p);
+    }
 };
 
 // FNV-1a 64 of the mesh's vertex, triangle and attribute tables (in memory, in id order).

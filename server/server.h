@@ -34,8 +34,9 @@ struct RunningServer {
     void Shutdown(std::chrono::milliseconds deadline);
 };
 
-// Serves `served` as `config` says (listen address, limits, metrics endpoint; --cpus is tf-server's, in RunServer). Throws
-// std::runtime_error when the address or the metrics address cannot be bound.
+// Serves `served` as `config` says (listen address, limits, metrics endpoint; --cpus is
+// tf-server's, in RunServer). Throws std::runtime_error when the address or the metrics address
+// cannot be bound.
 [[nodiscard]] std::unique_ptr<RunningServer> BuildServer(
     const ServerConfig& config, std::shared_ptr<const ServedTerrain> served);
 

@@ -10,13 +10,19 @@
 
 namespace terrain::server {
 
+std::vector<std::string> ServedLocatorNames() {
+    std::vector<std::string> names = AllLocatorNames();
+    names.emplace_back(kNullLocator);
+    return names;
+}
+
 std::vector<std::string> Validate(const ServerConfig& config) {
     std::vector<std::string> problems;
     if (!config.pack_path.empty() && !config.terrain_path.empty()) {
         problems.emplace_back("give --pack or --terrain, not both");
     }
     if (config.listen_address.empty()) problems.emplace_back("--listen is empty");
-    const std::vector<std::string> names = AllLocatorNames();
+    const std::vector<std::string> names = ServedLocatorNames();
     if (std::find(names.begin(), names.end(), config.locator) == names.end()) {
         std::string known;
         for (const std::string& name : names) known += (known.empty() ? "" : ", ") + name;

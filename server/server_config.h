@@ -10,6 +10,14 @@ namespace terrain::server {
 // tf-server's --metrics-listen default (9464: Prometheus' conventional exporter port range).
 inline constexpr const char* kDefaultMetricsListen = "127.0.0.1:9464";
 
+// --locator null: the null service, the load tests' ceiling. The same server, protocol and
+// message shapes, but every answer is a fixed one (ok, triangle 0, height 0) with no terrain
+// work, so a load test against it measures gRPC and the service's own framework alone.
+inline constexpr const char* kNullLocator = "null";
+
+// Every --locator value: the locators (AllLocatorNames) and kNullLocator.
+[[nodiscard]] std::vector<std::string> ServedLocatorNames();
+
 struct ServerConfig {
     std::string pack_path{};     // --pack: a pack folder (tf-pack build)
     std::string terrain_path{};  // --terrain: any input tf-pack accepts, prepared at start

@@ -40,7 +40,7 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::GetTerrainInfo(
     r.set_shard_count(static_cast<uint32_t>(std::max<size_t>(mesh.shards().size(), 1)));
     r.set_mean_edge_length(mesh.mean_edge_length());
     r.set_has_blocked(mesh.has_blocked());
-    r.set_locator(std::string(served_->locator->name()));
+    r.set_locator(std::string(served_->locator_name()));
     r.set_max_batch_updates(config_.max_batch_updates);
     r.set_max_entities_per_stream(config_.max_entities_per_stream);
     r.set_max_message_bytes(config_.max_message_bytes);
@@ -69,7 +69,8 @@ grpc::Status TerrainServiceImpl::AnswerQueryHeights(const v1::QueryHeightsReques
     metrics_.AddQueryPoints(count);
     response.mutable_results()->Reserve(request.points_size());
     for (const v1::Point2& p : request.points()) {
-        FillGround(*served_, served_->locator->Locate({p.x(), p.y()}), *response.add_results());
+        Session fresh;
+        FillGround(*served_, served_->Follow(fresh, {p.x(), p.y()}), *response.add_results());
     }
     return grpc::Status::OK;
 }

@@ -1,5 +1,5 @@
-// The Prometheus endpoint (scraped over a raw socket), the --max-streams and message-size limits
-// and the reported session memory, on in-process servers on loopback ports.
+// The Prometheus endpoint (scraped over a raw socket), the --max-streams and message-size limits,
+// the reported session memory and the null service, on in-process servers on loopback ports.
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
@@ -20,14 +20,14 @@
 namespace terrain::server {
 namespace {
 
-std::shared_ptr<const ServedTerrain> SmallTerrain() {
+std::shared_ptr<const ServedTerrain> SmallTerrain(const std::string& locator) {
     const MeshInput input = testing::GridInput(20, 20, 10.0, 0.0, 0.0, testing::Hills, 3);
-    return MakeServedTerrain(Terrain::Make(testing::MustBuild(input)), "nas");
+    return MakeServedTerrain(Terrain::Make(testing::MustBuild(input)), locator);
 }
 
-std::unique_ptr<RunningServer> Start(ServerConfig config) {
+std::unique_ptr<RunningServer> Start(ServerConfig config, const std::string& locator = "nas") {
     config.listen_address = "127.0.0.1:0";
-    return BuildServer(config, SmallTerrain());
+    return BuildServer(config, SmallTerrain(locator));
 }
 
 std::unique_ptr<v1::TerrainService::Stub> StubFor(const RunningServer& running) {
@@ -310,6 +310,39 @@ TEST(MessageSizeLimitTest, AMessageOverTheLimitIsResourceExhaustedAndSmallerOnes
         stream->WritesDone();
         EXPECT_TRUE(stream->Finish().ok());
     }
+}
+
+TEST(NullServiceTest, AnswersEveryUpdateInOrderWithTheFixedAnswerAndNoTests) {
+    auto running = Start(ServerConfig{}, kNullLocator);
+    auto stub = StubFor(*running);
+    grpc::ClientContext info_context;
+    v1::GetTerrainInfoResponse info;
+    ASSERT_TRUE(stub->GetTerrainInfo(&info_context, {}, &info).ok());
+    EXPECT_EQ(info.locator(), "null");
+
+    grpc::ClientContext context;
+    auto stream = stub->Follow(&context);
+    v1::FollowRequest request;
+    for (uint64_t s = 1; s <= 3; ++s) {
+        for (uint64_t e = 1; e <= 4; ++e) {
+            *request.add_updates() = Update(e, s, 10.0 * static_cast<double>(e + s), 50);
+        }
+    }
+    v1::FollowResponse response;
+    ASSERT_TRUE(stream->Write(request) && stream->Read(&response));
+    ASSERT_EQ(response.results_size(), 12);
+    for (int i = 0; i < 12; ++i) {
+        const v1::EntityResult& r = response.results(i);
+        EXPECT_EQ(r.entity_id(), request.updates(i).entity_id());
+        EXPECT_EQ(r.sequence(), request.updates(i).sequence());
+        EXPECT_EQ(r.status(), v1::LOCATE_STATUS_OK);
+        EXPECT_EQ(r.height(), 0.0);
+        EXPECT_EQ(r.tests(), 0u);
+        EXPECT_EQ(r.triangle().triangle(), 0u);
+        EXPECT_EQ(r.position().x(), request.updates(i).x());  // the same message shape
+    }
+    stream->WritesDone();
+    EXPECT_TRUE(stream->Finish().ok());
 }
 
 TEST(SessionMemoryTest, GetTerrainInfoReportsASmallNonZeroSessionSize) {
