@@ -20,6 +20,8 @@ add_subdirectory(baseline)
 add_subdirectory(loader)
 add_subdirectory(proto)
 add_subdirectory(server)
+add_subdirectory(client)
+add_subdirectory(loadtest)
 add_subdirectory(demo)
 add_subdirectory(bench)
 

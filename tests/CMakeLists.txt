@@ -45,3 +45,6 @@ add_test(NAME bench.quick_run_parses_and_agrees_with_the_oracle
 
 add_subdirectory(loader)
 add_subdirectory(server)
+add_subdirectory(client)
+add_subdirectory(loadtest)
+add_subdirectory(python)

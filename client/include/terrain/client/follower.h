@@ -1,0 +1,94 @@
+// Follower: terrain following over one Follow stream that survives the server. It numbers each
+// entity's updates, pipelines them on gRPC's callback API, delivers every update's result exactly
+// once and in order per entity, and when the stream breaks (the server restarts, a replica dies,
+// the connection resets) it reconnects with exponential backoff and re-sends every unanswered
+// update, each entity resuming from the triangle of its last answer (EntityUpdate.hint).
+#pragma once
+
+#include <grpcpp/channel.h>
+#include <grpcpp/support/status.h>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+
+#include "terrain/v1/terrain.pb.h"
+
+namespace terrain::client {
+
+// One entity's new plan position, source CRS. [(x, y)]
+struct EntityUpdate {
+    uint64_t entity_id = 0;
+    double x = 0;
+    double y = 0;
+};
+
+struct FollowerOptions {
+    // Wait between reconnect attempts: initial_backoff, doubling up to max_backoff; back to
+    // initial_backoff once a stream answers again.
+    std::chrono::milliseconds initial_backoff{50};
+    std::chrono::milliseconds max_backoff{2000};
+    // No working stream for this long (from construction, or from when the last one broke):
+    // the follower fails with UNAVAILABLE.
+    std::chrono::milliseconds give_up_after{30000};
+};
+
+struct FollowerStats {
+    uint64_t sent_updates = 0;        // updates given to Send
+    uint64_t answered = 0;            // results delivered to the callback
+    uint64_t reconnects = 0;          // streams opened after the first
+    uint64_t resent_updates = 0;      // updates written again after their stream broke
+    uint64_t duplicates_dropped = 0;  // results not newer than their entity's last delivered one
+};
+
+class Follower {
+  public:
+    // Called for every result, on a gRPC thread, one at a time, in order per entity, each update's
+    // result exactly once. Must not throw, block for long, or destroy the Follower; it may call
+    // Send and Release.
+    using ResultCallback = std::function<void(const v1::EntityResult&)>;
+    // The follower gave up: a permanent error (the server refused what the client sent:
+    // INVALID_ARGUMENT, RESOURCE_EXHAUSTED naming a limit, FAILED_PRECONDITION, UNIMPLEMENTED,
+    // PERMISSION_DENIED, UNAUTHENTICATED) or no stream for give_up_after (UNAVAILABLE). Called at
+    // most once, on a gRPC thread or the follower's own; nothing is sent after it.
+    using ErrorCallback = std::function<void(const grpc::Status&)>;
+
+    // Opens the stream at once (on the follower's thread; the constructor never waits for it).
+    Follower(std::shared_ptr<grpc::Channel> channel, ResultCallback on_result,
+             FollowerOptions options = {}, ErrorCallback on_error = {});
+    // Waits up to 2 s for outstanding answers, closes the stream (WritesDone; cancels it after
+    // another 2 s), and joins: no callback runs after it returns.
+    ~Follower();
+    Follower(const Follower&) = delete;
+    Follower& operator=(const Follower&) = delete;
+
+    // Queues one FollowRequest carrying `updates` in this order, numbering each entity's updates
+    // 1, 2, 3, ... (EntityUpdate.sequence, echoed in its result). Returns at once, never waiting
+    // for the network. Thread-safe. [Limit: updates.size() <= the server's max_batch_updates,
+    // else the follower fails with INVALID_ARGUMENT; several messages are never merged]
+    void Send(std::span<const EntityUpdate> updates);
+    // Frees the entities' sessions on the server after every update sent before (sent with the
+    // next message) and forgets their hints; their numbering goes on (the follower keeps about
+    // 100 bytes for every entity it has seen). Thread-safe.
+    void Release(std::span<const uint64_t> entity_ids);
+    // Blocks until every update sent so far has been answered (true), the deadline passes
+    // (false) or the follower failed (false).
+    [[nodiscard]] bool Flush(std::chrono::steady_clock::time_point deadline);
+
+    [[nodiscard]] FollowerStats stats() const;
+    // The triangle of the entity's last delivered answer that had one, if any.
+    [[nodiscard]] std::optional<v1::TriangleRef> LastHint(uint64_t entity_id) const;
+
+  private:
+    class Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// Whether a stream ending with `status` means the client itself is wrong (retrying the same
+// messages cannot succeed), as Follower decides it.
+[[nodiscard]] bool IsPermanentStreamError(const grpc::Status& status);
+
+}  // namespace terrain::client

@@ -1,0 +1,68 @@
+// TerrainClient: the unary calls of terrain.v1.TerrainService (and grpc.health.v1 Check) on one
+// channel, each returning the proto response or throwing ClientError.
+#pragma once
+
+#include <grpcpp/channel.h>
+
+#include <chrono>
+#include <memory>
+#include <span>
+#include <string>
+
+#include "terrain/client/client_error.h"
+#include "terrain/v1/terrain.grpc.pb.h"
+
+namespace terrain::client {
+
+// A plan position in the served terrain's source CRS. [(x, y)]
+struct Point {
+    double x = 0;
+    double y = 0;
+};
+
+struct CallOptions {
+    // The call's deadline, from when it starts. [Limit: > 0]
+    std::chrono::milliseconds timeout{10'000};
+    // Wait (up to the deadline) for the channel to connect instead of failing at once with
+    // UNAVAILABLE when the server cannot be reached.
+    bool wait_for_ready = false;
+};
+
+// grpc.health.v1.HealthCheckResponse.ServingStatus.
+enum class HealthStatus { kUnknown = 0, kServing = 1, kNotServing = 2, kServiceUnknown = 3 };
+
+[[nodiscard]] const char* ToString(HealthStatus status);
+
+// The service name tf-server reports health for (besides "", the whole server).
+inline constexpr const char* kServiceName = "terrain.v1.TerrainService";
+
+class TerrainClient {
+  public:
+    // A channel of MakeChannel(target); target is "host:port".
+    explicit TerrainClient(const std::string& target);
+    explicit TerrainClient(std::shared_ptr<grpc::Channel> channel);
+
+    // GetTerrainInfo: bounds, CRS, counts, the pack id and the server's limits.
+    [[nodiscard]] v1::GetTerrainInfoResponse Info(const CallOptions& options = {}) const;
+    // QueryHeights: results[i] answers points[i]; per-point problems are statuses in the
+    // results. [Limit: points.size() <= GetTerrainInfoResponse.max_batch_updates, else
+    // INVALID_ARGUMENT]
+    [[nodiscard]] v1::QueryHeightsResponse QueryHeights(std::span<const Point> points,
+                                                        const CallOptions& options = {}) const;
+    // SamplePath: heights along `polyline` (at least one vertex) every `spacing` plan units
+    // (> 0). [Limit: GetTerrainInfoResponse.max_path_samples samples, else INVALID_ARGUMENT]
+    [[nodiscard]] v1::SamplePathResponse SamplePath(std::span<const Point> polyline, double spacing,
+                                                    const CallOptions& options = {}) const;
+    // grpc.health.v1.Health/Check for `service` ("" is the whole server). A service the
+    // server does not know throws ClientError NOT_FOUND.
+    [[nodiscard]] HealthStatus Health(const std::string& service = "",
+                                      const CallOptions& options = {}) const;
+
+    [[nodiscard]] const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
+
+  private:
+    std::shared_ptr<grpc::Channel> channel_;
+    std::unique_ptr<v1::TerrainService::Stub> stub_;
+};
+
+}  // namespace terrain::client

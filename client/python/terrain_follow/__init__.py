@@ -1,0 +1,30 @@
+"""terrain_follow: Python client of the terrain-follow gRPC service (terrain.v1.TerrainService).
+
+    from terrain_follow import TerrainClient
+
+    with TerrainClient("127.0.0.1:50051") as client:
+        info = client.info()                       # bounds, CRS, limits
+        heights = client.query_heights([(x, y)])   # one HeightResult per point
+        profile = client.sample_path([(x0, y0), (x1, y1)], spacing=30.0)
+        with client.follower() as follower:        # the Follow stream, resumed on reconnects
+            follower.send([(1, x, y), (2, x2, y2)])
+            for result in follower.results():
+                print(result.entity_id, result.sequence, result.height)
+
+Every failed call raises TerrainError (gRPC status code and message).
+"""
+
+from .client import DEFAULT_CHANNEL_OPTIONS, DEFAULT_TARGET, SERVICE_NAME, TerrainClient
+from .errors import TerrainError
+from .follower import DEFAULT_RETRY_CODES, Follower, Update
+from .model import (EntityResult, HealthStatus, HeightResult, LocateStatus, PathSample, Point,
+                    SampledPath, TerrainInfo, TriangleRef, Vector3)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "DEFAULT_CHANNEL_OPTIONS", "DEFAULT_RETRY_CODES", "DEFAULT_TARGET", "SERVICE_NAME",
+    "EntityResult", "Follower", "HealthStatus", "HeightResult", "LocateStatus", "PathSample",
+    "Point", "SampledPath", "TerrainClient", "TerrainError", "TerrainInfo", "TriangleRef",
+    "Update", "Vector3",
+]

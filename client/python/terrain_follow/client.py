@@ -1,0 +1,165 @@
+"""TerrainClient: the unary calls of terrain.v1.TerrainService and its health check."""
+
+from __future__ import annotations
+
+import time
+import weakref
+from typing import Any, Callable, Iterable, List, Optional, Sequence, Tuple, TypeVar
+
+import grpc
+
+from ._stubs import health_pb2, health_pb2_grpc, terrain_pb2, terrain_pb2_grpc
+from .errors import TerrainError
+from .follower import Follower
+from .model import HealthStatus, HeightResult, Point, SampledPath, TerrainInfo, point_proto
+
+DEFAULT_TARGET = "127.0.0.1:50051"
+SERVICE_NAME = "terrain.v1.TerrainService"
+
+# Reconnect quickly after a server restart (gRPC's backoff starts at 1 s and grows to 120 s; the
+# connect timeout, grpc.min_reconnect_backoff_ms, stays gRPC's 20 s) and accept large answers (a
+# SamplePath of 100,000 samples is over gRPC's default 4 MiB).
+DEFAULT_CHANNEL_OPTIONS: Tuple[Tuple[str, Any], ...] = (
+    ("grpc.initial_reconnect_backoff_ms", 100),
+    ("grpc.max_reconnect_backoff_ms", 2000),
+    ("grpc.max_receive_message_length", 256 << 20),
+)
+
+T = TypeVar("T")
+
+
+class TerrainClient:
+    """A connection to a tf-server (terrain.v1.TerrainService).
+
+    Args:
+        target: the server's ``host:port``.
+        timeout: deadline of every unary call in seconds (None: no deadline). Follow streams
+            have none.
+        channel: use this channel instead of opening one (then ``target``, ``options`` and
+            ``credentials`` are ignored, and close() leaves it open).
+        options: gRPC channel options, added to (and overriding) DEFAULT_CHANNEL_OPTIONS.
+        credentials: channel credentials for TLS; None: plaintext.
+
+    Every call raises TerrainError (with the gRPC status code and message) when it fails.
+    Usable as a context manager; thread-safe.
+    """
+
+    def __init__(self, target: str = DEFAULT_TARGET, timeout: Optional[float] = 10.0, *,
+                 channel: Optional[grpc.Channel] = None,
+                 options: Sequence[Tuple[str, Any]] = (),
+                 credentials: Optional[grpc.ChannelCredentials] = None) -> None:
+        self.target = target
+        self.timeout = timeout
+        self._owns_channel = channel is None
+        if channel is None:
+            merged = dict(DEFAULT_CHANNEL_OPTIONS)
+            merged.update(dict(options))
+            opts = list(merged.items())
+            channel = (grpc.secure_channel(target, credentials, opts) if credentials
+                       else grpc.insecure_channel(target, opts))
+        self._channel = channel
+        self._stub = terrain_pb2_grpc.TerrainServiceStub(channel)
+        self._health = health_pb2_grpc.HealthStub(channel)
+        self._followers: "weakref.WeakSet[Follower]" = weakref.WeakSet()
+
+    @property
+    def channel(self) -> grpc.Channel:
+        return self._channel
+
+    @property
+    def stub(self) -> "terrain_pb2_grpc.TerrainServiceStub":
+        """The generated stub, for anything this class does not wrap."""
+        return self._stub
+
+    def _call(self, method: str, fn: Callable[..., T], request: Any,
+              timeout: Optional[float] = None, wait_for_ready: bool = False) -> T:
+        try:
+            return fn(request, timeout=self.timeout if timeout is None else timeout,
+                      wait_for_ready=wait_for_ready)
+        except grpc.RpcError as error:
+            raise TerrainError.from_rpc_error(error, method) from None
+
+    def info(self) -> TerrainInfo:
+        """GetTerrainInfo: bounds, CRS, counts, the locator, the pack's identity, limits."""
+        response = self._call("GetTerrainInfo", self._stub.GetTerrainInfo,
+                              terrain_pb2.GetTerrainInfoRequest())
+        return TerrainInfo.from_proto(response)
+
+    def query_heights(self, points: Iterable[Point]) -> List[HeightResult]:
+        """QueryHeights: the ground at each (x, y), one result per point, in order.
+
+        Per-point problems are statuses (OUTSIDE, INVALID_POSITION for NaN or infinities);
+        more points than TerrainInfo.max_batch_updates raise TerrainError(INVALID_ARGUMENT).
+        """
+        request = terrain_pb2.QueryHeightsRequest(points=[point_proto(p) for p in points])
+        response = self._call("QueryHeights", self._stub.QueryHeights, request)
+        return [HeightResult.from_proto(r) for r in response.results]
+
+    def sample_path(self, points: Iterable[Point], spacing: float) -> SampledPath:
+        """SamplePath: heights along the polyline through `points` every `spacing` plan units
+        (and at its end), walked as an entity would: it stops at the first blocked triangle.
+
+        An empty polyline, spacing <= 0 or more than TerrainInfo.max_path_samples samples raise
+        TerrainError(INVALID_ARGUMENT).
+        """
+        request = terrain_pb2.SamplePathRequest(vertices=[point_proto(p) for p in points],
+                                                spacing=float(spacing))
+        return SampledPath.from_proto(
+            self._call("SamplePath", self._stub.SamplePath, request))
+
+    def health(self, service: str = SERVICE_NAME, timeout: Optional[float] = None,
+               wait_for_ready: bool = False) -> HealthStatus:
+        """grpc.health.v1 Check of `service` ("" for the whole server). An unknown service
+        raises TerrainError(NOT_FOUND); an unreachable server TerrainError(UNAVAILABLE), or
+        with wait_for_ready, DEADLINE_EXCEEDED once `timeout` (default: the client's) passes
+        without a connection."""
+        response = self._call("Health.Check", self._health.Check,
+                              health_pb2.HealthCheckRequest(service=service), timeout,
+                              wait_for_ready)
+        try:
+            return HealthStatus(response.status)
+        except ValueError:
+            return HealthStatus.UNKNOWN
+
+    def wait_until_serving(self, timeout: float = 10.0, service: str = SERVICE_NAME) -> None:
+        """Polls health() until it says SERVING; TerrainError(DEADLINE_EXCEEDED) after
+        `timeout` seconds (with the last status or error in the message). Each check waits for
+        the channel to connect (wait_for_ready), so a server that is still starting is seen as
+        soon as it listens."""
+        deadline = time.monotonic() + timeout
+        last = "no answer"
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise TerrainError(grpc.StatusCode.DEADLINE_EXCEEDED,
+                                   f"{self.target} not SERVING after {timeout} s ({last})",
+                                   "Health.Check")
+            try:
+                status = self.health(service, timeout=min(remaining, 1.0), wait_for_ready=True)
+                if status == HealthStatus.SERVING:
+                    return
+                last = status.name
+            except TerrainError as error:
+                last = str(error)
+            time.sleep(min(0.05, max(remaining, 0)))
+
+    def follower(self, **kwargs: Any) -> Follower:
+        """A Follower (a Follow stream) on this client; kwargs go to Follower()."""
+        return Follower(self, **kwargs)
+
+    def _register(self, follower: Follower) -> None:
+        self._followers.add(follower)
+
+    def close(self) -> None:
+        """Cancels the streams of this client's followers still open, then closes the channel
+        (when this client opened it)."""
+        for follower in list(self._followers):
+            follower.close(timeout=0)
+        if self._owns_channel:
+            self._channel.close()
+
+    def __enter__(self) -> "TerrainClient":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,205 @@
+"""Plain Python values for what the service answers (no protobuf types in the public API).
+
+Frames and units are the service's: plan positions in the served terrain's source CRS, heights
+in its vertical unit (see ``TerrainInfo``).
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, fields
+from typing import List, NamedTuple, Optional, Tuple
+
+from ._stubs import health_pb2, terrain_pb2
+
+Point = Tuple[float, float]
+"""A plan position (x, y) in the served terrain's source CRS."""
+
+
+class LocateStatus(enum.IntEnum):
+    """terrain.v1.LocateStatus: what the service found at a position."""
+
+    UNSPECIFIED = terrain_pb2.LOCATE_STATUS_UNSPECIFIED
+    OK = terrain_pb2.LOCATE_STATUS_OK  # the ground was found
+    OUTSIDE = terrain_pb2.LOCATE_STATUS_OUTSIDE  # not over the terrain
+    BLOCKED = terrain_pb2.LOCATE_STATUS_BLOCKED  # the move enters or crosses a blocked triangle
+    INVALID_POSITION = terrain_pb2.LOCATE_STATUS_INVALID_POSITION  # NaN or infinite coordinate
+
+
+class HealthStatus(enum.IntEnum):
+    """grpc.health.v1.HealthCheckResponse.ServingStatus."""
+
+    UNKNOWN = health_pb2.HealthCheckResponse.UNKNOWN
+    SERVING = health_pb2.HealthCheckResponse.SERVING
+    NOT_SERVING = health_pb2.HealthCheckResponse.NOT_SERVING
+    SERVICE_UNKNOWN = health_pb2.HealthCheckResponse.SERVICE_UNKNOWN
+
+
+class TriangleRef(NamedTuple):
+    """One triangle of one terrain build (pack_id is TerrainInfo.pack_id)."""
+
+    pack_id: int
+    triangle: int
+
+    @classmethod
+    def from_proto(cls, m: "terrain_pb2.TriangleRef") -> "TriangleRef":
+        return cls(m.pack_id, m.triangle)
+
+    def to_proto(self) -> "terrain_pb2.TriangleRef":
+        return terrain_pb2.TriangleRef(pack_id=self.pack_id, triangle=self.triangle)
+
+
+class Vector3(NamedTuple):
+    """A unit direction in the source CRS's axes, z up."""
+
+    x: float
+    y: float
+    z: float
+
+
+def _triangle(message, field: str = "triangle") -> Optional[TriangleRef]:
+    return TriangleRef.from_proto(getattr(message, field)) if message.HasField(field) else None
+
+
+def _normal(message) -> Optional[Vector3]:
+    if not message.HasField("normal"):
+        return None
+    return Vector3(message.normal.x, message.normal.y, message.normal.z)
+
+
+def _status(value: int) -> LocateStatus:
+    try:
+        return LocateStatus(value)
+    except ValueError:  # a status newer than this client
+        return LocateStatus.UNSPECIFIED
+
+
+@dataclass(frozen=True)
+class HeightResult:
+    """The ground at one point (QueryHeights). Height is NaN unless status is OK."""
+
+    status: LocateStatus
+    height: float
+    triangle: Optional[TriangleRef]
+    normal: Optional[Vector3]
+    slope_degrees: float
+    tests: int  # point-in-triangle tests the answer cost
+
+    @property
+    def ok(self) -> bool:
+        return self.status == LocateStatus.OK
+
+    @classmethod
+    def from_proto(cls, m: "terrain_pb2.HeightResult") -> "HeightResult":
+        return cls(_status(m.status), m.height, _triangle(m), _normal(m), m.slope_degrees,
+                   m.tests)
+
+
+@dataclass(frozen=True)
+class EntityResult:
+    """The ground under one entity after one update (Follow).
+
+    OK: height, triangle and normal at ``position``. BLOCKED: ``position`` is where the path met
+    the blocked triangle (the entity stays there), ``triangle`` the last allowed one. Otherwise
+    height is NaN and triangle None.
+    """
+
+    entity_id: int
+    sequence: int
+    status: LocateStatus
+    height: float
+    triangle: Optional[TriangleRef]
+    normal: Optional[Vector3]
+    slope_degrees: float
+    tests: int
+    position: Point
+
+    @property
+    def ok(self) -> bool:
+        return self.status == LocateStatus.OK
+
+    @classmethod
+    def from_proto(cls, m: "terrain_pb2.EntityResult") -> "EntityResult":
+        return cls(m.entity_id, m.sequence, _status(m.status), m.height, _triangle(m),
+                   _normal(m), m.slope_degrees, m.tests, (m.position.x, m.position.y))
+
+
+@dataclass(frozen=True)
+class PathSample:
+    """One sample of a profile (SamplePath)."""
+
+    distance: float  # along the polyline from its first vertex
+    position: Point  # where the sample was taken (BLOCKED: where the path stopped)
+    status: LocateStatus
+    height: float  # NaN when there is no ground
+    triangle: Optional[TriangleRef]
+
+    @classmethod
+    def from_proto(cls, m: "terrain_pb2.PathSample") -> "PathSample":
+        return cls(m.distance, (m.position.x, m.position.y), _status(m.status), m.height,
+                   _triangle(m))
+
+
+@dataclass(frozen=True)
+class SampledPath:
+    """A profile: a sample at distance 0, every `spacing` after it and at the end."""
+
+    samples: List[PathSample]
+    blocked: bool  # the profile stopped at a blocked triangle (the last sample is BLOCKED)
+    length: float  # the polyline's plan length
+
+    @classmethod
+    def from_proto(cls, m: "terrain_pb2.SamplePathResponse") -> "SampledPath":
+        return cls([PathSample.from_proto(s) for s in m.samples], m.blocked, m.length)
+
+
+@dataclass(frozen=True)
+class TerrainInfo:
+    """GetTerrainInfo: what is served and the limits a client must respect (see the proto)."""
+
+    pack_id: int
+    pack_format_version: int
+    source_name: str
+    source_checksum: int
+    crs_wkt: str
+    epsg: int
+    crs_name: str
+    geographic: bool
+    horizontal_unit: str
+    vertical_unit: str
+    min_x: float
+    min_y: float
+    max_x: float
+    max_y: float
+    vertex_count: int
+    triangle_count: int
+    surface_triangle_count: int
+    shard_count: int
+    mean_edge_length: float
+    has_blocked: bool
+    locator: str
+    max_batch_updates: int  # points per QueryHeights, updates per Follower.send
+    max_entities_per_stream: int
+    max_message_bytes: int
+    idle_session_seconds: int
+    max_path_samples: int
+    session_bytes: int
+
+    @property
+    def bounds(self) -> Tuple[float, float, float, float]:
+        """(min_x, min_y, max_x, max_y)."""
+        return (self.min_x, self.min_y, self.max_x, self.max_y)
+
+    def contains(self, x: float, y: float) -> bool:
+        """Whether (x, y) lies in the bounds (not necessarily over a triangle)."""
+        return self.min_x <= x <= self.max_x and self.min_y <= y <= self.max_y
+
+    @classmethod
+    def from_proto(cls, m: "terrain_pb2.GetTerrainInfoResponse") -> "TerrainInfo":
+        return cls(**{f.name: getattr(m, f.name) for f in fields(cls)})
+
+
+def point_proto(point: Point) -> "terrain_pb2.Point2":
+    """A Point2 from an (x, y) pair (anything indexable; NaN passes through)."""
+    x, y = point
+    return terrain_pb2.Point2(x=float(x), y=float(y))

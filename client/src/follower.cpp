@@ -1,0 +1,360 @@
+#include "terrain/client/follower.h"
+
+#include <grpcpp/client_context.h>
+
+#include <algorithm>
+#include <string>
+#include <utility>
+
+#include "follower_impl.h"
+
+namespace terrain::client {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The destructor's two bounds: for outstanding answers, then for the server to end the stream.
+constexpr std::chrono::seconds kCloseWait{2};
+// WaitForConnected runs in slices this long, so that the destructor never waits on it for long.
+constexpr std::chrono::milliseconds kConnectSlice{100};
+
+}  // namespace
+
+bool IsPermanentStreamError(const grpc::Status& status) {
+    switch (status.error_code()) {
+        case grpc::StatusCode::INVALID_ARGUMENT:
+        case grpc::StatusCode::FAILED_PRECONDITION:
+        case grpc::StatusCode::UNIMPLEMENTED:
+        case grpc::StatusCode::PERMISSION_DENIED:
+        case grpc::StatusCode::UNAUTHENTICATED:
+            return true;
+        case grpc::StatusCode::RESOURCE_EXHAUSTED:
+            // A full server says "retry later" (server/status_mapping.cpp TooManyStreams); every
+            // other limit (entities per stream, message size) is the client's doing.
+            return status.error_message().find("max_streams") == std::string::npos;
+        default:
+            return false;
+    }
+}
+
+Follower::Impl::Impl(std::shared_ptr<grpc::Channel> channel, ResultCallback on_result,
+                     FollowerOptions options, ErrorCallback on_error)
+    : channel_(std::move(channel)),
+      stub_(v1::TerrainService::NewStub(channel_)),
+      on_result_(std::move(on_result)),
+      on_error_(std::move(on_error)),
+      options_(options) {
+    supervisor_ = std::thread([this] { Supervise(); });
+}
+
+Follower::Impl::~Impl() {
+    std::vector<WriteOp> ops;
+    {
+        std::unique_lock lock(mu_);
+        changed_.wait_until(lock, Clock::now() + kCloseWait,
+                            [this] { return pending_ == 0 || failed_; });
+        stopping_ = true;
+        queue_.clear();  // no more is written: only WritesDone
+        if (stream_ != nullptr) ops.push_back(NextWriteLocked(*stream_));
+    }
+    changed_.notify_all();
+    for (const WriteOp& op : ops) Issue(op);
+    supervisor_.join();
+    std::unique_lock lock(mu_);
+    if (!changed_.wait_until(lock, Clock::now() + kCloseWait, [this] { return open_.empty(); })) {
+        // The server does not end the stream: cancel it.
+        std::vector<std::shared_ptr<grpc::ClientContext>> contexts;
+        for (const Stream* stream : open_) contexts.push_back(stream->context());
+        lock.unlock();
+        for (const auto& context : contexts) context->TryCancel();
+        lock.lock();
+    }
+    changed_.wait(lock, [this] { return open_.empty(); });
+}
+
+void Follower::Impl::Send(std::span<const EntityUpdate> updates) {
+    if (updates.empty()) return;
+    auto message = std::make_shared<v1::FollowRequest>();
+    message->mutable_updates()->Reserve(static_cast<int>(updates.size()));
+    WriteOp op;
+    {
+        std::lock_guard lock(mu_);
+        for (const EntityUpdate& u : updates) {
+            v1::EntityUpdate& out = *message->add_updates();
+            out.set_entity_id(u.entity_id);
+            out.set_sequence(entities_[u.entity_id].next_sequence++);
+            out.set_x(u.x);
+            out.set_y(u.y);
+        }
+        stats_.sent_updates += updates.size();
+        pending_ += updates.size();
+        queue_.push_back(std::move(message));
+        if (stream_ != nullptr) op = NextWriteLocked(*stream_);
+    }
+    Issue(op);
+}
+
+void Follower::Impl::Release(std::span<const uint64_t> entity_ids) {
+    if (entity_ids.empty()) return;
+    WriteOp op;
+    {
+        std::lock_guard lock(mu_);
+        // The newest unwritten message, so the release follows every update sent before it.
+        if (queue_.empty()) queue_.push_back(std::make_shared<v1::FollowRequest>());
+        v1::FollowRequest& message = *queue_.back();
+        for (const uint64_t id : entity_ids) {
+            message.add_released_entity_ids(id);
+            if (auto it = entities_.find(id); it != entities_.end()) {
+                it->second.hint.reset();
+                it->second.stream = 0;
+            }
+        }
+        if (stream_ != nullptr) op = NextWriteLocked(*stream_);
+    }
+    Issue(op);
+}
+
+bool Follower::Impl::Flush(Clock::time_point deadline) {
+    std::unique_lock lock(mu_);
+    changed_.wait_until(lock, deadline, [this] { return pending_ == 0 || failed_; });
+    return pending_ == 0 && !failed_;
+}
+
+FollowerStats Follower::Impl::stats() const {
+    std::lock_guard lock(mu_);
+    return stats_;
+}
+
+std::optional<v1::TriangleRef> Follower::Impl::LastHint(uint64_t entity_id) const {
+    std::lock_guard lock(mu_);
+    const auto it = entities_.find(entity_id);
+    if (it == entities_.end()) return std::nullopt;
+    return it->second.hint;
+}
+
+// Messages are written one at a time, in order; the server answers each with one response, in
+// order, so in_flight_.front() is always the message the next response answers.
+Follower::Impl::WriteOp Follower::Impl::NextWriteLocked(Stream& stream) {
+    if (stream.write_busy || stream.closed || failed_) return {};
+    if (!queue_.empty()) {
+        Message message = std::move(queue_.front());
+        queue_.pop_front();
+        PrepareHintsLocked(*message, stream.id);
+        in_flight_.push_back(message);
+        stream.write_busy = true;
+        stream.writing = std::move(message);
+        return {&stream, stream.writing.get(), false};
+    }
+    if (stopping_) {
+        stream.write_busy = true;
+        stream.closed = true;
+        return {&stream, nullptr, true};
+    }
+    return {};
+}
+
+// The server seeds a new session from the hint only when the stream has none for the entity:
+// so the hint goes with each entity's first update on a stream (after a reconnect, the first
+// re-sent one), and nowhere else.
+void Follower::Impl::PrepareHintsLocked(v1::FollowRequest& message, uint64_t stream_id) {
+    for (v1::EntityUpdate& update : *message.mutable_updates()) {
+        Entity& entity = entities_[update.entity_id()];
+        if (entity.stream != stream_id && entity.hint) {
+            *update.mutable_hint() = *entity.hint;
+        } else {
+            update.clear_hint();
+        }
+        entity.stream = stream_id;
+    }
+}
+
+bool Follower::Impl::ReleaseHoldLocked(Stream& stream) {
+    if (stream.hold_removed || stream.write_busy || !stream.closed) return false;
+    stream.hold_removed = true;
+    return true;
+}
+
+void Follower::Impl::Issue(const WriteOp& op) {
+    if (op.stream != nullptr) op.stream->Write(op);
+}
+
+void Follower::Impl::OnResponse(const v1::FollowResponse& response) {
+    uint64_t answered_updates = 0;
+    std::vector<int> deliver;
+    deliver.reserve(static_cast<size_t>(response.results_size()));
+    {
+        std::lock_guard lock(mu_);
+        if (!in_flight_.empty()) {
+            answered_updates = static_cast<uint64_t>(in_flight_.front()->updates_size());
+            in_flight_.pop_front();
+        }
+        for (int i = 0; i < response.results_size(); ++i) {
+            const v1::EntityResult& result = response.results(i);
+            auto it = entities_.find(result.entity_id());
+            if (it == entities_.end() || result.sequence() <= it->second.last_delivered) {
+                ++stats_.duplicates_dropped;
+                continue;
+            }
+            it->second.last_delivered = result.sequence();
+            if (result.has_triangle()) it->second.hint = result.triangle();
+            deliver.push_back(i);
+        }
+        outage_since_.reset();
+        answered_since_open_ = true;
+    }
+    // Outside the lock (the callback may Send). Deliveries of one stream never overlap: the next
+    // read starts after this returns, and the next stream opens after this one's OnDone.
+    if (on_result_) {
+        for (const int i : deliver) on_result_(response.results(i));
+    }
+    {
+        std::lock_guard lock(mu_);
+        pending_ -= std::min(pending_, answered_updates);
+        stats_.answered += deliver.size();
+    }
+    changed_.notify_all();
+}
+
+void Follower::Impl::OnReadFailed(Stream& stream) {
+    bool remove_hold = false;
+    {
+        std::lock_guard lock(mu_);
+        stream.closed = true;
+        if (stream_ == &stream) stream_ = nullptr;
+        remove_hold = ReleaseHoldLocked(stream);
+    }
+    if (remove_hold) stream.RemoveHold();
+}
+
+void Follower::Impl::OnWriteDone(Stream& stream, bool ok) {
+    WriteOp op;
+    bool remove_hold = false;
+    {
+        std::lock_guard lock(mu_);
+        stream.write_busy = false;
+        stream.writing.reset();
+        if (!ok) {  // the stream is broken; its read fails too and OnDone tells how
+            stream.closed = true;
+            if (stream_ == &stream) stream_ = nullptr;
+        }
+        op = NextWriteLocked(stream);
+        remove_hold = ReleaseHoldLocked(stream);
+    }
+    Issue(op);
+    if (remove_hold) stream.RemoveHold();
+}
+
+void Follower::Impl::OnDone(Stream* stream, const grpc::Status& status) {
+    bool report = false;
+    {
+        std::lock_guard lock(mu_);
+        if (stream_ == stream) stream_ = nullptr;
+        std::erase(open_, stream);
+        delete stream;
+        if (!stopping_ && !failed_) {
+            if (IsPermanentStreamError(status)) {
+                failed_ = true;
+                report = true;
+            } else {
+                // Unanswered messages go back to the front of the queue, in their order, for the
+                // next stream.
+                for (auto it = in_flight_.rbegin(); it != in_flight_.rend(); ++it) {
+                    stats_.resent_updates += static_cast<uint64_t>((*it)->updates_size());
+                    queue_.push_front(std::move(*it));
+                }
+                in_flight_.clear();
+                last_break_ = status;
+                if (!outage_since_) outage_since_ = Clock::now();
+            }
+        }
+    }
+    changed_.notify_all();
+    if (report && on_error_) on_error_(status);
+}
+
+void Follower::Impl::Fail(std::unique_lock<std::mutex>& lock, const grpc::Status& status) {
+    failed_ = true;
+    lock.unlock();
+    changed_.notify_all();
+    if (on_error_) on_error_(status);
+    lock.lock();
+}
+
+void Follower::Impl::Supervise() {
+    std::unique_lock lock(mu_);
+    std::chrono::milliseconds backoff = options_.initial_backoff;
+    while (true) {
+        // One stream at a time: the next opens once the last is done (its unanswered messages
+        // are back in the queue then).
+        changed_.wait(lock, [this] { return stopping_ || failed_ || open_.empty(); });
+        if (stopping_ || failed_) return;
+        if (streams_opened_ > 0) {
+            if (answered_since_open_) backoff = options_.initial_backoff;
+            if (changed_.wait_for(lock, backoff, [this] { return stopping_; })) return;
+            backoff = std::min(backoff * 2, options_.max_backoff);
+        }
+        if (!OpenStream(lock)) return;
+    }
+}
+
+bool Follower::Impl::OpenStream(std::unique_lock<std::mutex>& lock) {
+    // Wait for the channel to connect, in slices, giving up after give_up_after without a
+    // working stream.
+    while (true) {
+        if (stopping_ || failed_) return false;
+        if (outage_since_ && Clock::now() - *outage_since_ >= options_.give_up_after) {
+            const std::string why =
+                last_break_.ok() ? std::string("cannot connect")
+                                 : "the last stream ended with " + last_break_.error_message();
+            Fail(lock, grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                                    "terrain follower: no Follow stream for " +
+                                        std::to_string(options_.give_up_after.count()) + " ms (" +
+                                        why + ")"));
+            return false;
+        }
+        lock.unlock();
+        const bool connected =
+            channel_->WaitForConnected(std::chrono::system_clock::now() + kConnectSlice);
+        lock.lock();
+        if (connected) break;
+    }
+    if (stopping_ || failed_) return false;
+    auto* stream = new Stream(*this, ++streams_opened_);
+    if (streams_opened_ > 1) ++stats_.reconnects;
+    open_.push_back(stream);
+    stream_ = stream;
+    answered_since_open_ = false;
+    // A stream with nothing to answer counts as working from the start.
+    if (queue_.empty()) outage_since_.reset();
+    const WriteOp op = NextWriteLocked(*stream);
+    lock.unlock();
+    // Writes queue until StartCall; after StartCall this thread no longer touches the stream
+    // unless a write holds it open (OnDone may delete it at once otherwise).
+    Issue(op);
+    stream->Start();
+    lock.lock();
+    return true;
+}
+
+Follower::Follower(std::shared_ptr<grpc::Channel> channel, ResultCallback on_result,
+                   FollowerOptions options, ErrorCallback on_error)
+    : impl_(std::make_unique<Impl>(std::move(channel), std::move(on_result), options,
+                                   std::move(on_error))) {}
+
+Follower::~Follower() = default;
+
+void Follower::Send(std::span<const EntityUpdate> updates) { impl_->Send(updates); }
+
+void Follower::Release(std::span<const uint64_t> entity_ids) { impl_->Release(entity_ids); }
+
+bool Follower::Flush(std::chrono::steady_clock::time_point deadline) {
+    return impl_->Flush(deadline);
+}
+
+FollowerStats Follower::stats() const { return impl_->stats(); }
+
+std::optional<v1::TriangleRef> Follower::LastHint(uint64_t entity_id) const {
+    return impl_->LastHint(entity_id);
+}
+
+}  // namespace terrain::client

@@ -1,0 +1,100 @@
+#include "terrain/client/terrain_client.h"
+
+#include <grpcpp/client_context.h>
+
+#include <utility>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "terrain/client/channel.h"
+
+namespace terrain::client {
+namespace {
+
+void Prepare(grpc::ClientContext& context, const CallOptions& options) {
+    context.set_deadline(std::chrono::system_clock::now() + options.timeout);
+    context.set_wait_for_ready(options.wait_for_ready);
+}
+
+void Check(const char* rpc, const grpc::Status& status) {
+    if (!status.ok()) throw ClientError(rpc, status);
+}
+
+void Fill(v1::Point2& out, const Point& p) {
+    out.set_x(p.x);
+    out.set_y(p.y);
+}
+
+}  // namespace
+
+const char* ToString(HealthStatus status) {
+    switch (status) {
+        case HealthStatus::kUnknown:
+            return "UNKNOWN";
+        case HealthStatus::kServing:
+            return "SERVING";
+        case HealthStatus::kNotServing:
+            return "NOT_SERVING";
+        case HealthStatus::kServiceUnknown:
+            return "SERVICE_UNKNOWN";
+    }
+    return "UNKNOWN";
+}
+
+TerrainClient::TerrainClient(const std::string& target) : TerrainClient(MakeChannel(target)) {}
+
+TerrainClient::TerrainClient(std::shared_ptr<grpc::Channel> channel)
+    : channel_(std::move(channel)), stub_(v1::TerrainService::NewStub(channel_)) {}
+
+v1::GetTerrainInfoResponse TerrainClient::Info(const CallOptions& options) const {
+    grpc::ClientContext context;
+    Prepare(context, options);
+    v1::GetTerrainInfoResponse response;
+    Check("GetTerrainInfo", stub_->GetTerrainInfo(&context, {}, &response));
+    return response;
+}
+
+v1::QueryHeightsResponse TerrainClient::QueryHeights(std::span<const Point> points,
+                                                     const CallOptions& options) const {
+    v1::QueryHeightsRequest request;
+    request.mutable_points()->Reserve(static_cast<int>(points.size()));
+    for (const Point& p : points) Fill(*request.add_points(), p);
+    grpc::ClientContext context;
+    Prepare(context, options);
+    v1::QueryHeightsResponse response;
+    Check("QueryHeights", stub_->QueryHeights(&context, request, &response));
+    return response;
+}
+
+v1::SamplePathResponse TerrainClient::SamplePath(std::span<const Point> polyline, double spacing,
+                                                 const CallOptions& options) const {
+    v1::SamplePathRequest request;
+    for (const Point& p : polyline) Fill(*request.add_vertices(), p);
+    request.set_spacing(spacing);
+    grpc::ClientContext context;
+    Prepare(context, options);
+    v1::SamplePathResponse response;
+    Check("SamplePath", stub_->SamplePath(&context, request, &response));
+    return response;
+}
+
+HealthStatus TerrainClient::Health(const std::string& service, const CallOptions& options) const {
+    grpc::health::v1::HealthCheckRequest request;
+    request.set_service(service);
+    grpc::ClientContext context;
+    Prepare(context, options);
+    grpc::health::v1::HealthCheckResponse response;
+    Check("Health/Check",
+          grpc::health::v1::Health::NewStub(channel_)->Check(&context, request, &response));
+    switch (response.status()) {
+        case grpc::health::v1::HealthCheckResponse::SERVING:
+            return HealthStatus::kServing;
+        case grpc::health::v1::HealthCheckResponse::NOT_SERVING:
+            return HealthStatus::kNotServing;
+        case grpc::health::v1::HealthCheckResponse::SERVICE_UNKNOWN:
+            return HealthStatus::kServiceUnknown;
+        default:
+            return HealthStatus::kUnknown;
+    }
+}
+
+}  // namespace terrain::client

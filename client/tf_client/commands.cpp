@@ -1,0 +1,167 @@
+#include "commands.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <span>
+
+#include "input.h"
+#include "output.h"
+
+namespace tf_client {
+namespace {
+
+namespace v1 = terrain::v1;
+
+std::string Triangle(const v1::TriangleRef& ref, bool has) {
+    return has ? std::to_string(ref.triangle()) : "-";
+}
+
+}  // namespace
+
+int Info(const Global& global) {
+    const terrain::client::TerrainClient client(global.server);
+    const v1::GetTerrainInfoResponse info = client.Info(global.Call());
+    char pack_id[32];
+    std::snprintf(pack_id, sizeof pack_id, "%016llx",
+                  static_cast<unsigned long long>(info.pack_id()));
+    if (global.json) {
+        JsonObject o;
+        o.Add("pack_id", std::string_view(pack_id))
+            .Add("pack_format_version", info.pack_format_version())
+            .Add("source_name", info.source_name())
+            .Add("crs_name", info.crs_name())
+            .Add("epsg", info.epsg())
+            .Add("geographic", info.geographic())
+            .Add("horizontal_unit", info.horizontal_unit())
+            .Add("vertical_unit", info.vertical_unit())
+            .Add("min_x", info.min_x())
+            .Add("min_y", info.min_y())
+            .Add("max_x", info.max_x())
+            .Add("max_y", info.max_y())
+            .Add("vertex_count", info.vertex_count())
+            .Add("triangle_count", info.triangle_count())
+            .Add("surface_triangle_count", info.surface_triangle_count())
+            .Add("shard_count", info.shard_count())
+            .Add("mean_edge_length", info.mean_edge_length())
+            .Add("has_blocked", info.has_blocked())
+            .Add("locator", info.locator())
+            .Add("max_batch_updates", info.max_batch_updates())
+            .Add("max_entities_per_stream", info.max_entities_per_stream())
+            .Add("max_message_bytes", info.max_message_bytes())
+            .Add("idle_session_seconds", info.idle_session_seconds())
+            .Add("max_path_samples", info.max_path_samples())
+            .Add("session_bytes", info.session_bytes());
+        std::printf("%s\n", o.Render().c_str());
+        return kOk;
+    }
+    Table t({"field", "value"});
+    t.Add({"pack_id", pack_id});
+    t.Add({"pack_format_version", std::to_string(info.pack_format_version())});
+    t.Add({"source_name", info.source_name()});
+    t.Add({"crs", info.crs_name().empty() ? "-" : info.crs_name()});
+    t.Add({"epsg", std::to_string(info.epsg())});
+    t.Add({"geographic", info.geographic() ? "yes" : "no"});
+    t.Add({"units", (info.horizontal_unit().empty() ? "-" : info.horizontal_unit()) + " / " +
+                        (info.vertical_unit().empty() ? "-" : info.vertical_unit())});
+    t.Add({"bounds", Number(info.min_x()) + " " + Number(info.min_y()) + " .. " +
+                         Number(info.max_x()) + " " + Number(info.max_y())});
+    t.Add({"vertices", std::to_string(info.vertex_count())});
+    t.Add({"triangles", std::to_string(info.surface_triangle_count()) + " (ids " +
+                            std::to_string(info.triangle_count()) + ", shards " +
+                            std::to_string(info.shard_count()) + ")"});
+    t.Add({"mean_edge_length", Fixed(info.mean_edge_length(), 3)});
+    t.Add({"has_blocked", info.has_blocked() ? "yes" : "no"});
+    t.Add({"locator", info.locator()});
+    t.Add({"max_batch_updates", std::to_string(info.max_batch_updates())});
+    t.Add({"max_entities_per_stream", std::to_string(info.max_entities_per_stream())});
+    t.Add({"max_message_bytes", std::to_string(info.max_message_bytes())});
+    t.Add({"idle_session_seconds", std::to_string(info.idle_session_seconds())});
+    t.Add({"max_path_samples", std::to_string(info.max_path_samples())});
+    t.Add({"session_bytes", std::to_string(info.session_bytes())});
+    t.Print(stdout);
+    return kOk;
+}
+
+int Health(const Global& global, const std::string& service) {
+    const terrain::client::TerrainClient client(global.server);
+    const terrain::client::HealthStatus status = client.Health(service, global.Call());
+    const char* name = terrain::client::ToString(status);
+    if (global.json) {
+        std::printf("%s\n",
+                    JsonObject().Add("service", service).Add("status", name).Render().c_str());
+    } else {
+        std::printf("%s\n", name);
+    }
+    return status == terrain::client::HealthStatus::kServing ? kOk : kFailed;
+}
+
+int Query(const Global& global, const std::vector<std::string>& coordinates,
+          const std::string& csv) {
+    if (!coordinates.empty() && !csv.empty()) throw InputError("give X Y pairs or --csv, not both");
+    const bool from_stdin = coordinates.size() == 1 && coordinates[0] == "-";
+    const std::vector<terrain::client::Point> points = !csv.empty() ? ReadPoints(csv)
+                                                       : from_stdin ? ReadPoints("-")
+                                                                    : ParsePairs(coordinates);
+    if (points.empty()) throw InputError("no points: give X Y pairs or --csv FILE");
+    const terrain::client::TerrainClient client(global.server);
+    // Batches within the server's limit.
+    const size_t batch = std::max<uint32_t>(1, client.Info(global.Call()).max_batch_updates());
+    Table table({"x", "y", "status", "height", "triangle", "slope_deg", "tests"});
+    for (size_t start = 0; start < points.size(); start += batch) {
+        const std::span<const terrain::client::Point> chunk =
+            std::span(points).subspan(start, std::min(batch, points.size() - start));
+        const v1::QueryHeightsResponse response = client.QueryHeights(chunk, global.Call());
+        for (int i = 0; i < response.results_size(); ++i) {
+            const v1::HeightResult& r = response.results(i);
+            const terrain::client::Point& p = chunk[static_cast<size_t>(i)];
+            if (global.json) {
+                JsonObject o;
+                o.Add("x", p.x).Add("y", p.y).Add("status", StatusName(r.status()));
+                o.Add("height", r.height());
+                if (r.has_triangle()) o.Add("triangle", r.triangle().triangle());
+                o.Add("slope_degrees", r.slope_degrees()).Add("tests", r.tests());
+                std::printf("%s\n", o.Render().c_str());
+            } else {
+                table.Add({Number(p.x), Number(p.y), StatusName(r.status()), Fixed(r.height(), 3),
+                           Triangle(r.triangle(), r.has_triangle()), Fixed(r.slope_degrees(), 2),
+                           std::to_string(r.tests())});
+            }
+        }
+    }
+    if (!global.json) table.Print(stdout);
+    return kOk;
+}
+
+int Sample(const Global& global, const std::vector<std::string>& coordinates, double spacing) {
+    const std::vector<terrain::client::Point> polyline = ParsePairs(coordinates);
+    if (polyline.empty()) throw InputError("no vertices: give X1 Y1 [X2 Y2 ...]");
+    if (!(spacing > 0)) throw InputError("--spacing must be > 0");
+    const terrain::client::TerrainClient client(global.server);
+    const v1::SamplePathResponse response = client.SamplePath(polyline, spacing, global.Call());
+    Table table({"distance", "x", "y", "status", "height", "triangle"});
+    for (const v1::PathSample& s : response.samples()) {
+        if (global.json) {
+            JsonObject o;
+            o.Add("distance", s.distance())
+                .Add("x", s.position().x())
+                .Add("y", s.position().y())
+                .Add("status", StatusName(s.status()))
+                .Add("height", s.height());
+            if (s.has_triangle()) o.Add("triangle", s.triangle().triangle());
+            std::printf("%s\n", o.Render().c_str());
+        } else {
+            table.Add({Fixed(s.distance(), 3), Fixed(s.position().x(), 3),
+                       Fixed(s.position().y(), 3), StatusName(s.status()), Fixed(s.height(), 3),
+                       Triangle(s.triangle(), s.has_triangle())});
+        }
+    }
+    if (!global.json) {
+        table.Print(stdout);
+        std::printf("length %s, %d samples%s\n", Fixed(response.length(), 3).c_str(),
+                    response.samples_size(),
+                    response.blocked() ? ", stopped at a blocked triangle" : "");
+    }
+    return kOk;
+}
+
+}  // namespace tf_client

@@ -1,0 +1,49 @@
+// tf-client's subcommands. Each prints its results to stdout and returns the exit code; server and
+// network failures are thrown as terrain::client::ClientError, bad input as InputError.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "terrain/client/terrain_client.h"
+
+namespace tf_client {
+
+inline constexpr int kOk = 0;
+inline constexpr int kFailed = 1;      // the server or the network failed, or health is not SERVING
+inline constexpr int kUsageError = 2;  // bad arguments or input
+
+struct Global {
+    std::string server = "127.0.0.1:50051";
+    bool json = false;
+    double timeout_seconds = 10;
+
+    [[nodiscard]] terrain::client::CallOptions Call() const {
+        const double ms = std::min(timeout_seconds, 1e7) * 1000;  // a day is plenty
+        return {std::chrono::milliseconds(static_cast<int64_t>(ms)), false};
+    }
+};
+
+int Info(const Global& global);
+// Exit 0 only when `service` ("" for the whole server) is SERVING.
+int Health(const Global& global, const std::string& service);
+// Points from `coordinates` (X Y pairs) or else `csv` (a file, "-" for stdin).
+int Query(const Global& global, const std::vector<std::string>& coordinates,
+          const std::string& csv);
+int Sample(const Global& global, const std::vector<std::string>& coordinates, double spacing);
+
+struct FollowArgs {
+    int entities = 10;
+    int steps = 100;
+    double step_length = 0;  // 0: the terrain's mean edge length
+    double rate_hz = 0;      // steps per second; 0: as fast as the server answers
+    std::string path;        // one entity along this file's points instead of random walks
+    bool summary = false;
+    uint64_t seed = 1;
+};
+int Follow(const Global& global, const FollowArgs& args);
+
+}  // namespace tf_client

@@ -1,0 +1,229 @@
+// tf-client follow: entities walking over the terrain through one Follower, each result printed
+// as it comes (or only a summary).
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <optional>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "commands.h"
+#include "input.h"
+#include "output.h"
+#include "terrain/client/follower.h"
+#include "terrain/client/result_queue.h"
+
+namespace tf_client {
+namespace {
+
+namespace v1 = terrain::v1;
+using terrain::client::EntityUpdate;
+using terrain::client::Point;
+using Clock = std::chrono::steady_clock;
+
+// Random-waypoint walkers: each steps `step` towards a random target inside the box and picks a
+// new target on arrival.
+class Walkers {
+  public:
+    Walkers(int count, double min_x, double min_y, double max_x, double max_y, double step,
+            uint64_t seed)
+        : rng_(seed), ux_(min_x, max_x), uy_(min_y, max_y), step_(step) {
+        for (int i = 0; i < count; ++i) {
+            walkers_.push_back({{ux_(rng_), uy_(rng_)}, {ux_(rng_), uy_(rng_)}});
+        }
+    }
+    // Every walker's position now, then moves them all one step.
+    std::vector<Point> Step() {
+        std::vector<Point> now;
+        for (Walker& w : walkers_) {
+            now.push_back(w.at);
+            const double dx = w.target.x - w.at.x, dy = w.target.y - w.at.y;
+            const double d = std::hypot(dx, dy);
+            if (d <= step_) {
+                w.at = w.target;
+                w.target = {ux_(rng_), uy_(rng_)};
+            } else {
+                w.at = {w.at.x + dx * step_ / d, w.at.y + dy * step_ / d};
+            }
+        }
+        return now;
+    }
+
+  private:
+    struct Walker {
+        Point at, target;
+    };
+    std::mt19937_64 rng_;
+    std::uniform_real_distribution<double> ux_, uy_;
+    double step_;
+    std::vector<Walker> walkers_;
+};
+
+struct Summary {
+    std::array<uint64_t, 5> by_status{};  // v1::LocateStatus order
+    uint64_t results = 0, tests = 0;
+
+    void Add(const v1::EntityResult& r) {
+        ++results;
+        tests += r.tests();
+        const auto s = static_cast<size_t>(r.status());
+        if (s < by_status.size()) ++by_status[s];
+    }
+};
+
+void PrintResult(const v1::EntityResult& r, bool json) {
+    if (json) {
+        JsonObject o;
+        o.Add("entity", r.entity_id())
+            .Add("sequence", r.sequence())
+            .Add("x", r.position().x())
+            .Add("y", r.position().y())
+            .Add("status", StatusName(r.status()))
+            .Add("height", r.height());
+        if (r.has_triangle()) o.Add("triangle", r.triangle().triangle());
+        o.Add("slope_degrees", r.slope_degrees()).Add("tests", r.tests());
+        std::printf("%s\n", o.Render().c_str());
+        return;
+    }
+    const std::string triangle = r.has_triangle() ? std::to_string(r.triangle().triangle()) : "-";
+    std::printf("%8llu  %8llu  %16.3f  %16.3f  %-16s  %12s  %10s  %5u\n",
+                static_cast<unsigned long long>(r.entity_id()),
+                static_cast<unsigned long long>(r.sequence()), r.position().x(), r.position().y(),
+                StatusName(r.status()).c_str(), Fixed(r.height(), 3).c_str(), triangle.c_str(),
+                r.tests());
+}
+
+}  // namespace
+
+int Follow(const Global& global, const FollowArgs& args) {
+    if (args.path.empty() && (args.entities < 1 || args.steps < 1)) {
+        throw InputError("--entities and --steps must be at least 1");
+    }
+    if (!(args.step_length >= 0) || !(args.rate_hz >= 0)) {
+        throw InputError("--step-length and --rate must not be negative");
+    }
+    const std::vector<Point> path =
+        args.path.empty() ? std::vector<Point>{} : ReadPoints(args.path);
+    if (!args.path.empty() && path.empty()) throw InputError(args.path + ": no points");
+
+    const terrain::client::TerrainClient client(global.server);
+    const v1::GetTerrainInfoResponse info = client.Info(global.Call());
+    const size_t batch = std::max<uint32_t>(1, info.max_batch_updates());
+    const double step = args.step_length > 0 ? args.step_length : info.mean_edge_length();
+    // Inside the bounds by a hair, so that a walker does not start on the border.
+    const double mx = (info.max_x() - info.min_x()) * 1e-6,
+                 my = (info.max_y() - info.min_y()) * 1e-6;
+    Walkers walkers(args.path.empty() ? args.entities : 0, info.min_x() + mx, info.min_y() + my,
+                    info.max_x() - mx, info.max_y() - my, step, args.seed);
+    const size_t steps = args.path.empty() ? static_cast<size_t>(args.steps) : path.size();
+
+    terrain::client::ResultQueue queue;
+    std::mutex error_mu;
+    std::optional<grpc::Status> error;
+    terrain::client::FollowerOptions options;
+    options.give_up_after = global.Call().timeout;
+    terrain::client::Follower follower(client.channel(), queue.Callback(), options,
+                                       [&](const grpc::Status& status) {
+                                           std::lock_guard lock(error_mu);
+                                           error = status;
+                                       });
+    auto failed = [&] {
+        std::lock_guard lock(error_mu);
+        return error.has_value();
+    };
+
+    Summary summary;
+    const bool print = !args.summary;
+    if (print && !global.json) {
+        std::printf("%8s  %8s  %16s  %16s  %-16s  %12s  %10s  %5s\n", "entity", "step", "x", "y",
+                    "status", "height", "triangle", "tests");
+    }
+    auto drain = [&] {
+        while (std::optional<v1::EntityResult> r = queue.TryPop()) {
+            summary.Add(*r);
+            if (print) PrintResult(*r, global.json);
+        }
+    };
+
+    const Clock::time_point start = Clock::now();
+    std::vector<EntityUpdate> updates;
+    for (size_t s = 0; s < steps && !failed(); ++s) {
+        if (args.rate_hz > 0) {
+            std::this_thread::sleep_until(
+                start + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(static_cast<double>(s) / args.rate_hz)));
+        }
+        updates.clear();
+        if (args.path.empty()) {
+            const std::vector<Point> now = walkers.Step();
+            for (size_t e = 0; e < now.size(); ++e) updates.push_back({e + 1, now[e].x, now[e].y});
+        } else {
+            updates.push_back({1, path[s].x, path[s].y});
+        }
+        for (size_t i = 0; i < updates.size(); i += batch) {
+            follower.Send(std::span(updates).subspan(i, std::min(batch, updates.size() - i)));
+        }
+        drain();
+    }
+    const bool flushed = follower.Flush(Clock::now() + global.Call().timeout);
+    drain();
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    const terrain::client::FollowerStats stats = follower.stats();
+
+    if (args.summary) {
+        const double per_update = summary.results == 0 ? 0.0
+                                                       : static_cast<double>(summary.tests) /
+                                                             static_cast<double>(summary.results);
+        if (global.json) {
+            JsonObject o;
+            o.Add("sent", stats.sent_updates)
+                .Add("answered", stats.answered)
+                .Add("ok", summary.by_status[v1::LOCATE_STATUS_OK])
+                .Add("outside", summary.by_status[v1::LOCATE_STATUS_OUTSIDE])
+                .Add("blocked", summary.by_status[v1::LOCATE_STATUS_BLOCKED])
+                .Add("invalid_position", summary.by_status[v1::LOCATE_STATUS_INVALID_POSITION])
+                .Add("tests_per_update", per_update)
+                .Add("reconnects", stats.reconnects)
+                .Add("resent_updates", stats.resent_updates)
+                .Add("duplicates_dropped", stats.duplicates_dropped)
+                .Add("seconds", seconds)
+                .Add("updates_per_second",
+                     seconds > 0 ? static_cast<double>(stats.answered) / seconds : 0.0);
+            std::printf("%s\n", o.Render().c_str());
+        } else {
+            Table t({"measure", "value"});
+            t.Add({"sent", std::to_string(stats.sent_updates)});
+            t.Add({"answered", std::to_string(stats.answered)});
+            t.Add({"ok", std::to_string(summary.by_status[v1::LOCATE_STATUS_OK])});
+            t.Add({"outside", std::to_string(summary.by_status[v1::LOCATE_STATUS_OUTSIDE])});
+            t.Add({"blocked", std::to_string(summary.by_status[v1::LOCATE_STATUS_BLOCKED])});
+            t.Add({"invalid_position",
+                   std::to_string(summary.by_status[v1::LOCATE_STATUS_INVALID_POSITION])});
+            t.Add({"tests_per_update", Fixed(per_update, 3)});
+            t.Add({"reconnects", std::to_string(stats.reconnects)});
+            t.Add({"resent_updates", std::to_string(stats.resent_updates)});
+            t.Add({"duplicates_dropped", std::to_string(stats.duplicates_dropped)});
+            t.Add({"seconds", Fixed(seconds, 3)});
+            t.Add({"updates_per_second",
+                   Fixed(seconds > 0 ? static_cast<double>(stats.answered) / seconds : 0.0, 0)});
+            t.Print(stdout);
+        }
+    }
+    std::fflush(stdout);
+    {
+        std::lock_guard lock(error_mu);
+        if (error) throw terrain::client::ClientError("Follow", *error);
+    }
+    if (!flushed) {
+        std::fprintf(stderr, "tf-client: follow: %llu of %llu updates unanswered after %g s\n",
+                     static_cast<unsigned long long>(stats.sent_updates - stats.answered),
+                     static_cast<unsigned long long>(stats.sent_updates), global.timeout_seconds);
+        return kFailed;
+    }
+    return kOk;
+}
+
+}  // namespace tf_client

@@ -1,0 +1,468 @@
+#include "load_run.h"
+
+#include <grpcpp/grpcpp.h>
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <queue>
+#include <stdexcept>
+#include <thread>
+
+#include "random_waypoint.h"
+#include "terrain/client/follower.h"
+#include "terrain/core_locators.h"
+#include "terrain/pack.h"
+#include "terrain/v1/terrain.grpc.pb.h"
+
+namespace terrain::load {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Positions of a checked entity's recent updates, by sequence (a ring: an answer more than
+// kCheckRing ticks late is counted but not checked).
+constexpr size_t kCheckRing = 256;
+// Send times of closed-loop ticks, by sequence; a closed-loop stream has one tick in flight.
+constexpr size_t kTickRing = 64;
+constexpr size_t kMaxTimelineBins = 100'000;  // 10,000 s
+
+double CpuSeconds() {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    auto seconds = [](const timeval& t) {
+        return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_usec) * 1e-6;
+    };
+    return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
+
+// Each stream its own connection, as separate participants would have; gRPC otherwise shares one
+// connection among channels to the same target.
+std::shared_ptr<grpc::Channel> OwnConnection(const std::string& target) {
+    grpc::ChannelArguments args;
+    args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
+    args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 100);
+    args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 100);
+    args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);
+    args.SetMaxReceiveMessageSize(64 << 20);
+    return grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+}
+
+struct Entity {
+    RandomWaypointWalker walker;
+    uint64_t last_sequence = 0;  // of the last answer
+    int32_t check_slot = -1;     // its ring of positions when its heights are checked
+};
+
+struct CheckedPosition {
+    uint64_t sequence = 0;
+    double x = 0, y = 0;
+};
+
+// Everything the local copy of the pack says about a point, to compare with an answer.
+class HeightChecker {
+  public:
+    HeightChecker(const std::string& pack, uint64_t served_pack_id) : pack_(OpenPack(pack)) {
+        if (pack_.info.pack_id != served_pack_id) {
+            throw std::runtime_error("--check-pack " + pack + " is not the served pack (its id " +
+                                     std::to_string(pack_.info.pack_id) + ", served " +
+                                     std::to_string(served_pack_id) + ")");
+        }
+        locator_ = MakeCoreLocator("nas", pack_.terrain);
+    }
+    // An empty string when the answer agrees with the local terrain, else what differs.
+    [[nodiscard]] std::string Compare(const v1::EntityResult& result, double x, double y) const {
+        if (result.status() == v1::LOCATE_STATUS_BLOCKED) return {};  // depends on the path
+        const LocateResult local = locator_->Locate({x, y});
+        const bool ok = local.status == LocateStatus::kOk;
+        if ((result.status() == v1::LOCATE_STATUS_OK) != ok ||
+            (!ok && result.status() != v1::LOCATE_STATUS_OUTSIDE)) {
+            return "status " + std::to_string(result.status()) + " where the pack says " +
+                   std::to_string(static_cast<int>(local.status));
+        }
+        if (ok &&
+            (result.height() != local.height || result.triangle().triangle() != local.triangle)) {
+            return "height " + std::to_string(result.height()) + " on triangle " +
+                   std::to_string(result.triangle().triangle()) + " where the pack says " +
+                   std::to_string(local.height) + " on " + std::to_string(local.triangle);
+        }
+        return {};
+    }
+
+  private:
+    OpenedPack pack_;
+    std::unique_ptr<Locator> locator_;
+};
+
+class Stream {
+  public:
+    Stream(size_t index, uint64_t first_id, uint32_t entity_count, const PlanBox& box,
+           const LoadSpec& spec, uint64_t seed)
+        : index_(index), first_id_(first_id), spec_(spec) {
+        entities_.reserve(entity_count);
+        for (uint32_t i = 0; i < entity_count; ++i) {
+            int32_t slot = -1;
+            if (spec.check_every != 0 && (first_id + i) % spec.check_every == 0) {
+                slot = static_cast<int32_t>(checked_positions_.size());
+                checked_positions_.emplace_back();
+            }
+            entities_.push_back({RandomWaypointWalker(box, seed * 1'000'003 + i), 0, slot});
+        }
+    }
+
+    void Open(const std::string& target, std::function<void(Stream&)> on_tick_answered) {
+        on_tick_answered_ = std::move(on_tick_answered);
+        follower_ = std::make_unique<client::Follower>(
+            OwnConnection(target), [this](const v1::EntityResult& r) { OnResult(r); },
+            client::FollowerOptions{},
+            [this](const grpc::Status& status) {
+                std::lock_guard lock(mutex_);
+                ++errors_;
+                error_messages_.push_back(status.error_message());
+            });
+    }
+
+    // Tick 1's planned time (open loop: every tick k is planned at it + (k - 1) / rate).
+    void SetFirstPlanned(Clock::time_point t) { first_planned_ = t; }
+    [[nodiscard]] Clock::time_point Planned(uint64_t sequence) const {
+        if (!(spec_.rate_hz > 0)) return first_planned_;  // closed loop, unpaced
+        return first_planned_ +
+               std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                   static_cast<double>(sequence - 1) / spec_.rate_hz));
+    }
+
+    // Moves every entity one step and sends them as the next tick; returns the updates sent.
+    size_t Tick(double step, uint32_t batch) {
+        const uint64_t sequence = ++ticks_;
+        {
+            std::lock_guard lock(mutex_);
+            tick_sent_at_[sequence % kTickRing] = Clock::now();
+        }
+        updates_.clear();
+        for (size_t i = 0; i < entities_.size(); ++i) {
+            Entity& e = entities_[i];
+            e.walker.Step(step);
+            updates_.push_back({first_id_ + i, e.walker.x(), e.walker.y()});
+            if (e.check_slot >= 0) {
+                std::lock_guard lock(mutex_);
+                checked_positions_[static_cast<size_t>(e.check_slot)][sequence % kCheckRing] = {
+                    sequence, e.walker.x(), e.walker.y()};
+            }
+        }
+        const size_t per_message = batch == 0 ? updates_.size() : batch;
+        for (size_t at = 0; at < updates_.size(); at += per_message) {
+            const size_t n = std::min(per_message, updates_.size() - at);
+            follower_->Send(std::span(updates_).subspan(at, n));
+        }
+        sent_ += updates_.size();
+        return updates_.size();
+    }
+
+    [[nodiscard]] size_t index() const { return index_; }
+    [[nodiscard]] uint64_t ticks() const { return ticks_; }
+    [[nodiscard]] uint64_t sent() const { return sent_; }
+    [[nodiscard]] bool Flush(Clock::time_point deadline) { return follower_->Flush(deadline); }
+    // Ends the stream; no callback runs after it.
+    void Close() {
+        if (!follower_) return;
+        stats_ = follower_->stats();
+        follower_.reset();
+    }
+
+    // Measurement window: ticks planned from `from` count for latency; answers received within
+    // [from, to) for throughput.
+    void SetWindow(Clock::time_point from, Clock::time_point to) {
+        std::lock_guard lock(mutex_);
+        window_from_ = from;
+        window_to_ = to;
+    }
+    void SetChecker(const HeightChecker* checker) { checker_ = checker; }
+    void SetTimelineOrigin(Clock::time_point origin) { timeline_origin_ = origin; }
+
+    void AddTo(LoadReport& report) {
+        std::lock_guard lock(mutex_);
+        report.sent += sent_;
+        report.answered += answered_;
+        report.answered_in_window += answered_in_window_;
+        report.latency.Merge(latency_);
+        report.duplicates += duplicates_;
+        report.out_of_order += out_of_order_;
+        report.unknown_entities += unknown_;
+        for (size_t i = 0; i < 5; ++i) report.by_status[i] += by_status_[i];
+        report.tests += tests_;
+        if (report.timeline.size() < timeline_.size()) report.timeline.resize(timeline_.size());
+        for (size_t i = 0; i < timeline_.size(); ++i) {
+            report.timeline[i].answers += timeline_[i].answers;
+            report.timeline[i].max_latency_ns =
+                std::max(report.timeline[i].max_latency_ns, timeline_[i].max_latency_ns);
+        }
+        report.checked += checked_;
+        report.mismatches += mismatches_;
+        for (const std::string& m : mismatch_examples_) {
+            if (report.mismatch_examples.size() < 5) report.mismatch_examples.push_back(m);
+        }
+        report.errors += errors_ + by_status_[v1::LOCATE_STATUS_INVALID_POSITION];
+        for (const std::string& m : error_messages_) report.error_messages.push_back(m);
+        const client::FollowerStats stats = follower_ ? follower_->stats() : stats_;
+        report.reconnects += stats.reconnects;
+        report.resent += stats.resent_updates;
+        report.dropped_duplicates += stats.duplicates_dropped;
+    }
+
+  private:
+    void OnResult(const v1::EntityResult& result) {
+        const Clock::time_point now = Clock::now();
+        std::optional<CheckedPosition> to_check;
+        bool tick_done = false;
+        {
+            std::lock_guard lock(mutex_);
+            ++answered_;
+            if (now >= window_from_ && now < window_to_) ++answered_in_window_;
+            if (result.entity_id() < first_id_ ||
+                result.entity_id() - first_id_ >= entities_.size()) {
+                ++unknown_;
+                return;
+            }
+            const size_t index = result.entity_id() - first_id_;
+            Entity& e = entities_[index];
+            const uint64_t sequence = result.sequence();
+            if (sequence <= e.last_sequence) {
+                ++duplicates_;
+                return;
+            }
+            if (sequence != e.last_sequence + 1) ++out_of_order_;
+            e.last_sequence = sequence;
+            const auto status = static_cast<size_t>(result.status());
+            if (status < 5) ++by_status_[status];
+            tests_ += result.tests();
+            const Clock::time_point began = Began(sequence);
+            if (began >= window_from_) latency_.Record(now - began);
+            if (now >= timeline_origin_) {
+                const auto bin = static_cast<size_t>(
+                    std::chrono::duration<double>(now - timeline_origin_).count() /
+                    kTimelineBinSeconds);
+                if (bin < kMaxTimelineBins) {
+                    if (timeline_.size() <= bin) timeline_.resize(bin + 1);
+                    ++timeline_[bin].answers;
+                    timeline_[bin].max_latency_ns =
+                        std::max(timeline_[bin].max_latency_ns, (now - began).count());
+                }
+            }
+            if (e.check_slot >= 0 && checker_) {
+                const CheckedPosition& p =
+                    checked_positions_[static_cast<size_t>(e.check_slot)][sequence % kCheckRing];
+                if (p.sequence == sequence) to_check = p;
+            }
+            // Closed loop: the tick is answered once every entity answered its sequence.
+            if (sequence == ticks_answered_ + 1 && ++answered_of_tick_ == entities_.size()) {
+                ++ticks_answered_;
+                answered_of_tick_ = 0;
+                tick_done = true;
+            }
+        }
+        if (to_check) {
+            const std::string problem = checker_->Compare(result, to_check->x, to_check->y);
+            std::lock_guard lock(mutex_);
+            ++checked_;
+            if (!problem.empty()) {
+                ++mismatches_;
+                if (mismatch_examples_.size() < 5) {
+                    mismatch_examples_.push_back("entity " + std::to_string(result.entity_id()) +
+                                                 " #" + std::to_string(result.sequence()) +
+                                                 " at (" + std::to_string(to_check->x) + ", " +
+                                                 std::to_string(to_check->y) + "): " + problem);
+                }
+            }
+        }
+        if (tick_done && on_tick_answered_) on_tick_answered_(*this);
+    }
+
+    // Where an update's round trip starts. Open loop: its tick's planned time, so that a
+    // backlog shows in the latency instead of hiding it (no coordinated omission). Closed loop:
+    // when it was sent (one tick in flight, so the ring entry is still its own).
+    [[nodiscard]] Clock::time_point Began(uint64_t sequence) const {
+        return spec_.closed_loop ? tick_sent_at_[sequence % kTickRing] : Planned(sequence);
+    }
+
+    const size_t index_;
+    const uint64_t first_id_;
+    const LoadSpec& spec_;
+    std::vector<Entity> entities_;
+    std::vector<std::array<CheckedPosition, kCheckRing>> checked_positions_;
+    std::vector<client::EntityUpdate> updates_;
+    std::unique_ptr<client::Follower> follower_;
+    client::FollowerStats stats_{};  // the follower's, once closed
+    std::function<void(Stream&)> on_tick_answered_;
+    const HeightChecker* checker_ = nullptr;
+    uint64_t ticks_ = 0, sent_ = 0;  // the scheduler's
+    Clock::time_point first_planned_{};
+
+    std::mutex mutex_;  // the rest: shared between the scheduler and gRPC's callback thread
+    std::array<Clock::time_point, kTickRing> tick_sent_at_{};
+    Clock::time_point window_from_ = Clock::time_point::max(),
+                      window_to_ = Clock::time_point::max();
+    uint64_t answered_ = 0, answered_in_window_ = 0, duplicates_ = 0, out_of_order_ = 0,
+             unknown_ = 0, tests_ = 0, checked_ = 0, mismatches_ = 0, errors_ = 0;
+    uint64_t by_status_[5] = {};
+    uint64_t ticks_answered_ = 0;
+    size_t answered_of_tick_ = 0;
+    LatencyHistogram latency_;
+    Clock::time_point timeline_origin_ = Clock::time_point::max();
+    std::vector<TimelineBin> timeline_;
+    std::vector<std::string> mismatch_examples_, error_messages_;
+};
+
+v1::GetTerrainInfoResponse AskInfo(const std::string& target) {
+    auto stub = v1::TerrainService::NewStub(
+        grpc::CreateChannel(target, grpc::InsecureChannelCredentials()));
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    context.set_wait_for_ready(true);
+    v1::GetTerrainInfoResponse info;
+    const grpc::Status status = stub->GetTerrainInfo(&context, {}, &info);
+    if (!status.ok()) {
+        throw std::runtime_error("cannot reach " + target + ": " + status.error_message());
+    }
+    return info;
+}
+
+}  // namespace
+
+LoadReport RunLoad(const std::string& target, const LoadSpec& spec) {
+    if (spec.entities == 0 || spec.streams == 0 || spec.streams > spec.entities) {
+        throw std::runtime_error("need 1 <= streams <= entities");
+    }
+    if (!spec.closed_loop && !(spec.rate_hz > 0)) {
+        throw std::runtime_error("an open-loop run needs a rate > 0");
+    }
+    const v1::GetTerrainInfoResponse info = AskInfo(target);
+    LoadReport report;
+    report.target = target;
+    report.locator = info.locator();
+    report.pack_id = info.pack_id();
+    const uint32_t per_stream_max = (spec.entities + spec.streams - 1) / spec.streams;
+    const uint32_t per_message = spec.batch == 0 ? per_stream_max : spec.batch;
+    if (per_message > info.max_batch_updates()) {
+        throw std::runtime_error("messages of " + std::to_string(per_message) +
+                                 " updates exceed the server's max_batch_updates = " +
+                                 std::to_string(info.max_batch_updates()));
+    }
+    std::unique_ptr<HeightChecker> checker;
+    if (!spec.check_pack.empty() && info.locator() != "null") {
+        checker = std::make_unique<HeightChecker>(spec.check_pack, info.pack_id());
+    }
+
+    // A margin keeps walkers off the outer border, where float rounding of a client's
+    // coordinates could decide between inside and outside.
+    const double margin = 1e-6 * std::max(info.max_x() - info.min_x(), info.max_y() - info.min_y());
+    const PlanBox box{info.min_x() + margin, info.min_y() + margin, info.max_x() - margin,
+                      info.max_y() - margin};
+    const double step = spec.speed / (spec.rate_hz > 0 ? spec.rate_hz : 10.0);
+
+    const Clock::time_point run_started = Clock::now();
+    std::mutex ready_mutex;
+    std::condition_variable ready_changed;
+    std::vector<Stream*> ready;  // closed loop: streams whose last tick is answered
+    std::vector<std::unique_ptr<Stream>> streams;
+    uint64_t next_id = 1;
+    for (uint32_t s = 0; s < spec.streams; ++s) {
+        const uint32_t count = spec.entities / spec.streams + (s < spec.entities % spec.streams);
+        streams.push_back(
+            std::make_unique<Stream>(streams.size(), next_id, count, box, spec, spec.seed + s));
+        next_id += count;
+        streams.back()->SetChecker(checker.get());
+        streams.back()->Open(target, [&](Stream& done) {
+            std::lock_guard lock(ready_mutex);
+            ready.push_back(&done);
+            ready_changed.notify_one();
+        });
+    }
+
+    const double period_s = spec.rate_hz > 0 ? 1.0 / spec.rate_hz : 0.0;
+    const Clock::time_point start = Clock::now() + std::chrono::milliseconds(100);
+    auto at = [&](double seconds) {
+        return start +
+               std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+    };
+    const Clock::time_point window_from = at(spec.warmup_s), window_to = at(spec.duration_s);
+    for (auto& s : streams) {
+        s->SetWindow(window_from, window_to);
+        s->SetTimelineOrigin(start);
+    }
+    report.origin_unix_s =
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch() +
+                                      (start - Clock::now()))
+            .count();
+    report.offered_per_s =
+        spec.closed_loop && period_s == 0 ? 0.0 : static_cast<double>(spec.entities) * spec.rate_hz;
+
+    // The schedule: streams by next planned tick, phases spread over one period.
+    using Due = std::pair<Clock::time_point, size_t>;
+    std::priority_queue<Due, std::vector<Due>, std::greater<>> due;
+    for (size_t s = 0; s < streams.size(); ++s) {
+        const double phase =
+            period_s * static_cast<double>(s) / static_cast<double>(streams.size());
+        streams[s]->SetFirstPlanned(at(phase));
+        due.emplace(at(phase), s);
+    }
+    std::vector<Clock::time_point> next_planned(streams.size());
+    const double cpu_before = CpuSeconds();
+    uint64_t sent = 0;
+    while (true) {
+        if (spec.closed_loop) {  // answered streams become due again at their planned time
+            std::unique_lock lock(ready_mutex);
+            for (const Stream* s : ready) {
+                due.emplace(std::max(Clock::now(), next_planned[s->index()]), s->index());
+            }
+            ready.clear();
+            if (due.empty()) {
+                if (Clock::now() >= window_to) break;
+                ready_changed.wait_until(lock, window_to);
+                continue;
+            }
+            if (due.top().first > Clock::now()) {
+                ready_changed.wait_until(lock, std::min(due.top().first, window_to));
+                if (Clock::now() >= window_to) break;
+                continue;
+            }
+        } else {
+            std::this_thread::sleep_until(due.top().first);
+        }
+        const auto [planned, index] = due.top();
+        if (planned >= window_to || (spec.max_updates != 0 && sent >= spec.max_updates)) break;
+        due.pop();
+        Stream& stream = *streams[index];
+        sent += stream.Tick(step, per_message);
+        const Clock::time_point next = stream.Planned(stream.ticks() + 1);
+        if (spec.closed_loop) {
+            next_planned[index] = next;
+        } else {
+            due.emplace(next, index);
+        }
+    }
+    const Clock::time_point sending_ended = Clock::now();
+    // Stopped by the count: answers after the sending count for correctness only.
+    const Clock::time_point measured_to = std::min(sending_ended, window_to);
+    for (auto& s : streams) s->SetWindow(window_from, measured_to);
+    const Clock::time_point flush_deadline =
+        sending_ended + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(spec.flush_timeout_s));
+    for (auto& s : streams) (void)s->Flush(flush_deadline);
+    report.client_cpu_s = CpuSeconds() - cpu_before;
+    report.run_s = std::chrono::duration<double>(Clock::now() - run_started).count();
+    report.seconds = std::chrono::duration<double>(measured_to - window_from).count();
+    for (auto& s : streams) s->Close();  // every callback has run
+    for (auto& s : streams) s->AddTo(report);
+    const uint64_t delivered = report.answered - report.duplicates - report.unknown_entities;
+    report.lost = report.sent - std::min(report.sent, delivered);
+    report.throughput_per_s =
+        report.seconds > 0 ? static_cast<double>(report.answered_in_window) / report.seconds : 0;
+    return report;
+}
+
+}  // namespace terrain::load

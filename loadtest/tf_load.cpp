@@ -1,0 +1,87 @@
+// tf-load: drives tf-server with random-waypoint entities over Follow streams and reports
+// throughput, round-trip latency percentiles, and every lost, duplicated or out-of-order
+// answer. With --null-server it runs the same load against the null service first (tf-server
+// --locator null: the same server with no terrain work) and reports the service's throughput as
+// a ratio of that ceiling. Exits 1 when any answer is wrong, lost, duplicated or out of order.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+#include <optional>
+#include <string>
+
+#include "load_report_format.h"
+#include "load_run.h"
+
+int main(int argc, char** argv) {
+    using terrain::load::LoadSpec;
+    LoadSpec spec;
+    std::string server = "127.0.0.1:50051", null_server, label = "load", mode = "open";
+    double count = 0;
+    bool json = false;
+    CLI::App app{"tf-load: load test of tf-server's Follow streams"};
+    app.add_option("--server", server, "The service, host:port")
+        ->envname("TERRAIN_SERVER")
+        ->capture_default_str();
+    app.add_option(
+        "--null-server", null_server,
+        "The null service (tf-server --locator null), host:port: the ceiling, run first");
+    app.add_option("--entities", spec.entities, "Entities in all")->capture_default_str();
+    app.add_option("--streams", spec.streams, "Follow streams (each its own connection)")
+        ->capture_default_str();
+    app.add_option("--rate", spec.rate_hz,
+                   "Updates per entity per second (closed loop: 0 sends as fast as answered)")
+        ->capture_default_str();
+    app.add_option("--speed", spec.speed, "Walking speed, plan units per second")
+        ->capture_default_str();
+    app.add_option("--batch", spec.batch,
+                   "Updates per message (0: a stream's whole tick in one message)")
+        ->capture_default_str();
+    app.add_option("--duration", spec.duration_s, "Seconds of sending, warm-up included")
+        ->capture_default_str();
+    app.add_option("--count", count, "Stop after this many updates sent (instead of --duration)");
+    app.add_option("--warmup", spec.warmup_s, "Seconds that count for correctness only")
+        ->capture_default_str();
+    app.add_option("--mode", mode, "open (sent on schedule) or closed (after the last answer)")
+        ->check(CLI::IsMember({"open", "closed"}))
+        ->capture_default_str();
+    app.add_option("--check-pack", spec.check_pack,
+                   "The served pack: check a sample of heights against it");
+    app.add_option("--check-every", spec.check_every, "Check every n-th entity (0: none)")
+        ->capture_default_str();
+    app.add_option("--seed", spec.seed, "Random seed of the walks")->capture_default_str();
+    app.add_option("--flush-timeout", spec.flush_timeout_s,
+                   "Seconds to wait for the last answers after sending")
+        ->capture_default_str();
+    app.add_option("--label", label, "Scenario name in the output")->capture_default_str();
+    app.add_flag("--json", json, "One JSON object instead of a table");
+    CLI11_PARSE(app, argc, argv);
+    spec.closed_loop = mode == "closed";
+    if (count > 0) {
+        spec.max_updates = static_cast<uint64_t>(count);
+        if (app.count("--duration") == 0) spec.duration_s = 1e6;  // the count decides
+    }
+
+    try {
+        std::optional<terrain::load::LoadReport> ceiling;
+        if (!null_server.empty()) ceiling = terrain::load::RunLoad(null_server, spec);
+        const terrain::load::LoadReport service = terrain::load::RunLoad(server, spec);
+        if (ceiling && ceiling->locator != "null") {
+            std::fprintf(stderr, "tf-load: --null-server %s serves locator '%s', not 'null'\n",
+                         null_server.c_str(), ceiling->locator.c_str());
+            return 1;
+        }
+        const std::string out = json ? terrain::load::FormatJson(label, spec, service, ceiling)
+                                     : terrain::load::FormatTable(label, spec, service, ceiling);
+        std::fputs(out.c_str(), stdout);
+        const bool correct = service.Correct() && (!ceiling || ceiling->Correct());
+        if (!correct) {
+            std::fprintf(stderr,
+                         "tf-load: answers were lost, duplicated, out of order or wrong (see "
+                         "above)\n");
+        }
+        return correct ? 0 : 1;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "tf-load: %s\n", e.what());
+        return 1;
+    }
+}

@@ -1,0 +1,326 @@
+"""scripts/loadtest's work: the standard load-test scenarios against tf-server and the null
+service (tf-server --locator null, the ceiling), with the report they make.
+
+Scenarios (each run by tf-load against the null service first, then against the service):
+  vr-room     64 participants at 90 Hz, one per stream, one update per message
+  crowd       10,000 entities at 30 Hz over 100 streams, a stream's tick per message
+  sim-host    one stream, 100,000 entities at 10 Hz, messages of 1,000 updates
+  saturation  the crowd's shape at rising rates: the highest rate with p99 under 10 ms, for
+              the service and for the ceiling
+Everything runs on loopback and stops when the script does (or after --time-limit).
+"""
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import procs
+from procs import Failure, Server
+
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEFAULT_DEMS = [
+    os.path.join(HERE, "..", "shared", "data", "terrain", "dem",
+                 "topotoolbox_srtm_bigtujunga30m_utm11.tif"),
+    os.path.join(HERE, "data", "default_terrain.asc"),
+]
+P99_LIMIT_US = 10_000.0
+
+SCENARIOS = [
+    # name, what, tf-load arguments
+    ("vr-room", "VR room: 64 participants at 90 Hz, one per stream",
+     ["--entities", "64", "--streams", "64", "--rate", "90", "--batch", "1", "--speed", "1.5"]),
+    ("crowd", "Crowd: 10,000 entities at 30 Hz over 100 streams",
+     ["--entities", "10000", "--streams", "100", "--rate", "30", "--batch", "100",
+      "--speed", "1.5"]),
+    ("sim-host", "Simulation host: 1 stream, 100,000 entities at 10 Hz in batches of 1,000",
+     ["--entities", "100000", "--streams", "1", "--rate", "10", "--batch", "1000",
+      "--speed", "15"]),
+]
+RAMP_SHAPE = ["--entities", "10000", "--streams", "100", "--batch", "100", "--speed", "1.5"]
+
+
+def log(message):
+    procs.log("loadtest", message)
+
+
+def run_load(tf_load, args, label, timeout):
+    command = [tf_load, "--json", "--label", label] + args
+    log(" ".join(command[1:]))
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise Failure(f"tf-load {label} ran over {timeout:.0f} s")
+    if not done.stdout.strip():
+        raise Failure(f"tf-load {label} failed ({done.returncode}): {done.stderr.strip()}")
+    result = json.loads(done.stdout)
+    result["exit_code"] = done.returncode
+    if done.returncode != 0:
+        log(f"{label}: tf-load exited {done.returncode}: {done.stderr.strip()}")
+    return result
+
+
+def measured(servers, work):
+    """Runs work(); returns its result with each server's CPU seconds and memory meanwhile."""
+    before = {name: s.cpu_seconds() for name, s in servers.items()}
+    started = time.monotonic()
+    result = work()
+    wall = time.monotonic() - started
+    result["server"] = {
+        name: {"cpu_s": round(s.cpu_seconds() - before[name], 3), "wall_s": round(wall, 3),
+               **{k.lower() + "_kib": v for k, v in s.memory_kib().items()}}
+        for name, s in servers.items()}
+    return result
+
+
+def p99_ok(report):
+    return (report["correct"] and report["latency_us"]["p99"] <= P99_LIMIT_US
+            and report["throughput_per_s"] >= 0.95 * report["offered_per_s"])
+
+
+def ramp(tf_load, servers, common, seconds, timeout, max_steps):
+    """The crowd's shape on a ladder of rates a factor sqrt(2) apart, each step against the
+    ceiling and the service in one tf-load run (so both see the machine alike). A step that
+    misses the p99 limit is run once more before it counts as failed; the ladder stops when both
+    failed. The best rate of each is the highest step it passed."""
+    steps = []
+    hz, failed_in_a_row = 15.0, 0
+    while len(steps) < max_steps and failed_in_a_row < 1:
+        for attempt in range(2):
+            result = run_load(tf_load, ["--server", servers["service"].target, "--null-server",
+                                        servers["ceiling"].target, "--rate", f"{hz:.2f}",
+                                        "--duration", str(seconds), "--warmup", "1"] + common,
+                              f"saturation@{hz:.1f}Hz", timeout)
+            step = {"rate_hz": hz, "attempt": attempt + 1}
+            for key in ("service", "ceiling"):
+                report = result[key]
+                step[key] = {"offered_per_s": report["offered_per_s"],
+                             "throughput_per_s": report["throughput_per_s"],
+                             "p50_us": report["latency_us"]["p50"],
+                             "p99_us": report["latency_us"]["p99"],
+                             "correct": report["correct"], "ok": p99_ok(report)}
+            if step["service"]["ok"] and step["ceiling"]["ok"]:
+                break
+        steps.append(step)
+        failed_in_a_row = failed_in_a_row + 1 if not (step["service"]["ok"] or
+                                                      step["ceiling"]["ok"]) else 0
+        hz *= 2 ** 0.5
+    best = {}
+    for key in ("service", "ceiling"):
+        passed = [dict(s[key], rate_hz=s["rate_hz"]) for s in steps if s[key]["ok"]]
+        best[key] = max(passed, key=lambda s: s["rate_hz"]) if passed else None
+    return {"steps": steps, "best": best, "limit_us": P99_LIMIT_US}
+
+
+def time_limit_reached(signum, frame):
+    raise Failure("the time limit was reached: stopping everything")
+
+
+def machine():
+    info = {"platform": platform.platform(), "cpus": os.cpu_count()}
+    try:
+        with open("/proc/cpuinfo") as f:
+            names = re.findall(r"model name\s*:\s*(.*)", f.read())
+        info["cpu"] = names[0] if names else "unknown"
+        with open("/proc/meminfo") as f:
+            info["memory_gib"] = round(int(f.readline().split()[1]) / 2**20, 1)
+    except OSError:
+        pass
+    return info
+
+
+def commit():
+    try:
+        return subprocess.run(["git", "-C", HERE, "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def write_report(out_dir, results):
+    lines = [f"# Load test, {results['date']}", "",
+             f"Commit `{results['commit']}`; machine: {results['machine'].get('cpu', '?')}, "
+             f"{results['machine']['cpus']} CPUs, {results['machine'].get('memory_gib', '?')} GiB; "
+             f"terrain: `{results['terrain']['dem']}` as a pack of "
+             f"{results['terrain']['triangles']:,} triangles. tf-server and the null service "
+             f"(`--locator null`: the same server with no terrain work, the ceiling) run on "
+             f"loopback beside tf-load, all on the same cores. Walk model: random-waypoint "
+             f"walkers inside the terrain's bounds. Latency: each update's round trip from its "
+             f"planned send time (open loop), so a backlog shows. Server CPU is in cores "
+             f"(its CPU seconds over the wall seconds of its run) and in CPU microseconds per "
+             f"answered update.", "",
+             "| scenario | offered/s | answered/s | ceiling answered/s | ratio | p50 ms | p99 ms "
+             "| p99.9 ms | max ms | ceiling p99 ms | errors | lost | dup | order | heights "
+             "checked | server cores | server CPU us/update | server RSS MiB |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    ms = lambda us: f"{us / 1000:.2f}"
+    for s in results["scenarios"]:
+        r, c = s["service"], s.get("ceiling", {})
+        srv = s["server"]["service"]
+        cores = srv["cpu_s"] / r["run_s"] if r.get("run_s") else 0
+        cpu_us = srv["cpu_s"] * 1e6 / r["answered"] if r["answered"] else 0
+        lines.append(
+            f"| {s['name']} | {r['offered_per_s']:,.0f} | {r['throughput_per_s']:,.0f} | "
+            f"{c.get('throughput_per_s', 0):,.0f} | {s.get('throughput_ratio', 0):.3f} | "
+            f"{ms(r['latency_us']['p50'])} | {ms(r['latency_us']['p99'])} | "
+            f"{ms(r['latency_us']['p999'])} | {ms(r['latency_us']['max'])} | "
+            f"{ms(c['latency_us']['p99']) if c else '-'} | {r['errors']} | {r['lost']} | "
+            f"{r['duplicates']} | {r['out_of_order']} | {r['checked'] - r['mismatches']}/"
+            f"{r['checked']} | {cores:.2f} | {cpu_us:.2f} | {srv.get('vmrss_kib', 0) / 1024:.0f} |")
+    ramp_result = results.get("saturation")
+    if ramp_result:
+        lines += ["", f"## Saturation (crowd shape, p99 under {P99_LIMIT_US / 1000:.0f} ms and "
+                  "at least 95% of the offered rate answered)", "",
+                  "| server | highest rate, updates/s | Hz per entity | p50 ms | p99 ms |",
+                  "|---|---|---|---|---|"]
+        for name in ("service", "ceiling"):
+            best = ramp_result["best"][name]
+            if best:
+                lines.append(f"| {name} | {best['throughput_per_s']:,.0f} | {best['rate_hz']:.1f} | "
+                             f"{ms(best['p50_us'])} | {ms(best['p99_us'])} |")
+            else:
+                lines.append(f"| {name} | none passed | | | |")
+        sb, cb = ramp_result["best"]["service"], ramp_result["best"]["ceiling"]
+        if sb and cb:
+            lines += ["", f"Service / ceiling at saturation: "
+                      f"{sb['throughput_per_s'] / cb['throughput_per_s']:.3f}."]
+    lines += ["", "![latency](latency.png)", ""]
+    with open(os.path.join(out_dir, "loadtest.md"), "w") as f:
+        f.write("\n".join(lines))
+
+
+def plot(out_dir, results):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    figure, (cdf_axis, ramp_axis) = plt.subplots(1, 2, figsize=(12, 4.5))
+    for index, s in enumerate(results["scenarios"]):
+        color = f"C{index}"
+        for key, style in (("service", "-"), ("ceiling", ":")):
+            points = s.get(key, {}).get("latency_cdf_us", [])
+            if points:
+                xs = [p[0] / 1000 for p in points]
+                ys = [p[1] for p in points]
+                cdf_axis.plot(xs, ys, style, color=color,
+                              label=f"{s['name']} ({'null service' if key == 'ceiling' else key})")
+    cdf_axis.set_xscale("log")
+    cdf_axis.set_xlabel("round trip per update, ms (log)")
+    cdf_axis.set_ylabel("fraction of updates at most")
+    cdf_axis.set_title("Latency distribution per scenario")
+    cdf_axis.grid(True, which="both", alpha=0.3)
+    cdf_axis.legend(fontsize=7)
+    ramp_result = results.get("saturation")
+    if ramp_result:
+        steps = ramp_result["steps"]
+        for name, style in (("service", "o-"), ("ceiling", "s:")):
+            ramp_axis.plot([s[name]["offered_per_s"] for s in steps],
+                           [s[name]["p99_us"] / 1000 for s in steps],
+                           style, label="null service" if name == "ceiling" else name)
+        ramp_axis.axhline(P99_LIMIT_US / 1000, color="grey", linestyle="--", label="10 ms")
+        ramp_axis.set_xscale("log")
+        ramp_axis.set_yscale("log")
+        ramp_axis.set_xlabel("offered updates/s (crowd shape, log)")
+        ramp_axis.set_ylabel("p99 round trip, ms (log)")
+        ramp_axis.set_title("Saturation ramp")
+        ramp_axis.grid(True, which="both", alpha=0.3)
+        ramp_axis.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(os.path.join(out_dir, "latency.png"), dpi=110)
+
+
+def main():
+    parser = argparse.ArgumentParser(
+        prog="scripts/loadtest", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", default=os.path.join(HERE, "build", "loadtest"),
+                        help="folder for loadtest.json, loadtest.md, latency.png and the logs "
+                             "(default build/loadtest)")
+    parser.add_argument("--dem", help="the DEM to serve (default: the Big Tujunga 30 m DEM of "
+                                      "../shared/data/terrain, else the bundled terrain)")
+    parser.add_argument("--build-dir", default=os.path.join(HERE, "build"))
+    parser.add_argument("--seconds", type=float, default=10, help="per scenario run (default 10)")
+    parser.add_argument("--quick", action="store_true",
+                        help="3 s runs and a short ramp (about 2 minutes)")
+    parser.add_argument("--only", help="comma-separated scenario names (vr-room, crowd, "
+                                       "sim-host, saturation)")
+    parser.add_argument("--time-limit", type=float, default=1800,
+                        help="stop everything after this many seconds (default 1800)")
+    options = parser.parse_args()
+    seconds = 3 if options.quick else options.seconds
+    wanted = set(options.only.split(",")) if options.only else None
+    known = {name for name, _, _ in SCENARIOS} | {"saturation"}
+    if wanted and not wanted <= known:
+        parser.error(f"unknown scenario {', '.join(sorted(wanted - known))}")
+    dem = options.dem or next((d for d in DEFAULT_DEMS if os.path.exists(d)), None)
+    if not dem or not os.path.exists(dem):
+        parser.error(f"no DEM at {dem}")
+    binaries = procs.binaries(options.build_dir, ("tf-server", "tf-pack", "tf-load"))
+    os.makedirs(options.out, exist_ok=True)
+    signal.signal(signal.SIGALRM, time_limit_reached)
+    signal.alarm(int(options.time_limit))
+
+    pack = os.path.join(options.out, "terrain.pack")
+    log(f"building the pack of {dem}")
+    started = time.monotonic()
+    procs.build_pack(binaries["tf-pack"], dem, pack)
+    pack_seconds = time.monotonic() - started
+    info = subprocess.run([binaries["tf-pack"], "info", pack], check=True, capture_output=True,
+                          text=True).stdout
+    triangles = re.search(r"(\d[\d,]*) (?:surface )?triangles", info)
+    servers = {}
+    results = {"date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+               "commit": commit(), "machine": machine(),
+               "terrain": {"dem": os.path.relpath(os.path.realpath(dem), os.path.realpath(HERE)),
+                           "triangles": int(triangles.group(1).replace(",", "")) if triangles else 0,
+                           "pack_build_s": round(pack_seconds, 2)},
+               "scenarios": []}
+    try:
+        servers["service"] = Server(binaries["tf-server"], pack,
+                                    os.path.join(options.out, "tf-server.log"))
+        servers["ceiling"] = Server(binaries["tf-server"], pack,
+                                    os.path.join(options.out, "tf-null-server.log"), "null")
+        timeout = seconds * 2 + 120
+        for name, what, args in SCENARIOS:
+            if wanted and name not in wanted:
+                continue
+            result = measured(servers, lambda: run_load(
+                binaries["tf-load"],
+                ["--server", servers["service"].target, "--null-server",
+                 servers["ceiling"].target, "--duration", str(seconds), "--warmup", "1",
+                 "--check-pack", pack] + args, name, timeout))
+            result["name"], result["what"] = name, what
+            results["scenarios"].append(result)
+        if not wanted or "saturation" in wanted:
+            results["saturation"] = ramp(binaries["tf-load"], servers, RAMP_SHAPE, seconds,
+                                         timeout, 6 if options.quick else 9)
+    finally:
+        for server in servers.values():
+            server.stop()
+        signal.alarm(0)
+    with open(os.path.join(options.out, "loadtest.json"), "w") as f:
+        json.dump(results, f, indent=1)
+    write_report(options.out, results)
+    plot(options.out, results)
+    wrong = [s["name"] for s in results["scenarios"] if not s["service"]["correct"]
+             or not s.get("ceiling", {"correct": True})["correct"]]
+    with open(os.path.join(options.out, "loadtest.md")) as f:
+        print(f.read())
+    log(f"wrote {options.out}/loadtest.json, loadtest.md, latency.png")
+    if wrong:
+        log(f"answers lost, duplicated, out of order or wrong in: {', '.join(wrong)}")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except Failure as e:
+        log(str(e))
+        sys.exit(1)

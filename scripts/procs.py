@@ -1,0 +1,90 @@
+"""Processes the project's scripts start and stop: tf-server on a loopback port it picks."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+
+class Failure(Exception):
+    pass
+
+
+def log(prefix, message):
+    print(f"{prefix}: {message}", file=sys.stderr, flush=True)
+
+
+class Server:
+    """A tf-server process on 127.0.0.1, port 0: the port it bound is read from its log."""
+
+    def __init__(self, binary, pack, log_path, locator="nas", extra=()):
+        self.log_path = log_path
+        self.log = open(log_path, "w")
+        self.locator = locator
+        self.process = subprocess.Popen(
+            [binary, "--pack", pack, "--locator", locator, "--listen", "127.0.0.1:0",
+             "--metrics-listen", "off", "--log-level", "info", *extra],
+            stdout=self.log, stderr=subprocess.STDOUT)
+        self.port = None
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and self.process.poll() is None:
+            match = re.search(r"serving terrain\.v1\.TerrainService on port (\d+)", self.text())
+            if match:
+                self.port = int(match.group(1))
+                break
+            time.sleep(0.05)
+        if self.port is None:
+            self.stop()
+            raise Failure(f"tf-server --locator {locator} did not start:\n{self.text()}")
+        self.target = f"127.0.0.1:{self.port}"
+
+    def text(self):
+        with open(self.log_path) as f:
+            return f.read()
+
+    def cpu_seconds(self):
+        with open(f"/proc/{self.process.pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+    def memory_kib(self):
+        values = {}
+        with open(f"/proc/{self.process.pid}/status") as f:
+            for line in f:
+                key, _, rest = line.partition(":")
+                if key in ("VmRSS", "VmHWM"):
+                    values[key] = int(rest.split()[0])
+        return values
+
+    def kill(self):
+        """SIGKILL: a replica dying without a goodbye."""
+        self.process.send_signal(signal.SIGKILL)
+        self.process.wait()
+
+    def stop(self):
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGTERM)
+            try:
+                self.process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        if not self.log.closed:
+            self.log.close()
+
+
+def build_pack(tf_pack, source, pack):
+    subprocess.run([tf_pack, "build", source, "-o", pack], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def binaries(build_dir, names):
+    paths = {"tf-server": "server/tf-server", "tf-pack": "loader/tf_pack/tf-pack",
+             "tf-load": "loadtest/tf-load"}
+    found = {name: os.path.join(build_dir, paths[name]) for name in names}
+    for name, path in found.items():
+        if not os.access(path, os.X_OK):
+            raise Failure(f"{name} is not built at {path} (run scripts/setup)")
+    return found

@@ -1,0 +1,352 @@
+// Follower against in-process tf-servers on loopback ports: random walks answered exactly once,
+// in order, with the oracle's ground; a server restart mid-run with updates in flight; hints
+// resuming entities on the new server; permanent errors; giving up; releases.
+#include "terrain/client/follower.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <future>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "client_test_support.h"
+#include "terrain/client/channel.h"
+#include "terrain/client/result_queue.h"
+#include "test_meshes.h"
+
+namespace terrain::client {
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+using testing::Collector;
+
+// `entities` random-waypoint walks of `steps` positions, steps of 3 m, inside the terrain.
+std::vector<std::vector<Vec2>> Walks(int entities, size_t steps, uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::vector<std::vector<Vec2>> walks;
+    for (int e = 0; e < entities; ++e) {
+        walks.push_back(terrain::testing::RandomWaypointWalk(testing::Inner(), 3.0, steps, rng));
+    }
+    return walks;
+}
+
+uint64_t EntityId(size_t e) { return 1000 + 17 * e; }
+
+// Step `s` of every walk as one message.
+void SendStep(Follower& follower, const std::vector<std::vector<Vec2>>& walks, size_t s) {
+    std::vector<EntityUpdate> updates;
+    for (size_t e = 0; e < walks.size(); ++e) {
+        updates.push_back({EntityId(e), walks[e][s].x, walks[e][s].y});
+    }
+    follower.Send(updates);
+}
+
+int ExpectAllAnswered(const Collector& collector, const std::vector<std::vector<Vec2>>& walks) {
+    const auto results = collector.Results();
+    EXPECT_EQ(results.size(), walks.size());
+    int failures = 0;
+    for (size_t e = 0; e < walks.size(); ++e) {
+        const auto it = results.find(EntityId(e));
+        if (it == results.end()) {
+            ADD_FAILURE() << "entity " << EntityId(e) << " has no results";
+            ++failures;
+            continue;
+        }
+        failures += testing::ExpectWalkAnswered(it->second, walks[e],
+                                                "entity " + std::to_string(EntityId(e)));
+    }
+    return failures;
+}
+
+FollowerOptions FastOptions() {
+    FollowerOptions options;
+    options.initial_backoff = 20ms;
+    options.max_backoff = 200ms;
+    options.give_up_after = 20s;
+    return options;
+}
+
+class FollowerTest : public ::testing::Test {
+  protected:
+    static void SetUpTestSuite() { server_ = testing::StartServer().release(); }
+    static void TearDownTestSuite() { delete server_; }
+    static std::shared_ptr<grpc::Channel> Channel() {
+        return MakeChannel(testing::Target(server_->port));
+    }
+    static inline server::RunningServer* server_ = nullptr;
+};
+
+TEST_F(FollowerTest, TwentyWalkersAreAnsweredOnceInOrderWithTheOraclesGround) {
+    const auto walks = Walks(20, 200, 11);
+    Collector collector;
+    {
+        Follower follower(Channel(), collector.Callback());
+        for (size_t s = 0; s < 200; ++s) SendStep(follower, walks, s);
+        ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+        const FollowerStats stats = follower.stats();
+        EXPECT_EQ(stats.sent_updates, 4000u);
+        EXPECT_EQ(stats.answered, 4000u);
+        EXPECT_EQ(stats.reconnects, 0u);
+        EXPECT_EQ(stats.resent_updates, 0u);
+        EXPECT_EQ(stats.duplicates_dropped, 0u);
+        const auto results = collector.Results();
+        for (size_t e = 0; e < walks.size(); ++e) {
+            const std::optional<v1::TriangleRef> hint = follower.LastHint(EntityId(e));
+            ASSERT_TRUE(hint.has_value());
+            EXPECT_EQ(hint->triangle(), results.at(EntityId(e)).back().triangle().triangle());
+            EXPECT_EQ(hint->pack_id(), testing::SharedTerrain()->pack_id);
+        }
+        EXPECT_FALSE(follower.LastHint(1).has_value());
+    }
+    EXPECT_EQ(ExpectAllAnswered(collector, walks), 0);
+}
+
+TEST_F(FollowerTest, SendsFromManyThreadsAreAllAnswered) {
+    const auto walks = Walks(8, 100, 12);
+    Collector collector;
+    Follower follower(Channel(), collector.Callback());
+    std::vector<std::thread> threads;
+    for (size_t e = 0; e < walks.size(); ++e) {
+        threads.emplace_back([&, e] {
+            for (const Vec2& p : walks[e]) {
+                const EntityUpdate u{EntityId(e), p.x, p.y};
+                follower.Send(std::span(&u, 1));
+            }
+        });
+    }
+    for (std::thread& t : threads) t.join();
+    ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+    EXPECT_EQ(ExpectAllAnswered(collector, walks), 0);
+}
+
+// Steps [from, to) of every walk as one message, step by step (an entity updated several times
+// in one message is answered in that order). [Limit: (to - from) * walks <= kMaxBatch]
+void SendSteps(Follower& follower, const std::vector<std::vector<Vec2>>& walks, size_t from,
+               size_t to) {
+    std::vector<EntityUpdate> updates;
+    for (size_t s = from; s < to; ++s) {
+        for (size_t e = 0; e < walks.size(); ++e) {
+            updates.push_back({EntityId(e), walks[e][s].x, walks[e][s].y});
+        }
+    }
+    follower.Send(updates);
+}
+
+TEST(FollowerRestart, EveryUpdateIsAnsweredOnceInOrderAcrossAServerRestart) {
+    constexpr size_t kSteps = 1200, kPerMessage = 25;  // 20 entities x 25 steps = kMaxBatch
+    const int port = testing::FreePort();
+    const auto walks = Walks(20, kSteps, 13);
+    Collector collector;
+    Follower follower(MakeChannel(testing::Target(port)), collector.Callback(), FastOptions());
+    auto server = testing::StartServer(port);
+    size_t s = 0;
+    auto send = [&](size_t messages) {
+        for (size_t m = 0; m < messages; ++m, s += kPerMessage) {
+            SendSteps(follower, walks, s, s + kPerMessage);
+        }
+    };
+    send(2);
+    // A burst, then the server goes at once: some of it is written and unanswered, the rest
+    // still queued. The server may still answer it all first on a loaded machine, so up to five
+    // restarts, each from a working stream, until one leaves updates to re-send.
+    for (int round = 0; round < 5 && follower.stats().resent_updates == 0; ++round) {
+        ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+        send(8);
+        server->Shutdown(0ms);
+        server.reset();
+        send(1);  // while no server runs
+        std::this_thread::sleep_for(100ms);
+        server = testing::StartServer(port);
+    }
+    while (s < kSteps) send(1);
+    ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+
+    const FollowerStats stats = follower.stats();
+    EXPECT_EQ(stats.sent_updates, 20 * kSteps);
+    EXPECT_EQ(stats.answered, 20 * kSteps);
+    EXPECT_GE(stats.reconnects, 1u);
+    EXPECT_GE(stats.resent_updates, 1u);
+    EXPECT_EQ(ExpectAllAnswered(collector, walks), 0);
+}
+
+TEST(FollowerRestart, HintsResumeEachEntityOnTheNewServerAtOneTest) {
+    const int port = testing::FreePort();
+    auto server_a = testing::StartServer(port);
+    ResultQueue queue;
+    Follower follower(MakeChannel(testing::Target(port)), queue.Callback(), FastOptions());
+    std::mt19937_64 rng(14);
+    const Bounds b = testing::Inner(5);
+    std::uniform_real_distribution<double> ux(b.min_x, b.max_x), uy(b.min_y, b.max_y);
+    std::vector<EntityUpdate> first, second;
+    for (uint64_t e = 1; e <= 30; ++e) {
+        first.push_back({e, ux(rng), uy(rng)});
+        second.push_back({e, first.back().x + 0.001, first.back().y + 0.001});
+    }
+    follower.Send(first);
+    ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+    server_a->Shutdown(0ms);
+    server_a.reset();
+    auto server_b = testing::StartServer(port);
+    follower.Send(second);
+    ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+    EXPECT_GE(follower.stats().reconnects, 1u);
+
+    int same_triangle = 0;
+    for (size_t i = 0; i < first.size() + second.size(); ++i) {
+        const std::optional<v1::EntityResult> r = queue.TryPop();
+        ASSERT_TRUE(r.has_value());
+        if (r->sequence() != 2) continue;
+        const EntityUpdate& u = second[r->entity_id() - 1];
+        const EntityUpdate& before = first[r->entity_id() - 1];
+        const LocateResult now = testing::Oracle().Locate({u.x, u.y});
+        ASSERT_EQ(r->triangle().triangle(), now.triangle);
+        if (testing::Oracle().Locate({before.x, before.y}).triangle == now.triangle) {
+            ++same_triangle;
+            EXPECT_EQ(r->tests(), 1u) << "entity " << r->entity_id() << " did not resume";
+        }
+    }
+    EXPECT_GT(same_triangle, 20);
+}
+
+TEST_F(FollowerTest, ABatchOverTheLimitIsPermanentAndFlushFails) {
+    std::promise<grpc::Status> failed;
+    std::atomic<int> errors{0};
+    Follower follower(
+        Channel(), [](const v1::EntityResult&) {}, FastOptions(),
+        [&](const grpc::Status& status) {
+            if (errors++ == 0) failed.set_value(status);
+        });
+    const std::vector<EntityUpdate> updates(testing::kMaxBatch + 1,
+                                            EntityUpdate{1, 500010, 4000010});
+    follower.Send(updates);
+    auto future = failed.get_future();
+    ASSERT_EQ(future.wait_for(10s), std::future_status::ready);
+    const grpc::Status status = future.get();
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(status.error_message().find("max_batch_updates = 500"), std::string::npos)
+        << status.error_message();
+    const auto start = Clock::now();
+    EXPECT_FALSE(follower.Flush(Clock::now() + 10s));
+    EXPECT_LT(Clock::now() - start, 1s);         // at once: the follower failed
+    follower.Send(std::span(updates).first(1));  // ignored, no crash
+    EXPECT_EQ(follower.stats().reconnects, 0u);
+    EXPECT_EQ(errors.load(), 1);
+}
+
+TEST_F(FollowerTest, TooManyEntitiesIsPermanent) {
+    std::promise<grpc::Status> failed;
+    Follower follower(
+        Channel(), [](const v1::EntityResult&) {}, FastOptions(),
+        [&](const grpc::Status& status) { failed.set_value(status); });
+    std::vector<EntityUpdate> updates;
+    for (uint64_t e = 0; e <= testing::kMaxEntities; ++e) updates.push_back({e, 500010, 4000010});
+    follower.Send(updates);
+    auto future = failed.get_future();
+    ASSERT_EQ(future.wait_for(10s), std::future_status::ready);
+    EXPECT_EQ(future.get().error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_FALSE(follower.Flush(Clock::now() + 1s));
+}
+
+TEST(Follower, GivesUpWhenNoServerAnswersForGiveUpAfter) {
+    std::promise<grpc::Status> failed;
+    FollowerOptions options = FastOptions();
+    options.give_up_after = 400ms;
+    const auto start = Clock::now();
+    Follower follower(
+        MakeChannel(testing::Target(testing::FreePort())), [](const v1::EntityResult&) {}, options,
+        [&](const grpc::Status& status) { failed.set_value(status); });
+    const EntityUpdate u{1, 500010, 4000010};
+    follower.Send(std::span(&u, 1));
+    EXPECT_FALSE(follower.Flush(Clock::now() + 10s));
+    auto future = failed.get_future();
+    ASSERT_EQ(future.wait_for(1s), std::future_status::ready);
+    EXPECT_EQ(future.get().error_code(), grpc::StatusCode::UNAVAILABLE);
+    EXPECT_GE(Clock::now() - start, 400ms);
+    EXPECT_LT(Clock::now() - start, 5s);
+}
+
+TEST_F(FollowerTest, ReleaseForgetsTheHintAndNumberingGoesOn) {
+    ResultQueue queue;
+    Follower follower(Channel(), queue.Callback());
+    const EntityUpdate u{7, 500100.5, 4000100.5};
+    follower.Send(std::span(&u, 1));
+    ASSERT_TRUE(follower.Flush(Clock::now() + 10s));
+    ASSERT_TRUE(follower.LastHint(7).has_value());
+    const uint64_t id = 7;
+    follower.Release(std::span(&id, 1));
+    EXPECT_FALSE(follower.LastHint(7).has_value());
+    follower.Send(std::span(&u, 1));
+    ASSERT_TRUE(follower.Flush(Clock::now() + 10s));
+    ASSERT_EQ(queue.size(), 2u);
+    EXPECT_EQ(queue.TryPop()->sequence(), 1u);
+    const v1::EntityResult again = *queue.TryPop();
+    EXPECT_EQ(again.sequence(), 2u);
+    EXPECT_EQ(again.status(), v1::LOCATE_STATUS_OK);
+    EXPECT_TRUE(follower.LastHint(7).has_value());
+}
+
+TEST_F(FollowerTest, DestroyingWithUnansweredUpdatesReturnsPromptly) {
+    const auto walks = Walks(20, 200, 15);
+    std::atomic<uint64_t> answered{0};
+    const auto start = Clock::now();
+    {
+        Follower follower(Channel(), [&](const v1::EntityResult&) { ++answered; });
+        for (size_t s = 0; s < 200; ++s) SendStep(follower, walks, s);
+    }
+    EXPECT_LT(Clock::now() - start, 5s);
+    EXPECT_EQ(answered.load(), 4000u);  // the close waits for the answers (well within its bound)
+}
+
+TEST(ResultQueue, PopsInOrderAndTimesOutWhenEmpty) {
+    ResultQueue queue;
+    const ResultQueue::ResultCallback push = queue.Callback();
+    for (uint64_t s = 1; s <= 3; ++s) {
+        v1::EntityResult r;
+        r.set_sequence(s);
+        push(r);
+    }
+    EXPECT_EQ(queue.size(), 3u);
+    for (uint64_t s = 1; s <= 3; ++s) EXPECT_EQ(queue.Pop(Clock::now() + 1s)->sequence(), s);
+    const auto start = Clock::now();
+    EXPECT_FALSE(queue.Pop(Clock::now() + 50ms).has_value());
+    EXPECT_GE(Clock::now() - start, 50ms);
+    EXPECT_FALSE(queue.TryPop().has_value());
+}
+
+TEST(ResultQueue, PopWakesOnAPushFromAnotherThread) {
+    auto queue = std::make_shared<ResultQueue>();
+    const ResultQueue::ResultCallback push = ResultQueue::Callback(queue);
+    std::thread pusher([&] {
+        std::this_thread::sleep_for(20ms);
+        v1::EntityResult r;
+        r.set_entity_id(9);
+        push(r);
+    });
+    const std::optional<v1::EntityResult> r = queue->Pop(Clock::now() + 10s);
+    pusher.join();
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->entity_id(), 9u);
+}
+
+TEST_F(FollowerTest, ResultsArriveThroughAResultQueue) {
+    const auto walks = Walks(5, 50, 16);
+    auto queue = std::make_shared<ResultQueue>();
+    Follower follower(Channel(), ResultQueue::Callback(queue));
+    for (size_t s = 0; s < 50; ++s) SendStep(follower, walks, s);
+    std::map<uint64_t, std::vector<v1::EntityResult>> results;
+    for (int i = 0; i < 250; ++i) {
+        std::optional<v1::EntityResult> r = queue->Pop(Clock::now() + 10s);
+        ASSERT_TRUE(r.has_value()) << i;
+        results[r->entity_id()].push_back(*r);
+    }
+    for (size_t e = 0; e < walks.size(); ++e) {
+        EXPECT_EQ(testing::ExpectWalkAnswered(results[EntityId(e)], walks[e], "queued"), 0);
+    }
+}
+
+}  // namespace
+}  // namespace terrain::client

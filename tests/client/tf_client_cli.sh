@@ -1,0 +1,83 @@
+#!/bin/sh
+# tf-client against a tf-server process on the bundled terrain: info, health, query (arguments,
+# CSV file, stdin), sample and follow --summary answer with exit 0 and the expected output; bad
+# input exits 2 with a one-line message. Usage: tf_client_cli.sh TF_SERVER TF_CLIENT
+set -u
+server=$1
+client=$2
+work=$(mktemp -d)
+log=$work/server.log
+"$server" --listen 127.0.0.1:0 --metrics-listen off >"$log" 2>&1 &
+pid=$!
+cleanup() {
+  kill -TERM "$pid" 2>/dev/null
+  wait "$pid" 2>/dev/null
+  rm -rf "$work"
+}
+trap cleanup EXIT
+for _ in $(seq 200); do
+  grep -q 'serving terrain.v1.TerrainService' "$log" && break
+  sleep 0.1
+done
+port=$(sed -n 's/.*serving terrain.v1.TerrainService on port \([0-9]*\);.*/\1/p' "$log")
+[ -n "$port" ] || { cat "$log"; echo "tf-server did not start" >&2; exit 1; }
+export TERRAIN_SERVER=127.0.0.1:$port
+
+failures=0
+fail() {
+  echo "FAILED: $*" >&2
+  failures=$((failures + 1))
+}
+# expect CODE PATTERN ARGS...: tf-client ARGS exits CODE and its output (stdout and stderr)
+# matches the grep -E PATTERN.
+expect() {
+  code=$1
+  pattern=$2
+  shift 2
+  "$client" "$@" >"$work/out" 2>&1
+  rc=$?
+  [ "$rc" -eq "$code" ] || fail "tf-client $* exited $rc, not $code: $(cat "$work/out")"
+  grep -Eq -- "$pattern" "$work/out" || fail "tf-client $* printed no match for '$pattern':
+$(cat "$work/out")"
+}
+
+# The bundled terrain: x 664737 .. 685977, y 4878949 .. 4895779.
+expect 0 'locator +nas' info
+expect 0 '"max_batch_updates":10000' --json info
+expect 0 '^SERVING$' health
+expect 0 '"status":"SERVING"' health --service terrain.v1.TerrainService --json
+expect 1 'NOT_FOUND' health --service no.such.Service
+expect 0 '^670000 +4880000 +OK +[0-9.]+ +[0-9]+' query 670000 4880000 680000 4890000
+expect 0 '^ +0 +0 +OUTSIDE' query 670000 4880000 0 0
+expect 0 '"status":"OK","height":[0-9.]+,"triangle":[0-9]+' --json query 670000 4880000
+printf 'x,y\n670000,4880000\n680000 4890000\n\n# comment\n675000, 4885000\n' >"$work/points.csv"
+expect 0 '^675000 +4885000 +OK' query --csv "$work/points.csv"
+[ "$(grep -c OK "$work/out")" -eq 3 ] || fail "query --csv: not 3 OK rows: $(cat "$work/out")"
+printf '670000 4880000\n' | "$client" query --csv - >"$work/out" 2>&1 || fail "query --csv - failed"
+grep -q '^670000 *4880000 *OK' "$work/out" || fail "query --csv -: $(cat "$work/out")"
+printf '670000 4880000\n' | "$client" --json query - >"$work/out" 2>&1 || fail "query - failed"
+grep -q '"x":670000,"y":4880000,"status":"OK"' "$work/out" || fail "query -: $(cat "$work/out")"
+expect 0 'length 300.000, 4 samples' sample 670000 4880000 670300 4880000 --spacing 100
+expect 0 '"distance":300,' --json sample 670000 4880000 670300 4880000 --spacing 100
+expect 0 'answered +2000' follow --entities 20 --steps 100 --summary
+expect 0 '"answered":500,"ok":500,.*"reconnects":0' --json follow --entities 5 --steps 100 --summary
+expect 0 '^ +1 +2 +[0-9.]+ +[0-9.]+ +OK' follow --entities 2 --steps 3
+printf '670000,4880000\n670010,4880000\n670020,4880000\n' >"$work/path.csv"
+expect 0 '"sequence":3,' --json follow --path "$work/path.csv"
+
+# Bad input: exit 2 and a message, no crash.
+expect 2 'odd number of coordinates' query 670000 4880000 1
+expect 2 'bad number for x of point 1: "abc"' query abc 1
+expect 2 'cannot open .*missing.csv' query --csv "$work/missing.csv"
+printf '1,2\nnot a point\n' >"$work/bad.csv"
+expect 2 'bad.csv:2: expected' query --csv "$work/bad.csv"
+expect 2 'spacing must be > 0' sample 670000 4880000 670300 4880000 --spacing 0
+expect 2 'spacing' sample 670000 4880000
+expect 2 'must be at least 1' follow --entities 0
+expect 2 '' --timeout -1 info
+expect 2 '' nonsense
+
+[ "$failures" -eq 0 ] && exit 0
+echo "$failures failures; server log:" >&2
+cat "$log" >&2
+exit 1

@@ -1,0 +1,14 @@
+add_executable(load_tests load_units_test.cpp)
+target_link_libraries(load_tests PRIVATE terrain_load GTest::gtest_main terrain::warnings)
+gtest_discover_tests(load_tests DISCOVERY_TIMEOUT 60)
+
+# A short load run through real servers: every answer once, in order, heights right (no timings).
+add_test(NAME loadtest.short_run_answers_everything_once_in_order_with_right_heights
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/short_load_run.sh $<TARGET_FILE:tf-server>
+                 $<TARGET_FILE:tf-pack> $<TARGET_FILE:tf-load>
+                 ${PROJECT_SOURCE_DIR}/data/default_terrain.asc)
+set_tests_properties(loadtest.short_run_answers_everything_once_in_order_with_right_heights
+                     PROPERTIES TIMEOUT 180)
+add_test(NAME loadtest.script_help
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/loadtest.py --help)
+

@@ -1,0 +1,50 @@
+#!/bin/sh
+# The short load test of the suite, correctness only (no timings): tf-server on a pack of the
+# bundled DEM and the null service beside it; tf-load against both, open loop and closed loop,
+# must find every update answered once, in order, and the sampled heights equal to the pack's.
+# Then tf-load's own errors: an unreachable server and a check pack that is not the served one.
+set -u
+tf_server=$1 tf_pack=$2 tf_load=$3 terrain=$4
+work=$(mktemp -d)
+pids=""
+cleanup() { for p in $pids; do kill "$p" 2>/dev/null; done; wait; rm -rf "$work"; }
+trap cleanup EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+"$tf_pack" build "$terrain" -o "$work/pack" >/dev/null 2>&1 || fail "tf-pack build"
+start() {  # start NAME LOCATOR: a tf-server on a port of its own choosing, printed on stdout
+  "$tf_server" --pack "$work/pack" --locator "$2" --listen 127.0.0.1:0 --metrics-listen off \
+    >"$work/$1.log" 2>&1 &
+  pids="$pids $!"
+  for _ in $(seq 200); do
+    port=$(sed -n 's/.*serving terrain.v1.TerrainService on port \([0-9]*\).*/\1/p' \
+      "$work/$1.log" 2>/dev/null)
+    [ -n "$port" ] && { echo "$port"; return; }
+    sleep 0.05
+  done
+  cat "$work/$1.log" >&2
+  fail "tf-server --locator $2 did not start"
+}
+service=$(start service nas)
+ceiling=$(start ceiling null)
+
+"$tf_load" --server 127.0.0.1:"$service" --null-server 127.0.0.1:"$ceiling" --entities 300 \
+  --streams 12 --rate 50 --batch 10 --count 30000 --warmup 0 --check-pack "$work/pack" \
+  --check-every 7 --json >"$work/open.json" || fail "open loop: $(cat "$work/open.json")"
+grep -q '"correct": true' "$work/open.json" || fail "open loop not correct"
+grep -q '"locator": "null"' "$work/open.json" || fail "no ceiling run"
+# The service's part comes first; the ceiling (null service) checks no heights.
+sed 's/"ceiling".*//' "$work/open.json" | grep -q '"checked": 0,' && fail "no heights checked"
+"$tf_load" --server 127.0.0.1:"$service" --entities 2000 --streams 2 --batch 500 --mode closed \
+  --rate 0 --count 40000 --warmup 0 --check-pack "$work/pack" || fail "closed loop"
+
+out=$("$tf_load" --server 127.0.0.1:1 --entities 4 --streams 1 --count 4 2>&1) &&
+  fail "an unreachable server passed"
+echo "$out" | grep -q 'cannot reach 127.0.0.1:1' || fail "unreachable: $out"
+"$tf_pack" build "$terrain" -o "$work/other" --shard-size 3000 >/dev/null 2>&1
+out=$("$tf_load" --server 127.0.0.1:"$service" --entities 4 --streams 1 --count 4 \
+  --check-pack "$work/other" 2>&1) && fail "a foreign check pack passed"
+echo "$out" | grep -q 'is not the served pack' || fail "foreign pack: $out"
+out=$("$tf_load" --server 127.0.0.1:"$service" --entities 2 --streams 3 2>&1) &&
+  fail "more streams than entities passed"
+echo "ok"

@@ -1,0 +1,446 @@
+"""terrain_follow against real tf-server processes (TF_SERVER: the binary; run by ctest through
+tests/python/run_python_tests.sh, or by hand:
+TF_SERVER=build/server/tf-server python3 -m unittest discover -s tests/python)."""
+
+from __future__ import annotations
+
+import math
+import os
+import random
+import subprocess
+import sys
+import threading
+import time
+import unittest
+from typing import Dict, List, Tuple
+
+import grpc
+
+from terrain_follow import (EntityResult, HealthStatus, LocateStatus, TerrainClient, TerrainError,
+                            TriangleRef)
+from terrain_follow._stubs import terrain_pb2
+from terrain_follow.follower import _Request
+from tfserver import SOURCE_DIR, AsciiGrid, TfServer, free_port
+
+MAX_BATCH = 50
+MAX_ENTITIES = 200
+
+SERVER: TfServer
+GRID: AsciiGrid
+
+
+def setUpModule() -> None:
+    global SERVER, GRID
+    GRID = AsciiGrid.read()
+    SERVER = TfServer(["--max-batch", str(MAX_BATCH), "--max-entities", str(MAX_ENTITIES)])
+    SERVER.start()
+
+
+def tearDownModule() -> None:
+    SERVER.close()
+
+
+def same_height(a: float, b: float) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or a == b
+
+
+def query_all(client: TerrainClient, points: List[Tuple[float, float]]):
+    """query_heights in batches of at most MAX_BATCH points."""
+    results = []
+    for i in range(0, len(points), MAX_BATCH):
+        results.extend(client.query_heights(points[i:i + MAX_BATCH]))
+    return results
+
+
+class Walk:
+    """Random walkers inside the terrain's bounds; remembers every position sent per entity."""
+
+    def __init__(self, info, entities: List[int], seed: int) -> None:
+        self.rng = random.Random(seed)
+        self.info = info
+        self.step = 1.5 * info.mean_edge_length
+        self.pos = {e: self._random_point() for e in entities}
+        self.sent: Dict[int, List[Tuple[float, float]]] = {e: [] for e in entities}
+
+    def _random_point(self) -> Tuple[float, float]:
+        i = self.info
+        return (self.rng.uniform(i.min_x, i.max_x), self.rng.uniform(i.min_y, i.max_y))
+
+    def next_batch(self) -> List[Tuple[int, float, float]]:
+        i = self.info
+        batch = []
+        for e, (x, y) in self.pos.items():
+            a = self.rng.uniform(0, 2 * math.pi)
+            x = min(max(x + self.step * math.cos(a), i.min_x), i.max_x)
+            y = min(max(y + self.step * math.sin(a), i.min_y), i.max_y)
+            self.pos[e] = (x, y)
+            self.sent[e].append((x, y))
+            batch.append((e, x, y))
+        return batch
+
+
+def check_walk_answers(case: unittest.TestCase, walk: Walk, results: List[EntityResult],
+                       client: TerrainClient) -> None:
+    """Every update answered exactly once, in order, with query_heights' heights."""
+    by_entity: Dict[int, List[EntityResult]] = {e: [] for e in walk.sent}
+    for r in results:
+        by_entity[r.entity_id].append(r)
+    for e, sent in walk.sent.items():
+        got = by_entity[e]
+        case.assertEqual([r.sequence for r in got], list(range(1, len(sent) + 1)),
+                         f"entity {e}: sequences")
+        expected = query_all(client, sent)
+        for r, q, p in zip(got, expected, sent):
+            case.assertEqual(r.status, q.status, f"entity {e} seq {r.sequence} at {p}")
+            case.assertTrue(same_height(r.height, q.height),
+                            f"entity {e} seq {r.sequence} at {p}: {r.height} != {q.height}")
+            case.assertEqual(r.position, p)
+
+
+class ClientTestCase(unittest.TestCase):
+    def setUp(self) -> None:
+        self.client = TerrainClient(SERVER.address, timeout=10)
+        self.info = self.client.info()
+
+    def tearDown(self) -> None:
+        self.client.close()
+
+class InfoAndHealthTest(ClientTestCase):
+    def test_info_describes_the_bundled_terrain_and_the_limits(self) -> None:
+        info = self.info
+        self.assertEqual(info.source_name, "default_terrain.asc")
+        self.assertEqual(info.vertex_count, GRID.ncols * GRID.nrows)
+        self.assertEqual(info.surface_triangle_count, 2 * (GRID.ncols - 1) * (GRID.nrows - 1))
+        x0, y_north = GRID.vertex(0, 0)
+        x1, y_south = GRID.vertex(GRID.nrows - 1, GRID.ncols - 1)
+        self.assertEqual(info.bounds, (x0, y_south, x1, y_north))
+        self.assertEqual(info.max_batch_updates, MAX_BATCH)
+        self.assertEqual(info.max_entities_per_stream, MAX_ENTITIES)
+        self.assertEqual(info.locator, "nas")
+        self.assertNotEqual(info.pack_id, 0)
+        self.assertIn("UTM", info.crs_wkt)
+
+    def test_health_is_serving(self) -> None:
+        self.assertEqual(self.client.health(), HealthStatus.SERVING)
+        self.assertEqual(self.client.health(""), HealthStatus.SERVING)
+
+    def test_health_of_an_unknown_service_raises_not_found(self) -> None:
+        with self.assertRaises(TerrainError) as caught:
+            self.client.health("no.such.Service")
+        self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
+
+    def test_an_unreachable_server_raises_unavailable(self) -> None:
+        with TerrainClient(f"127.0.0.1:{free_port()}", timeout=2) as client:
+            with self.assertRaises(TerrainError) as caught:
+                client.info()
+        self.assertEqual(caught.exception.code, grpc.StatusCode.UNAVAILABLE)
+        self.assertEqual(caught.exception.method, "GetTerrainInfo")
+        self.assertIn("UNAVAILABLE", str(caught.exception))
+
+
+class QueryHeightsTest(ClientTestCase):
+    def test_grid_vertices_return_the_grid_values_exactly(self) -> None:
+        rng = random.Random(7)
+        cells = [(0, 0), (0, GRID.ncols - 1), (GRID.nrows - 1, 0),
+                 (GRID.nrows - 1, GRID.ncols - 1)]
+        cells += [(rng.randrange(GRID.nrows), rng.randrange(GRID.ncols))
+                  for _ in range(MAX_BATCH - len(cells))]
+        results = self.client.query_heights([GRID.vertex(r, c) for r, c in cells])
+        self.assertEqual(len(results), len(cells))
+        for (r, c), result in zip(cells, results):
+            self.assertEqual(result.status, LocateStatus.OK, (r, c))
+            self.assertEqual(result.height, GRID.height(r, c), (r, c))
+            self.assertIsInstance(result.triangle, TriangleRef)
+            self.assertEqual(result.triangle.pack_id, self.info.pack_id)
+            self.assertLess(result.triangle.triangle, self.info.triangle_count)
+            self.assertAlmostEqual(math.hypot(*result.normal), 1.0, places=9)
+            self.assertGreater(result.normal.z, 0)
+            self.assertTrue(0 <= result.slope_degrees < 90)
+            self.assertGreaterEqual(result.tests, 1)
+
+    def test_a_cell_centre_lies_between_its_corner_heights(self) -> None:
+        x0, y0 = GRID.vertex(10, 10)
+        corners = [GRID.height(10, 10), GRID.height(10, 11), GRID.height(11, 10),
+                   GRID.height(11, 11)]
+        [result] = self.client.query_heights([(x0 + GRID.cellsize / 2, y0 - GRID.cellsize / 2)])
+        self.assertEqual(result.status, LocateStatus.OK)
+        self.assertTrue(min(corners) <= result.height <= max(corners))
+
+    def test_outside_and_invalid_points_get_statuses(self) -> None:
+        i = self.info
+        points = [(i.min_x - 1000, i.min_y), (i.max_x + 0.5, i.max_y + 0.5), (math.nan, i.min_y),
+                  (i.min_x, math.nan), (math.inf, i.min_y), GRID.vertex(5, 5)]
+        results = self.client.query_heights(points)
+        self.assertEqual([r.status for r in results],
+                         [LocateStatus.OUTSIDE] * 2 + [LocateStatus.INVALID_POSITION] * 3 +
+                         [LocateStatus.OK])
+        for r in results[:5]:
+            self.assertTrue(math.isnan(r.height))
+            self.assertIsNone(r.triangle)
+            self.assertIsNone(r.normal)
+            self.assertFalse(r.ok)
+        self.assertTrue(results[5].ok)
+
+    def test_an_empty_batch_gets_no_results(self) -> None:
+        self.assertEqual(self.client.query_heights([]), [])
+
+    def test_a_batch_over_max_batch_raises_invalid_argument(self) -> None:
+        with self.assertRaises(TerrainError) as caught:
+            self.client.query_heights([GRID.vertex(0, 0)] * (MAX_BATCH + 1))
+        self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("max_batch_updates", caught.exception.message)
+        self.assertEqual(len(self.client.query_heights([GRID.vertex(0, 0)] * MAX_BATCH)),
+                         MAX_BATCH)
+
+
+class SamplePathTest(ClientTestCase):
+    def test_a_path_along_a_grid_row_samples_the_grid_values(self) -> None:
+        row, first, count = 40, 20, 30
+        start, end = GRID.vertex(row, first), GRID.vertex(row, first + count)
+        path = self.client.sample_path([start, end], GRID.cellsize)
+        self.assertFalse(path.blocked)
+        self.assertAlmostEqual(path.length, count * GRID.cellsize)
+        self.assertEqual(len(path.samples), count + 1)
+        for k, sample in enumerate(path.samples):
+            self.assertAlmostEqual(sample.distance, k * GRID.cellsize)
+            self.assertAlmostEqual(sample.position[0], GRID.vertex(row, first + k)[0], places=6)
+            self.assertAlmostEqual(sample.position[1], start[1], places=6)
+            self.assertEqual(sample.status, LocateStatus.OK)
+            self.assertAlmostEqual(sample.height, GRID.height(row, first + k), places=6)
+
+    def test_samples_agree_with_query_heights_and_end_at_the_last_vertex(self) -> None:
+        vertices = [GRID.vertex(30, 30), GRID.vertex(60, 45), GRID.vertex(50, 100)]
+        path = self.client.sample_path(vertices, 77.0)
+        self.assertEqual(path.samples[0].distance, 0.0)
+        self.assertAlmostEqual(path.samples[-1].distance, path.length)
+        self.assertAlmostEqual(path.samples[-1].position[0], vertices[-1][0], places=6)
+        heights = self.client.query_heights([s.position for s in path.samples][:MAX_BATCH])
+        for sample, q in zip(path.samples, heights):
+            self.assertEqual(sample.status, q.status)
+            self.assertAlmostEqual(sample.height, q.height, places=6)
+
+    def test_a_path_leaving_the_terrain_has_outside_samples_and_continues(self) -> None:
+        y = GRID.vertex(20, 0)[1]
+        path = self.client.sample_path([(self.info.min_x - 500, y), (self.info.min_x + 500, y)],
+                                       100.0)
+        statuses = [s.status for s in path.samples]
+        self.assertEqual(statuses[0], LocateStatus.OUTSIDE)
+        self.assertEqual(statuses[-1], LocateStatus.OK)
+        self.assertTrue(math.isnan(path.samples[0].height))
+        self.assertEqual(len(path.samples), 11)
+
+    def test_bad_paths_raise_invalid_argument(self) -> None:
+        for vertices, spacing in (([], 10.0), ([GRID.vertex(0, 0), GRID.vertex(1, 1)], 0.0),
+                                  ([GRID.vertex(0, 0), GRID.vertex(1, 1)], -5.0)):
+            with self.assertRaises(TerrainError) as caught:
+                self.client.sample_path(vertices, spacing)
+            self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+
+
+class FollowerTest(ClientTestCase):
+    def test_several_entities_every_update_answered_once_in_order(self) -> None:
+        walk = Walk(self.info, [3, 17, 42, 1000, 2**63 + 5], seed=11)
+        results: List[EntityResult] = []
+        with self.client.follower() as follower:
+            for step in range(40):
+                sequences = follower.send(walk.next_batch())
+                self.assertEqual(sequences, [step + 1] * len(walk.pos))
+                if step % 7 == 0:  # read some steps right away, let others pile up
+                    results.extend(follower.results(timeout=10))
+            results.extend(follower.results(timeout=10))
+            self.assertEqual(follower.pending_updates, 0)
+            self.assertEqual(follower.last_sequence(42), 40)
+            self.assertIsNotNone(follower.hint(42))
+        self.assertEqual(len(results), 40 * len(walk.pos))
+        check_walk_answers(self, walk, results, self.client)
+        # A stream keeps sessions: walking a step or two costs a few tests, not a search.
+        later = [r.tests for r in results[5 * len(walk.pos):]]
+        self.assertLess(sum(later) / len(later), 8)
+
+    def test_callback_delivery_and_repeated_entities_in_one_request(self) -> None:
+        got: List[EntityResult] = []
+        threads = set()
+
+        def on_result(result: EntityResult) -> None:
+            got.append(result)
+            threads.add(threading.current_thread().name)
+
+        a, b = GRID.vertex(10, 10), GRID.vertex(10, 11)
+        with self.client.follower(on_result=on_result) as follower:
+            self.assertEqual(follower.send([(7, *a), (7, *b), (8, *a)]), [1, 2, 1])
+            self.assertEqual(follower.send([(7, *a)]), [3])
+            follower.flush(timeout=10)
+            self.assertEqual(list(follower.results()), [])  # the callback took them
+        self.assertEqual([(r.entity_id, r.sequence) for r in got], [(7, 1), (7, 2), (8, 1), (7, 3)])
+        self.assertEqual([r.height for r in got],
+                         [GRID.height(10, 10), GRID.height(10, 11), GRID.height(10, 10),
+                          GRID.height(10, 10)])
+        self.assertEqual(threads, {"terrain-follower"})
+
+    def test_outside_and_nan_updates_are_statuses_and_the_stream_goes_on(self) -> None:
+        with self.client.follower() as follower:
+            follower.send([(1, self.info.min_x - 100, self.info.min_y), (2, math.nan, 0.0),
+                           (3, *GRID.vertex(3, 3))])
+            statuses = [r.status for r in follower.results(timeout=10)]
+            self.assertEqual(statuses, [LocateStatus.OUTSIDE, LocateStatus.INVALID_POSITION,
+                                        LocateStatus.OK])
+            follower.send([(1, *GRID.vertex(4, 4))])
+            [r] = list(follower.results(timeout=10))
+            self.assertEqual((r.sequence, r.status, r.height),
+                             (2, LocateStatus.OK, GRID.height(4, 4)))
+
+    def test_release_frees_sessions_so_the_entity_limit_allows_new_ones(self) -> None:
+        with self.client.follower() as follower:
+            for base in range(0, 3 * MAX_ENTITIES, MAX_BATCH):  # 3x the limit, released in turn
+                ids = range(base, base + MAX_BATCH)
+                follower.send([(e, *GRID.vertex(e % GRID.nrows, 5)) for e in ids])
+                follower.release(ids)
+            results = list(follower.results(timeout=10))
+        self.assertEqual(len(results), 3 * MAX_ENTITIES)
+        self.assertTrue(all(r.ok for r in results))
+
+    def test_too_many_entities_raise_resource_exhausted(self) -> None:
+        follower = self.client.follower()
+        try:
+            for base in range(0, MAX_ENTITIES + MAX_BATCH, MAX_BATCH):
+                follower.send([(e, *GRID.vertex(7, 7)) for e in range(base, base + MAX_BATCH)])
+            with self.assertRaises(TerrainError) as caught:
+                follower.flush(timeout=10)
+            self.assertEqual(caught.exception.code, grpc.StatusCode.RESOURCE_EXHAUSTED)
+            self.assertIn("max_entities_per_stream", caught.exception.message)
+            with self.assertRaises(TerrainError):  # the follower stays failed
+                follower.send([(1, *GRID.vertex(7, 7))])
+        finally:
+            follower.close()
+
+    def test_a_batch_over_max_batch_raises_invalid_argument(self) -> None:
+        follower = self.client.follower()
+        try:
+            follower.send([(1, *GRID.vertex(1, 1))])
+            follower.send([(e, *GRID.vertex(2, 2)) for e in range(MAX_BATCH + 1)])
+            with self.assertRaises(TerrainError) as caught:
+                list(follower.results(timeout=10))
+            self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+            self.assertEqual(caught.exception.method, "Follow")
+            self.assertIn("max_batch_updates", str(caught.exception))
+            self.assertEqual(follower.last_sequence(1), 1)  # the one before it was delivered
+        finally:
+            follower.close()
+
+    def test_a_server_that_never_comes_back_raises_unavailable(self) -> None:
+        with TerrainClient(f"127.0.0.1:{free_port()}") as client:
+            follower = client.follower(reconnect_timeout=1.0)
+            try:
+                follower.send([(1, 0.0, 0.0)])
+                start = time.monotonic()
+                with self.assertRaises(TerrainError) as caught:
+                    follower.flush(timeout=20)
+                self.assertEqual(caught.exception.code, grpc.StatusCode.UNAVAILABLE)
+                self.assertLess(time.monotonic() - start, 10)
+            finally:
+                follower.close(timeout=1)
+
+    def test_results_not_above_the_last_delivered_sequence_are_dropped(self) -> None:
+        # White box: answers the follower's pending request with a hand-made response.
+        with TerrainClient(f"127.0.0.1:{free_port()}") as client:
+            follower = client.follower()
+            follower._cancelled = True  # keep its thread from opening a stream
+            with follower._cond:
+                follower._cond.notify_all()
+            follower._thread.join(5)
+            follower._last_sent[5] = 3
+            follower._pending.append(_Request([(5, 2, 0, 0), (5, 3, 0, 0)], []))
+            follower._last_delivered[5] = 2
+            response = terrain_pb2.FollowResponse()
+            for seq in (2, 3):
+                response.results.add(entity_id=5, sequence=seq, status=1, height=float(seq))
+            follower._deliver(response)
+            self.assertEqual([(r.sequence, r.height) for r in follower.results()], [(3, 3.0)])
+            self.assertEqual(follower.duplicates_dropped, 1)
+            self.assertEqual(follower.last_sequence(5), 3)
+
+    def test_an_entitys_first_update_on_a_stream_carries_its_last_triangle(self) -> None:
+        # White box: the wire form of requests on a fresh stream (as after a reconnect).
+        from terrain_follow.follower import _Stream
+        with TerrainClient(f"127.0.0.1:{free_port()}") as client:
+            follower = client.follower()
+            follower._hints[1] = TriangleRef(99, 7)
+            stream = _Stream()
+            first = follower._message(_Request([(1, 4, 0, 0), (1, 5, 0, 0), (2, 1, 0, 0)], []),
+                                      stream)
+            self.assertEqual([u.HasField("hint") for u in first.updates], [True, False, False])
+            self.assertEqual((first.updates[0].hint.pack_id, first.updates[0].hint.triangle),
+                             (99, 7))
+            later = follower._message(_Request([(1, 6, 0, 0)], [1]), stream)
+            self.assertFalse(later.updates[0].HasField("hint"))
+            self.assertEqual(list(later.released_entity_ids), [1])
+            again = follower._message(_Request([(1, 7, 0, 0)], []), stream)  # released: anew
+            self.assertTrue(again.updates[0].HasField("hint"))
+            follower.close(timeout=1)
+
+
+class FollowerRestartTest(unittest.TestCase):
+    def test_the_follower_resumes_across_a_server_restart(self) -> None:
+        first = TfServer().start()
+        second = TfServer(port=first.port)
+        try:
+            with TerrainClient(first.address) as client:
+                info = client.info()
+                walk = Walk(info, list(range(1, 9)), seed=5)
+                results: List[EntityResult] = []
+                follower = client.follower(on_result=results.append, reconnect_timeout=20)
+                for _ in range(15):
+                    follower.send(walk.next_batch())
+                follower.flush(timeout=10)
+                hints = {e: follower.hint(e) for e in walk.pos}
+                self.assertTrue(all(h is not None for h in hints.values()))
+                # Requests the server has received but never answers, then it dies.
+                first.pause()
+                for _ in range(3):
+                    follower.send(walk.next_batch())
+                time.sleep(0.2)
+                self.assertEqual(follower.pending_updates, 3 * len(walk.pos))
+                first.kill()
+                for _ in range(5):  # sent while no server runs
+                    follower.send(walk.next_batch())
+                time.sleep(0.3)
+                second.start()
+                for _ in range(15):
+                    follower.send(walk.next_batch())
+                follower.flush(timeout=30)
+                self.assertGreaterEqual(follower.reconnects, 1)
+                self.assertEqual(follower.duplicates_dropped, 0)
+                follower.close()
+                self.assertEqual(len(results), 38 * len(walk.pos))
+                # The new server serves the same terrain: the same pack id, so hints apply.
+                self.assertEqual(client.info().pack_id, info.pack_id)
+                check_walk_answers(self, walk, results, client)
+        finally:
+            first.close()
+            second.close()
+
+
+class ExampleTest(unittest.TestCase):
+    def test_follow_walk_prints_heights(self) -> None:
+        script = SOURCE_DIR / "client" / "python" / "examples" / "follow_walk.py"
+        done = subprocess.run([sys.executable, str(script), "--server", SERVER.address,
+                               "--entities", "3", "--steps", "4"],
+                              capture_output=True, text=True, timeout=60,
+                              env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+        self.assertEqual(done.returncode, 0, done.stderr)
+        lines = done.stdout.splitlines()
+        self.assertIn("default_terrain.asc", lines[0])
+        self.assertEqual(len(lines), 5, done.stdout)
+        self.assertEqual(lines[-1].count("#"), 3)
+
+    def test_follow_walk_reports_an_unreachable_server(self) -> None:
+        script = SOURCE_DIR / "client" / "python" / "examples" / "follow_walk.py"
+        done = subprocess.run([sys.executable, str(script), "--server",
+                               f"127.0.0.1:{free_port()}"], capture_output=True, text=True,
+                              timeout=60)
+        self.assertEqual(done.returncode, 1)
+        self.assertIn("UNAVAILABLE", done.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()
