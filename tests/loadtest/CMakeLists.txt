@@ -12,3 +12,9 @@ set_tests_properties(loadtest.short_run_answers_everything_once_in_order_with_ri
 add_test(NAME loadtest.script_help
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/loadtest.py --help)
 
+# scripts/scaleout-check --short: two replicas behind nginx, one killed with SIGKILL mid-run; no
+# answer lost, duplicated or out of order, heights right (correctness only, no timings).
+add_test(NAME scaleout.short_run_survives_a_killed_replica
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/scaleout_check.py --short
+                 --build-dir ${CMAKE_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/scaleout-short)
+set_tests_properties(scaleout.short_run_survives_a_killed_replica PROPERTIES TIMEOUT 240)

@@ -1,0 +1,243 @@
+"""scripts/scaleout-check's work: tf-server replicas on one pack behind nginx balancing gRPC, on
+loopback; tf-load runs a crowd through nginx and one replica is killed with SIGKILL halfway.
+The followers reconnect through nginx to a surviving replica and resume from their hints: the
+run must end with no lost, duplicated or out-of-order answer and the sampled heights right.
+Reports the time to recover and the latency spike. nginx runs with its own config and prefix
+under --out; no system service is touched."""
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import threading
+import time
+
+import procs
+from procs import Failure, Server
+
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+NGINX_CONF = """\
+# Written by scripts/scaleout-check: gRPC over HTTP/2 balanced across the replicas.
+worker_processes 1;
+daemon off;
+pid {work}/nginx.pid;
+error_log {work}/nginx-error.log warn;
+events {{ worker_connections 4096; }}
+http {{
+    access_log off;
+    client_body_temp_path {work}/tmp/body;
+    proxy_temp_path {work}/tmp/proxy;
+    fastcgi_temp_path {work}/tmp/fastcgi;
+    uwsgi_temp_path {work}/tmp/uwsgi;
+    scgi_temp_path {work}/tmp/scgi;
+    upstream terrain {{
+{servers}
+    }}
+    server {{
+        listen 127.0.0.1:{port} http2;
+        # A Follow stream is one long request: no body limit, long timeouts.
+        client_max_body_size 0;
+        client_body_timeout 3600s;
+        location / {{
+            grpc_pass grpc://terrain;
+            grpc_read_timeout 3600s;
+            grpc_send_timeout 3600s;
+            # A new stream whose replica is gone goes to the next one.
+            grpc_next_upstream error timeout http_502 http_503 non_idempotent;
+        }}
+    }}
+}}
+"""
+
+
+def log(message):
+    procs.log("scaleout-check", message)
+
+
+def free_port():
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Nginx:
+    def __init__(self, binary, work, replicas):
+        self.work = work
+        for sub in ("body", "proxy", "fastcgi", "uwsgi", "scgi"):
+            os.makedirs(os.path.join(work, "tmp", sub), exist_ok=True)
+        self.port = free_port()
+        servers = "\n".join(f"        server {r.target} max_fails=1 fail_timeout=30s;"
+                            for r in replicas)
+        conf = os.path.join(work, "nginx.conf")
+        with open(conf, "w") as f:
+            f.write(NGINX_CONF.format(work=work, servers=servers, port=self.port))
+        self.log = open(os.path.join(work, "nginx.out"), "w")
+        self.process = subprocess.Popen(
+            [binary, "-p", work, "-c", conf, "-e", os.path.join(work, "nginx-error.log")],
+            stdout=self.log, stderr=subprocess.STDOUT)
+        import socket
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise Failure(f"nginx exited {self.process.returncode}: "
+                              f"{open(os.path.join(work, 'nginx-error.log')).read()}")
+            try:
+                socket.create_connection(("127.0.0.1", self.port), timeout=0.2).close()
+                break
+            except OSError:
+                time.sleep(0.05)
+        else:
+            raise Failure("nginx did not listen")
+        self.target = f"127.0.0.1:{self.port}"
+
+    def stop(self):
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self.log.close()
+
+
+def streams_opened(replica):
+    return replica.text().count("follow stream opened")
+
+
+def recovery(report, kill_unix_s):
+    """From the timeline: the latency before the kill, and after it the spike and how long until
+    the answers flow as before (the end of the last bin whose slowest answer exceeds
+    max(10 ms, 3 x the slowest before the kill)."""
+    timeline = report["timeline"]
+    bin_s, origin = timeline["bin_s"], timeline["origin_unix_s"]
+    kill_bin = int((kill_unix_s - origin) / bin_s)
+    latencies = timeline["max_latency_us"]
+    before = [v for v in latencies[max(0, kill_bin - 30):kill_bin] if v > 0]
+    baseline = sorted(before)[len(before) // 2] if before else 0
+    threshold = max(10_000.0, 3 * max(before, default=0))
+    after = latencies[kill_bin:]
+    slow = [i for i, v in enumerate(after) if v > threshold]
+    gap_bins = 0
+    answers = timeline["answers"][kill_bin:]
+    for i, n in enumerate(answers):  # the longest run of bins without an answer after the kill
+        if n == 0:
+            run = 1
+            while i + run < len(answers) and answers[i + run] == 0:
+                run += 1
+            gap_bins = max(gap_bins, run)
+    return {
+        "kill_at_s": round(kill_unix_s - origin, 3),
+        "median_bin_max_latency_before_ms": round(baseline / 1000, 2),
+        "threshold_ms": round(threshold / 1000, 2),
+        "spike_ms": round(max(after, default=0) / 1000, 2),
+        "recovered_after_s": round((slow[-1] + 1) * bin_s, 2) if slow else 0.0,
+        "longest_gap_without_answers_s": round(gap_bins * bin_s, 2),
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser(prog="scripts/scaleout-check", description=__doc__)
+    parser.add_argument("--build-dir", default=os.path.join(HERE, "build"))
+    parser.add_argument("--out", default=os.path.join(HERE, "build", "scaleout-check"))
+    parser.add_argument("--terrain", default=os.path.join(HERE, "data", "default_terrain.asc"),
+                        help="input of the pack the replicas serve (default: the bundled DEM)")
+    parser.add_argument("--replicas", type=int, default=3)
+    parser.add_argument("--entities", type=int, default=3000)
+    parser.add_argument("--streams", type=int, default=30)
+    parser.add_argument("--rate", type=float, default=30)
+    parser.add_argument("--seconds", type=float, default=20)
+    parser.add_argument("--kill-at", type=float, default=8, help="seconds into the run")
+    parser.add_argument("--short", action="store_true",
+                        help="the test suite's version: 2 replicas, 6 s, kill at 2.5 s")
+    parser.add_argument("--nginx", default=shutil.which("nginx") or "/usr/sbin/nginx")
+    options = parser.parse_args()
+    if options.short:
+        options.replicas, options.seconds, options.kill_at = 2, 6, 2.5
+        options.entities, options.streams = 600, 12
+    if options.replicas < 2:
+        parser.error("--replicas must be at least 2: one is killed")
+    if not os.access(options.nginx, os.X_OK):
+        raise Failure(f"nginx not found ({options.nginx}); scripts/setup installs it")
+    tools = procs.binaries(options.build_dir, ("tf-server", "tf-pack", "tf-load"))
+    os.makedirs(options.out, exist_ok=True)
+    work = os.path.realpath(options.out)
+    pack = os.path.join(work, "terrain.pack")
+    procs.build_pack(tools["tf-pack"], options.terrain, pack)
+
+    replicas, nginx = [], None
+    try:
+        for i in range(options.replicas):
+            replicas.append(Server(tools["tf-server"], pack, os.path.join(work, f"replica-{i}.log")))
+        nginx = Nginx(options.nginx, work, replicas)
+        log(f"{len(replicas)} replicas on {', '.join(r.target for r in replicas)}; "
+            f"nginx on {nginx.target}")
+        command = [tools["tf-load"], "--server", nginx.target, "--entities",
+                   str(options.entities), "--streams", str(options.streams), "--rate",
+                   str(options.rate), "--batch", "0", "--duration", str(options.seconds),
+                   "--warmup", "0", "--check-pack", pack, "--check-every", "13", "--json",
+                   "--label", "scaleout"]
+        log(" ".join(command[1:]))
+        load = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        output = {}
+        reader = threading.Thread(target=lambda: output.update(
+            zip(("stdout", "stderr"), load.communicate())))
+        reader.start()
+        time.sleep(options.kill_at + 0.1)  # tf-load starts sending 0.1 s after it starts
+        victim = max(replicas, key=streams_opened)
+        opened = {r.target: streams_opened(r) for r in replicas}
+        kill_unix_s = time.time()
+        victim.kill()
+        log(f"killed the replica on {victim.target} (streams opened so far: {opened})")
+        reader.join(timeout=options.seconds + 180)
+        if reader.is_alive():
+            load.kill()
+            raise Failure("tf-load did not finish")
+        if not output.get("stdout", "").strip():
+            raise Failure(f"tf-load failed ({load.returncode}): {output.get('stderr', '')}")
+        result = json.loads(output["stdout"])
+    finally:
+        if nginx:
+            nginx.stop()
+        for r in replicas:
+            r.stop()
+    report = result["service"]
+    summary = {
+        "replicas": options.replicas, "entities": options.entities, "streams": options.streams,
+        "rate_hz": options.rate, "seconds": options.seconds,
+        "streams_opened_before_kill": opened, "killed": victim.target,
+        "sent": report["sent"], "answered": report["answered"], "lost": report["lost"],
+        "duplicates": report["duplicates"], "out_of_order": report["out_of_order"],
+        "errors": report["errors"], "heights_checked": report["checked"],
+        "height_mismatches": report["mismatches"], "reconnects": report["reconnects"],
+        "resent_updates": report["resent"], "dropped_duplicates": report["dropped_duplicates"],
+        "latency_us": report["latency_us"], **recovery(report, kill_unix_s),
+    }
+    with open(os.path.join(work, "scaleout.json"), "w") as f:
+        json.dump({"summary": summary, "tf_load": result}, f, indent=1)
+    for key, value in summary.items():
+        print(f"{key:32} {value}")
+    problems = []
+    if not report["correct"]:
+        problems.append("answers lost, duplicated, out of order or wrong")
+    if report["reconnects"] == 0:
+        problems.append("no follower reconnected: the kill hit no stream")
+    if report["checked"] == 0:
+        problems.append("no height was checked")
+    if problems:
+        log("FAILED: " + "; ".join(problems) + f" ({output.get('stderr', '').strip()})")
+        return 1
+    log(f"passed; wrote {work}/scaleout.json")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except Failure as e:
+        log(str(e))
+        sys.exit(1)
