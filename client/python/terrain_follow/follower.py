@@ -38,12 +38,22 @@ log = logging.getLogger(__name__)
 Update = Tuple[int, float, float]
 """(entity_id, x, y): an entity's new plan position."""
 
-# Statuses after which the follower reconnects and resends; any other status ends it.
+# Statuses after which the follower reconnects and resends; any other status ends it (the same
+# split as the C++ Follower's IsPermanentStreamError).
 DEFAULT_RETRY_CODES: FrozenSet[grpc.StatusCode] = frozenset({
     grpc.StatusCode.UNAVAILABLE,  # connection lost, server restarting or draining
     grpc.StatusCode.CANCELLED,  # cancelled by the server (shutdown), not by us
     grpc.StatusCode.ABORTED,
+    grpc.StatusCode.UNKNOWN,  # a proxy's upstream died mid-stream (RST_STREAM)
+    grpc.StatusCode.INTERNAL,
+    grpc.StatusCode.DEADLINE_EXCEEDED,
 })
+
+
+def _transient(code: grpc.StatusCode, details: str, retry_codes: FrozenSet[grpc.StatusCode]) -> bool:
+    # A full server says "retry later" (max_streams); every other limit is the client's doing.
+    return code in retry_codes or (code == grpc.StatusCode.RESOURCE_EXHAUSTED
+                                   and "max_streams" in details)
 
 _END = object()  # ends a stream's request iterator (half-close)
 
@@ -398,7 +408,7 @@ class Follower:
             with self._cond:
                 if self._cancelled:
                     return
-            if code not in self._retry_codes:
+            if not _transient(code, details or "", self._retry_codes):
                 self._fail(TerrainError(code, details or "", "Follow"))
                 return
             now = time.monotonic()
