@@ -1,0 +1,29 @@
+#!/bin/sh
+# The image's entrypoint: runs its arguments (CMD: tf-server); arguments that start with '-' are
+# tf-server's options (docker run IMAGE --pack /packs/NAME).
+#
+# The image sets TERRAIN_TERRAIN to the bundled terrain so that a bare `docker run` serves it.
+# tf-server refuses a pack and a terrain at once, so when tf-server is given a pack or another
+# terrain (TERRAIN_PACK, --pack, --terrain), that bundled default steps aside here.
+set -eu
+
+bundled=/usr/local/share/terrain-follow/default_terrain.asc
+
+case "${1:-}" in
+  -*) set -- tf-server "$@" ;;
+esac
+
+if [ "${1:-}" = tf-server ] || [ "${1:-}" = /usr/local/bin/tf-server ]; then
+  if [ "${TERRAIN_TERRAIN:-}" = "$bundled" ]; then
+    other=""
+    [ -n "${TERRAIN_PACK:-}" ] && other=yes
+    for arg in "$@"; do
+      case "$arg" in
+        --pack|--pack=*|--terrain|--terrain=*) other=yes ;;
+      esac
+    done
+    [ -z "$other" ] || unset TERRAIN_TERRAIN
+  fi
+fi
+
+exec "$@"
