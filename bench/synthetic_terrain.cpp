@@ -6,11 +6,8 @@
 #include "terrain/height_grid.h"
 
 namespace terrain::bench {
-namespace {
 
-// nx x ny cells with 2 nx ny as close to `triangles` as it gets (exactly, where the count
-// factors well: 972 = 2 x 18 x 27) and 1 <= nx / ny <= 3, nearest 4 / 3 among the closest.
-void Shape(uint64_t triangles, uint32_t& nx, uint32_t& ny) {
+void GridShape(uint64_t triangles, uint32_t& nx, uint32_t& ny) {
     const double cells = std::max(1.0, double(triangles) / 2);
     double best_error = INFINITY, best_aspect = INFINITY;
     for (uint32_t y = std::max(1u, static_cast<uint32_t>(std::sqrt(cells / 3)));
@@ -26,6 +23,8 @@ void Shape(uint64_t triangles, uint32_t& nx, uint32_t& ny) {
         }
     }
 }
+
+namespace {
 
 double Hills(double x, double y) {
     return 500 + 120 * std::sin(x * 0.0021) * std::cos(y * 0.0017) +
@@ -68,7 +67,7 @@ MeshInput Jittered(uint32_t nx, uint32_t ny, uint64_t seed) {
 
 MeshInput GridTerrain(uint64_t triangles) {
     uint32_t nx = 0, ny = 0;
-    Shape(triangles, nx, ny);
+    GridShape(triangles, nx, ny);
     // A DEM: samples on the grid, triangulated by the core's own diagonal rule.
     HeightGrid grid;
     grid.columns = nx + 1;
@@ -87,7 +86,7 @@ MeshInput GridTerrain(uint64_t triangles) {
 
 MeshInput IrregularTerrain(uint64_t triangles, uint64_t seed) {
     uint32_t nx = 0, ny = 0;
-    Shape(triangles, nx, ny);
+    GridShape(triangles, nx, ny);
     return Jittered(nx, ny, seed);
 }
 

@@ -7,6 +7,10 @@
 
 namespace terrain::bench {
 
+// nx x ny cells with 2 nx ny as close to `triangles` as it gets (exactly, where the count
+// factors well: 972 = 2 x 18 x 27) and 1 <= nx / ny <= 3, nearest 4 / 3 among the closest.
+void GridShape(uint64_t triangles, uint32_t& nx, uint32_t& ny);
+
 // A DEM-like grid of about `triangles` triangles (cells split on one diagonal), 10 m spacing,
 // hilly heights.
 [[nodiscard]] MeshInput GridTerrain(uint64_t triangles);

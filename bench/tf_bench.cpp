@@ -7,18 +7,23 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
+#include <optional>
 #include <random>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "dem_terrain.h"
 #include "synthetic_terrain.h"
 #include "terrain/core_locators.h"
 #include "terrain/embree_locator.h"
 #include "terrain/height_grid.h"
+#include "terrain/load_error.h"
 #include "terrain/locators.h"
 #include "terrain/surface.h"
+#include "terrain/tin_simplifier.h"
 
 namespace {
 
@@ -41,18 +46,46 @@ struct Options {
     std::vector<std::string> kinds{"dem", "tin"};
     std::vector<uint64_t> sizes{972, 3996, 13346, 1'000'000, 16'000'000};
     std::string real = TERRAIN_DEFAULT_GRID;  // a real DEM (ESRI ASCII grid); "" for none
+    std::string dem;                          // terrains from this raster instead of synthetic
+    std::string dem_label;                    // its name in terrain names (default: file stem)
+    bool resample = true;                     // DEM sizes beyond the raster: resample (or skip)
+    std::string write_grids;                  // folder for the DEM terrains' grids as GeoTIFF
 };
+
+// The walk model, as the table's header and --describe print it.
+std::string WalkModel(const Options& o) {
+    char text[512];
+    std::snprintf(text, sizeof text,
+                  "%d random-waypoint walkers, each stepping R mean edge lengths towards a "
+                  "random target in the footprint (new target on arrival), interleaved "
+                  "round-robin, one session each; %llu queries per run, median of %d runs; "
+                  "seed %llu",
+                  o.walkers, static_cast<unsigned long long>(o.queries), o.reps,
+                  static_cast<unsigned long long>(o.seed));
+    return text;
+}
 
 void Usage(FILE* out) {
     std::fprintf(
         out,
         "usage: tf-bench [--quick] [--json] [--walkers W] [--reps N] [--queries N]\n"
         "                [--max-triangles N] [--locators a,b,...] [--kinds dem,tin]\n"
-        "                [--ratios r1,r2,...] [--sizes n1,n2,...] [--seed N]\n"
+        "                [--ratios r1,r2,...] [--sizes n1,n2,...] [--seed N] [--real ASC|none]\n"
+        "                [--dem RASTER [--dem-label NAME] [--no-resample] [--write-grids DIR]]\n"
+        "                [--describe]\n"
         "Random-waypoint walkers (default 256), each stepping R mean edge lengths towards\n"
         "a random target in the footprint, interleaved round-robin, one session each.\n"
         "Terrains: DEM grids and irregular meshes of 972, 3,996, 13,346, ~1M and ~16M\n"
-        "triangles. --quick: small terrains and few queries (a smoke test, < 30 s).\n");
+        "triangles (synthetic), then the bundled real DEM (--real). --quick: terrains up to\n"
+        "13,346 triangles (unless --max-triangles) and few queries (a smoke test, < 30 s).\n"
+        "--dem RASTER: the terrains of --sizes come from this raster (any GDAL reads)\n"
+        "instead: DEM grids are a centred window of about N triangles, or the whole raster\n"
+        "resampled bilinearly (\"-x<factor>\" in the name) when it holds fewer; TINs are the\n"
+        "whole raster simplified by greedy insertion to N triangles, resampled first when it\n"
+        "has fewer than N samples. Geographic rasters are scaled to metres at their centre.\n"
+        "--no-resample skips the sizes that would need resampling. --write-grids DIR writes\n"
+        "each DEM grid (and each resampled TIN source) as DIR/<terrain>.tif in the raster's\n"
+        "CRS. --describe prints the walk model and exits.\n");
 }
 
 std::vector<std::string> Split(const std::string& s) {
@@ -156,7 +189,7 @@ Run Pass(const Locator& locator, const Walk& walk, std::vector<Session>& session
 }
 
 // The brute-force oracle's answer to each of the first `sample` queries: the first triangle
-// (in index order) that contains it, or kNoTriangle. The synthetic terrains have no blocked
+// (in index order) that contains it, or kNoTriangle. The benchmark's terrains have no blocked
 // triangles, so the answer does not depend on the path, and one oracle run serves every locator.
 std::vector<terrain::TriangleId> OracleAnswers(const terrain::TriangleMesh& mesh, const Walk& walk,
                                                uint64_t sample) {
@@ -201,11 +234,117 @@ uint64_t Mismatches(const Locator& locator, const Walk& walk,
     return bad;
 }
 
+struct Spec {
+    std::string kind;
+    uint64_t size;  // 0: the real DEM at o.real
+};
+
+// A terrain's input before its tables, and where it came from.
+struct Prepared {
+    terrain::MeshInput input;
+    bool skip = false;
+    std::string name;                  // without the triangle count
+    std::string source = "synthetic";  // "synthetic", else the DEM's file name
+    double resample = 1;               // > 1: the DEM resampled bilinearly by this factor
+    double tin_max_error = 0, tin_rms_error = 0;  // TINs from a DEM: against their grid
+    double prepare_ms = 0;  // window, resampling, simplification, triangulation (not reading)
+    std::string grid_file;  // the grid written by --write-grids, or ""
+};
+
+// printf into a std::string.
+template <typename... Args>
+std::string Format(const char* format, Args... args) {
+    const int n = std::snprintf(nullptr, 0, format, args...);
+    std::string out(static_cast<size_t>(std::max(n, 0)), '\0');
+    std::snprintf(out.data(), out.size() + 1, format, args...);
+    return out;
+}
+
+// A JSON string literal.
+std::string Json(const std::string& text) {
+    std::string out = "\"";
+    for (const char ch : text) {
+        const auto c = static_cast<unsigned char>(ch);
+        if (c == '"' || c == '\\') {
+            out += '\\';
+            out += ch;
+        } else if (c < 0x20) {
+            out += Format("\\u%04x", unsigned{c});
+        } else {
+            out += ch;
+        }
+    }
+    return out + "\"";
+}
+
+std::string Factor(double f) {
+    char text[32];
+    std::snprintf(text, sizeof text, "x%.3g", f);
+    return text;
+}
+
+Prepared Prepare(const Spec& spec, const Options& o, const terrain::bench::DemSource* dem) {
+    namespace tb = terrain::bench;
+    const auto t0 = Clock::now();
+    Prepared p;
+    if (spec.size == 0) {
+        const terrain::GridReadResult grid = terrain::ReadAsciiGrid(o.real);
+        if (!grid.ok()) throw terrain::LoadError(grid.error);
+        p.input = terrain::TriangulateGrid(grid.grid);
+        p.name = "real";
+        p.source = std::filesystem::path(o.real).filename().string();
+    } else if (dem == nullptr) {
+        p.input = spec.kind == "dem" ? tb::GridTerrain(spec.size)
+                                     : tb::IrregularTerrain(spec.size, o.seed);
+        p.name = spec.kind;
+    } else {
+        bool resampled = false;
+        tb::DemGrid grid = spec.kind == "dem"
+                               ? tb::DemWindow(*dem, spec.size, o.resample, resampled)
+                               : tb::TinSource(*dem, spec.size, o.resample, resampled);
+        if (resampled && !o.resample) {
+            std::fprintf(stderr,
+                         "tf-bench: %s: %s of %llu triangles would need resampling "
+                         "(--no-resample): skipped\n",
+                         dem->label.c_str(), spec.kind.c_str(),
+                         static_cast<unsigned long long>(spec.size));
+            p.skip = true;
+            return p;
+        }
+        p.resample = grid.resample;
+        p.source = std::filesystem::path(dem->raster.source).filename().string();
+        p.name = spec.kind + "-" + dem->label + (resampled ? "-" + Factor(grid.resample) : "");
+        const terrain::HeightGrid metric = tb::InMetres(*dem, grid.grid);
+        if (spec.kind == "dem") {
+            p.input = terrain::TriangulateGrid(metric);
+        } else {
+            terrain::SimplifyResult tin =
+                terrain::SimplifyGrid(metric, {.target_triangles = spec.size});
+            if (!tin.ok()) throw terrain::LoadError(dem->raster.source + ": " + tin.error);
+            p.input = std::move(tin.mesh);
+            p.tin_max_error = tin.max_error;
+            p.tin_rms_error = tin.rms_error;
+        }
+        p.prepare_ms = Millis(t0);
+        if (!o.write_grids.empty() && (spec.kind == "dem" || resampled)) {
+            // In the raster's own CRS (the metric scale is the benchmark's, not the data's).
+            const std::string count = std::to_string(spec.size);
+            p.grid_file = (std::filesystem::path(o.write_grids) /
+                           (p.name + "-" + count + (spec.kind == "dem" ? ".tif" : ".source.tif")))
+                              .string();
+            tb::WriteGeoTiff(grid.grid, dem->raster.crs, p.grid_file);
+        }
+        return p;
+    }
+    p.prepare_ms = Millis(t0);
+    return p;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     Options o;
-    bool walkers_set = false;
+    bool walkers_set = false, real_set = false, max_set = false, describe = false;
     for (int i = 1; i < argc; ++i) {
         const std::string arg = argv[i];
         auto next = [&]() -> const char* {
@@ -245,6 +384,7 @@ int main(int argc, char** argv) {
             o.seed = number(0, UINT64_MAX);
         } else if (arg == "--max-triangles") {
             o.max_triangles = number(2, 100'000'000);
+            max_set = true;
         } else if (arg == "--locators") {
             o.locators = Split(next());
         } else if (arg == "--sizes") {
@@ -262,7 +402,18 @@ int main(int argc, char** argv) {
             }
         } else if (arg == "--real") {
             o.real = next();
+            real_set = true;
             if (o.real == "none") o.real.clear();
+        } else if (arg == "--dem") {
+            o.dem = next();
+        } else if (arg == "--dem-label") {
+            o.dem_label = next();
+        } else if (arg == "--no-resample") {
+            o.resample = false;
+        } else if (arg == "--write-grids") {
+            o.write_grids = next();
+        } else if (arg == "--describe") {
+            describe = true;
         } else if (arg == "--kinds") {
             o.kinds = Split(next());
         } else if (arg == "--ratios") {
@@ -291,55 +442,63 @@ int main(int argc, char** argv) {
     if (o.quick) {
         o.queries = std::min<uint64_t>(o.queries, 20'000);
         o.reps = std::min(o.reps, 3);
-        o.max_triangles = std::min<uint64_t>(o.max_triangles, 13'346);
+        if (!max_set) o.max_triangles = std::min<uint64_t>(o.max_triangles, 13'346);
         o.real.clear();
         if (!walkers_set) o.walkers = 64;
+    }
+    if (!o.dem.empty() && !real_set) o.real.clear();  // --dem: its terrains only
+    if (describe) {
+        std::printf("%s\n", WalkModel(o).c_str());
+        return 0;
     }
     std::vector<uint64_t> sizes;
     for (uint64_t s : o.sizes)
         if (s <= o.max_triangles) sizes.push_back(s);
 
     if (!o.json) {
-        std::printf(
-            "walk model: %d random-waypoint walkers, each stepping R mean edge lengths towards a "
-            "random target in the footprint (new target on arrival), interleaved round-robin, "
-            "one session each; %llu queries per run, median of %d runs; seed %llu\n",
-            o.walkers, static_cast<unsigned long long>(o.queries), o.reps,
-            static_cast<unsigned long long>(o.seed));
-        std::printf("%-12s %-4s %10s %-11s %6s %9s %8s %8s %8s %9s %5s %7s %7s %9s\n", "terrain",
+        std::printf("walk model: %s\n", WalkModel(o).c_str());
+        std::printf("%-28s %-4s %10s %-11s %6s %9s %8s %8s %8s %9s %5s %7s %7s %9s\n", "terrain",
                     "kind", "triangles", "locator", "R", "queries", "tests/q", "nodes/q", "floor/q",
                     "ns/q", "bad", "B/tri", "own B/t", "build ms");
     }
-    // Terrains: the synthetic sizes, then (for DEMs) the real one.
-    struct Spec {
-        std::string kind;
-        uint64_t size;  // 0: the real DEM at o.real
-    };
+    // Terrains: the synthetic sizes (or those of --dem), then (for DEMs) the real one.
     std::vector<Spec> specs;
     for (const std::string& kind : o.kinds) {
         for (uint64_t size : sizes) specs.push_back({kind, size});
         if (kind == "dem" && !o.real.empty()) specs.push_back({kind, 0});
     }
+    std::optional<terrain::bench::DemSource> dem;
+    if (!o.dem.empty()) {
+        try {
+            dem = terrain::bench::ReadDem(o.dem, o.dem_label);
+        } catch (const terrain::LoadError& e) {
+            std::fprintf(stderr, "tf-bench: %s\n", e.what());
+            return 1;
+        }
+    }
+    if (!o.write_grids.empty()) {
+        std::error_code error;
+        std::filesystem::create_directories(o.write_grids, error);
+        if (error) {
+            std::fprintf(stderr, "tf-bench: %s: %s\n", o.write_grids.c_str(),
+                         error.message().c_str());
+            return 1;
+        }
+    }
     for (const Spec& spec : specs) {
         const std::string& kind = spec.kind;
         {
-            auto t0 = Clock::now();
-            terrain::MeshInput input;
-            std::string real_name;
-            if (spec.size == 0) {
-                const terrain::GridReadResult grid = terrain::ReadAsciiGrid(o.real);
-                if (!grid.ok()) {
-                    std::fprintf(stderr, "tf-bench: %s\n", grid.error.c_str());
-                    return 1;
-                }
-                input = terrain::TriangulateGrid(grid.grid);
-                real_name = "real";
-            } else {
-                input = kind == "dem" ? terrain::bench::GridTerrain(spec.size)
-                                      : terrain::bench::IrregularTerrain(spec.size, o.seed);
+            Prepared prepared;
+            try {
+                prepared = Prepare(spec, o, dem ? &*dem : nullptr);
+            } catch (const terrain::LoadError& e) {
+                std::fprintf(stderr, "tf-bench: %s\n", e.what());
+                return 1;
             }
-            terrain::BuildResult built = terrain::BuildMesh(input);
-            input = {};
+            if (prepared.skip) continue;
+            auto t0 = Clock::now();
+            terrain::BuildResult built = terrain::BuildMesh(prepared.input);
+            prepared.input = {};
             if (!built.ok()) {
                 std::fprintf(stderr, "tf-bench: %s\n", built.message.c_str());
                 return 1;
@@ -347,8 +506,7 @@ int main(int argc, char** argv) {
             const terrain::Terrain world = terrain::Terrain::Make(std::move(built.mesh));
             const double mesh_ms = Millis(t0);
             const terrain::TriangleMesh& mesh = world.mesh;
-            const std::string name = (real_name.empty() ? kind : real_name) + "-" +
-                                     std::to_string(mesh.triangle_count());
+            const std::string name = prepared.name + "-" + std::to_string(mesh.triangle_count());
 
             // Each locator is built once per terrain (its build time is its own structure's,
             // on top of the mesh's); the repetitions interleave them, so that the machine's
@@ -412,26 +570,39 @@ int main(int argc, char** argv) {
                         embree ? double(embree->peak_bytes()) / mesh.triangle_count() : structure;
                     const Run& run = e.run;
                     if (o.json) {
-                        std::printf(
-                            "{\"terrain\":\"%s\",\"kind\":\"%s\",\"triangles\":%u,\"locator\":\"%"
-                            "s\","
-                            "\"step_ratio\":%g,\"walkers\":%d,\"queries\":%zu,\"tests_per_query\":%"
-                            ".4f,"
-                            "\"node_tests_per_query\":%.4f,\"crossings_per_query\":%.4f,"
-                            "\"floor_tests_per_query\":%.4f,\"ns_per_query\":%.2f,\"reps\":%d,"
-                            "\"mismatches\":%llu,\"mismatch_sample\":%zu,\"bytes_per_triangle\":%."
-                            "2f,"
-                            "\"structure_bytes_per_triangle\":%.2f,\"peak_structure_bytes_per_"
-                            "triangle\":%.2f,"
-                            "\"mesh_build_ms\":%.1f,\"build_ms\":%.1f,\"not_ok\":%llu}\n",
-                            name.c_str(), kind.c_str(), mesh.triangle_count(), e.name.c_str(),
-                            ratio, o.walkers, used.queries.size(), run.tests, run.nodes, floor - 1,
-                            floor, median, o.reps, static_cast<unsigned long long>(bad),
-                            std::min(answers.size(), used.queries.size()), bytes, structure, peak,
-                            mesh_ms, e.build_ms, static_cast<unsigned long long>(run.not_ok));
+                        const std::string line =
+                            Format(
+                                "{\"terrain\":%s,\"kind\":\"%s\",\"source\":%s,\"resample\":%.4g,"
+                                "\"triangles\":%u,\"mean_edge_length\":%.6g,\"locator\":\"%s\","
+                                "\"step_ratio\":%g,\"walkers\":%d,\"queries\":%zu,\"reps\":%d,"
+                                "\"seed\":%llu,",
+                                Json(name).c_str(), kind.c_str(), Json(prepared.source).c_str(),
+                                prepared.resample, mesh.triangle_count(), mesh.mean_edge_length(),
+                                e.name.c_str(), ratio, o.walkers, used.queries.size(), o.reps,
+                                static_cast<unsigned long long>(o.seed)) +
+                            Format(
+                                "\"tests_per_query\":%.4f,\"node_tests_per_query\":%.4f,"
+                                "\"crossings_per_query\":%.4f,\"floor_tests_per_query\":%.4f,"
+                                "\"ns_per_query\":%.2f,\"mismatches\":%llu,"
+                                "\"mismatch_sample\":%zu,\"not_ok\":%llu,",
+                                run.tests, run.nodes, floor - 1, floor, median,
+                                static_cast<unsigned long long>(bad),
+                                std::min(answers.size(), used.queries.size()),
+                                static_cast<unsigned long long>(run.not_ok)) +
+                            Format(
+                                "\"bytes_per_triangle\":%.2f,"
+                                "\"structure_bytes_per_triangle\":%.2f,"
+                                "\"peak_structure_bytes_per_triangle\":%.2f,"
+                                "\"prepare_ms\":%.1f,\"mesh_build_ms\":%.1f,"
+                                "\"build_ms\":%.1f,\"tin_max_error\":%.4g,"
+                                "\"tin_rms_error\":%.4g,\"grid_file\":%s}",
+                                bytes, structure, peak, prepared.prepare_ms, mesh_ms, e.build_ms,
+                                prepared.tin_max_error, prepared.tin_rms_error,
+                                Json(prepared.grid_file).c_str());
+                        std::printf("%s\n", line.c_str());
                     } else {
                         std::printf(
-                            "%-12s %-4s %10u %-11s %6g %9zu %8.3f %8.3f %8.3f %9.1f %5llu %7.1f "
+                            "%-28s %-4s %10u %-11s %6g %9zu %8.3f %8.3f %8.3f %9.1f %5llu %7.1f "
                             "%7.1f %9.0f\n",
                             name.c_str(), kind.c_str(), mesh.triangle_count(), e.name.c_str(),
                             ratio, used.queries.size(), run.tests, run.nodes, floor, median,

@@ -42,6 +42,23 @@ set_tests_properties(demo.reports_a_missing_terrain PROPERTIES WILL_FAIL TRUE)
 add_test(NAME bench.quick_run_parses_and_agrees_with_the_oracle
          COMMAND ${CMAKE_COMMAND} -DTF_BENCH=$<TARGET_FILE:tf-bench>
                  -P ${PROJECT_SOURCE_DIR}/bench/check_quick_run.cmake)
+# tf-bench --dem: terrains cut, resampled and simplified from a real raster with nodata.
+add_test(NAME bench.dem_terrains_from_a_real_raster
+         COMMAND ${CMAKE_COMMAND} -DTF_BENCH=$<TARGET_FILE:tf-bench>
+                 -DDEM=${TERRAIN_SHARED_DATA}/dem/terra_elev.tif
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/bench_dem_run
+                 -P ${PROJECT_SOURCE_DIR}/bench/check_dem_run.cmake)
+# scripts/bench's report generator on a tiny run (Debian's Python and matplotlib): every section
+# of docs/benchmarks.md and both plots, written into this build folder.
+set(TERRAIN_BENCH_PYTHON /usr/bin/python3 CACHE FILEPATH "Interpreter of scripts/bench_report.py")
+add_test(NAME bench.report_from_a_tiny_run
+         COMMAND ${CMAKE_COMMAND} -DPYTHON=${TERRAIN_BENCH_PYTHON}
+                 -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/bench_report.py -DBUILD_DIR=${CMAKE_BINARY_DIR}
+                 -DDEM=${TERRAIN_SHARED_DATA}/dem/whiteboxR_DEM.tif
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/bench_report
+                 -P ${PROJECT_SOURCE_DIR}/bench/check_report.cmake)
+set_tests_properties(bench.dem_terrains_from_a_real_raster bench.report_from_a_tiny_run
+                     PROPERTIES TIMEOUT 120)
 
 add_subdirectory(loader)
 add_subdirectory(server)
