@@ -178,7 +178,10 @@ def git_commit():
     try:
         short = subprocess.run(["git", "-C", HERE, "rev-parse", "--short", "HEAD"],
                                capture_output=True, text=True, check=True).stdout.strip()
-        status = subprocess.run(["git", "-C", HERE, "status", "--porcelain"],
+        # Changes to tracked files, but not the report's own output (the last run's page).
+        status = subprocess.run(["git", "-C", HERE, "status", "--porcelain",
+                                 "--untracked-files=no", "--", ".", ":!docs/benchmarks.md",
+                                 ":!docs/benchmarks"],
                                 capture_output=True, text=True, check=True).stdout
         return short, bool(status.strip())
     except (OSError, subprocess.CalledProcessError):
