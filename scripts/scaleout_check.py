@@ -110,16 +110,17 @@ def streams_opened(replica):
 
 
 def recovery(report, kill_unix_s):
-    """From the timeline: the latency before the kill, and after it the spike and how long until
-    the answers flow as before (the end of the last bin whose slowest answer exceeds
-    max(10 ms, 3 x the slowest before the kill)."""
+    """From the timeline: the latency before the kill, and after it the spike (the slowest answer:
+    an update caught in the kill, answered by a surviving replica) and how long until the answers
+    flow as before (the end of the last bin whose slowest answer exceeds max(10 ms, 3 x the
+    median bin's slowest answer before the kill))."""
     timeline = report["timeline"]
     bin_s, origin = timeline["bin_s"], timeline["origin_unix_s"]
     kill_bin = int((kill_unix_s - origin) / bin_s)
     latencies = timeline["max_latency_us"]
     before = [v for v in latencies[max(0, kill_bin - 30):kill_bin] if v > 0]
     baseline = sorted(before)[len(before) // 2] if before else 0
-    threshold = max(10_000.0, 3 * max(before, default=0))
+    threshold = max(10_000.0, 3 * baseline)
     after = latencies[kill_bin:]
     slow = [i for i, v in enumerate(after) if v > threshold]
     gap_bins = 0
