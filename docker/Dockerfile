@@ -16,7 +16,7 @@ ARG BUILD_JOBS=2
 ARG BUILD_TESTS=OFF
 ENV DEBIAN_FRONTEND=noninteractive \
     CMAKE_BUILD_PARALLEL_LEVEL=${BUILD_JOBS} \
-    CCACHE_DIR=/root/.cache/ccache
+    CCACHE_DIR=/var/cache/ccache
 
 WORKDIR /src
 # The packages first, on their own layer: it is reused until scripts/setup changes.
@@ -27,7 +27,7 @@ COPY . .
 # scripts/setup configures build/ (Ninja, Release, ccache) and builds everything; configuring
 # first only records TERRAIN_BUILD_TESTS in build/'s cache, which setup's configure keeps. The
 # ccache cache mount makes rebuilds after a source change incremental (BuildKit, buildah).
-RUN --mount=type=cache,id=terrain-follow-ccache,target=/root/.cache/ccache \
+RUN --mount=type=cache,id=terrain-follow-ccache,target=/var/cache/ccache \
     cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
           -DTERRAIN_BUILD_TESTS=${BUILD_TESTS} >/dev/null \
  && scripts/setup \

@@ -22,13 +22,14 @@ import datetime
 import json
 import math
 import os
-import platform
 import re
 import shutil
 import statistics
 import subprocess
 import sys
 import time
+
+import procs
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEM_DIR = os.path.normpath(os.path.join(HERE, "..", "shared", "data", "terrain", "dem"))
@@ -137,19 +138,7 @@ def first_line(command):
 
 
 def machine(build_dir):
-    info = {"cpus": os.cpu_count(), "kernel": " ".join(platform.uname()[2:3]),
-            "platform": platform.platform()}
-    try:
-        with open("/proc/cpuinfo") as f:
-            text = f.read()
-        names = re.findall(r"model name\s*:\s*(.*)", text)
-        info["cpu"] = names[0].strip() if names else platform.processor() or "unknown"
-        flags = re.search(r"^flags\s*:\s*(.*)$", text, re.M)
-        info["avx512"] = bool(flags and "avx512f" in flags.group(1).split())
-        with open("/proc/meminfo") as f:
-            info["memory_gib"] = round(int(f.readline().split()[1]) / 2**20, 1)
-    except OSError:
-        pass
+    info = procs.machine()
     compiler = "g++"
     try:
         with open(os.path.join(build_dir, "CMakeCache.txt")) as f:
@@ -172,20 +161,6 @@ def load_average():
         return os.getloadavg()[0]
     except OSError:
         return None
-
-
-def git_commit():
-    try:
-        short = subprocess.run(["git", "-C", HERE, "rev-parse", "--short", "HEAD"],
-                               capture_output=True, text=True, check=True).stdout.strip()
-        # Changes to tracked files, but not the report's own output (the last run's page).
-        status = subprocess.run(["git", "-C", HERE, "status", "--porcelain",
-                                 "--untracked-files=no", "--", ".", ":!docs/benchmarks.md",
-                                 ":!docs/benchmarks"],
-                                capture_output=True, text=True, check=True).stdout
-        return short, bool(status.strip())
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown", False
 
 
 def read_jsonl(path):
@@ -331,7 +306,7 @@ def run_loadtest(options, run):
 def do_run(options):
     run_started = time.monotonic()
     os.makedirs(options.out, exist_ok=True)
-    commit, dirty = git_commit()
+    commit, dirty = procs.git_commit(HERE)
     run = {"date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
            "commit": commit, "dirty": dirty, "quick": options.quick,
            "load_average_start": load_average(), "phases": {}}

@@ -14,7 +14,6 @@ import argparse
 import datetime
 import json
 import os
-import platform
 import re
 import signal
 import subprocess
@@ -120,27 +119,6 @@ def ramp(tf_load, servers, common, seconds, timeout, max_steps):
 
 def time_limit_reached(signum, frame):
     raise Failure("the time limit was reached: stopping everything")
-
-
-def machine():
-    info = {"platform": platform.platform(), "cpus": os.cpu_count()}
-    try:
-        with open("/proc/cpuinfo") as f:
-            names = re.findall(r"model name\s*:\s*(.*)", f.read())
-        info["cpu"] = names[0] if names else "unknown"
-        with open("/proc/meminfo") as f:
-            info["memory_gib"] = round(int(f.readline().split()[1]) / 2**20, 1)
-    except OSError:
-        pass
-    return info
-
-
-def commit():
-    try:
-        return subprocess.run(["git", "-C", HERE, "rev-parse", "--short", "HEAD"],
-                              capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def write_report(out_dir, results):
@@ -275,7 +253,7 @@ def main():
     triangles = re.search(r"(\d[\d,]*) (?:surface )?triangles", info)
     servers = {}
     results = {"date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-               "commit": commit(), "machine": machine(),
+               "commit": procs.git_commit(HERE)[0], "machine": procs.machine(),
                "terrain": {"dem": os.path.relpath(os.path.realpath(dem), os.path.realpath(HERE)),
                            "triangles": int(triangles.group(1).replace(",", "")) if triangles else 0,
                            "pack_build_s": round(pack_seconds, 2)},

@@ -1,6 +1,7 @@
 """Processes the project's scripts start and stop: tf-server on a loopback port it picks."""
 
 import os
+import platform
 import re
 import signal
 import subprocess
@@ -88,3 +89,36 @@ def binaries(build_dir, names):
         if not os.access(path, os.X_OK):
             raise Failure(f"{name} is not built at {path} (run scripts/setup)")
     return found
+
+
+def machine():
+    """What a report says of the machine: CPU model, cores, memory, kernel."""
+    info = {"cpus": os.cpu_count(), "kernel": platform.uname().release,
+            "platform": platform.platform()}
+    try:
+        with open("/proc/cpuinfo") as f:
+            text = f.read()
+        names = re.findall(r"model name\s*:\s*(.*)", text)
+        info["cpu"] = names[0].strip() if names else platform.processor() or "unknown"
+        flags = re.search(r"^flags\s*:\s*(.*)$", text, re.M)
+        info["avx512"] = bool(flags and "avx512f" in flags.group(1).split())
+        with open("/proc/meminfo") as f:
+            info["memory_gib"] = round(int(f.readline().split()[1]) / 2**20, 1)
+    except OSError:
+        pass
+    return info
+
+
+def git_commit(repo):
+    """(short commit, dirty): dirty when tracked files changed, docs/benchmarks* (a report's own
+    output) aside."""
+    try:
+        short = subprocess.run(["git", "-C", repo, "rev-parse", "--short", "HEAD"],
+                               capture_output=True, text=True, check=True).stdout.strip()
+        status = subprocess.run(["git", "-C", repo, "status", "--porcelain",
+                                 "--untracked-files=no", "--", ".", ":!docs/benchmarks.md",
+                                 ":!docs/benchmarks"],
+                                capture_output=True, text=True, check=True).stdout
+        return short, bool(status.strip())
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown", False
