@@ -94,7 +94,7 @@ grpc::Status FollowReactor::Process() {
         v1::EntityResult& result = *response_.add_results();
         result.set_entity_id(update.entity_id());
         result.set_sequence(update.sequence());
-        FillGround(served_, located, result);
+        FillGround(served_, located, result, &it->second.session);
         v1::Point2& position = *result.mutable_position();
         const bool moved = located.status == LocateStatus::kBlocked;
         position.set_x(moved ? located.position.x : update.x());

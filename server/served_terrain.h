@@ -51,8 +51,12 @@ struct ServedTerrain {
 [[nodiscard]] std::unique_ptr<ServedTerrain> LoadServedTerrain(const ServerConfig& config);
 
 // The ground part of a result, shared by HeightResult and EntityResult (same field names).
+// `session`: the one the answer came from, when there is one; while it stands on the answer's
+// triangle its copy of the corners gives the normal, sparing the mesh reads (cache misses on a
+// large terrain with many entities). The same doubles either way.
 template <typename Result>
-void FillGround(const ServedTerrain& served, const LocateResult& located, Result& out) {
+void FillGround(const ServedTerrain& served, const LocateResult& located, Result& out,
+                const Session* session = nullptr) {
     out.set_status(ToProto(located.status));
     out.set_tests(located.cost.triangle_tests);
     out.set_height(located.triangle == kNoTriangle ? std::nan("") : located.height);
@@ -61,12 +65,14 @@ void FillGround(const ServedTerrain& served, const LocateResult& located, Result
     ref.set_pack_id(served.pack_id);
     ref.set_triangle(located.triangle);
     const TriangleMesh& mesh = served.terrain.mesh;
-    const Vec3 n = SurfaceNormal(mesh, located.triangle);
+    const Vec3 n = session != nullptr && session->triangle == located.triangle
+                       ? PlaneNormal(session->corner, session->z, mesh.frame().quantum)
+                       : SurfaceNormal(mesh, located.triangle);
     v1::Vector3& normal = *out.mutable_normal();
     normal.set_x(n.x);
     normal.set_y(n.y);
     normal.set_z(n.z);
-    out.set_slope_degrees(SlopeRadians(mesh, located.triangle) * (180.0 / M_PI));
+    out.set_slope_degrees(SlopeOfNormal(n) * (180.0 / M_PI));
 }
 
 }  // namespace terrain::server

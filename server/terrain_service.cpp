@@ -70,7 +70,8 @@ grpc::Status TerrainServiceImpl::AnswerQueryHeights(const v1::QueryHeightsReques
     response.mutable_results()->Reserve(request.points_size());
     for (const v1::Point2& p : request.points()) {
         Session fresh;
-        FillGround(*served_, served_->Follow(fresh, {p.x(), p.y()}), *response.add_results());
+        FillGround(*served_, served_->Follow(fresh, {p.x(), p.y()}), *response.add_results(),
+                   &fresh);
     }
     return grpc::Status::OK;
 }

@@ -38,19 +38,27 @@ Vec3 SurfaceNormal(const TriangleMesh& mesh, TriangleId t) {
     const auto& tri = mesh.triangle(t);
     const MeshVertex &v0 = mesh.vertex(tri[0]), &v1 = mesh.vertex(tri[1]),
                      &v2 = mesh.vertex(tri[2]);
-    const double q = mesh.frame().quantum;
-    const double ax = (double(v1.xy.x) - v0.xy.x) * q, ay = (double(v1.xy.y) - v0.xy.y) * q;
-    const double az = double(v1.z) - double(v0.z);
-    const double bx = (double(v2.xy.x) - v0.xy.x) * q, by = (double(v2.xy.y) - v0.xy.y) * q;
-    const double bz = double(v2.z) - double(v0.z);
+    const LatticePoint corner[3] = {v0.xy, v1.xy, v2.xy};
+    const float z[3] = {v0.z, v1.z, v2.z};
+    return PlaneNormal(corner, z, mesh.frame().quantum);
+}
+
+Vec3 PlaneNormal(const LatticePoint corner[3], const float z[3], double quantum) {
+    const LatticePoint v0 = corner[0], v1 = corner[1], v2 = corner[2];
+    const double q = quantum;
+    const double ax = (double(v1.x) - v0.x) * q, ay = (double(v1.y) - v0.y) * q;
+    const double az = double(z[1]) - double(z[0]);
+    const double bx = (double(v2.x) - v0.x) * q, by = (double(v2.y) - v0.y) * q;
+    const double bz = double(z[2]) - double(z[0]);
     Vec3 n{ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx};  // z > 0: CCW in plan
     const double len = std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
     return {n.x / len, n.y / len, n.z / len};
 }
 
 double SlopeRadians(const TriangleMesh& mesh, TriangleId t) {
-    const Vec3 n = SurfaceNormal(mesh, t);
-    return std::atan2(std::hypot(n.x, n.y), n.z);
+    return SlopeOfNormal(SurfaceNormal(mesh, t));
 }
+
+double SlopeOfNormal(Vec3 n) { return std::atan2(std::hypot(n.x, n.y), n.z); }
 
 }  // namespace terrain

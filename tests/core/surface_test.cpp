@@ -12,6 +12,30 @@
 namespace terrain {
 namespace {
 
+TEST(Surface, ASessionsCopyOfItsTriangleGivesTheMeshsNormalBitForBit) {
+    // At large eastings, where a different rounding would show: the normal from the session's
+    // corners (what tf-server answers from) is SurfaceNormal's, double for double.
+    const MeshInput in = testing::IrregularInput(30, 30, 36, 21530214, 6782504, 0.35, 4);
+    const Terrain terrain = Terrain::Make(testing::MustBuild(in));
+    NasLocator nas(terrain);
+    std::mt19937_64 rng(8);
+    Session s;
+    int checked = 0;
+    for (const Vec2 p : testing::RandomWaypointWalk(terrain.mesh.bounds(), 9, 3000, rng)) {
+        const LocateResult r = nas.Follow(s, p);
+        if (r.status != LocateStatus::kOk) continue;
+        ASSERT_EQ(s.triangle, r.triangle);
+        const Vec3 from_session = PlaneNormal(s.corner, s.z, terrain.mesh.frame().quantum);
+        const Vec3 from_mesh = SurfaceNormal(terrain.mesh, r.triangle);
+        ASSERT_EQ(from_session.x, from_mesh.x);
+        ASSERT_EQ(from_session.y, from_mesh.y);
+        ASSERT_EQ(from_session.z, from_mesh.z);
+        ASSERT_EQ(SlopeOfNormal(from_session), SlopeRadians(terrain.mesh, r.triangle));
+        ++checked;
+    }
+    EXPECT_GT(checked, 2900);
+}
+
 TEST(Surface, PlaneHeightsStayWithinAMicrometreAtLargeEastings) {
     // A tilted plane sampled by an irregular mesh at eastings over 2.1e7 m: every query's
     // height must match the plane itself, well under a millimetre.

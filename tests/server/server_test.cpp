@@ -182,6 +182,13 @@ int FollowAndCheck(v1::TerrainService::Stub& stub, const Locator& oracle, const 
                         expected.status != LocateStatus::kOk ||
                         r.triangle().triangle() != expected.triangle ||
                         std::abs(r.height() - expected.height) > 1e-9;
+            if (expected.status == LocateStatus::kOk) {  // the mesh's normal and slope, exactly
+                const Vec3 n = SurfaceNormal(oracle.terrain().mesh, expected.triangle);
+                failures +=
+                    r.normal().x() != n.x || r.normal().y() != n.y || r.normal().z() != n.z ||
+                    r.slope_degrees() !=
+                        SlopeRadians(oracle.terrain().mesh, expected.triangle) * (180.0 / M_PI);
+            }
         }
     }
     stream->WritesDone();

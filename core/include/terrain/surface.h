@@ -19,7 +19,14 @@ namespace terrain {
 // (metres and metres); for a geographic CRS the loader converts first.
 [[nodiscard]] Vec3 SurfaceNormal(const TriangleMesh& mesh, TriangleId t);
 
+// The same from a triangle's corners and heights and the lattice's quantum (what SurfaceNormal
+// computes, bit for bit): a session's copy of its triangle gives the normal without touching
+// the mesh.
+[[nodiscard]] Vec3 PlaneNormal(const LatticePoint corner[3], const float z[3], double quantum);
+
 // Slope of triangle t: the angle between its plane and the horizontal, in radians [0, pi/2).
 [[nodiscard]] double SlopeRadians(const TriangleMesh& mesh, TriangleId t);
+// The slope of a plane with unit normal n, radians.
+[[nodiscard]] double SlopeOfNormal(Vec3 n);
 
 }  // namespace terrain
