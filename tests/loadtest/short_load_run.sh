@@ -6,8 +6,11 @@
 set -u
 tf_server=$1 tf_pack=$2 tf_load=$3 terrain=$4
 work=$(mktemp -d)
-pids=""
-cleanup() { for p in $pids; do kill "$p" 2>/dev/null; done; wait; rm -rf "$work"; }
+# The servers' pids go to files: start runs in a command substitution's subshell.
+cleanup() {
+  for f in "$work"/*.pid; do [ -f "$f" ] && kill "$(cat "$f")" 2>/dev/null; done
+  rm -rf "$work"
+}
 trap cleanup EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
@@ -15,7 +18,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 start() {  # start NAME LOCATOR: a tf-server on a port of its own choosing, printed on stdout
   "$tf_server" --pack "$work/pack" --locator "$2" --listen 127.0.0.1:0 --metrics-listen off \
     >"$work/$1.log" 2>&1 &
-  pids="$pids $!"
+  echo $! >"$work/$1.pid"
   for _ in $(seq 200); do
     port=$(sed -n 's/.*serving terrain.v1.TerrainService on port \([0-9]*\).*/\1/p' \
       "$work/$1.log" 2>/dev/null)
