@@ -122,7 +122,7 @@ int main() {
             for (size_t i = 0; i < static_cast<size_t>(kEntities) * kSteps; ++i) {
                 Session& session = sessions[i % kEntities];
                 const LocateResult located = served->locator->Follow(session, points[base + i]);
-                FillGround(*served, located, result);
+                FillGround(*served, located, result, &session);
                 sink += result.height();
                 if (run > 0) tests += located.cost.triangle_tests;
             }
