@@ -9,6 +9,7 @@ add_library(terrain_core
   src/mesh_checks.cpp
   src/stride.cpp
   src/surface.cpp
+  src/text_safety.cpp
   src/walk.cpp
 )
 add_library(terrain::core ALIAS terrain_core)

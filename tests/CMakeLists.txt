@@ -19,6 +19,7 @@ add_executable(core_tests
   core/oracle_property_test.cpp
   core/stride_test.cpp
   core/surface_test.cpp
+  core/text_safety_test.cpp
 )
 target_link_libraries(core_tests PRIVATE terrain_testing GTest::gtest_main terrain::warnings)
 # Same results across compilers and architectures (earcut's practice).
