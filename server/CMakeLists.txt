@@ -1,26 +1,37 @@
 # terrain_server: terrain.v1.TerrainService on gRPC's callback API; tf-server: the command.
 find_package(spdlog CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)
 
 add_library(terrain_server
+  accept_guard.cpp
+  auth.cpp
+  client_accounts.cpp
   cpu_pinning.cpp
   follow_reactor.cpp
+  follow_stream.cpp
+  handlers.cpp
+  housekeeper.cpp
   metrics.cpp
   served_terrain.cpp
   server.cpp
   server_config.cpp
   status_mapping.cpp
   terrain_service.cpp
+  transport.cpp
+  unary_call.cpp
 )
 add_library(terrain::server ALIAS terrain_server)
 target_include_directories(terrain_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terrain_server
-  PUBLIC terrain_proto terrain::core terrain::pack spdlog::spdlog
-  PRIVATE terrain::baseline terrain::prepare gRPC::grpc++_reflection terrain::warnings)
+  PUBLIC terrain_proto terrain::core terrain::pack spdlog::spdlog prometheus-cpp::core
+  PRIVATE terrain::baseline terrain::prepare gRPC::grpc++_reflection prometheus-cpp::pull
+          OpenSSL::Crypto ${CMAKE_DL_LIBS} terrain::warnings)
 # The bundled default terrain, served when neither --pack nor --terrain is given.
 target_compile_definitions(terrain_server PRIVATE
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")
 
-add_executable(tf-server main.cpp)
+add_executable(tf-server main.cpp server_options.cpp)
 target_link_libraries(tf-server PRIVATE terrain_server terrain::baseline CLI11::CLI11
                       terrain::warnings)

@@ -1,28 +1,61 @@
-// Metrics: the service's counters and gauges, and a minimal Prometheus endpoint for them
-// (prometheus-cpp is not packaged in Debian 12). Text exposition format 0.0.4, served on
-// GET /metrics by one small thread.
+// Metrics: the service's counters and gauges, exposed for Prometheus through prometheus-cpp
+// (Debian's prometheus-cpp-dev: its civetweb server has a thread pool and request timeouts, so
+// one slow client cannot hold the endpoint).
 //
 // The hot path never takes a lock: a Follow reactor accumulates a message's counts locally and
 // adds them here once per message, with relaxed atomics (a scrape may see one message's counts
-// half added; Prometheus counters tolerate that).
+// half added; Prometheus counters tolerate that). Metrics is a prometheus::Collectable that
+// turns the atomics into metric families when scraped.
 #pragma once
+
+#include <prometheus/collectable.h>
+#include <prometheus/metric_family.h>
 
 #include <array>
 #include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
-#include <thread>
+#include <vector>
+
+namespace prometheus {
+class Exposer;
+}
 
 namespace terrain::server {
+
+// Every limit the server enforces, for refusal counts and messages (named as the options).
+enum class Limit : uint8_t {
+    kStreams,                 // max_streams
+    kClientStreams,           // max_client_streams
+    kSessions,                // max_session_bytes
+    kClientSessions,          // max_client_session_bytes
+    kEntitiesPerStream,       // max_entities_per_stream
+    kUpdatesPerSecond,        // max_updates_per_second
+    kClientUpdatesPerSecond,  // max_client_updates_per_second
+    kUnaryCalls,              // max_unary_calls
+    kClientUnaryCalls,        // max_client_unary_calls
+    kPendingBytes,            // max_pending_bytes
+    kClientPendingBytes,      // max_client_pending_bytes
+    kAnswerBytes,             // max_answer_bytes
+    kBatch,                   // max_batch_updates
+    kPathSamples,             // max_path_samples
+    kIdleStream,              // idle_stream_seconds
+    kWriteTimeout,            // write_timeout_seconds
+    kDescriptors,             // max_descriptors (connections closed at accept)
+};
+inline constexpr size_t kLimitCount = static_cast<size_t>(Limit::kDescriptors) + 1;
+
+// The option's name in snake case, as messages and the metrics' labels say it.
+[[nodiscard]] const char* LimitName(Limit limit);
 
 // One Follow message's counts, gathered without any shared state.
 struct MessageCounts {
     uint64_t updates = 0;
     uint64_t tests = 0;
     std::array<uint64_t, 4> by_status{};  // LocateStatus order: ok, outside, blocked, invalid
-    int64_t session_delta = 0;            // sessions created minus released and expired
 };
 
 // A Prometheus histogram of latencies, lock-free. Observe may carry a weight: a message's
@@ -36,8 +69,7 @@ class LatencyHistogram {
                                                        1e-2, 2.5e-2, 5e-2, 1e-1};
 
     void Observe(std::chrono::nanoseconds latency, uint64_t weight = 1);
-    // `name`'s _bucket, _sum and _count lines, after its HELP and TYPE.
-    void Render(std::string& out, const char* name, const char* help) const;
+    [[nodiscard]] prometheus::MetricFamily Family(const char* name, const char* help) const;
 
   private:
     static constexpr std::memory_order kRelaxed = std::memory_order_relaxed;
@@ -45,7 +77,7 @@ class LatencyHistogram {
     std::atomic<uint64_t> sum_ns_{0};
 };
 
-class Metrics {
+class Metrics final : public prometheus::Collectable {
   public:
     // A Follow message answered (its response about to be written).
     void AddFollowMessage(const MessageCounts& counts);
@@ -54,14 +86,31 @@ class Metrics {
     void ObserveMessageLatency(std::chrono::nanoseconds latency, uint64_t updates);
     void AddQueryPoints(uint64_t points) { query_points_.fetch_add(points, kRelaxed); }
     void AddSessions(int64_t delta) { sessions_.fetch_add(delta, kRelaxed); }
+    void CountRefusal(Limit limit) {
+        refusals_[static_cast<size_t>(limit)].fetch_add(1, kRelaxed);
+    }
+    [[nodiscard]] uint64_t Refusals(Limit limit) const {
+        return refusals_[static_cast<size_t>(limit)].load(kRelaxed);
+    }
+    // Requests that failed authentication (UNAUTHENTICATED) or authorisation (PERMISSION_DENIED).
+    void CountAuthFailure(bool denied) { (denied ? denied_ : unauthenticated_).fetch_add(1); }
+    // Follow messages that did not parse (the stream ended with INVALID_ARGUMENT).
+    void CountUnparsable() { unparsable_.fetch_add(1, kRelaxed); }
 
     // Open Follow streams: also what --max-streams is checked against. TryOpenStream counts a
     // new stream unless `limit` are open already (then it returns false and counts nothing).
     [[nodiscard]] bool TryOpenStream(uint32_t limit);
     void CloseStream() { streams_.fetch_sub(1, kRelaxed); }
     [[nodiscard]] uint32_t OpenStreams() const { return streams_.load(kRelaxed); }
+    [[nodiscard]] int64_t Sessions() const { return sessions_.load(kRelaxed); }
 
-    // Every metric in the text exposition format 0.0.4.
+    // Answer bytes written but not yet taken by their peers, and the clients known now.
+    void AddPendingBytes(int64_t delta) { pending_bytes_.fetch_add(delta, kRelaxed); }
+    void SetClients(size_t clients) { clients_.store(clients, kRelaxed); }
+
+    // prometheus::Collectable: every metric, for a scrape.
+    [[nodiscard]] std::vector<prometheus::MetricFamily> Collect() const override;
+    // The same in the text exposition format 0.0.4 (tests, logs).
     [[nodiscard]] std::string Render() const;
 
   private:
@@ -72,32 +121,33 @@ class Metrics {
     LatencyHistogram message_latency_, update_latency_;
     std::atomic<uint32_t> streams_{0};
     std::atomic<int64_t> sessions_{0};
+    std::atomic<int64_t> pending_bytes_{0};
+    std::atomic<size_t> clients_{0};
+    std::array<std::atomic<uint64_t>, kLimitCount> refusals_{};
+    std::atomic<uint64_t> unauthenticated_{0}, denied_{0}, unparsable_{0};
 };
 
-// GET /metrics over plain HTTP/1.1 (one request per connection), from one thread with a
-// blocking accept loop that polls a stop flag; any other path gets 404.
+// GET /metrics over HTTP/1.1 from a pool of threads (prometheus-cpp's Exposer on civetweb). A
+// request must arrive whole within kRequestTimeout, so a client that trickles bytes is dropped
+// and holds one thread at most that long.
 class MetricsEndpoint {
   public:
+    static constexpr size_t kThreads = 4;
+    static constexpr std::chrono::milliseconds kRequestTimeout{2000};
+
     // Listens on `address` ("host:port", "[v6]:port"; port 0 picks one). Throws
     // std::runtime_error when it cannot be bound.
-    MetricsEndpoint(const std::string& address, const Metrics& metrics);
+    MetricsEndpoint(const std::string& address, std::shared_ptr<const Metrics> metrics);
     MetricsEndpoint(const MetricsEndpoint&) = delete;
     MetricsEndpoint& operator=(const MetricsEndpoint&) = delete;
-    ~MetricsEndpoint() { Stop(); }
+    ~MetricsEndpoint();
 
     [[nodiscard]] int port() const { return port_; }
-    // Stops accepting and joins the thread (at most one poll interval). Idempotent.
-    void Stop();
 
   private:
-    void Serve();
-    void Answer(int connection) const;
-
-    const Metrics& metrics_;
-    int listen_fd_ = -1;
+    std::shared_ptr<const Metrics> metrics_;
+    std::unique_ptr<prometheus::Exposer> exposer_;
     int port_ = 0;
-    std::atomic<bool> stop_{false};
-    std::thread thread_;
 };
 
 // Whether a --metrics-listen value turns the endpoint off ("" or "off").

@@ -1,5 +1,5 @@
 // Building, running and stopping tf-server: BuildServer for tests (any port, in-process),
-// RunServer for main (signals, graceful shutdown).
+// RunServer for main (descriptor limits, signals, graceful shutdown).
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -34,13 +34,17 @@ struct RunningServer {
     void Shutdown(std::chrono::milliseconds deadline);
 };
 
-// Serves `served` as `config` says (listen address, limits, metrics endpoint; --cpus is
-// tf-server's, in RunServer). Throws std::runtime_error when the address or the metrics address
-// cannot be bound.
+// Serves `served` as `config` says (listen address, credentials, tokens, limits, metrics
+// endpoint; --cpus and the descriptor cap are tf-server's, in RunServer). Throws
+// std::runtime_error when the address or the metrics address cannot be bound (a port in use
+// included), or a TLS or tokens file is unusable.
 [[nodiscard]] std::unique_ptr<RunningServer> BuildServer(
     const ServerConfig& config, std::shared_ptr<const ServedTerrain> served);
 
 // tf-server's life: loads the terrain, serves until SIGTERM or SIGINT, shuts down gracefully.
+// Signals: SIGTERM and SIGINT drain (up to 5 s); SIGQUIT stops at once, cancelling calls;
+// SIGHUP is logged and ignored (reloading comes later); SIGUSR1 logs the server's state;
+// SIGUSR2 is ignored. A stop signal while the terrain loads exits at once (status 1).
 // `config` must be valid. Returns the exit code: 0, or 1 when the terrain or address fails.
 int RunServer(const ServerConfig& config);
 

@@ -16,6 +16,78 @@ std::vector<std::string> ServedLocatorNames() {
     return names;
 }
 
+bool IsLoopbackAddress(const std::string& address) {
+    if (address.starts_with("unix:") || address.starts_with("unix-abstract:")) return true;
+    std::string host = address;
+    if (host.starts_with("ipv4:") || host.starts_with("ipv6:")) host = host.substr(5);
+    if (host.starts_with("[")) {
+        const size_t close = host.find(']');
+        host = close == std::string::npos ? host : host.substr(1, close - 1);
+    } else if (const size_t colon = host.rfind(':'); colon != std::string::npos) {
+        host = host.substr(0, colon);
+    }
+    return host == "localhost" || host == "::1" || host.starts_with("127.");
+}
+
+namespace {
+
+void ValidateTls(const ServerConfig& config, std::vector<std::string>& problems) {
+    const TlsConfig& tls = config.tls;
+    if (tls.cert_file.empty() != tls.key_file.empty()) {
+        problems.emplace_back("give both --tls-cert and --tls-key, or neither");
+    }
+    if (!tls.client_ca_file.empty() && !tls.enabled()) {
+        problems.emplace_back("--tls-client-ca (client certificates) needs --tls-cert and --tls-key");
+    }
+    if (!tls.enabled() && !config.insecure && !config.listen_address.empty() &&
+        !IsLoopbackAddress(config.listen_address)) {
+        problems.push_back(fmt::format(
+            "--listen {} reaches beyond this machine in plaintext: give --tls-cert and "
+            "--tls-key, or --insecure to allow it (docs/security.md)",
+            config.listen_address));
+    }
+}
+
+void ValidateLimits(const ServerConfig& config, std::vector<std::string>& problems) {
+    const ClientLimits& l = config.limits;
+    if (l.max_client_streams == 0) problems.emplace_back("--max-client-streams must be at least 1");
+    if (l.max_client_unary_calls == 0 || l.max_unary_calls == 0) {
+        problems.emplace_back("--max-client-unary-calls and --max-unary-calls must be at least 1");
+    }
+    // The token bucket holds one second of updates: a whole message must fit in it.
+    for (const auto& [name, rate] : {std::pair{"--max-client-updates-per-second",
+                                               l.max_client_updates_per_second},
+                                     std::pair{"--max-updates-per-second",
+                                               l.max_updates_per_second}}) {
+        if (rate != 0 && rate < config.max_batch_updates) {
+            problems.push_back(fmt::format(
+                "{} {} is below --max-batch {}: a full message could never pass", name, rate,
+                config.max_batch_updates));
+        }
+    }
+    if (l.max_answer_bytes < 4096) problems.emplace_back("--max-answer-bytes must be >= 4096");
+    if (l.max_client_pending_bytes < l.max_answer_bytes ||
+        l.max_pending_bytes < l.max_client_pending_bytes) {
+        problems.emplace_back(
+            "--max-answer-bytes <= --max-client-pending-bytes <= --max-pending-bytes must hold");
+    }
+    if (l.max_client_session_bytes > l.max_session_bytes) {
+        problems.emplace_back("--max-client-session-bytes must not exceed --max-session-bytes");
+    }
+    if (config.write_timeout_seconds == 0) {
+        problems.emplace_back("--write-timeout-seconds must be at least 1");
+    }
+    const ConnectionLimits& c = config.connections;
+    if (c.max_descriptors != 0 && c.max_descriptors < 64) {
+        problems.emplace_back("--max-descriptors must be 0 (automatic) or at least 64");
+    }
+    if (c.keepalive_seconds != 0 && c.keepalive_timeout_seconds == 0) {
+        problems.emplace_back("--keepalive-timeout-seconds must be at least 1");
+    }
+}
+
+}  // namespace
+
 std::vector<std::string> Validate(const ServerConfig& config) {
     std::vector<std::string> problems;
     if (!config.pack_path.empty() && !config.terrain_path.empty()) {
@@ -49,6 +121,8 @@ std::vector<std::string> Validate(const ServerConfig& config) {
         config.log_level != "off") {
         problems.push_back(fmt::format("unknown log level '{}'", config.log_level));
     }
+    ValidateTls(config, problems);
+    ValidateLimits(config, problems);
     return problems;
 }
 
@@ -56,13 +130,29 @@ std::string Describe(const ServerConfig& config) {
     const std::string source = !config.pack_path.empty()      ? "pack " + config.pack_path
                                : !config.terrain_path.empty() ? "terrain " + config.terrain_path
                                                               : std::string("default terrain");
+    const ClientLimits& l = config.limits;
+    const ConnectionLimits& c = config.connections;
+    const std::string transport =
+        !config.tls.enabled()               ? std::string("plaintext")
+        : config.tls.client_ca_file.empty() ? std::string("TLS")
+                                            : std::string("mTLS");
     return fmt::format(
-        "{}, listen {}, locator {}, max batch {}, max entities/stream {}, max streams {}, "
-        "max message {} B, idle session {} s, max path samples {}, cpus {}, reflection {}, "
-        "metrics {}",
-        source, config.listen_address, config.locator, config.max_batch_updates,
-        config.max_entities_per_stream, config.max_streams, config.max_message_bytes,
-        config.idle_session_seconds, config.max_path_samples,
+        "{}, listen {} ({}{}), locator {}, max batch {}, max entities/stream {}, max streams {} "
+        "({} per client), max message {} B, idle session {} s, idle stream {} s, write timeout "
+        "{} s, max path samples {}, sessions {} B ({} B per client), updates/s {} per client "
+        "({} in all), unary calls {} per client ({} in all), answers {} B, pending answers {} B "
+        "per client ({} B in all), handshake {} s, connection idle {} s, age {} s, keepalive {} "
+        "s, descriptors {}, cpus {}, reflection {}, metrics {}",
+        source, config.listen_address, transport,
+        config.tokens_file.empty() ? "" : ", tokens", config.locator, config.max_batch_updates,
+        config.max_entities_per_stream, config.max_streams, l.max_client_streams,
+        config.max_message_bytes, config.idle_session_seconds, config.idle_stream_seconds,
+        config.write_timeout_seconds, config.max_path_samples, l.max_session_bytes,
+        l.max_client_session_bytes, l.max_client_updates_per_second, l.max_updates_per_second,
+        l.max_client_unary_calls, l.max_unary_calls, l.max_answer_bytes,
+        l.max_client_pending_bytes, l.max_pending_bytes, c.handshake_timeout_seconds,
+        c.max_connection_idle_seconds, c.max_connection_age_seconds, c.keepalive_seconds,
+        c.max_descriptors == 0 ? std::string("auto") : std::to_string(c.max_descriptors),
         config.cpus == 0 ? std::string("all") : std::to_string(config.cpus),
         config.reflection ? "on" : "off",
         MetricsDisabled(config.metrics_listen) ? std::string("off") : config.metrics_listen);

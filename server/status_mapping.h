@@ -1,18 +1,25 @@
 // Every status the service sends, in one place. Per-update problems (NaN, outside, blocked) are
-// LocateStatus values inside results and never end a call; only protocol faults become a
-// non-OK grpc::Status. gRPC itself sends RESOURCE_EXHAUSTED too (a message over the size limit),
-// so ours say "terrain service:" to tell them apart.
+// LocateStatus values inside results and never end a call; only protocol faults and limits
+// become a non-OK grpc::Status. gRPC itself sends RESOURCE_EXHAUSTED too (a message over the
+// size limit), so ours say "terrain service:" to tell them apart.
 #pragma once
 
+#include <grpcpp/server_context.h>
 #include <grpcpp/support/status.h>
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
+#include "client_accounts.h"
 #include "terrain/locator.h"
 #include "terrain/v1/terrain.pb.h"
 
 namespace terrain::server {
+
+// The trailer that tells a client how long to wait before it tries again (gRPC's own name for
+// it, from its retry design A6), on every refusal that waiting can cure.
+inline constexpr const char* kRetryPushbackTrailer = "grpc-retry-pushback-ms";
 
 [[nodiscard]] v1::LocateStatus ToProto(LocateStatus status);
 
@@ -27,8 +34,24 @@ namespace terrain::server {
 // A Follow stream opened while max_streams are open: RESOURCE_EXHAUSTED, ended at once.
 [[nodiscard]] grpc::Status TooManyStreams(uint32_t limit);
 
+// A limit of ClientAccounts: RESOURCE_EXHAUSTED naming the limit, its value and the client.
+[[nodiscard]] grpc::Status Refused(const Refusal& refusal, const std::string& client);
+
+// Adds kRetryPushbackTrailer to `context` when waiting can cure `refusal`.
+void AddRetryHint(grpc::ServerContextBase& context, const Refusal& refusal);
+
+// A request message that is not the proto it should be: INVALID_ARGUMENT.
+[[nodiscard]] grpc::Status Unparsable(const char* type, size_t bytes);
+
+// An answer over max_answer_bytes: RESOURCE_EXHAUSTED (ask for less).
+[[nodiscard]] grpc::Status AnswerTooLarge(const char* rpc, size_t bytes, uint64_t limit);
+
+// A Follow stream that sent nothing for idle_stream_seconds: UNAVAILABLE (open a new one).
+[[nodiscard]] grpc::Status IdleStream(uint32_t seconds);
+
 // SamplePath's own faults: INVALID_ARGUMENT naming the field.
 [[nodiscard]] grpc::Status BadPath(const char* why);
-[[nodiscard]] grpc::Status PathTooLong(double samples, uint32_t limit);
+// A path of `length` plan units at `spacing` would take more than `limit` samples.
+[[nodiscard]] grpc::Status PathTooLong(double length, double spacing, uint32_t limit);
 
 }  // namespace terrain::server

@@ -1,85 +1,23 @@
 #include "terrain_service.h"
 
-#include <cmath>
+#include <spdlog/spdlog.h>
+
 #include <utility>
-#include <vector>
 
 #include "follow_reactor.h"
+#include "follow_stream.h"
+#include "handlers.h"
 #include "status_mapping.h"
+#include "unary_call.h"
 
 namespace terrain::server {
-
-TerrainServiceImpl::TerrainServiceImpl(std::shared_ptr<const ServedTerrain> served,
-                                       ServerConfig config)
-    : served_(std::move(served)), config_(std::move(config)) {}
-
-grpc::ServerUnaryReactor* TerrainServiceImpl::GetTerrainInfo(
-    grpc::CallbackServerContext* context, const v1::GetTerrainInfoRequest* /*request*/,
-    v1::GetTerrainInfoResponse* response) {
-    const TriangleMesh& mesh = served_->terrain.mesh;
-    const PackMetadata& meta = served_->metadata;
-    v1::GetTerrainInfoResponse& r = *response;
-    r.set_pack_id(served_->pack_id);
-    r.set_pack_format_version(served_->pack_format_version);
-    r.set_source_name(meta.source_name);
-    r.set_source_checksum(meta.source_checksum);
-    r.set_crs_wkt(meta.crs_wkt);
-    r.set_epsg(meta.epsg);
-    r.set_crs_name(meta.crs_name);
-    r.set_geographic(meta.geographic);
-    r.set_horizontal_unit(meta.horizontal_unit);
-    r.set_vertical_unit(meta.vertical_unit);
-    r.set_min_x(mesh.bounds().min_x);
-    r.set_min_y(mesh.bounds().min_y);
-    r.set_max_x(mesh.bounds().max_x);
-    r.set_max_y(mesh.bounds().max_y);
-    r.set_vertex_count(mesh.vertex_count());
-    r.set_triangle_count(mesh.triangle_count());
-    r.set_surface_triangle_count(mesh.surface_triangle_count());
-    // A mesh built without sharding has an empty shard list: it is one shard.
-    r.set_shard_count(static_cast<uint32_t>(std::max<size_t>(mesh.shards().size(), 1)));
-    r.set_mean_edge_length(mesh.mean_edge_length());
-    r.set_has_blocked(mesh.has_blocked());
-    r.set_locator(std::string(served_->locator_name()));
-    r.set_max_batch_updates(config_.max_batch_updates);
-    r.set_max_entities_per_stream(config_.max_entities_per_stream);
-    r.set_max_message_bytes(config_.max_message_bytes);
-    r.set_idle_session_seconds(config_.idle_session_seconds);
-    r.set_max_path_samples(config_.max_path_samples);
-    r.set_session_bytes(static_cast<uint32_t>(FollowReactor::kSessionBytes));
-    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-    reactor->Finish(grpc::Status::OK);
-    return reactor;
-}
-
-grpc::ServerUnaryReactor* TerrainServiceImpl::QueryHeights(grpc::CallbackServerContext* context,
-                                                           const v1::QueryHeightsRequest* request,
-                                                           v1::QueryHeightsResponse* response) {
-    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-    reactor->Finish(AnswerQueryHeights(*request, *response));
-    return reactor;
-}
-
-grpc::Status TerrainServiceImpl::AnswerQueryHeights(const v1::QueryHeightsRequest& request,
-                                                    v1::QueryHeightsResponse& response) const {
-    const auto count = static_cast<size_t>(request.points_size());
-    if (count > config_.max_batch_updates) {
-        return BatchTooLarge("QueryHeightsRequest.points", count, config_.max_batch_updates);
-    }
-    metrics_.AddQueryPoints(count);
-    response.mutable_results()->Reserve(request.points_size());
-    for (const v1::Point2& p : request.points()) {
-        Session fresh;
-        FillGround(*served_, served_->Follow(fresh, {p.x(), p.y()}), *response.add_results(),
-                   &fresh);
-    }
-    return grpc::Status::OK;
-}
-
 namespace {
 
+constexpr std::chrono::milliseconds kSweepPeriod{1000};
+
 // A Follow stream refused at its start: finished at once with `status`, reads nothing.
-class RefusedStream final : public grpc::ServerBidiReactor<v1::FollowRequest, v1::FollowResponse> {
+class RefusedStream final
+    : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
   public:
     explicit RefusedStream(const grpc::Status& status) { Finish(status); }
     void OnDone() override { delete this; }
@@ -87,104 +25,139 @@ class RefusedStream final : public grpc::ServerBidiReactor<v1::FollowRequest, v1
 
 }  // namespace
 
-grpc::ServerBidiReactor<v1::FollowRequest, v1::FollowResponse>* TerrainServiceImpl::Follow(
-    grpc::CallbackServerContext* context) {
-    // Both delete themselves in OnDone; a FollowReactor uncounts its stream there.
-    if (!metrics_.TryOpenStream(config_.max_streams)) {
-        return new RefusedStream(TooManyStreams(config_.max_streams));
+TerrainServiceImpl::TerrainServiceImpl(std::shared_ptr<const ServedTerrain> served,
+                                       ServerConfig config, Authenticator authenticator)
+    : served_(std::move(served)),
+      config_(std::move(config)),
+      authenticator_(std::move(authenticator)),
+      accounts_(config_, *metrics_, FollowStream::kSessionBytes),
+      housekeeper_(kSweepPeriod, [this] {
+          trimmer_.Observe(metrics_->Sessions(), static_cast<int64_t>(accounts_.total_pending_bytes()),
+                           static_cast<int64_t>(metrics_->OpenStreams()) +
+                               static_cast<int64_t>(accounts_.total_unary_calls()));
+      }) {}
+
+TerrainServiceImpl::~TerrainServiceImpl() { housekeeper_.Stop(); }
+
+template <typename Request, typename Response, typename Answer>
+grpc::ServerUnaryReactor* TerrainServiceImpl::Unary(grpc::CallbackServerContext* context,
+                                                    Scope scope, const char* rpc,
+                                                    const grpc::ByteBuffer* request_bytes,
+                                                    grpc::ByteBuffer* response_bytes,
+                                                    Answer answer) {
+    auto* call = new UnaryCall(context, housekeeper_, *metrics_,
+                               std::chrono::seconds(config_.write_timeout_seconds));
+    Caller caller;
+    if (const grpc::Status status = authenticator_.Authenticate(*context, scope, caller);
+        !status.ok()) {
+        metrics_->CountAuthFailure(status.error_code() == grpc::StatusCode::PERMISSION_DENIED);
+        call->Respond(status);
+        return call;
     }
-    return new FollowReactor(*served_, config_, metrics_, context->peer());
+    std::shared_ptr<ClientAccount> account = accounts_.Get(caller.identity);
+    if (const std::optional<Refusal> refusal = account->TryStartUnary()) {
+        AddRetryHint(*context, *refusal);
+        call->Respond(Refused(*refusal, caller.identity));
+        return call;
+    }
+    call->HoldSlot(account);
+    Request request;
+    grpc::ByteBuffer copy(*request_bytes);  // Deserialize consumes its buffer
+    if (!grpc::SerializationTraits<Request>::Deserialize(&copy, &request).ok()) {
+        metrics_->CountUnparsable();
+        call->Respond(Unparsable(Request::descriptor()->full_name().c_str(),
+                                 request_bytes->Length()));
+        return call;
+    }
+    Response response;
+    std::optional<Refusal> refusal;
+    grpc::Status status = answer(request, response, *account, refusal);
+    if (refusal) AddRetryHint(*context, *refusal);
+    if (!status.ok()) {
+        call->Respond(status);
+        return call;
+    }
+    const size_t bytes = response.ByteSizeLong();
+    if (bytes > config_.limits.max_answer_bytes) {
+        metrics_->CountRefusal(Limit::kAnswerBytes);
+        call->Respond(AnswerTooLarge(rpc, bytes, config_.limits.max_answer_bytes));
+        return call;
+    }
+    if (refusal = account->TryHoldAnswer(bytes); refusal) {
+        AddRetryHint(*context, *refusal);
+        call->Respond(Refused(*refusal, caller.identity));
+        return call;
+    }
+    call->HoldAnswer(bytes);
+    bool own_buffer = false;
+    status = grpc::SerializationTraits<Response>::Serialize(response, response_bytes, &own_buffer);
+    call->Respond(status.ok() ? grpc::Status::OK
+                              : grpc::Status(grpc::StatusCode::INTERNAL,
+                                             "terrain service: cannot serialize the answer"));
+    return call;
+}
+
+grpc::ServerUnaryReactor* TerrainServiceImpl::GetTerrainInfo(grpc::CallbackServerContext* context,
+                                                             const grpc::ByteBuffer* request,
+                                                             grpc::ByteBuffer* response) {
+    return Unary<v1::GetTerrainInfoRequest, v1::GetTerrainInfoResponse>(
+        context, Scope::kInfo, "GetTerrainInfo", request, response,
+        [this](const v1::GetTerrainInfoRequest&, v1::GetTerrainInfoResponse& out, ClientAccount&,
+               std::optional<Refusal>&) {
+            AnswerGetTerrainInfo(*served_, config_, out);
+            return grpc::Status::OK;
+        });
+}
+
+grpc::ServerUnaryReactor* TerrainServiceImpl::QueryHeights(grpc::CallbackServerContext* context,
+                                                           const grpc::ByteBuffer* request,
+                                                           grpc::ByteBuffer* response) {
+    return Unary<v1::QueryHeightsRequest, v1::QueryHeightsResponse>(
+        context, Scope::kQuery, "QueryHeights", request, response,
+        [this](const v1::QueryHeightsRequest& in, v1::QueryHeightsResponse& out,
+               ClientAccount& account, std::optional<Refusal>& refusal) {
+            const auto points = static_cast<uint64_t>(in.points_size());
+            if (points > 0 && points <= config_.max_batch_updates) {
+                refusal = account.TryUpdates(points);
+                if (refusal) return Refused(*refusal, account.identity());
+            }
+            grpc::Status status = AnswerQueryHeights(*served_, config_, in, out);
+            if (status.ok()) metrics_->AddQueryPoints(points);
+            return status;
+        });
 }
 
 grpc::ServerUnaryReactor* TerrainServiceImpl::SamplePath(grpc::CallbackServerContext* context,
-                                                         const v1::SamplePathRequest* request,
-                                                         v1::SamplePathResponse* response) {
-    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-    reactor->Finish(AnswerSamplePath(*request, *response));
-    return reactor;
+                                                         const grpc::ByteBuffer* request,
+                                                         grpc::ByteBuffer* response) {
+    return Unary<v1::SamplePathRequest, v1::SamplePathResponse>(
+        context, Scope::kQuery, "SamplePath", request, response,
+        [this](const v1::SamplePathRequest& in, v1::SamplePathResponse& out, ClientAccount&,
+               std::optional<Refusal>&) { return AnswerSamplePath(*served_, config_, in, out); });
 }
 
-grpc::Status TerrainServiceImpl::AnswerSamplePath(const v1::SamplePathRequest& request,
-                                                  v1::SamplePathResponse& response) const {
-    const auto& vertices = request.vertices();
-    if (vertices.empty()) return BadPath("vertices is empty");
-    const double spacing = request.spacing();
-    if (!std::isfinite(spacing) || spacing <= 0) return BadPath("spacing must be finite and > 0");
-    double length = 0;
-    for (int i = 0; i < vertices.size(); ++i) {
-        if (!std::isfinite(vertices[i].x()) || !std::isfinite(vertices[i].y())) {
-            return BadPath("a vertex has a NaN or infinite coordinate");
-        }
-        if (i > 0) {
-            length += std::hypot(vertices[i].x() - vertices[i - 1].x(),
-                                 vertices[i].y() - vertices[i - 1].y());
-        }
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* TerrainServiceImpl::Follow(
+    grpc::CallbackServerContext* context) {
+    Caller caller;
+    if (const grpc::Status status = authenticator_.Authenticate(*context, Scope::kFollow, caller);
+        !status.ok()) {
+        metrics_->CountAuthFailure(status.error_code() == grpc::StatusCode::PERMISSION_DENIED);
+        return new RefusedStream(status);
     }
-    const double samples = std::floor(length / spacing) + 2;
-    if (!std::isfinite(length) || samples > config_.max_path_samples) {
-        return PathTooLong(samples, config_.max_path_samples);
+    if (!metrics_->TryOpenStream(config_.max_streams)) {
+        metrics_->CountRefusal(Limit::kStreams);
+        context->AddTrailingMetadata(kRetryPushbackTrailer, "1000");
+        return new RefusedStream(TooManyStreams(config_.max_streams));
     }
-    response.set_length(length);
-
-    // One walker along the polyline: every sample, and every interior vertex too (so that the
-    // blocked rule follows the polyline and not the chord between two samples across a corner;
-    // a vertex is reported only when the walk stops there).
-    const Locator& locator = *served_->locator;
-    Session walker;
-    Vec2 last{vertices[0].x(), vertices[0].y()};
-    double last_distance = 0;
-    // Returns false when the walk stopped at a blocked triangle.
-    auto visit = [&](Vec2 p, double distance, bool report) {
-        const LocateResult located = locator.Follow(walker, p);
-        const bool blocked = located.status == LocateStatus::kBlocked;
-        if (report || blocked) {
-            v1::PathSample& sample = *response.add_samples();
-            const Vec2 at = blocked ? located.position : p;
-            sample.set_distance(blocked ? last_distance + std::hypot(at.x - last.x, at.y - last.y)
-                                        : distance);
-            sample.mutable_position()->set_x(at.x);
-            sample.mutable_position()->set_y(at.y);
-            sample.set_status(ToProto(located.status));
-            const bool ground = located.triangle != kNoTriangle;
-            sample.set_height(ground ? located.height : std::nan(""));
-            if (ground) {
-                sample.mutable_triangle()->set_pack_id(served_->pack_id);
-                sample.mutable_triangle()->set_triangle(located.triangle);
-            }
-        }
-        last = p;
-        last_distance = distance;
-        return !blocked;
-    };
-
-    double segment_start = 0;  // distance at vertices[i - 1]
-    double next_sample = 0;
-    if (!visit(last, 0, true)) {
-        response.set_blocked(true);
-        return grpc::Status::OK;
+    std::shared_ptr<ClientAccount> account = accounts_.Get(caller.identity);
+    if (const std::optional<Refusal> refusal = account->TryOpenStream()) {
+        metrics_->CloseStream();
+        AddRetryHint(*context, *refusal);
+        return new RefusedStream(Refused(*refusal, caller.identity));
     }
-    next_sample = spacing;
-    for (int i = 1; i < vertices.size(); ++i) {
-        const Vec2 a{vertices[i - 1].x(), vertices[i - 1].y()};
-        const Vec2 b{vertices[i].x(), vertices[i].y()};
-        const double segment = std::hypot(b.x - a.x, b.y - a.y);
-        // Samples strictly inside the segment, then its end vertex.
-        while (next_sample < segment_start + segment) {
-            const double f = (next_sample - segment_start) / segment;
-            if (!visit({a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)}, next_sample, true)) {
-                response.set_blocked(true);
-                return grpc::Status::OK;
-            }
-            next_sample += spacing;
-        }
-        segment_start += segment;
-        const bool end = i + 1 == vertices.size();
-        if (!visit(b, segment_start, end)) {
-            response.set_blocked(true);
-            return grpc::Status::OK;
-        }
-    }
-    return grpc::Status::OK;
+    // Deletes itself in OnDone, uncounting its stream there.
+    return new FollowReactor(context, *served_, config_, *metrics_, housekeeper_,
+                             std::move(account));
 }
 
 }  // namespace terrain::server

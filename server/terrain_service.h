@@ -1,11 +1,17 @@
-// TerrainServiceImpl: terrain.v1.TerrainService on gRPC's callback API. Unary calls answer
-// inline through the default reactor; each Follow stream gets its own FollowReactor.
+// TerrainServiceImpl: terrain.v1.TerrainService on gRPC's callback API. Every method is raw
+// (byte buffers in and out): the service parses requests itself, so a message that does not
+// parse is INVALID_ARGUMENT with a message, and serializes answers itself, so it knows the
+// bytes it holds for a peer before it sends them. Unary calls are UnaryCalls; each Follow stream
+// gets its own FollowReactor.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
 
 #include <memory>
 
+#include "auth.h"
+#include "client_accounts.h"
+#include "housekeeper.h"
 #include "metrics.h"
 #include "served_terrain.h"
 #include "server_config.h"
@@ -13,35 +19,49 @@
 
 namespace terrain::server {
 
-class TerrainServiceImpl final : public v1::TerrainService::CallbackService {
+using RawTerrainService = v1::TerrainService::WithRawCallbackMethod_GetTerrainInfo<
+    v1::TerrainService::WithRawCallbackMethod_QueryHeights<
+        v1::TerrainService::WithRawCallbackMethod_Follow<
+            v1::TerrainService::WithRawCallbackMethod_SamplePath<v1::TerrainService::Service>>>>;
+
+class TerrainServiceImpl final : public RawTerrainService {
   public:
-    TerrainServiceImpl(std::shared_ptr<const ServedTerrain> served, ServerConfig config);
+    TerrainServiceImpl(std::shared_ptr<const ServedTerrain> served, ServerConfig config,
+                       Authenticator authenticator);
+    ~TerrainServiceImpl() override;
 
     // The service's counters, for the metrics endpoint (and tests).
-    [[nodiscard]] const Metrics& metrics() const { return metrics_; }
+    [[nodiscard]] const std::shared_ptr<Metrics>& metrics() const { return metrics_; }
+    [[nodiscard]] const ClientAccounts& accounts() const { return accounts_; }
 
     grpc::ServerUnaryReactor* GetTerrainInfo(grpc::CallbackServerContext* context,
-                                             const v1::GetTerrainInfoRequest* request,
-                                             v1::GetTerrainInfoResponse* response) override;
+                                             const grpc::ByteBuffer* request,
+                                             grpc::ByteBuffer* response) override;
     grpc::ServerUnaryReactor* QueryHeights(grpc::CallbackServerContext* context,
-                                           const v1::QueryHeightsRequest* request,
-                                           v1::QueryHeightsResponse* response) override;
-    grpc::ServerBidiReactor<v1::FollowRequest, v1::FollowResponse>* Follow(
+                                           const grpc::ByteBuffer* request,
+                                           grpc::ByteBuffer* response) override;
+    grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* Follow(
         grpc::CallbackServerContext* context) override;
     grpc::ServerUnaryReactor* SamplePath(grpc::CallbackServerContext* context,
-                                         const v1::SamplePathRequest* request,
-                                         v1::SamplePathResponse* response) override;
+                                         const grpc::ByteBuffer* request,
+                                         grpc::ByteBuffer* response) override;
 
   private:
-    // Handlers: parse, validate, call the core, map the status, fill the response.
-    [[nodiscard]] grpc::Status AnswerQueryHeights(const v1::QueryHeightsRequest& request,
-                                                  v1::QueryHeightsResponse& response) const;
-    [[nodiscard]] grpc::Status AnswerSamplePath(const v1::SamplePathRequest& request,
-                                                v1::SamplePathResponse& response) const;
+    // One unary call: authenticate, take a call slot, parse, answer, hold the answer's bytes
+    // until the peer has them. `answer` fills the response (or returns why not).
+    template <typename Request, typename Response, typename Answer>
+    grpc::ServerUnaryReactor* Unary(grpc::CallbackServerContext* context, Scope scope,
+                                    const char* rpc, const grpc::ByteBuffer* request,
+                                    grpc::ByteBuffer* response, Answer answer);
 
     const std::shared_ptr<const ServedTerrain> served_;
     const ServerConfig config_;
-    mutable Metrics metrics_;  // atomics: counted from const handlers too
+    const Authenticator authenticator_;
+    const std::shared_ptr<Metrics> metrics_ = std::make_shared<Metrics>();
+    ClientAccounts accounts_;
+    MemoryTrimmer trimmer_;  // used by the housekeeper's thread only
+    // Last: its thread visits streams and calls, so it starts last and stops first.
+    Housekeeper housekeeper_;
 };
 
 }  // namespace terrain::server

@@ -124,7 +124,7 @@ TEST(MetricsTest, TheEndpointCountsFollowUpdatesByStatusAndGaugesStreamsAndSessi
         return Sample(s, "terrain_message_latency_seconds_count") == 3;
     });
     EXPECT_NE(scrape.find("HTTP/1.1 200 OK\r\n"), std::string::npos) << scrape;
-    EXPECT_NE(scrape.find("Content-Type: text/plain; version=0.0.4"), std::string::npos);
+    EXPECT_NE(scrape.find("Content-Type: text/plain"), std::string::npos);
     EXPECT_NE(scrape.find("# TYPE terrain_updates_total counter"), std::string::npos);
     EXPECT_NE(scrape.find("# TYPE terrain_update_latency_seconds histogram"), std::string::npos);
     EXPECT_EQ(Sample(scrape, "terrain_messages_total"), 3);

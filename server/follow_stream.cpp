@@ -1,0 +1,117 @@
+#include "follow_stream.h"
+
+#include <algorithm>
+
+#include "status_mapping.h"
+
+namespace terrain::server {
+
+FollowStream::FollowStream(const ServedTerrain& served, const ServerConfig& config,
+                           std::shared_ptr<ClientAccount> account)
+    : served_(served), config_(config), account_(std::move(account)) {}
+
+FollowStream::~FollowStream() { account_->ReleaseSessions(entities_.size()); }
+
+grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowResponse& response,
+                                   uint32_t now_s, MessageCounts& counts,
+                                   std::optional<Refusal>& refusal) {
+    ++totals_.messages;
+    response.Clear();
+    const auto& updates = request.updates();
+    const auto count = static_cast<size_t>(updates.size());
+    if (count > config_.max_batch_updates) {
+        return BatchTooLarge("FollowRequest.updates", count, config_.max_batch_updates);
+    }
+    if (count > 0) {
+        refusal = account_->TryUpdates(count);
+        if (refusal) return Refused(*refusal, account_->identity());
+    }
+    ExpireIdle(now_s);
+
+    response.mutable_results()->Reserve(updates.size());
+    // In order: an entity updated twice in one message is answered twice, in that order.
+    for (const v1::EntityUpdate& update : updates) {
+        auto it = entities_.find(update.entity_id());
+        if (it == entities_.end()) {
+            if (entities_.size() >= config_.max_entities_per_stream) {
+                return TooManyEntities(config_.max_entities_per_stream);
+            }
+            refusal = account_->TryAddSessions(1);
+            if (refusal) return Refused(*refusal, account_->identity());
+            it = entities_.emplace(update.entity_id(), Entity{}).first;
+            SeedFromHint(update, it->second.session);
+            totals_.peak_entities = std::max(totals_.peak_entities, entities_.size());
+        }
+        it->second.last_update_s = now_s;
+        const LocateResult located = served_.Follow(it->second.session, {update.x(), update.y()});
+
+        v1::EntityResult& result = *response.add_results();
+        result.set_entity_id(update.entity_id());
+        result.set_sequence(update.sequence());
+        FillGround(served_, located, result, &it->second.session);
+        v1::Point2& position = *result.mutable_position();
+        const bool moved = located.status == LocateStatus::kBlocked;
+        position.set_x(moved ? located.position.x : update.x());
+        position.set_y(moved ? located.position.y : update.y());
+
+        ++counts.by_status[static_cast<size_t>(located.status)];
+        counts.tests += located.cost.triangle_tests;
+    }
+    counts.updates += count;
+    for (const uint64_t id : request.released_entity_ids()) {
+        if (entities_.erase(id) != 0) {
+            account_->ReleaseSessions(1);
+            ++totals_.released;
+        }
+    }
+
+    for (size_t i = 0; i < counts.by_status.size(); ++i) {
+        totals_.by_status[i] += counts.by_status[i];
+    }
+    totals_.tests += counts.tests;
+    totals_.updates += count;
+    return grpc::Status::OK;
+}
+
+template <typename Predicate>
+size_t FollowStream::EraseIf(Predicate drop) {
+    const size_t erased = std::erase_if(entities_, drop);
+    account_->ReleaseSessions(erased);
+    return erased;
+}
+
+size_t FollowStream::ExpireIdle(uint32_t now_s) {
+    const uint32_t idle = config_.idle_session_seconds;
+    // A sweep walks every entity, so it runs at most every quarter of the idle time.
+    if (idle == 0 || now_s - last_sweep_s_ < std::max(idle / 4, 1u)) return 0;
+    last_sweep_s_ = now_s;
+    // Whole seconds: an entity updated at 0.99 s has last_update_s 0, so `>= idle` could drop it
+    // after 10 ms. `> idle` keeps every session at least its idle time (at most a second more).
+    const size_t expired =
+        EraseIf([&](const auto& entry) { return now_s - entry.second.last_update_s > idle; });
+    totals_.expired += expired;
+    return expired;
+}
+
+void FollowStream::SeedFromHint(const v1::EntityUpdate& update, Session& session) const {
+    if (!update.has_hint()) return;
+    const v1::TriangleRef& hint = update.hint();
+    const TriangleMesh& mesh = served_.terrain.mesh;
+    if (hint.pack_id() != served_.pack_id || hint.triangle() >= mesh.triangle_count()) return;
+    // A session on the triangle through the public API: locate its centroid from scratch. The
+    // check that the centroid landed on the hinted triangle also rejects padding triangles.
+    int64_t sx = 0, sy = 0;
+    for (int i = 0; i < 3; ++i) {
+        sx += mesh.corner(hint.triangle(), i).x;
+        sy += mesh.corner(hint.triangle(), i).y;
+    }
+    const Vec2 centroid =
+        mesh.frame().ToWorld(static_cast<double>(sx) / 3.0, static_cast<double>(sy) / 3.0);
+    Session seed;
+    const LocateResult located = served_.locator->Follow(seed, centroid);
+    if (located.status == LocateStatus::kOk && located.triangle == hint.triangle()) {
+        session = seed;
+    }
+}
+
+}  // namespace terrain::server

@@ -1,0 +1,82 @@
+// FollowStream: what one Follow stream knows and does, apart from gRPC's I/O. It owns the
+// stream's entity sessions in a plain map (streams share nothing but the immutable terrain, so no
+// lock sits on the hot path) and answers one FollowRequest at a time. FollowReactor drives it
+// from the network; the fuzz target and the unit tests drive it directly.
+#pragma once
+
+#include <grpcpp/support/status.h>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <unordered_map>
+#include <utility>
+
+#include "client_accounts.h"
+#include "metrics.h"
+#include "served_terrain.h"
+#include "server_config.h"
+#include "terrain/v1/terrain.pb.h"
+
+namespace terrain::server {
+
+class FollowStream {
+    // A session and when its entity was last updated (seconds since the stream opened: four
+    // bytes instead of eight, and a stream lives far less than 136 years).
+    struct Entity {
+        Session session;
+        uint32_t last_update_s = 0;
+    };
+
+  public:
+    // Memory of one entity's session, estimated: the unordered_map node (key, Entity and the
+    // next pointer) plus one bucket pointer (load factor <= 1). Allocator overhead not counted.
+    static constexpr size_t kSessionBytes =
+        sizeof(std::pair<const uint64_t, Entity>) + 2 * sizeof(void*);
+
+    // `served` and `config` outlive the stream; `account` is the client's, charged for every
+    // session and update.
+    FollowStream(const ServedTerrain& served, const ServerConfig& config,
+                 std::shared_ptr<ClientAccount> account);
+    // Returns the sessions to the account.
+    ~FollowStream();
+    FollowStream(const FollowStream&) = delete;
+    FollowStream& operator=(const FollowStream&) = delete;
+
+    // Answers `request` into `response` (cleared first) at `now_s` seconds of the stream's life,
+    // and adds the message's counts to `counts`. A non-OK status ends the stream; then
+    // `refusal` says which client limit refused it, if one did.
+    [[nodiscard]] grpc::Status Process(const v1::FollowRequest& request,
+                                       v1::FollowResponse& response, uint32_t now_s,
+                                       MessageCounts& counts, std::optional<Refusal>& refusal);
+    // Forgets the entities not updated for idle_session_seconds, at most every quarter of it.
+    // Returns how many went.
+    size_t ExpireIdle(uint32_t now_s);
+
+    [[nodiscard]] size_t entity_count() const { return entities_.size(); }
+    [[nodiscard]] const ClientAccount& account() const { return *account_; }
+
+    // For the close log line.
+    struct Totals {
+        uint64_t messages = 0, updates = 0, tests = 0, released = 0, expired = 0;
+        std::array<uint64_t, 4> by_status{};  // LocateStatus order
+        size_t peak_entities = 0;
+    };
+    [[nodiscard]] const Totals& totals() const { return totals_; }
+
+  private:
+    // Starts a new entity's session on its hint's triangle, when the hint names one of ours.
+    void SeedFromHint(const v1::EntityUpdate& update, Session& session) const;
+    // Erases entities for which `drop` holds, returning their sessions to the account.
+    template <typename Predicate>
+    size_t EraseIf(Predicate drop);
+
+    const ServedTerrain& served_;
+    const ServerConfig& config_;
+    const std::shared_ptr<ClientAccount> account_;
+    std::unordered_map<uint64_t, Entity> entities_;
+    uint32_t last_sweep_s_ = 0;
+    Totals totals_;
+};
+
+}  // namespace terrain::server

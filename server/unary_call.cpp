@@ -1,0 +1,39 @@
+#include "unary_call.h"
+
+namespace terrain::server {
+
+UnaryCall::UnaryCall(grpc::CallbackServerContext* context, Housekeeper& housekeeper,
+                     Metrics& metrics, std::chrono::seconds write_timeout)
+    : context_(context),
+      housekeeper_(housekeeper),
+      metrics_(metrics),
+      write_timeout_(write_timeout) {
+    housekeeper_.Add(this);
+}
+
+void UnaryCall::Respond(const grpc::Status& status) {
+    responded_at_ns_.store(Clock::now().time_since_epoch().count());
+    Finish(status);
+}
+
+void UnaryCall::Sweep(Clock::time_point now) {
+    const int64_t at = responded_at_ns_.load();
+    if (at == 0) return;
+    if (now - Clock::time_point(Clock::duration(at)) > write_timeout_) {
+        // The peer does not take its answer: it stopped reading. Cancelling frees the answer.
+        responded_at_ns_.store(now.time_since_epoch().count());  // once per timeout
+        metrics_.CountRefusal(Limit::kWriteTimeout);
+        context_->TryCancel();
+    }
+}
+
+void UnaryCall::OnDone() {
+    housekeeper_.Remove(this);
+    if (account_) {
+        if (held_bytes_ != 0) account_->ReleaseAnswer(held_bytes_);
+        account_->EndUnary();
+    }
+    delete this;
+}
+
+}  // namespace terrain::server
