@@ -11,6 +11,7 @@ add_library(terrain_client
   src/client_error.cpp
   src/follower.cpp
   src/result_queue.cpp
+  src/retry_policy.cpp
   src/terrain_client.cpp
 )
 add_library(terrain::client ALIAS terrain_client)
@@ -29,7 +30,7 @@ add_executable(tf-client
   tf_client/input.cpp
   tf_client/output.cpp
 )
-target_link_libraries(tf-client PRIVATE terrain_client CLI11::CLI11 terrain::warnings)
+target_link_libraries(tf-client PRIVATE terrain_client terrain::tools CLI11::CLI11 terrain::warnings)
 
 # The package: terrain_proto's and terrain_health_proto's rules are in proto/CMakeLists.txt, in
 # the same export set.

@@ -8,4 +8,4 @@ target_link_libraries(terrain_load PUBLIC terrain::client terrain::core terrain:
                       PRIVATE spdlog::spdlog terrain::warnings)
 
 add_executable(tf-load tf_load.cpp)
-target_link_libraries(tf-load PRIVATE terrain_load CLI11::CLI11 terrain::warnings)
+target_link_libraries(tf-load PRIVATE terrain_load terrain::tools CLI11::CLI11 terrain::warnings)

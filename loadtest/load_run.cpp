@@ -43,14 +43,15 @@ double CpuSeconds() {
 
 // Each stream its own connection, as separate participants would have; gRPC otherwise shares one
 // connection among channels to the same target.
-std::shared_ptr<grpc::Channel> OwnConnection(const std::string& target) {
-    grpc::ChannelArguments args;
-    args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
-    args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 100);
-    args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 100);
-    args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);
-    args.SetMaxReceiveMessageSize(64 << 20);
-    return grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+std::shared_ptr<grpc::Channel> OwnConnection(const std::string& target,
+                                            const client::ChannelSecurity& security) {
+    client::ChannelOptions options;
+    options.own_connection = true;
+    options.min_reconnect_backoff = std::chrono::milliseconds(100);
+    options.max_reconnect_backoff = std::chrono::milliseconds(1000);
+    options.max_receive_message_bytes = 64 << 20;
+    options.security = security;
+    return client::MakeChannel(target, options);
 }
 
 struct Entity {
@@ -118,7 +119,7 @@ class Stream {
     void Open(const std::string& target, std::function<void(Stream&)> on_tick_answered) {
         on_tick_answered_ = std::move(on_tick_answered);
         follower_ = std::make_unique<client::Follower>(
-            OwnConnection(target), [this](const v1::EntityResult& r) { OnResult(r); },
+            OwnConnection(target, spec_.security), [this](const v1::EntityResult& r) { OnResult(r); },
             client::FollowerOptions{},
             [this](const grpc::Status& status) {
                 std::lock_guard lock(mutex_);
@@ -317,9 +318,11 @@ class Stream {
     std::vector<std::string> mismatch_examples_, error_messages_;
 };
 
-v1::GetTerrainInfoResponse AskInfo(const std::string& target) {
-    auto stub = v1::TerrainService::NewStub(
-        grpc::CreateChannel(target, grpc::InsecureChannelCredentials()));
+v1::GetTerrainInfoResponse AskInfo(const std::string& target,
+                                   const client::ChannelSecurity& security) {
+    client::ChannelOptions options;
+    options.security = security;
+    auto stub = v1::TerrainService::NewStub(client::MakeChannel(target, options));
     grpc::ClientContext context;
     context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
     context.set_wait_for_ready(true);
@@ -340,7 +343,7 @@ LoadReport RunLoad(const std::string& target, const LoadSpec& spec) {
     if (!spec.closed_loop && !(spec.rate_hz > 0)) {
         throw std::runtime_error("an open-loop run needs a rate > 0");
     }
-    const v1::GetTerrainInfoResponse info = AskInfo(target);
+    const v1::GetTerrainInfoResponse info = AskInfo(target, spec.security);
     LoadReport report;
     report.target = target;
     report.locator = info.locator();

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "latency_histogram.h"
+#include "terrain/client/channel.h"
 
 namespace terrain::load {
 
@@ -31,6 +32,7 @@ struct LoadSpec {
     uint32_t check_every = 61;  // check every n-th entity's heights (0: none)
     double flush_timeout_s = 60;
     std::string check_pack{};  // the served pack, to check heights against (empty: no checks)
+    client::ChannelSecurity security{};  // TLS and token of every stream
 };
 
 // Answers over time, in bins of kTimelineBinSeconds from the run's start: a failover's gap and

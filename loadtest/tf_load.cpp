@@ -11,6 +11,7 @@
 
 #include "load_report_format.h"
 #include "load_run.h"
+#include "terrain/tools/connection_options.h"
 
 int main(int argc, char** argv) {
     using terrain::load::LoadSpec;
@@ -54,6 +55,8 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_option("--label", label, "Scenario name in the output")->capture_default_str();
     app.add_flag("--json", json, "One JSON object instead of a table");
+    terrain::tools::ConnectionFlags connection;
+    terrain::tools::AddConnectionOptions(app, connection);
     CLI11_PARSE(app, argc, argv);
     spec.closed_loop = mode == "closed";
     if (count > 0) {
@@ -62,6 +65,7 @@ int main(int argc, char** argv) {
     }
 
     try {
+        spec.security = terrain::tools::ChannelSecurityFrom(connection);
         std::optional<terrain::load::LoadReport> ceiling;
         if (!null_server.empty()) ceiling = terrain::load::RunLoad(null_server, spec);
         const terrain::load::LoadReport service = terrain::load::RunLoad(server, spec);

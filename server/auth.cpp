@@ -32,9 +32,7 @@ uint8_t ParseScopes(const std::string& list, const std::string& where) {
     std::stringstream items(list);
     std::string item;
     while (std::getline(items, item, ',')) {
-        if (item == "info") {
-            scopes |= static_cast<uint8_t>(Scope::kInfo);
-        } else if (item == "query") {
+        if (item == "query") {
             scopes |= static_cast<uint8_t>(Scope::kQuery);
         } else if (item == "follow") {
             scopes |= static_cast<uint8_t>(Scope::kFollow);
@@ -44,10 +42,10 @@ uint8_t ParseScopes(const std::string& list, const std::string& where) {
             scopes |= 0x0F;
         } else {
             throw std::runtime_error(where + ": unknown scope '" + EscapeForMessage(item) +
-                                     "' (info, query, follow, admin or *)");
+                                     "' (query, follow, admin or *)");
         }
     }
-    return scopes;
+    return static_cast<uint8_t>(scopes | static_cast<uint8_t>(Scope::kInfo));
 }
 
 const char* ScopeName(Scope scope) {

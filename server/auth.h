@@ -3,8 +3,9 @@
 //
 // Tokens file: one token a line, `NAME TOKEN [SCOPE,...]`; blank lines and lines starting with
 // '#' are skipped. NAME names the client in logs, metrics and limits; TOKEN is at least 16
-// printable characters; SCOPE is one of info, query, follow, admin or * (all). Without scopes a
-// token may call everything but admin. A call sends `authorization: Bearer TOKEN`.
+// printable characters; SCOPE is one of query (QueryHeights, SamplePath), follow, admin or *
+// (all). Without scopes a token may call everything but admin; every valid token may call
+// GetTerrainInfo. A call sends `authorization: Bearer TOKEN`.
 #pragma once
 
 #include <grpcpp/server_context.h>
@@ -17,7 +18,7 @@
 namespace terrain::server {
 
 enum class Scope : uint8_t {
-    kInfo = 1,    // GetTerrainInfo
+    kInfo = 1,    // GetTerrainInfo: every valid token has it
     kQuery = 2,   // QueryHeights, SamplePath
     kFollow = 4,  // Follow
     kAdmin = 8,   // administration (reload, edits)

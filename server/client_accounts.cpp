@@ -54,8 +54,6 @@ ClientAccount::ClientAccount(ClientAccounts& accounts, std::string identity)
       identity_(std::move(identity)),
       bucket_(accounts.limits_.max_client_updates_per_second) {}
 
-ClientAccount::~ClientAccount() { accounts_.Forget(identity_); }
-
 std::optional<Refusal> ClientAccount::TryOpenStream() {
     if (!TryAdd(streams_, 1, accounts_.limits_.max_client_streams)) {
         return accounts_.Refuse(Limit::kClientStreams, accounts_.limits_.max_client_streams,
@@ -148,28 +146,31 @@ ClientAccounts::ClientAccounts(const ServerConfig& config, Metrics& metrics, siz
 
 std::shared_ptr<ClientAccount> ClientAccounts::Get(const std::string& identity) {
     std::lock_guard lock(mu_);
-    std::weak_ptr<ClientAccount>& slot = accounts_[identity];
-    std::shared_ptr<ClientAccount> account = slot.lock();
-    if (!account) {
-        account = std::make_shared<ClientAccount>(*this, identity);
-        slot = account;
+    Entry& entry = accounts_[identity];
+    if (!entry.account) entry.account = std::make_shared<ClientAccount>(*this, identity);
+    entry.last_used = Clock::now();
+    metrics_.SetClients(accounts_.size());
+    return entry.account;
+}
+
+void ClientAccounts::ForgetIdle(Clock::time_point now) {
+    std::lock_guard lock(mu_);
+    for (auto it = accounts_.begin(); it != accounts_.end();) {
+        if (it->second.account.use_count() > 1) {
+            it->second.last_used = now;  // in use: its linger starts when the last user goes
+            ++it;
+        } else if (now - it->second.last_used > kAccountLinger) {
+            it = accounts_.erase(it);
+        } else {
+            ++it;
+        }
     }
     metrics_.SetClients(accounts_.size());
-    return account;
 }
 
 size_t ClientAccounts::size() const {
     std::lock_guard lock(mu_);
     return accounts_.size();
-}
-
-void ClientAccounts::Forget(const std::string& identity) {
-    std::lock_guard lock(mu_);
-    // A new account for the same client may have replaced the expired one already.
-    if (auto it = accounts_.find(identity); it != accounts_.end() && it->second.expired()) {
-        accounts_.erase(it);
-    }
-    metrics_.SetClients(accounts_.size());
 }
 
 std::optional<Refusal> ClientAccounts::Refuse(Limit limit, uint64_t value, bool retry_later,

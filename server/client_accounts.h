@@ -48,12 +48,12 @@ struct Refusal {
 
 class ClientAccounts;
 
-// One client's usage. Held through shared_ptr by its streams and calls; the account goes when
-// the last of them does.
+// One client's usage. Held through shared_ptr by its streams and calls and by ClientAccounts,
+// which forgets it kAccountLinger after the last of them went (so that closing every stream
+// does not refill a client's token bucket).
 class ClientAccount {
   public:
     ClientAccount(ClientAccounts& accounts, std::string identity);
-    ~ClientAccount();
     ClientAccount(const ClientAccount&) = delete;
     ClientAccount& operator=(const ClientAccount&) = delete;
 
@@ -87,8 +87,13 @@ class ClientAccounts {
     // `session_bytes`: the memory of one session, which the session budgets are divided by.
     ClientAccounts(const ServerConfig& config, Metrics& metrics, size_t session_bytes);
 
+    using Clock = std::chrono::steady_clock;
+    static constexpr std::chrono::seconds kAccountLinger{60};
+
     // The account of `identity`, made on first use.
     [[nodiscard]] std::shared_ptr<ClientAccount> Get(const std::string& identity);
+    // Forgets the accounts no stream or call has held for kAccountLinger (the housekeeper's).
+    void ForgetIdle(Clock::time_point now);
     [[nodiscard]] size_t size() const;
 
     // Session limits in sessions (the byte budgets over the session's size).
@@ -102,7 +107,6 @@ class ClientAccounts {
 
   private:
     friend class ClientAccount;
-    void Forget(const std::string& identity);
     std::optional<Refusal> Refuse(Limit limit, uint64_t value, bool retry_later,
                                   std::chrono::milliseconds retry_after = {});
 
@@ -112,8 +116,12 @@ class ClientAccounts {
     std::atomic<uint64_t> sessions_{0}, unary_{0}, pending_{0};
     TokenBucket bucket_;
 
+    struct Entry {
+        std::shared_ptr<ClientAccount> account;
+        Clock::time_point last_used;  // when the map alone last held it, or when it was got
+    };
     mutable std::mutex mu_;
-    std::unordered_map<std::string, std::weak_ptr<ClientAccount>> accounts_;  // guarded by mu_
+    std::unordered_map<std::string, Entry> accounts_;  // guarded by mu_
 };
 
 }  // namespace terrain::server

@@ -134,7 +134,7 @@ void FollowReactor::End(const grpc::Status& status) {
         std::lock_guard lock(mu_);
         if (ended_) return;
         ended_ = true;
-        if (!status.ok()) {
+        if (!status.ok() && end_status_ == "OK") {
             end_status_ = std::to_string(static_cast<int>(status.error_code())) + " " +
                           status.error_message();
         }

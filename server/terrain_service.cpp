@@ -32,6 +32,7 @@ TerrainServiceImpl::TerrainServiceImpl(std::shared_ptr<const ServedTerrain> serv
       authenticator_(std::move(authenticator)),
       accounts_(config_, *metrics_, FollowStream::kSessionBytes),
       housekeeper_(kSweepPeriod, [this] {
+          accounts_.ForgetIdle(ClientAccounts::Clock::now());
           trimmer_.Observe(metrics_->Sessions(), static_cast<int64_t>(accounts_.total_pending_bytes()),
                            static_cast<int64_t>(metrics_->OpenStreams()) +
                                static_cast<int64_t>(accounts_.total_unary_calls()));

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "follower_impl.h"
+#include "terrain/client/retry_policy.h"
 
 namespace terrain::client {
 namespace {
@@ -21,20 +22,7 @@ constexpr std::chrono::milliseconds kConnectSlice{100};
 }  // namespace
 
 bool IsPermanentStreamError(const grpc::Status& status) {
-    switch (status.error_code()) {
-        case grpc::StatusCode::INVALID_ARGUMENT:
-        case grpc::StatusCode::FAILED_PRECONDITION:
-        case grpc::StatusCode::UNIMPLEMENTED:
-        case grpc::StatusCode::PERMISSION_DENIED:
-        case grpc::StatusCode::UNAUTHENTICATED:
-            return true;
-        case grpc::StatusCode::RESOURCE_EXHAUSTED:
-            // A full server says "retry later" (server/status_mapping.cpp TooManyStreams); every
-            // other limit (entities per stream, message size) is the client's doing.
-            return status.error_message().find("max_streams") == std::string::npos;
-        default:
-            return false;
-    }
+    return !AdviseRetry(status.error_code(), std::nullopt).retry;
 }
 
 Follower::Impl::Impl(std::shared_ptr<grpc::Channel> channel, ResultCallback on_result,
@@ -246,13 +234,16 @@ void Follower::Impl::OnWriteDone(Stream& stream, bool ok) {
 
 void Follower::Impl::OnDone(Stream* stream, const grpc::Status& status) {
     bool report = false;
+    const std::shared_ptr<grpc::ClientContext> stream_context = stream->context();
     {
         std::lock_guard lock(mu_);
         if (stream_ == stream) stream_ = nullptr;
         std::erase(open_, stream);
         delete stream;
         if (!stopping_ && !failed_) {
-            if (IsPermanentStreamError(status)) {
+            const RetryAdvice advice = AdviseRetry(
+                status.error_code(), RetryPushback(stream_context->GetServerTrailingMetadata()));
+            if (!advice.retry) {
                 failed_ = true;
                 report = true;
             } else {
@@ -264,6 +255,7 @@ void Follower::Impl::OnDone(Stream* stream, const grpc::Status& status) {
                 }
                 in_flight_.clear();
                 last_break_ = status;
+                pushback_ = advice.wait_at_least;
                 if (!outage_since_) outage_since_ = Clock::now();
             }
         }
@@ -290,7 +282,10 @@ void Follower::Impl::Supervise() {
         if (stopping_ || failed_) return;
         if (streams_opened_ > 0) {
             if (answered_since_open_) backoff = options_.initial_backoff;
-            if (changed_.wait_for(lock, backoff, [this] { return stopping_; })) return;
+            // The server's pushback (a full server, a rate limit) when it asked for longer.
+            const auto wait = std::max(backoff, pushback_);
+            pushback_ = std::chrono::milliseconds(0);
+            if (changed_.wait_for(lock, wait, [this] { return stopping_; })) return;
             backoff = std::min(backoff * 2, options_.max_backoff);
         }
         if (!OpenStream(lock)) return;

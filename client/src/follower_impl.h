@@ -89,6 +89,7 @@ class Follower::Impl {
     bool stopping_ = false;
     bool failed_ = false;
     grpc::Status last_break_;  // how the last stream ended
+    std::chrono::milliseconds pushback_{0};  // the server's wait before the next stream
     FollowerStats stats_;
 
     std::thread supervisor_;  // opens streams and reconnects; last, started last

@@ -19,7 +19,7 @@ std::string Triangle(const v1::TriangleRef& ref, bool has) {
 }  // namespace
 
 int Info(const Global& global) {
-    const terrain::client::TerrainClient client(global.server);
+    const terrain::client::TerrainClient client(global.Channel());
     const v1::GetTerrainInfoResponse info = client.Info(global.Call());
     char pack_id[32];
     std::snprintf(pack_id, sizeof pack_id, "%016llx",
@@ -83,7 +83,7 @@ int Info(const Global& global) {
 }
 
 int Health(const Global& global, const std::string& service) {
-    const terrain::client::TerrainClient client(global.server);
+    const terrain::client::TerrainClient client(global.Channel());
     const terrain::client::HealthStatus status = client.Health(service, global.Call());
     const char* name = terrain::client::ToString(status);
     if (global.json) {
@@ -103,7 +103,7 @@ int Query(const Global& global, const std::vector<std::string>& coordinates,
                                                        : from_stdin ? ReadPoints("-")
                                                                     : ParsePairs(coordinates);
     if (points.empty()) throw InputError("no points: give X Y pairs or --csv FILE");
-    const terrain::client::TerrainClient client(global.server);
+    const terrain::client::TerrainClient client(global.Channel());
     // Batches within the server's limit.
     const size_t batch = std::max<uint32_t>(1, client.Info(global.Call()).max_batch_updates());
     Table table({"x", "y", "status", "height", "triangle", "slope_deg", "tests"});
@@ -136,7 +136,7 @@ int Sample(const Global& global, const std::vector<std::string>& coordinates, do
     const std::vector<terrain::client::Point> polyline = ParsePairs(coordinates);
     if (polyline.empty()) throw InputError("no vertices: give X1 Y1 [X2 Y2 ...]");
     if (!(spacing > 0)) throw InputError("--spacing must be > 0");
-    const terrain::client::TerrainClient client(global.server);
+    const terrain::client::TerrainClient client(global.Channel());
     const v1::SamplePathResponse response = client.SamplePath(polyline, spacing, global.Call());
     Table table({"distance", "x", "y", "status", "height", "triangle"});
     for (const v1::PathSample& s : response.samples()) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "terrain/client/channel.h"
 #include "terrain/client/terrain_client.h"
 
 namespace tf_client {
@@ -20,6 +21,13 @@ struct Global {
     std::string server = "127.0.0.1:50051";
     bool json = false;
     double timeout_seconds = 10;
+    terrain::client::ChannelSecurity security;  // TLS and token, from the Connection options
+
+    [[nodiscard]] std::shared_ptr<grpc::Channel> Channel() const {
+        terrain::client::ChannelOptions options;
+        options.security = security;
+        return terrain::client::MakeChannel(server, options);
+    }
 
     [[nodiscard]] terrain::client::CallOptions Call() const {
         const double ms = std::min(timeout_seconds, 1e7) * 1000;  // a day is plenty

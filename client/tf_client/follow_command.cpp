@@ -109,7 +109,7 @@ int Follow(const Global& global, const FollowArgs& args) {
         args.path.empty() ? std::vector<Point>{} : ReadPoints(args.path);
     if (!args.path.empty() && path.empty()) throw InputError(args.path + ": no points");
 
-    const terrain::client::TerrainClient client(global.server);
+    const terrain::client::TerrainClient client(global.Channel());
     const v1::GetTerrainInfoResponse info = client.Info(global.Call());
     const size_t batch = std::max<uint32_t>(1, info.max_batch_updates());
     const double step = args.step_length > 0 ? args.step_length : info.mean_edge_length();

@@ -10,6 +10,7 @@
 #include "commands.h"
 #include "input.h"
 #include "terrain/client/client_error.h"
+#include "terrain/tools/connection_options.h"
 
 int main(int argc, char** argv) {
     using namespace tf_client;
@@ -24,6 +25,8 @@ int main(int argc, char** argv) {
     app.add_option("--timeout", global.timeout_seconds, "Deadline of each call, seconds")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
+    terrain::tools::ConnectionFlags connection;
+    terrain::tools::AddConnectionOptions(app, connection);
 
     app.add_subcommand("info", "The served terrain: bounds, CRS, counts, pack id, limits");
 
@@ -71,6 +74,7 @@ int main(int argc, char** argv) {
     }
 
     try {
+        global.security = terrain::tools::ChannelSecurityFrom(connection);
         if (app.got_subcommand("info")) return Info(global);
         if (app.got_subcommand(health)) return Health(global, service);
         if (app.got_subcommand(query)) return Query(global, coordinates, csv);

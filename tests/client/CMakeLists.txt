@@ -4,10 +4,13 @@
 add_executable(client_tests
   client_test_support.cpp
   follower_test.cpp
+  retry_policy_test.cpp
   terrain_client_test.cpp
 )
 target_link_libraries(client_tests PRIVATE terrain_testing terrain_server terrain::client
                       terrain::baseline GTest::gtest_main terrain::warnings)
+target_compile_definitions(client_tests PRIVATE
+  TERRAIN_RETRY_CASES="${CMAKE_CURRENT_SOURCE_DIR}/retry_cases.txt")
 gtest_discover_tests(client_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 add_test(NAME client.tf_client_help_runs COMMAND tf-client --help)

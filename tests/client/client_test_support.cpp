@@ -42,8 +42,9 @@ Bounds Inner(double margin) {
     return {b.min_x + margin, b.min_y + margin, b.max_x - margin, b.max_y - margin};
 }
 
-std::unique_ptr<server::RunningServer> StartServer(int port) {
-    server::ServerConfig config;
+std::unique_ptr<server::RunningServer> StartServer(int port) { return StartServer({}, port); }
+
+std::unique_ptr<server::RunningServer> StartServer(server::ServerConfig config, int port) {
     config.listen_address = Target(port);
     config.max_batch_updates = kMaxBatch;
     config.max_entities_per_stream = kMaxEntities;

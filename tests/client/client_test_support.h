@@ -30,6 +30,9 @@ inline constexpr uint32_t kMaxEntities = 64;
 // A tf-server in-process on 127.0.0.1:`port` (0: any free port) serving SharedTerrain(), with
 // max_batch_updates = kMaxBatch and max_entities_per_stream = kMaxEntities.
 [[nodiscard]] std::unique_ptr<server::RunningServer> StartServer(int port = 0);
+// The same with `config`'s other settings (its address, batch and entity limits are replaced).
+[[nodiscard]] std::unique_ptr<server::RunningServer> StartServer(server::ServerConfig config,
+                                                                 int port = 0);
 // A loopback port nothing listens on right now.
 [[nodiscard]] int FreePort();
 [[nodiscard]] std::string Target(int port);

@@ -237,6 +237,25 @@ TEST_F(FollowerTest, ABatchOverTheLimitIsPermanentAndFlushFails) {
     EXPECT_EQ(errors.load(), 1);
 }
 
+TEST(FollowerPushback, ARateLimitedStreamWaitsOutThePushbackAndLosesNothing) {
+    server::ServerConfig config;
+    config.limits.max_client_updates_per_second = testing::kMaxBatch * 2;  // 1,000 a second
+    auto server = testing::StartServer(config);
+    Collector collector;
+    std::atomic<int> errors{0};
+    Follower follower(MakeChannel(testing::Target(server->port)), collector.Callback(),
+                      FastOptions(), [&](const grpc::Status&) { ++errors; });
+    // 3,000 updates at once: the first two seconds' worth are refused with a pushback, so the
+    // follower reconnects after it and resends, in order, until every one is answered.
+    const auto walks = Walks(50, 60, 11);
+    for (size_t s = 0; s < 60; ++s) SendStep(follower, walks, s);
+    EXPECT_TRUE(follower.Flush(Clock::now() + 20s));
+    EXPECT_EQ(errors.load(), 0);
+    EXPECT_EQ(ExpectAllAnswered(collector, walks), 0);
+    EXPECT_GT(follower.stats().reconnects, 0u);
+    EXPECT_GT(server->service->metrics()->Refusals(server::Limit::kClientUpdatesPerSecond), 0u);
+}
+
 TEST_F(FollowerTest, TooManyEntitiesIsPermanent) {
     std::promise<grpc::Status> failed;
     Follower follower(

@@ -39,9 +39,11 @@ class TfServer:
     (health SERVING); kill() (SIGKILL) or stop() (SIGTERM) it, or use it as a context manager.
     Its log goes to a temporary file, printed by log()."""
 
-    def __init__(self, args: Sequence[str] = (), port: Optional[int] = None) -> None:
+    def __init__(self, args: Sequence[str] = (), port: Optional[int] = None,
+                 client_options: Optional[dict] = None) -> None:
         self.args = list(args)
         self.port = port
+        self.client_options = dict(client_options or {})  # TerrainClient's, to check health
         self.process: Optional[subprocess.Popen] = None
         self._log = tempfile.NamedTemporaryFile(prefix="tf-server-", suffix=".log", delete=False)
 
@@ -59,7 +61,7 @@ class TfServer:
                  *self.args],
                 stdin=subprocess.DEVNULL, stdout=self._log, stderr=subprocess.STDOUT)
             deadline = time.monotonic() + timeout
-            with TerrainClient(self.address, timeout=1.0) as client:
+            with TerrainClient(self.address, timeout=1.0, **self.client_options) as client:
                 while time.monotonic() < deadline:
                     if self.process.poll() is not None:
                         break  # exited: the port was taken, or a bad argument
@@ -103,6 +105,18 @@ class TfServer:
             except subprocess.TimeoutExpired:
                 self.kill()
 
+    @property
+    def pid(self) -> int:
+        assert self.process is not None
+        return self.process.pid
+
+    def rss_bytes(self) -> int:
+        """Resident memory of the process now."""
+        for line in Path(f"/proc/{self.pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) * 1024
+        raise RuntimeError("no VmRSS")
+
     def log(self) -> str:
         self._log.flush()
         return Path(self._log.name).read_text(errors="replace")
@@ -117,6 +131,13 @@ class TfServer:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def make_test_certs(folder: Path) -> Path:
+    """scripts/make-test-certs into `folder`: ca.crt, server.*, client.*, stranger.*."""
+    subprocess.run([str(SOURCE_DIR / "scripts" / "make-test-certs"), str(folder)], check=True,
+                   stdout=subprocess.DEVNULL)
+    return folder
 
 
 def float32(value: float) -> float:

@@ -1,6 +1,15 @@
+# What the server tests share: small terrains, in-process servers, channels, certificates.
+add_library(terrain_server_testing STATIC server_test_support.cpp)
+target_include_directories(terrain_server_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terrain_server_testing PUBLIC terrain_testing terrain_server terrain::client
+                      PRIVATE terrain::warnings)
+target_compile_definitions(terrain_server_testing PRIVATE
+  TERRAIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # The server in-process on a loopback port, called through the generated stubs on a real channel.
-add_executable(server_tests server_test.cpp metrics_test.cpp)
-target_link_libraries(server_tests PRIVATE terrain_testing terrain_server terrain_proto
+add_executable(server_tests server_test.cpp metrics_test.cpp security_test.cpp limits_test.cpp
+               protocol_test.cpp)
+target_link_libraries(server_tests PRIVATE terrain_server_testing terrain_proto
                       terrain::baseline GTest::gtest_main terrain::warnings)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 

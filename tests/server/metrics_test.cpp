@@ -15,78 +15,19 @@
 
 #include "server.h"
 #include "terrain/v1/terrain.grpc.pb.h"
-#include "test_meshes.h"
+#include "server_test_support.h"
 
 namespace terrain::server {
 namespace {
 
-std::shared_ptr<const ServedTerrain> SmallTerrain(const std::string& locator) {
-    const MeshInput input = testing::GridInput(20, 20, 10.0, 0.0, 0.0, testing::Hills, 3);
-    return MakeServedTerrain(Terrain::Make(testing::MustBuild(input)), locator);
-}
-
-std::unique_ptr<RunningServer> Start(ServerConfig config, const std::string& locator = "nas") {
-    config.listen_address = "127.0.0.1:0";
-    return BuildServer(config, SmallTerrain(locator));
-}
+using testing::HttpGet;
+using testing::Sample;
+using testing::ScrapeUntil;
+using testing::Start;
+using testing::Update;
 
 std::unique_ptr<v1::TerrainService::Stub> StubFor(const RunningServer& running) {
-    return v1::TerrainService::NewStub(grpc::CreateChannel(
-        "127.0.0.1:" + std::to_string(running.port), grpc::InsecureChannelCredentials()));
-}
-
-// The whole HTTP response to GET `path` on 127.0.0.1:port ("" when it cannot connect).
-std::string HttpGet(int port, const std::string& path) {
-    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-    if (fd < 0) return "";
-    sockaddr_in address{};
-    address.sin_family = AF_INET;
-    address.sin_port = htons(static_cast<uint16_t>(port));
-    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    std::string response;
-    if (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0) {
-        const std::string request = "GET " + path + " HTTP/1.1\r\nHost: localhost\r\n\r\n";
-        if (::send(fd, request.data(), request.size(), MSG_NOSIGNAL) ==
-            static_cast<ssize_t>(request.size())) {
-            char buffer[4096];
-            ssize_t n = 0;
-            while ((n = ::recv(fd, buffer, sizeof buffer, 0)) > 0) {
-                response.append(buffer, static_cast<size_t>(n));
-            }
-        }
-    }
-    ::close(fd);
-    return response;
-}
-
-// The value of the sample `series` (name with its labels) in a scrape; NaN when absent.
-double Sample(const std::string& scrape, const std::string& series) {
-    const std::string key = "\n" + series + " ";
-    const size_t at = scrape.find(key);
-    if (at == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
-    return std::stod(scrape.substr(at + key.size()));
-}
-
-// Scrapes until `done` holds for the scrape (the server's bookkeeping after a call may lag the
-// client by a moment), at most two seconds; returns the last scrape.
-template <typename Done>
-std::string ScrapeUntil(int port, Done done) {
-    std::string scrape;
-    for (int i = 0; i < 200; ++i) {
-        scrape = HttpGet(port, "/metrics");
-        if (done(scrape)) break;
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return scrape;
-}
-
-v1::EntityUpdate Update(uint64_t id, uint64_t sequence, double x, double y) {
-    v1::EntityUpdate u;
-    u.set_entity_id(id);
-    u.set_sequence(sequence);
-    u.set_x(x);
-    u.set_y(y);
-    return u;
+    return testing::StubFor(running.port);
 }
 
 TEST(MetricsTest, TheEndpointCountsFollowUpdatesByStatusAndGaugesStreamsAndSessions) {

@@ -6,6 +6,8 @@
         info = client.info()                       # bounds, CRS, limits
         heights = client.query_heights([(x, y)])   # one HeightResult per point
         profile = client.sample_path([(x0, y0), (x1, y1)], spacing=30.0)
+    # TLS, a client certificate (mTLS) and a token: TerrainClient("host:443",
+    #     credentials=tls_credentials("ca.crt", "client.crt", "client.key"), token=TOKEN)
         with client.follower() as follower:        # the Follow stream, resumed on reconnects
             follower.send([(1, x, y), (2, x2, y2)])
             for result in follower.results():
@@ -19,6 +21,8 @@ from .errors import TerrainError
 from .follower import DEFAULT_RETRY_CODES, Follower, Update
 from .model import (EntityResult, HealthStatus, HeightResult, LocateStatus, PathSample, Point,
                     SampledPath, TerrainInfo, TriangleRef, Vector3)
+from .retry import advise_retry, retry_pushback
+from .security import tls_credentials
 
 __version__ = "0.1.0"
 
@@ -26,5 +30,5 @@ __all__ = [
     "DEFAULT_CHANNEL_OPTIONS", "DEFAULT_RETRY_CODES", "DEFAULT_TARGET", "SERVICE_NAME",
     "EntityResult", "Follower", "HealthStatus", "HeightResult", "LocateStatus", "PathSample",
     "Point", "SampledPath", "TerrainClient", "TerrainError", "TerrainInfo", "TriangleRef",
-    "Update", "Vector3",
+    "Update", "Vector3", "advise_retry", "retry_pushback", "tls_credentials",
 ]

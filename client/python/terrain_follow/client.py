@@ -11,6 +11,7 @@ import grpc
 from ._stubs import health_pb2, health_pb2_grpc, terrain_pb2, terrain_pb2_grpc
 from .errors import TerrainError
 from .follower import Follower
+from .security import TokenInterceptor, is_loopback_target
 from .model import HealthStatus, HeightResult, Point, SampledPath, TerrainInfo, point_proto
 
 DEFAULT_TARGET = "127.0.0.1:50051"
@@ -38,7 +39,10 @@ class TerrainClient:
         channel: use this channel instead of opening one (then ``target``, ``options`` and
             ``credentials`` are ignored, and close() leaves it open).
         options: gRPC channel options, added to (and overriding) DEFAULT_CHANNEL_OPTIONS.
-        credentials: channel credentials for TLS; None: plaintext.
+        credentials: channel credentials for TLS (``tls_credentials(...)``); None: plaintext.
+        token: a bearer token, sent on every call (the server's ``--tokens``).
+        server_name: the name the server's certificate must carry, if not the target's host.
+        insecure: allow the token over plaintext to a target that is not loopback.
 
     Every call raises TerrainError (with the gRPC status code and message) when it fails.
     Usable as a context manager; thread-safe.
@@ -47,16 +51,25 @@ class TerrainClient:
     def __init__(self, target: str = DEFAULT_TARGET, timeout: Optional[float] = 10.0, *,
                  channel: Optional[grpc.Channel] = None,
                  options: Sequence[Tuple[str, Any]] = (),
-                 credentials: Optional[grpc.ChannelCredentials] = None) -> None:
+                 credentials: Optional[grpc.ChannelCredentials] = None,
+                 token: Optional[str] = None, server_name: Optional[str] = None,
+                 insecure: bool = False) -> None:
         self.target = target
         self.timeout = timeout
         self._owns_channel = channel is None
         if channel is None:
+            if token and credentials is None and not insecure and not is_loopback_target(target):
+                raise ValueError(f"a token would go to {target} in plaintext: give TLS "
+                                 "credentials, or insecure=True to allow it")
             merged = dict(DEFAULT_CHANNEL_OPTIONS)
+            if server_name:
+                merged["grpc.ssl_target_name_override"] = server_name
             merged.update(dict(options))
             opts = list(merged.items())
             channel = (grpc.secure_channel(target, credentials, opts) if credentials
                        else grpc.insecure_channel(target, opts))
+            if token:
+                channel = grpc.intercept_channel(channel, TokenInterceptor(token))
         self._channel = channel
         self._stub = terrain_pb2_grpc.TerrainServiceStub(channel)
         self._health = health_pb2_grpc.HealthStub(channel)

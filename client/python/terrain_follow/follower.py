@@ -29,6 +29,7 @@ import grpc
 from ._stubs import terrain_pb2
 from .errors import TerrainError
 from .model import EntityResult, TriangleRef
+from .retry import RETRIED_CODES, advise_retry, retry_pushback
 
 if TYPE_CHECKING:
     from .client import TerrainClient
@@ -38,22 +39,16 @@ log = logging.getLogger(__name__)
 Update = Tuple[int, float, float]
 """(entity_id, x, y): an entity's new plan position."""
 
-# Statuses after which the follower reconnects and resends; any other status ends it (the same
-# split as the C++ Follower's IsPermanentStreamError).
-DEFAULT_RETRY_CODES: FrozenSet[grpc.StatusCode] = frozenset({
-    grpc.StatusCode.UNAVAILABLE,  # connection lost, server restarting or draining
-    grpc.StatusCode.CANCELLED,  # cancelled by the server (shutdown), not by us
-    grpc.StatusCode.ABORTED,
-    grpc.StatusCode.UNKNOWN,  # a proxy's upstream died mid-stream (RST_STREAM)
-    grpc.StatusCode.INTERNAL,
-    grpc.StatusCode.DEADLINE_EXCEEDED,
-})
+# Statuses after which the follower reconnects and resends (retry.py, the same table as the C++
+# Follower's); RESOURCE_EXHAUSTED is retried when the server sent a pushback.
+DEFAULT_RETRY_CODES: FrozenSet[grpc.StatusCode] = RETRIED_CODES
 
 
-def _transient(code: grpc.StatusCode, details: str, retry_codes: FrozenSet[grpc.StatusCode]) -> bool:
-    # A full server says "retry later" (max_streams); every other limit is the client's doing.
-    return code in retry_codes or (code == grpc.StatusCode.RESOURCE_EXHAUSTED
-                                   and "max_streams" in details)
+def _transient(code: grpc.StatusCode, pushback: Optional[float],
+               retry_codes: FrozenSet[grpc.StatusCode]) -> Tuple[bool, float]:
+    if code in retry_codes:
+        return True, pushback or 0.0
+    return advise_retry(code, pushback)
 
 _END = object()  # ends a stream's request iterator (half-close)
 
@@ -402,13 +397,17 @@ class Follower:
                     continue
                 code = grpc.StatusCode.UNAVAILABLE  # ended early: resend, with backoff
                 details = f"the stream ended with {unanswered} requests unanswered"
+                pushback = None
             else:
                 code = status.code() if isinstance(status, grpc.Call) else grpc.StatusCode.UNKNOWN
                 details = status.details() if isinstance(status, grpc.Call) else str(status)
+                pushback = (retry_pushback(status.trailing_metadata())
+                            if isinstance(status, grpc.Call) else None)
             with self._cond:
                 if self._cancelled:
                     return
-            if not _transient(code, details or "", self._retry_codes):
+            retry, least_wait = _transient(code, pushback, self._retry_codes)
+            if not retry:
                 self._fail(TerrainError(code, details or "", "Follow"))
                 return
             now = time.monotonic()
@@ -418,7 +417,8 @@ class Follower:
                                               f"{self._reconnect_timeout} s)", "Follow"))
                 return
             attempt += 1
-            delay = min(self._max_backoff, self._initial_backoff * 2 ** (attempt - 1))
+            delay = max(least_wait,
+                        min(self._max_backoff, self._initial_backoff * 2 ** (attempt - 1)))
             log.info("terrain follower: stream broken (%s: %s), reconnecting in %.2f s",
                      code.name, details, delay)
             if not self._sleep(delay * random.uniform(0.5, 1.0)):

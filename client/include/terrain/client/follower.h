@@ -50,10 +50,9 @@ class Follower {
     // result exactly once. Must not throw, block for long, or destroy the Follower; it may call
     // Send and Release.
     using ResultCallback = std::function<void(const v1::EntityResult&)>;
-    // The follower gave up: a permanent error (the server refused what the client sent:
-    // INVALID_ARGUMENT, RESOURCE_EXHAUSTED naming a limit, FAILED_PRECONDITION, UNIMPLEMENTED,
-    // PERMISSION_DENIED, UNAUTHENTICATED) or no stream for give_up_after (UNAVAILABLE). Called at
-    // most once, on a gRPC thread or the follower's own; nothing is sent after it.
+    // The follower gave up: a permanent error (retry_policy.h: the server refused what the client
+    // sent, a limit of the request, credentials) or no stream for give_up_after (UNAVAILABLE).
+    // Called at most once, on a gRPC thread or the follower's own; nothing is sent after it.
     using ErrorCallback = std::function<void(const grpc::Status&)>;
 
     // Opens the stream at once (on the follower's thread; the constructor never waits for it).
@@ -87,8 +86,8 @@ class Follower {
     std::unique_ptr<Impl> impl_;
 };
 
-// Whether a stream ending with `status` means the client itself is wrong (retrying the same
-// messages cannot succeed), as Follower decides it.
+// Whether a stream ending with `status` (and no retry pushback) means the client itself is wrong
+// (retrying the same messages cannot succeed), as Follower decides it (retry_policy.h).
 [[nodiscard]] bool IsPermanentStreamError(const grpc::Status& status);
 
 }  // namespace terrain::client

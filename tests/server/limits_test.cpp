@@ -1,0 +1,248 @@
+// The limits a client cannot talk its way past: session budgets, update rates, answer sizes,
+// idle sessions and streams on the housekeeper's timer, and a peer that stops reading.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <future>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "follow_stream.h"
+#include "server_test_support.h"
+#include "status_mapping.h"
+
+namespace terrain::server {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::Eventually;
+using testing::Start;
+using testing::StubFor;
+using testing::Update;
+
+using Stream = grpc::ClientReaderWriter<v1::FollowRequest, v1::FollowResponse>;
+
+// Sends `updates` entities 1..n (ids from `first`) in one message and reads the answer.
+bool Send(Stream& stream, uint64_t first, int n, uint64_t sequence = 1) {
+    v1::FollowRequest request;
+    for (int i = 0; i < n; ++i) {
+        *request.add_updates() =
+            Update(first + static_cast<uint64_t>(i), sequence, 5 + i % 150, 5 + i / 150);
+    }
+    v1::FollowResponse response;
+    return stream.Write(request) && stream.Read(&response) && response.results_size() == n;
+}
+
+std::string TrailerValue(const grpc::ClientContext& context, const std::string& key) {
+    const auto& trailers = context.GetServerTrailingMetadata();
+    const auto it = trailers.find(key);
+    return it == trailers.end() ? "" : std::string(it->second.data(), it->second.size());
+}
+
+TEST(LimitsTest, AClientsSessionsAreBoundedAcrossItsStreams) {
+    ServerConfig config;
+    config.limits.max_client_session_bytes = 10 * FollowStream::kSessionBytes;
+    auto running = Start(config);
+    auto stub = StubFor(running->port);
+    grpc::ClientContext a_context, b_context;
+    auto a = stub->Follow(&a_context);
+    auto b = stub->Follow(&b_context);
+    ASSERT_TRUE(Send(*a, 1, 7));
+    ASSERT_TRUE(Send(*b, 100, 3));  // 10 sessions: the budget is full
+    v1::FollowRequest release;
+    release.add_released_entity_ids(1);
+    release.add_released_entity_ids(2);
+    v1::FollowResponse response;
+    ASSERT_TRUE(a->Write(release) && a->Read(&response));  // 8: room for two more
+    ASSERT_TRUE(Send(*b, 200, 2));
+    v1::FollowRequest one_more;
+    *one_more.add_updates() = Update(300, 1, 5, 5);
+    ASSERT_TRUE(b->Write(one_more));
+    EXPECT_FALSE(b->Read(&response));
+    const grpc::Status status = b->Finish();
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_NE(status.error_message().find("client 'peer:ipv4:127.0.0.1'"), std::string::npos)
+        << status.error_message();
+    EXPECT_NE(status.error_message().find("max_client_session_bytes = " +
+                                          std::to_string(10 * FollowStream::kSessionBytes)),
+              std::string::npos)
+        << status.error_message();
+    // b's sessions went with it; a still works.
+    EXPECT_TRUE(Send(*a, 400, 3));
+    EXPECT_EQ(running->service->accounts().total_sessions(), 8u);
+    a->WritesDone();
+    EXPECT_TRUE(a->Finish().ok());
+    EXPECT_TRUE(Eventually([&] { return running->service->accounts().total_sessions() == 0; }));
+    EXPECT_EQ(running->service->metrics()->Refusals(Limit::kClientSessions), 1u);
+}
+
+TEST(LimitsTest, AClientOverItsUpdateRateIsRefusedWithARetryHint) {
+    ServerConfig config;
+    config.max_batch_updates = 200;
+    config.limits.max_client_updates_per_second = 300;
+    auto running = Start(config);
+    auto stub = StubFor(running->port);
+    grpc::ClientContext context;
+    auto stream = stub->Follow(&context);
+    ASSERT_TRUE(Send(*stream, 1, 200));  // 200 of the second's 300
+    v1::FollowRequest request;
+    for (uint64_t i = 0; i < 200; ++i) *request.add_updates() = Update(1000 + i, 1, 5, 5);
+    v1::FollowResponse response;
+    ASSERT_TRUE(stream->Write(request));
+    EXPECT_FALSE(stream->Read(&response));
+    const grpc::Status status = stream->Finish();
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_NE(status.error_message().find("max_client_updates_per_second = 300"),
+              std::string::npos)
+        << status.error_message();
+    const std::string pushback = TrailerValue(context, kRetryPushbackTrailer);
+    ASSERT_FALSE(pushback.empty());
+    EXPECT_GT(std::stoi(pushback), 0);
+    EXPECT_LE(std::stoi(pushback), 1000);
+
+    // QueryHeights points count against the same bucket; it refills at 300 a second.
+    v1::QueryHeightsRequest query;
+    for (int i = 0; i < 200; ++i) query.add_points()->set_x(5);
+    v1::QueryHeightsResponse answer;
+    grpc::ClientContext refused;
+    EXPECT_EQ(stub->QueryHeights(&refused, query, &answer).error_code(),
+              grpc::StatusCode::RESOURCE_EXHAUSTED);
+    std::this_thread::sleep_for(800ms);
+    grpc::ClientContext later;
+    EXPECT_TRUE(stub->QueryHeights(&later, query, &answer).ok());
+}
+
+TEST(LimitsTest, ASilentStreamsSessionsExpireWithoutAnotherMessage) {
+    ServerConfig config;
+    config.idle_session_seconds = 1;
+    auto running = Start(config);
+    auto stub = StubFor(running->port);
+    grpc::ClientContext context;
+    auto stream = stub->Follow(&context);
+    ASSERT_TRUE(Send(*stream, 1, 10));
+    EXPECT_EQ(running->service->metrics()->Sessions(), 10);
+    // Nothing more is sent: the housekeeper's timer expires them.
+    EXPECT_TRUE(Eventually([&] { return running->service->metrics()->Sessions() == 0; }, 6s));
+    EXPECT_EQ(running->service->accounts().total_sessions(), 0u);
+    ASSERT_TRUE(Send(*stream, 1, 2, 2));  // the stream itself lives on
+    stream->WritesDone();
+    EXPECT_TRUE(stream->Finish().ok());
+}
+
+TEST(LimitsTest, AnIdleStreamIsClosedWithAClearStatus) {
+    ServerConfig config;
+    config.idle_stream_seconds = 1;
+    auto running = Start(config);
+    auto stub = StubFor(running->port);
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + 10s);
+    auto stream = stub->Follow(&context);
+    ASSERT_TRUE(Send(*stream, 1, 3));
+    v1::FollowResponse response;
+    EXPECT_FALSE(stream->Read(&response));  // returns once the server ends the stream
+    const grpc::Status status = stream->Finish();
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::UNAVAILABLE);
+    EXPECT_NE(status.error_message().find("idle_stream_seconds = 1"), std::string::npos)
+        << status.error_message();
+    EXPECT_TRUE(Eventually([&] { return running->service->metrics()->OpenStreams() == 0; }));
+    EXPECT_EQ(running->service->metrics()->Refusals(Limit::kIdleStream), 1u);
+}
+
+TEST(LimitsTest, AStreamWhosePeerStopsReadingIsCancelledAndItsAnswerFreed) {
+    ServerConfig config;
+    config.write_timeout_seconds = 1;
+    config.max_batch_updates = 2000;
+    auto running = Start(config);
+    auto stub = StubFor(running->port);
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + 20s);
+    auto stream = stub->Follow(&context);
+    // Write answer after answer without reading one: the transport's windows fill, the
+    // server's write of an answer stalls and the write timeout cancels the stream.
+    std::atomic<bool> writing{true};
+    std::thread writer([&] {
+        v1::FollowRequest request;
+        for (uint64_t i = 0; i < 2000; ++i) {
+            *request.add_updates() = Update(1 + i, 1, 5.0 + static_cast<double>(i % 150), 5);
+        }
+        while (writing && stream->Write(request)) {
+        }
+        writing = false;
+    });
+    EXPECT_TRUE(Eventually(
+        [&] { return running->service->metrics()->Refusals(Limit::kWriteTimeout) > 0; }, 15s));
+    EXPECT_TRUE(Eventually([&] { return running->service->metrics()->OpenStreams() == 0; }));
+    EXPECT_EQ(running->service->accounts().total_pending_bytes(), 0u);
+    EXPECT_EQ(running->service->accounts().total_sessions(), 0u);
+    writing = false;
+    context.TryCancel();
+    writer.join();
+    EXPECT_FALSE(stream->Finish().ok());
+}
+
+TEST(LimitsTest, AnAnswerOverMaxAnswerBytesIsRefusedNamingTheLimit) {
+    ServerConfig config;
+    config.limits.max_answer_bytes = 4096;
+    config.limits.max_client_pending_bytes = 4096;
+    config.limits.max_pending_bytes = 4096;
+    auto running = Start(config);
+    auto stub = StubFor(running->port);
+    v1::QueryHeightsRequest query;
+    for (int i = 0; i < 10; ++i) query.add_points()->set_x(5 + i);
+    v1::QueryHeightsResponse answer;
+    grpc::ClientContext small;
+    ASSERT_TRUE(stub->QueryHeights(&small, query, &answer).ok());
+    for (int i = 0; i < 200; ++i) query.add_points()->set_x(5 + i % 100);
+    grpc::ClientContext large;
+    const grpc::Status status = stub->QueryHeights(&large, query, &answer);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_NE(status.error_message().find("max_answer_bytes = 4096"), std::string::npos)
+        << status.error_message();
+
+    v1::SamplePathRequest path;
+    path.add_vertices()->set_x(0);
+    auto* end = path.add_vertices();
+    end->set_x(200);
+    end->set_y(200);
+    path.set_spacing(0.5);
+    v1::SamplePathResponse samples;
+    grpc::ClientContext sample;
+    const grpc::Status refused = stub->SamplePath(&sample, path, &samples);
+    EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_NE(refused.error_message().find("SamplePath answer"), std::string::npos);
+    EXPECT_EQ(running->service->accounts().total_pending_bytes(), 0u);
+}
+
+TEST(LimitsTest, TheLimitsArePublishedInGetTerrainInfo) {
+    ServerConfig config;
+    config.limits.max_client_streams = 7;
+    config.limits.max_client_updates_per_second = 123456;
+    config.idle_stream_seconds = 42;
+    auto running = Start(config);
+    grpc::ClientContext context;
+    v1::GetTerrainInfoResponse info;
+    ASSERT_TRUE(StubFor(running->port)->GetTerrainInfo(&context, {}, &info).ok());
+    EXPECT_EQ(info.max_client_streams(), 7u);
+    EXPECT_EQ(info.max_client_updates_per_second(), 123456u);
+    EXPECT_EQ(info.idle_stream_seconds(), 42u);
+    EXPECT_EQ(info.max_answer_bytes(), config.limits.max_answer_bytes);
+    EXPECT_EQ(info.max_client_session_bytes(), config.limits.max_client_session_bytes);
+}
+
+TEST(LimitsConfigTest, InconsistentLimitsAreRefused) {
+    ServerConfig config;
+    config.limits.max_client_updates_per_second = 10;  // below max_batch_updates
+    ASSERT_FALSE(Validate(config).empty());
+    EXPECT_NE(Validate(config)[0].find("a full message could never pass"), std::string::npos);
+    config = {};
+    config.limits.max_client_session_bytes = config.limits.max_session_bytes + 1;
+    EXPECT_FALSE(Validate(config).empty());
+    config = {};
+    config.write_timeout_seconds = 0;
+    EXPECT_FALSE(Validate(config).empty());
+}
+
+}  // namespace
+}  // namespace terrain::server
