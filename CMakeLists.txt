@@ -12,6 +12,8 @@ endif()
 option(TERRAIN_BUILD_TESTS "Build the test suite" ON)
 option(TERRAIN_WERROR "Treat warnings as errors" OFF)
 option(TERRAIN_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(TERRAIN_TSAN "Build with ThreadSanitizer" OFF)
+option(TERRAIN_FUZZ "Build the libFuzzer targets (clang; implies ASan and UBSan)" OFF)
 
 include(cmake/terrain_warnings.cmake)
 
@@ -31,4 +33,7 @@ if(TERRAIN_BUILD_TESTS)
   find_package(GTest REQUIRED)
   find_package(GDAL CONFIG REQUIRED)  # tests read the real DEMs in ../shared/data/terrain
   add_subdirectory(tests)
+endif()
+if(TERRAIN_BUILD_TESTS OR TERRAIN_FUZZ)
+  add_subdirectory(fuzz)  # after tests: enable_testing() first
 endif()

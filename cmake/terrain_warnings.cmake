@@ -9,7 +9,17 @@ target_compile_options(terrain_warnings INTERFACE
 if(TERRAIN_WERROR)
   target_compile_options(terrain_warnings INTERFACE -Werror)
 endif()
-if(TERRAIN_SANITIZE)
-  target_compile_options(terrain_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
-  target_link_options(terrain_warnings INTERFACE -fsanitize=address,undefined)
+# Sanitizers reach every target (third-party code included) through the global flags, so that a
+# static library and the executable linking it agree.
+if(TERRAIN_SANITIZE OR TERRAIN_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(TERRAIN_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(TERRAIN_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()

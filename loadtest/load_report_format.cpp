@@ -3,80 +3,88 @@
 #include <spdlog/fmt/fmt.h>
 
 #include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
 #include <iterator>
+#include <nlohmann/json.hpp>
 
 namespace terrain::load {
 namespace {
 
 double Micros(std::chrono::nanoseconds t) { return static_cast<double>(t.count()) * 1e-3; }
 
-std::string JsonString(const std::string& text) {
-    std::string out = "\"";
-    for (const char c : text) {
-        if (c == '"' || c == '\\') {
-            out += '\\';
-            out += c;
-        } else if (static_cast<unsigned char>(c) < 0x20) {
-            out += fmt::format("\\u{:04x}", static_cast<int>(c));
-        } else {
-            out += c;
-        }
-    }
-    return out + "\"";
-}
-
-std::string JsonStrings(const std::vector<std::string>& items) {
-    std::string out = "[";
-    for (size_t i = 0; i < items.size(); ++i) out += (i ? ", " : "") + JsonString(items[i]);
-    return out + "]";
-}
-
 double TestsPerUpdate(const LoadReport& r) {
     const uint64_t answers = r.by_status[1] + r.by_status[2] + r.by_status[3] + r.by_status[4];
     return answers == 0 ? 0.0 : static_cast<double>(r.tests) / static_cast<double>(answers);
 }
 
-std::string ReportJson(const LoadReport& r) {
-    std::string cdf = "[";
+// Rounded for a small file: the JSON is read by scripts and plotted, not re-measured.
+double Rounded(double v, double unit) { return std::round(v / unit) * unit; }
+
+nlohmann::json ReportJson(const LoadReport& r) {
+    nlohmann::json cdf = nlohmann::json::array();
     const auto points = r.latency.Cdf();
     // At most about 200 points: enough for a plot, small in the JSON.
     const size_t stride = points.size() / 200 + 1;
     for (size_t i = 0; i < points.size(); ++i) {
         if (i % stride != 0 && i + 1 != points.size()) continue;
-        cdf += fmt::format("{}[{:.3f}, {:.6f}]", cdf.size() > 1 ? ", " : "",
-                           Micros(points[i].first), points[i].second);
+        cdf.push_back({Rounded(Micros(points[i].first), 1e-3), Rounded(points[i].second, 1e-6)});
     }
-    cdf += "]";
-    std::string answers = "[", max_latency = "[";
-    for (size_t i = 0; i < r.timeline.size(); ++i) {
-        answers += fmt::format("{}{}", i ? ", " : "", r.timeline[i].answers);
-        max_latency += fmt::format("{}{:.0f}", i ? ", " : "",
-                                   static_cast<double>(r.timeline[i].max_latency_ns) * 1e-3);
+    nlohmann::json answers = nlohmann::json::array(), max_latency = nlohmann::json::array();
+    for (const TimelineBin& bin : r.timeline) {
+        answers.push_back(bin.answers);
+        max_latency.push_back(std::round(static_cast<double>(bin.max_latency_ns) * 1e-3));
     }
-    const std::string timeline = fmt::format(
-        "{{\"origin_unix_s\": {:.3f}, \"bin_s\": {}, \"answers\": {}], \"max_latency_us\": {}]}}",
-        r.origin_unix_s, kTimelineBinSeconds, answers, max_latency);
-    return fmt::format(
-        "{{\"target\": {}, \"locator\": {}, \"pack_id\": \"{:016x}\", \"offered_per_s\": {:.1f}, "
-        "\"seconds\": {:.3f}, \"sent\": {}, \"answered\": {}, \"answered_in_window\": {}, "
-        "\"throughput_per_s\": {:.1f}, \"latency_us\": {{\"count\": {}, \"p50\": {:.1f}, "
-        "\"p90\": {:.1f}, \"p99\": {:.1f}, \"p999\": {:.1f}, \"max\": {:.1f}}}, "
-        "\"latency_cdf_us\": {}, \"lost\": {}, \"duplicates\": {}, \"out_of_order\": {}, "
-        "\"unknown_entities\": {}, \"errors\": {}, \"error_messages\": {}, \"statuses\": "
-        "{{\"ok\": {}, \"outside\": {}, \"blocked\": {}, \"invalid_position\": {}}}, "
-        "\"tests_per_update\": {:.3f}, \"checked\": {}, \"mismatches\": {}, "
-        "\"mismatch_examples\": {}, \"reconnects\": {}, \"resent\": {}, "
-        "\"dropped_duplicates\": {}, \"client_cpu_s\": {:.3f}, \"run_s\": {:.3f}, "
-        "\"timeline\": {}, \"correct\": {}}}",
-        JsonString(r.target), JsonString(r.locator), r.pack_id, r.offered_per_s, r.seconds, r.sent,
-        r.answered, r.answered_in_window, r.throughput_per_s, r.latency.count(),
-        Micros(r.latency.Quantile(0.5)), Micros(r.latency.Quantile(0.9)),
-        Micros(r.latency.Quantile(0.99)), Micros(r.latency.Quantile(0.999)),
-        Micros(r.latency.max()), cdf, r.lost, r.duplicates, r.out_of_order, r.unknown_entities,
-        r.errors, JsonStrings(r.error_messages), r.by_status[1], r.by_status[2], r.by_status[3],
-        r.by_status[4], TestsPerUpdate(r), r.checked, r.mismatches,
-        JsonStrings(r.mismatch_examples), r.reconnects, r.resent, r.dropped_duplicates,
-        r.client_cpu_s, r.run_s, timeline, r.Correct() ? "true" : "false");
+    char pack_id[17];
+    std::snprintf(pack_id, sizeof pack_id, "%016" PRIx64, r.pack_id);
+    return {
+        {"target", r.target},
+        {"locator", r.locator},
+        {"pack_id", pack_id},
+        {"offered_per_s", Rounded(r.offered_per_s, 0.1)},
+        {"seconds", Rounded(r.seconds, 1e-3)},
+        {"sent", r.sent},
+        {"answered", r.answered},
+        {"answered_in_window", r.answered_in_window},
+        {"throughput_per_s", Rounded(r.throughput_per_s, 0.1)},
+        {"latency_us",
+         {{"count", r.latency.count()},
+          {"p50", Rounded(Micros(r.latency.Quantile(0.5)), 0.1)},
+          {"p90", Rounded(Micros(r.latency.Quantile(0.9)), 0.1)},
+          {"p99", Rounded(Micros(r.latency.Quantile(0.99)), 0.1)},
+          {"p999", Rounded(Micros(r.latency.Quantile(0.999)), 0.1)},
+          {"max", Rounded(Micros(r.latency.max()), 0.1)}}},
+        {"latency_cdf_us", cdf},
+        {"lost", r.lost},
+        {"duplicates", r.duplicates},
+        {"out_of_order", r.out_of_order},
+        {"unknown_entities", r.unknown_entities},
+        {"errors", r.errors},
+        {"error_messages", r.error_messages},
+        {"statuses",
+         {{"ok", r.by_status[1]},
+          {"outside", r.by_status[2]},
+          {"blocked", r.by_status[3]},
+          {"invalid_position", r.by_status[4]}}},
+        {"tests_per_update", Rounded(TestsPerUpdate(r), 1e-3)},
+        {"checked", r.checked},
+        {"mismatches", r.mismatches},
+        {"mismatch_examples", r.mismatch_examples},
+        {"reconnects", r.reconnects},
+        {"resent", r.resent},
+        {"dropped_duplicates", r.dropped_duplicates},
+        {"streams_reopened", r.streams_reopened},
+        {"entities_replaced", r.entities_replaced},
+        {"client_cpu_s", Rounded(r.client_cpu_s, 1e-3)},
+        {"run_s", Rounded(r.run_s, 1e-3)},
+        {"timeline",
+         {{"origin_unix_s", Rounded(r.origin_unix_s, 1e-3)},
+          {"bin_s", kTimelineBinSeconds},
+          {"answers", answers},
+          {"max_latency_us", max_latency}}},
+        {"correct", r.Correct()},
+    };
 }
 
 void TableRow(std::string& out, const char* what, const LoadReport& r) {
@@ -113,6 +121,10 @@ std::string FormatTable(const std::string& label, const LoadSpec& spec, const Lo
         out += fmt::format("reconnects {}, updates resent {}, duplicate answers dropped {}\n",
                            service.reconnects, service.resent, service.dropped_duplicates);
     }
+    if (service.streams_reopened + service.entities_replaced > 0) {
+        out += fmt::format("churn: streams reopened {}, entities replaced {}\n",
+                           service.streams_reopened, service.entities_replaced);
+    }
     for (const std::string& m : service.mismatch_examples) out += "mismatch: " + m + "\n";
     for (const std::string& m : service.error_messages) out += "error: " + m + "\n";
     return out;
@@ -120,21 +132,29 @@ std::string FormatTable(const std::string& label, const LoadSpec& spec, const Lo
 
 std::string FormatJson(const std::string& label, const LoadSpec& spec, const LoadReport& service,
                        const std::optional<LoadReport>& ceiling) {
-    std::string out = fmt::format(
-        "{{\"label\": {}, \"spec\": {{\"entities\": {}, \"streams\": {}, \"rate_hz\": {}, "
-        "\"speed\": {}, \"batch\": {}, \"duration_s\": {}, \"warmup_s\": {}, \"mode\": \"{}\", "
-        "\"max_updates\": {}}}, \"service\": {}",
-        JsonString(label), spec.entities, spec.streams, spec.rate_hz, spec.speed, spec.batch,
-        spec.duration_s, spec.warmup_s, spec.closed_loop ? "closed" : "open", spec.max_updates,
-        ReportJson(service));
+    nlohmann::json out = {
+        {"label", label},
+        {"spec",
+         {{"entities", spec.entities},
+          {"streams", spec.streams},
+          {"rate_hz", spec.rate_hz},
+          {"speed", spec.speed},
+          {"batch", spec.batch},
+          {"duration_s", spec.duration_s},
+          {"warmup_s", spec.warmup_s},
+          {"mode", spec.closed_loop ? "closed" : "open"},
+          {"max_updates", spec.max_updates},
+          {"stream_lifetime_s", spec.stream_lifetime_s},
+          {"entity_churn_per_s", spec.entity_churn_per_s}}},
+        {"service", ReportJson(service)},
+    };
     if (ceiling) {
-        out += ", \"ceiling\": " + ReportJson(*ceiling);
-        out += fmt::format(", \"throughput_ratio\": {:.4f}",
-                           ceiling->throughput_per_s > 0
-                               ? service.throughput_per_s / ceiling->throughput_per_s
-                               : 0.0);
+        out["ceiling"] = ReportJson(*ceiling);
+        out["throughput_ratio"] =
+            ceiling->throughput_per_s > 0 ? service.throughput_per_s / ceiling->throughput_per_s
+                                          : 0.0;
     }
-    return out + "}\n";
+    return out.dump() + "\n";
 }
 
 }  // namespace terrain::load

@@ -54,10 +54,18 @@ std::shared_ptr<grpc::Channel> OwnConnection(const std::string& target,
     return client::MakeChannel(target, options);
 }
 
+// Entity ids carry an incarnation above kIdBits: a replaced entity (churn) comes back under a
+// new id, whose follower numbering starts again at 1.
+constexpr int kIdBits = 40;
+constexpr uint64_t kIdMask = (uint64_t{1} << kIdBits) - 1;
+
 struct Entity {
     RandomWaypointWalker walker;
-    uint64_t last_sequence = 0;  // of the last answer
+    uint64_t last_sequence = 0;  // the tick of the last answer
     int32_t check_slot = -1;     // its ring of positions when its heights are checked
+    uint32_t incarnation = 0;    // how often it was replaced
+    uint64_t sequence_base = 0;  // tick = follower sequence + this (its current id's start)
+    uint64_t previous_base = 0;  // the same for the id before (answers to it may still come)
 };
 
 struct CheckedPosition {
@@ -104,7 +112,7 @@ class Stream {
   public:
     Stream(size_t index, uint64_t first_id, uint32_t entity_count, const PlanBox& box,
            const LoadSpec& spec, uint64_t seed)
-        : index_(index), first_id_(first_id), spec_(spec) {
+        : index_(index), first_id_(first_id), spec_(spec), churn_rng_(seed * 7919 + 17) {
         entities_.reserve(entity_count);
         for (uint32_t i = 0; i < entity_count; ++i) {
             int32_t slot = -1;
@@ -117,6 +125,7 @@ class Stream {
     }
 
     void Open(const std::string& target, std::function<void(Stream&)> on_tick_answered) {
+        target_ = target;
         on_tick_answered_ = std::move(on_tick_answered);
         follower_ = std::make_unique<client::Follower>(
             OwnConnection(target, spec_.security), [this](const v1::EntityResult& r) { OnResult(r); },
@@ -126,6 +135,11 @@ class Stream {
                 ++errors_;
                 error_messages_.push_back(status.error_message());
             });
+        if (spec_.stream_lifetime_s > 0) {
+            std::exponential_distribution<double> lifetime(1.0 / spec_.stream_lifetime_s);
+            reopen_at_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                            std::chrono::duration<double>(lifetime(churn_rng_)));
+        }
     }
 
     // Tick 1's planned time (open loop: every tick k is planned at it + (k - 1) / rate).
@@ -138,7 +152,28 @@ class Stream {
     }
 
     // Moves every entity one step and sends them as the next tick; returns the updates sent.
+    // Churn first: the stream may be replaced by a new one, and entities by new ones.
     size_t Tick(double step, uint32_t batch) {
+        if (spec_.stream_lifetime_s > 0 && Clock::now() >= reopen_at_) Reopen();
+        std::vector<uint64_t> released;
+        if (spec_.entity_churn_per_s > 0) {
+            std::bernoulli_distribution replaced(
+                std::min(1.0, spec_.entity_churn_per_s / spec_.rate_hz));
+            std::lock_guard lock(mutex_);
+            for (size_t i = 0; i < entities_.size(); ++i) {
+                if (!replaced(churn_rng_)) continue;
+                Entity& e = entities_[i];
+                // Not before its present id was answered once: then no answer to the id before
+                // it is still on the way, and one id back is all OnResult needs to know.
+                if (e.last_sequence <= e.sequence_base) continue;
+                released.push_back(Id(i, e));
+                ++e.incarnation;
+                e.previous_base = e.sequence_base;
+                e.sequence_base = ticks_;  // the new id's first update is the next tick
+                ++replaced_;
+            }
+        }
+        if (!released.empty()) follower_->Release(released);
         const uint64_t sequence = ++ticks_;
         {
             std::lock_guard lock(mutex_);
@@ -148,7 +183,7 @@ class Stream {
         for (size_t i = 0; i < entities_.size(); ++i) {
             Entity& e = entities_[i];
             e.walker.Step(step);
-            updates_.push_back({first_id_ + i, e.walker.x(), e.walker.y()});
+            updates_.push_back({Id(i, e), e.walker.x(), e.walker.y()});
             if (e.check_slot >= 0) {
                 std::lock_guard lock(mutex_);
                 checked_positions_[static_cast<size_t>(e.check_slot)][sequence % kCheckRing] = {
@@ -171,7 +206,7 @@ class Stream {
     // Ends the stream; no callback runs after it.
     void Close() {
         if (!follower_) return;
-        stats_ = follower_->stats();
+        AddStats(follower_->stats());
         follower_.reset();
     }
 
@@ -209,13 +244,43 @@ class Stream {
         }
         report.errors += errors_ + by_status_[v1::LOCATE_STATUS_INVALID_POSITION];
         for (const std::string& m : error_messages_) report.error_messages.push_back(m);
-        const client::FollowerStats stats = follower_ ? follower_->stats() : stats_;
+        client::FollowerStats stats = stats_;
+        if (follower_) {
+            const client::FollowerStats now = follower_->stats();
+            stats.reconnects += now.reconnects;
+            stats.resent_updates += now.resent_updates;
+            stats.duplicates_dropped += now.duplicates_dropped;
+        }
         report.reconnects += stats.reconnects;
         report.resent += stats.resent_updates;
         report.dropped_duplicates += stats.duplicates_dropped;
+        report.streams_reopened += reopened_;
+        report.entities_replaced += replaced_;
     }
 
   private:
+    [[nodiscard]] uint64_t Id(size_t index, const Entity& e) const {
+        return (uint64_t{e.incarnation} << kIdBits) | (first_id_ + index);
+    }
+
+    void AddStats(const client::FollowerStats& s) {
+        stats_.reconnects += s.reconnects;
+        stats_.resent_updates += s.resent_updates;
+        stats_.duplicates_dropped += s.duplicates_dropped;
+    }
+
+    // Closes the stream (the Follower waits for its answers first) and opens a new one; every
+    // entity starts a new session there, numbered from 1 again.
+    void Reopen() {
+        Close();
+        {
+            std::lock_guard lock(mutex_);
+            for (Entity& e : entities_) e.sequence_base = ticks_;
+            ++reopened_;
+        }
+        Open(target_, on_tick_answered_);
+    }
+
     void OnResult(const v1::EntityResult& result) {
         const Clock::time_point now = Clock::now();
         std::optional<CheckedPosition> to_check;
@@ -224,14 +289,23 @@ class Stream {
             std::lock_guard lock(mutex_);
             ++answered_;
             if (now >= window_from_ && now < window_to_) ++answered_in_window_;
-            if (result.entity_id() < first_id_ ||
-                result.entity_id() - first_id_ >= entities_.size()) {
+            const uint64_t id = result.entity_id() & kIdMask;
+            if (id < first_id_ || id - first_id_ >= entities_.size()) {
                 ++unknown_;
                 return;
             }
-            const size_t index = result.entity_id() - first_id_;
+            const size_t index = id - first_id_;
             Entity& e = entities_[index];
-            const uint64_t sequence = result.sequence();
+            const uint64_t incarnation = result.entity_id() >> kIdBits;
+            // The id before the entity's present one may still be answered (in order, before
+            // the new id's first answer); an older one may not.
+            if (incarnation != e.incarnation && incarnation + 1 != e.incarnation) {
+                ++unknown_;
+                return;
+            }
+            const uint64_t sequence =  // the tick
+                result.sequence() +
+                (incarnation == e.incarnation ? e.sequence_base : e.previous_base);
             if (sequence <= e.last_sequence) {
                 ++duplicates_;
                 return;
@@ -297,7 +371,11 @@ class Stream {
     std::vector<std::array<CheckedPosition, kCheckRing>> checked_positions_;
     std::vector<client::EntityUpdate> updates_;
     std::unique_ptr<client::Follower> follower_;
-    client::FollowerStats stats_{};  // the follower's, once closed
+    client::FollowerStats stats_{};  // of the followers closed so far
+    std::string target_;
+    std::mt19937_64 churn_rng_;
+    Clock::time_point reopen_at_ = Clock::time_point::max();
+    uint64_t reopened_ = 0, replaced_ = 0;
     std::function<void(Stream&)> on_tick_answered_;
     const HeightChecker* checker_ = nullptr;
     uint64_t ticks_ = 0, sent_ = 0;  // the scheduler's
@@ -342,6 +420,9 @@ LoadReport RunLoad(const std::string& target, const LoadSpec& spec) {
     }
     if (!spec.closed_loop && !(spec.rate_hz > 0)) {
         throw std::runtime_error("an open-loop run needs a rate > 0");
+    }
+    if (spec.closed_loop && (spec.stream_lifetime_s > 0 || spec.entity_churn_per_s > 0)) {
+        throw std::runtime_error("churn needs an open-loop run");
     }
     const v1::GetTerrainInfoResponse info = AskInfo(target, spec.security);
     LoadReport report;

@@ -32,6 +32,11 @@ struct LoadSpec {
     uint32_t check_every = 61;  // check every n-th entity's heights (0: none)
     double flush_timeout_s = 60;
     std::string check_pack{};  // the served pack, to check heights against (empty: no checks)
+    // Churn (open loop only), as a long-running service sees it: each stream is closed and a new
+    // one opened after a random lifetime of this mean (0: streams live for the run), and this
+    // fraction of the entities per second is released and replaced by new ones (new ids).
+    double stream_lifetime_s = 0;
+    double entity_churn_per_s = 0;
     client::ChannelSecurity security{};  // TLS and token of every stream
 };
 
@@ -55,6 +60,7 @@ struct LoadReport {
     uint64_t lost = 0;                // sent and never answered (after the flush)
     uint64_t duplicates = 0, out_of_order = 0, unknown_entities = 0;
     uint64_t by_status[5] = {};  // v1::LocateStatus order
+    uint64_t streams_reopened = 0, entities_replaced = 0;  // churn
     uint64_t tests = 0;          // point-in-triangle tests reported by the answers
     uint64_t checked = 0, mismatches = 0;
     std::vector<std::string> mismatch_examples;

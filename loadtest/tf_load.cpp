@@ -53,6 +53,12 @@ int main(int argc, char** argv) {
     app.add_option("--flush-timeout", spec.flush_timeout_s,
                    "Seconds to wait for the last answers after sending")
         ->capture_default_str();
+    app.add_option("--stream-lifetime", spec.stream_lifetime_s,
+                   "Churn: reopen each stream after a random lifetime of this mean, seconds")
+        ->capture_default_str();
+    app.add_option("--entity-churn", spec.entity_churn_per_s,
+                   "Churn: release and replace this fraction of the entities per second")
+        ->capture_default_str();
     app.add_option("--label", label, "Scenario name in the output")->capture_default_str();
     app.add_flag("--json", json, "One JSON object instead of a table");
     terrain::tools::ConnectionFlags connection;

@@ -5,6 +5,8 @@ Scenarios (each run by tf-load against the null service first, then against the 
   vr-room     64 participants at 90 Hz, one per stream, one update per message
   crowd       10,000 entities at 30 Hz over 100 streams, a stream's tick per message
   sim-host    one stream, 100,000 entities at 10 Hz, messages of 1,000 updates
+  crowd-mtls  the crowd against the same service over TLS with client certificates and a
+              token (plaintext first, then secure, in one run: the price of security)
   saturation  the crowd's shape at rising rates: the highest rate with p99 under 10 ms, for
               the service and for the ceiling
 Everything runs on loopback and stops when the script does (or after --time-limit).
@@ -43,6 +45,8 @@ SCENARIOS = [
       "--speed", "15"]),
 ]
 RAMP_SHAPE = ["--entities", "10000", "--streams", "100", "--batch", "100", "--speed", "1.5"]
+SECURE_SHAPE = SCENARIOS[1][2]  # the crowd's
+SECURE_TOKEN = "loadtest-token-0123456789abcdef"
 
 
 def log(message):
@@ -117,6 +121,38 @@ def ramp(tf_load, servers, common, seconds, timeout, max_steps):
     return {"steps": steps, "best": best, "limit_us": P99_LIMIT_US}
 
 
+def secure(tf_load, servers, certs, seconds, pack, timeout):
+    """The crowd against the plaintext service and then the TLS + mTLS + token one, back to
+    back, with the same arguments."""
+    common = ["--duration", str(seconds), "--warmup", "1", "--check-pack", pack] + SECURE_SHAPE
+    plain = run_load(tf_load, ["--server", servers["service"].target] + common,
+                     "crowd-plaintext", timeout)["service"]
+    token_file = os.path.join(certs, "loadtest.token")
+    tls = ["--tls-ca", os.path.join(certs, "ca.crt"), "--tls-cert",
+           os.path.join(certs, "client.crt"), "--tls-key", os.path.join(certs, "client.key"),
+           "--token-file", token_file]
+    secured = run_load(tf_load, ["--server", servers["secure"].target] + tls + common,
+                       "crowd-mtls", timeout)["service"]
+    return {"plaintext": plain, "mtls_token": secured,
+            "throughput_ratio": secured["throughput_per_s"] / plain["throughput_per_s"]
+            if plain["throughput_per_s"] else 0.0}
+
+
+def start_secure_server(binary, pack, out_dir):
+    certs = os.path.join(out_dir, "certs")
+    subprocess.run([os.path.join(HERE, "scripts", "make-test-certs"), certs], check=True,
+                   stdout=subprocess.DEVNULL)
+    with open(os.path.join(certs, "tokens"), "w") as f:
+        f.write(f"loadtest {SECURE_TOKEN}\n")
+    with open(os.path.join(certs, "loadtest.token"), "w") as f:
+        f.write(SECURE_TOKEN + "\n")
+    server = Server(binary, pack, os.path.join(out_dir, "tf-secure-server.log"), extra=(
+        "--tls-cert", os.path.join(certs, "server.crt"), "--tls-key",
+        os.path.join(certs, "server.key"), "--tls-client-ca", os.path.join(certs, "ca.crt"),
+        "--tokens", os.path.join(certs, "tokens")))
+    return server, certs
+
+
 def time_limit_reached(signum, frame):
     raise Failure("the time limit was reached: stopping everything")
 
@@ -168,6 +204,20 @@ def write_report(out_dir, results):
         if sb and cb:
             lines += ["", f"Service / ceiling at saturation: "
                       f"{sb['throughput_per_s'] / cb['throughput_per_s']:.3f}."]
+    sec = results.get("secure")
+    if sec:
+        lines += ["", "## The crowd over TLS with client certificates and a token", "",
+                  "The same tf-load run against the plaintext service, then against the same pack "
+                  "served with `--tls-cert`, `--tls-client-ca` and `--tokens`.", "",
+                  "| transport | answered/s | p50 ms | p99 ms | p99.9 ms | lost | dup | order | "
+                  "heights checked |", "|---|---|---|---|---|---|---|---|---|"]
+        for label, key in (("plaintext", "plaintext"), ("mTLS + token", "mtls_token")):
+            r = sec[key]
+            lines.append(f"| {label} | {r['throughput_per_s']:,.0f} | {ms(r['latency_us']['p50'])} | "
+                         f"{ms(r['latency_us']['p99'])} | {ms(r['latency_us']['p999'])} | "
+                         f"{r['lost']} | {r['duplicates']} | {r['out_of_order']} | "
+                         f"{r['checked'] - r['mismatches']}/{r['checked']} |")
+        lines += ["", f"Secure / plaintext throughput: {sec['throughput_ratio']:.3f}."]
     lines += ["", "![latency](latency.png)", ""]
     with open(os.path.join(out_dir, "loadtest.md"), "w") as f:
         f.write("\n".join(lines))
@@ -232,7 +282,7 @@ def main():
     options = parser.parse_args()
     seconds = 3 if options.quick else options.seconds
     wanted = set(options.only.split(",")) if options.only else None
-    known = {name for name, _, _ in SCENARIOS} | {"saturation"}
+    known = {name for name, _, _ in SCENARIOS} | {"saturation", "crowd-mtls"}
     if wanted and not wanted <= known:
         parser.error(f"unknown scenario {', '.join(sorted(wanted - known))}")
     dem = options.dem or next((d for d in DEFAULT_DEMS if os.path.exists(d)), None)
@@ -274,6 +324,10 @@ def main():
                  "--check-pack", pack] + args, name, timeout))
             result["name"], result["what"] = name, what
             results["scenarios"].append(result)
+        if not wanted or "crowd-mtls" in wanted:
+            servers["secure"], certs = start_secure_server(binaries["tf-server"], pack, options.out)
+            results["secure"] = secure(binaries["tf-load"], servers, certs, seconds, pack, timeout)
+            servers.pop("secure").stop()
         if not wanted or "saturation" in wanted:
             results["saturation"] = ramp(binaries["tf-load"], servers, RAMP_SHAPE, seconds,
                                          timeout, 6 if options.quick else 9)
@@ -287,6 +341,9 @@ def main():
     plot(options.out, results)
     wrong = [s["name"] for s in results["scenarios"] if not s["service"]["correct"]
              or not s.get("ceiling", {"correct": True})["correct"]]
+    if "secure" in results:
+        wrong += [f"crowd-{k}" for k in ("plaintext", "mtls_token")
+                  if not results["secure"][k]["correct"]]
     with open(os.path.join(options.out, "loadtest.md")) as f:
         print(f.read())
     log(f"wrote {options.out}/loadtest.json, loadtest.md, latency.png")

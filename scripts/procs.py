@@ -18,22 +18,26 @@ def log(prefix, message):
 
 
 class Server:
-    """A tf-server process on 127.0.0.1, port 0: the port it bound is read from its log."""
+    """A tf-server process on 127.0.0.1, port 0: the port it bound is read from its port file
+    (--port-file, written once it listens)."""
 
     def __init__(self, binary, pack, log_path, locator="nas", extra=()):
         self.log_path = log_path
         self.log = open(log_path, "w")
         self.locator = locator
+        port_file = log_path + ".port"
+        if os.path.exists(port_file):
+            os.unlink(port_file)
         self.process = subprocess.Popen(
             [binary, "--pack", pack, "--locator", locator, "--listen", "127.0.0.1:0",
-             "--metrics-listen", "off", "--log-level", "info", *extra],
+             "--port-file", port_file, "--metrics-listen", "off", "--log-level", "info", *extra],
             stdout=self.log, stderr=subprocess.STDOUT)
         self.port = None
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and self.process.poll() is None:
-            match = re.search(r"serving terrain\.v1\.TerrainService on port (\d+)", self.text())
-            if match:
-                self.port = int(match.group(1))
+            if os.path.exists(port_file):
+                with open(port_file) as f:
+                    self.port = int(f.read().strip())
                 break
             time.sleep(0.05)
         if self.port is None:

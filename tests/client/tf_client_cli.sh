@@ -7,7 +7,7 @@ server=$1
 client=$2
 work=$(mktemp -d)
 log=$work/server.log
-"$server" --listen 127.0.0.1:0 --metrics-listen off >"$log" 2>&1 &
+"$server" --listen 127.0.0.1:0 --metrics-listen off --port-file "$work/port" >"$log" 2>&1 &
 pid=$!
 cleanup() {
   kill -TERM "$pid" 2>/dev/null
@@ -16,10 +16,10 @@ cleanup() {
 }
 trap cleanup EXIT
 for _ in $(seq 200); do
-  grep -q 'serving terrain.v1.TerrainService' "$log" && break
+  [ -s "$work/port" ] && break
   sleep 0.1
 done
-port=$(sed -n 's/.*serving terrain.v1.TerrainService on port \([0-9]*\);.*/\1/p' "$log")
+port=$(cat "$work/port" 2>/dev/null)
 [ -n "$port" ] || { cat "$log"; echo "tf-server did not start" >&2; exit 1; }
 export TERRAIN_SERVER=127.0.0.1:$port
 

@@ -18,3 +18,12 @@ add_test(NAME scaleout.short_run_survives_a_killed_replica
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/scaleout_check.py --short
                  --build-dir ${CMAKE_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/scaleout-short)
 set_tests_properties(scaleout.short_run_survives_a_killed_replica PROPERTIES TIMEOUT 240)
+
+# scripts/soak --quick: the soak's shape for 20 s, streams reopened and entities replaced all the
+# while; every answer once, in order, heights right (the memory verdict needs the full run).
+add_test(NAME soak.quick_run_with_churn_answers_everything_once_in_order
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/soak.py --quick
+                 --dem ${PROJECT_SOURCE_DIR}/data/default_terrain.asc
+                 --build-dir ${CMAKE_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/soak-quick)
+set_tests_properties(soak.quick_run_with_churn_answers_everything_once_in_order
+                     PROPERTIES TIMEOUT 240)

@@ -17,12 +17,10 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 "$tf_pack" build "$terrain" -o "$work/pack" >/dev/null 2>&1 || fail "tf-pack build"
 start() {  # start NAME LOCATOR: a tf-server on a port of its own choosing, printed on stdout
   "$tf_server" --pack "$work/pack" --locator "$2" --listen 127.0.0.1:0 --metrics-listen off \
-    >"$work/$1.log" 2>&1 &
+    --port-file "$work/$1.port" >"$work/$1.log" 2>&1 &
   echo $! >"$work/$1.pid"
-  for _ in $(seq 200); do
-    port=$(sed -n 's/.*serving terrain.v1.TerrainService on port \([0-9]*\).*/\1/p' \
-      "$work/$1.log" 2>/dev/null)
-    [ -n "$port" ] && { echo "$port"; return; }
+  for _ in $(seq 400); do
+    [ -s "$work/$1.port" ] && { cat "$work/$1.port"; return; }
     sleep 0.05
   done
   cat "$work/$1.log" >&2
@@ -34,10 +32,15 @@ ceiling=$(start ceiling null)
 "$tf_load" --server 127.0.0.1:"$service" --null-server 127.0.0.1:"$ceiling" --entities 300 \
   --streams 12 --rate 50 --batch 10 --count 30000 --warmup 0 --check-pack "$work/pack" \
   --check-every 7 --json >"$work/open.json" || fail "open loop: $(cat "$work/open.json")"
-grep -q '"correct": true' "$work/open.json" || fail "open loop not correct"
-grep -q '"locator": "null"' "$work/open.json" || fail "no ceiling run"
-# The service's part comes first; the ceiling (null service) checks no heights.
-sed 's/"ceiling".*//' "$work/open.json" | grep -q '"checked": 0,' && fail "no heights checked"
+json() {  # json EXPRESSION: evaluates it over the open-loop report (d), prints it
+  /usr/bin/python3 -c "import json, sys; d = json.load(open(sys.argv[1])); print($1)" \
+    "$work/open.json"
+}
+[ "$(json 'd["service"]["correct"] and d["ceiling"]["correct"]')" = True ] ||
+  fail "open loop not correct: $(cat "$work/open.json")"
+[ "$(json 'd["ceiling"]["locator"]')" = null ] || fail "no ceiling run"
+# The ceiling (null service) checks no heights; the service must have checked some.
+[ "$(json 'd["service"]["checked"] > 0')" = True ] || fail "no heights checked"
 "$tf_load" --server 127.0.0.1:"$service" --entities 2000 --streams 2 --batch 500 --mode closed \
   --rate 0 --count 40000 --warmup 0 --check-pack "$work/pack" || fail "closed loop"
 

@@ -4,11 +4,23 @@
 # whatever `python3` is first on PATH.
 set(TERRAIN_PYTHON /usr/bin/python3 CACHE FILEPATH "Interpreter of the Python client (Debian's)")
 
-# What the test runs: `ninja python_client_test_deps` builds it alone.
+# What the tests run: `ninja python_client_test_deps` builds it alone.
 add_custom_target(python_client_test_deps ALL)
-add_dependencies(python_client_test_deps tf-server)
+add_dependencies(python_client_test_deps tf-server tf-load)
 
+# Each in its own folder (its own venv), so that ctest may run them side by side.
 add_test(NAME python.client
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_python_tests.sh ${TERRAIN_PYTHON}
-                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR} $<TARGET_FILE:tf-server> -v)
+         COMMAND ${CMAKE_COMMAND} -E env TEST_PATTERN=test_[cs]*.py
+                 sh ${CMAKE_CURRENT_SOURCE_DIR}/run_python_tests.sh ${TERRAIN_PYTHON}
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/client $<TARGET_FILE:tf-server>
+                 -v)
 set_tests_properties(python.client PROPERTIES TIMEOUT 120)
+# tf-server as processes against hostile peers (raw sockets, h2 connections that never read,
+# descriptor limits, signals): the hardening issue's network cases.
+add_test(NAME server.hardening
+         COMMAND ${CMAKE_COMMAND} -E env TEST_PATTERN=test_hardening.py
+                 TF_LOAD=$<TARGET_FILE:tf-load>
+                 sh ${CMAKE_CURRENT_SOURCE_DIR}/run_python_tests.sh ${TERRAIN_PYTHON}
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/hardening
+                 $<TARGET_FILE:tf-server> -v)
+set_tests_properties(server.hardening PROPERTIES TIMEOUT 300)

@@ -4,6 +4,7 @@
 # from a clean copy of client/python and proto/ (as a fresh clone has them: no generated files
 # carried over), then tests/python's unittest suite against real tf-server processes.
 # Usage: run_python_tests.sh PYTHON SOURCE_DIR WORK_DIR TF_SERVER [unittest args...]
+# TEST_PATTERN picks the test files (default test_*.py); TF_LOAD, when set, is passed on.
 set -eu
 python=$1 src=$2 work=$3 server=$4
 shift 4
@@ -28,4 +29,4 @@ cd "$work"
 export PYTHONDONTWRITEBYTECODE=1 TF_SERVER="$server" TERRAIN_SOURCE_DIR="$src"
 "$venv/bin/python" -c 'import sys, terrain_follow; p = terrain_follow.__file__
 sys.exit(0 if p.startswith(sys.prefix) else "terrain_follow imported from " + p)'
-exec "$venv/bin/python" -m unittest discover -s "$src/tests/python" -p 'test_*.py' "$@"
+exec "$venv/bin/python" -m unittest discover -s "$src/tests/python" -p "${TEST_PATTERN:-test_*.py}" "$@"

@@ -12,7 +12,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import List, Optional, Sequence, Tuple
+from typing import Callable, List, Optional, Sequence, Tuple
 
 from terrain_follow import TerrainClient, TerrainError
 
@@ -40,8 +40,10 @@ class TfServer:
     Its log goes to a temporary file, printed by log()."""
 
     def __init__(self, args: Sequence[str] = (), port: Optional[int] = None,
-                 client_options: Optional[dict] = None) -> None:
+                 client_options: Optional[dict] = None,
+                 preexec_fn: Optional[Callable[[], None]] = None) -> None:
         self.args = list(args)
+        self.preexec_fn = preexec_fn  # run in the child before exec (resource limits)
         self.port = port
         self.client_options = dict(client_options or {})  # TerrainClient's, to check health
         self.process: Optional[subprocess.Popen] = None
@@ -57,9 +59,11 @@ class TfServer:
             if not fixed:
                 self.port = free_port()
             self.process = subprocess.Popen(
-                [server_binary(), "--listen", self.address, "--metrics-listen", "off",
+                [server_binary(), "--listen", self.address,
+                 *([] if "--metrics-listen" in self.args else ["--metrics-listen", "off"]),
                  *self.args],
-                stdin=subprocess.DEVNULL, stdout=self._log, stderr=subprocess.STDOUT)
+                stdin=subprocess.DEVNULL, stdout=self._log, stderr=subprocess.STDOUT,
+                preexec_fn=self.preexec_fn)
             deadline = time.monotonic() + timeout
             with TerrainClient(self.address, timeout=1.0, **self.client_options) as client:
                 while time.monotonic() < deadline:
