@@ -288,8 +288,9 @@ class MemoryReturnTest(unittest.TestCase):
             base = server.rss_bytes()
             load = subprocess.run(
                 [os.environ["TF_LOAD"], "--server", server.address, "--entities", "300000",
-                 "--streams", "30", "--rate", "2", "--duration", "2", "--warmup", "0",
-                 "--check-every", "0"], capture_output=True, text=True, timeout=120)
+                 "--streams", "30", "--rate", "0.5", "--batch", "1000", "--duration", "3",
+                 "--warmup", "0", "--check-every", "0"], capture_output=True, text=True,
+                timeout=120)
             self.assertEqual(load.returncode, 0, load.stdout + load.stderr)
             grown = server.rss_bytes() - base
             self.assertGreater(grown, 20 << 20)  # 300,000 sessions were held
