@@ -107,9 +107,24 @@ GridIndex GridIndex::FromTables(GridIndexTables t, uint32_t triangle_count, std:
     GridIndex index;
     error.clear();
     const uint64_t cells = uint64_t{t.nx} * t.ny;
-    if (t.cell < 1 || t.nx == 0 || t.ny == 0 || t.cells.size() != cells) {
+    if (t.cell < 1 || t.nx == 0 || t.ny == 0 || t.cells.size() != cells || cells > UINT32_MAX) {
         error = "grid of " + std::to_string(t.nx) + " x " + std::to_string(t.ny) + " cells with " +
                 std::to_string(t.cells.size()) + " entries";
+        return {};
+    }
+    // The grid must lie on the lattice: Find subtracts its origin from a lattice point in int64
+    // and CellCentre returns an int32 lattice point. A built grid starts at the lowest vertex
+    // (within +-2^29) and its cells' centres stay within +-2^30.
+    constexpr int64_t kReach = int64_t{1} << 30;
+    const auto centre_fits = [&](int64_t min, uint32_t n) {
+        if (min < -kReach || min > kReach || t.cell > 2 * kReach) return false;
+        if (int64_t{n} - 1 > 2 * kReach / t.cell) return false;  // (n - 1) * cell <= 2^31
+        return min + (int64_t{n} - 1) * t.cell + t.cell / 2 <= int64_t{INT32_MAX};
+    };
+    if (!centre_fits(t.min_x, t.nx) || !centre_fits(t.min_y, t.ny)) {
+        error = "grid from lattice (" + std::to_string(t.min_x) + ", " + std::to_string(t.min_y) +
+                ") of " + std::to_string(t.nx) + " x " + std::to_string(t.ny) + " cells of side " +
+                std::to_string(t.cell) + " does not lie on the lattice";
         return {};
     }
     const size_t lists = t.border_offsets.empty() ? 0 : t.border_offsets.size() - 1;

@@ -1,8 +1,13 @@
-add_executable(pack_tests ${CMAKE_CURRENT_SOURCE_DIR}/pack_test.cpp)
+add_executable(pack_tests ${CMAKE_CURRENT_SOURCE_DIR}/pack_test.cpp
+                          ${CMAKE_CURRENT_SOURCE_DIR}/pack_values_test.cpp
+                          ${CMAKE_CURRENT_SOURCE_DIR}/pack_test_support.cpp)
+# The support code edits packs behind the writer's back through the format's internals.
+target_include_directories(pack_tests PRIVATE ${PROJECT_SOURCE_DIR}/loader/pack/src)
 target_link_libraries(pack_tests PRIVATE terrain_testing terrain::prepare terrain::loader
                       GTest::gtest_main terrain::warnings)
 target_compile_options(pack_tests PRIVATE -ffp-contract=off)
-gtest_discover_tests(pack_tests DISCOVERY_TIMEOUT 60)
+# A timeout, so that an open that blocks (a FIFO in a pack) fails instead of hanging the suite.
+gtest_discover_tests(pack_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 # tf-pack on the bundled terrain: build, info, verify; bad input exits non-zero with a message.
 set(TF_PACK_OUT ${CMAKE_CURRENT_BINARY_DIR}/bundled.pack)

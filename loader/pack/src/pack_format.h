@@ -85,7 +85,7 @@ class Reader {
 
   private:
     void Need(size_t n) const {
-        if (bytes_.size() - at_ < n) Fail("the manifest ends early (truncated or corrupted)");
+        if (bytes_.size() - at_ < n) Fail("the payload ends early (truncated or corrupted)");
     }
     std::string_view bytes_;
     std::string file_;

@@ -9,8 +9,10 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "pack_checks.h"
 #include "pack_format.h"
 #include "terrain/pack.h"
 
@@ -24,6 +26,11 @@ std::string Errno() { return std::strerror(errno); }
 // A file descriptor that closes itself.
 struct File {
     int fd = -1;
+    File() = default;
+    File(File&& other) noexcept : fd(std::exchange(other.fd, -1)) {}
+    File(const File&) = delete;
+    File& operator=(const File&) = delete;
+    File& operator=(File&&) = delete;
     ~File() {
         if (fd >= 0) close(fd);
     }
@@ -39,12 +46,32 @@ struct Mapping {
     }
 };
 
-std::string ReadWhole(const std::string& path) {
+const char* KindOf(mode_t mode) {
+    if (S_ISDIR(mode)) return "a folder";
+    if (S_ISFIFO(mode)) return "a FIFO";
+    if (S_ISSOCK(mode)) return "a socket";
+    if (S_ISCHR(mode)) return "a character device";
+    if (S_ISBLK(mode)) return "a block device";
+    return "not a file";
+}
+
+// Opens a pack file (or an input to checksum) for reading; `missing` is the fault when it does
+// not exist. O_NONBLOCK: a FIFO in a pack's place would otherwise block open() until a writer
+// came, for ever; it makes no difference to a regular file's reads. Anything but a regular file
+// is refused before a byte is read.
+File OpenRegular(const std::string& path, const std::string& missing, struct stat& st) {
     File f;
-    f.fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (f.fd < 0) throw PackError(path + ": cannot open (" + Errno() + ")");
-    struct stat st {};
+    f.fd = open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
+    if (f.fd < 0) throw PackError(path + ": " + missing + " (" + Errno() + ")");
     if (fstat(f.fd, &st) != 0) throw PackError(path + ": cannot stat (" + Errno() + ")");
+    if (!S_ISREG(st.st_mode))
+        throw PackError(path + " is not a regular file (" + KindOf(st.st_mode) + ")");
+    return f;
+}
+
+std::string ReadWhole(const std::string& path) {
+    struct stat st {};
+    const File f = OpenRegular(path, "cannot open", st);
     if (st.st_size > (int64_t{1} << 34)) throw PackError(path + ": implausibly large");
     std::string bytes(static_cast<size_t>(st.st_size), '\0');
     size_t done = 0;
@@ -111,11 +138,13 @@ PackInfo ReadManifest(const std::string& dir) {
     }
     const std::string bytes = ReadWhole(path);
     const FileHeader h = CheckHeader(path, bytes, pack::kManifestMagic, bytes.size());
+    pack::CheckPadding(bytes, path);
     const std::string_view payload(bytes.data() + h.payload_offset, h.payload_bytes);
     if (pack::Checksum(payload.data(), payload.size()) != h.payload_checksum) {
         throw PackError(path + ": checksum mismatch: the manifest is corrupted");
     }
     PackInfo info = pack::ParseManifest(payload, path);
+    pack::CheckManifestValues(info, path);
     info.format_version = h.format_version;
     info.pack_id = h.pack_id;
     // The shards must tile the id ranges in order, aligned for mapping.
@@ -126,8 +155,7 @@ PackInfo ReadManifest(const std::string& dir) {
                              s.triangle_count % TriangleMesh::kShardAlignment == 0 &&
                              s.first_vertex % TriangleMesh::kShardAlignment == 0 &&
                              s.vertex_count % TriangleMesh::kShardAlignment == 0;
-        if (!aligned || s.first_triangle != next_t || s.first_vertex != next_v ||
-            e.file.find('/') != std::string::npos || e.file.empty()) {
+        if (!aligned || s.first_triangle != next_t || s.first_vertex != next_v) {
             throw PackError(path + ": bad manifest: shard " + e.file +
                             " does not follow the one before it");
         }
@@ -135,7 +163,7 @@ PackInfo ReadManifest(const std::string& dir) {
         next_v += s.vertex_count;
     }
     if (next_t != info.triangle_count || next_v != info.vertex_count ||
-        info.surface_triangle_count > info.triangle_count || !(info.frame.quantum > 0)) {
+        info.surface_triangle_count > info.triangle_count) {
         throw PackError(path + ": bad manifest: the shards' counts do not add up to the pack's");
     }
     return info;
@@ -146,8 +174,23 @@ PackInfo ReadManifest(const std::string& dir) {
 PackInfo ReadPackInfo(const std::string& dir) { return ReadManifest(dir); }
 
 uint64_t FileChecksum(const std::string& path) {
-    const std::string bytes = ReadWhole(path);
-    return pack::Checksum(bytes.data(), bytes.size());
+    // Streamed: an input is as large as the raster it holds, and is checksummed while the built
+    // mesh is in memory.
+    struct stat st {};
+    const File f = OpenRegular(path, "cannot open", st);
+    std::unique_ptr<XXH3_state_t, decltype(&XXH3_freeState)> state(XXH3_createState(),
+                                                                    &XXH3_freeState);
+    if (!state) throw std::bad_alloc();
+    XXH3_64bits_reset(state.get());
+    std::vector<char> buffer(size_t{1} << 20);
+    for (;;) {
+        const ssize_t n = read(f.fd, buffer.data(), buffer.size());
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) throw PackError(path + ": read failed (" + Errno() + ")");
+        if (n == 0) break;
+        XXH3_64bits_update(state.get(), buffer.data(), static_cast<size_t>(n));
+    }
+    return XXH3_64bits_digest(state.get());
 }
 
 OpenedPack OpenPack(const std::string& dir, const PackOpenOptions& options) {
@@ -158,28 +201,27 @@ OpenedPack OpenPack(const std::string& dir, const PackOpenOptions& options) {
     Reserve(storage->vertices, size_t{info.vertex_count} * sizeof(MeshVertex), "vertices");
     Reserve(storage->triangles, size_t{info.triangle_count} * sizeof(TriangleRecord), "triangles");
     Reserve(storage->attributes, size_t{info.triangle_count}, "attributes");
+    pack::TableTally tally;
 
     for (uint32_t i = 0; i < info.shards.size(); ++i) {
         const PackShardEntry& e = info.shards[i];
         const MeshShard& s = e.shard;
         const std::string path = (std::filesystem::path(dir) / e.file).string();
-        File f;
-        f.fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
-        if (f.fd < 0)
-            throw PackError(path + ": missing shard " + std::to_string(i) + " (" + Errno() + ")");
         struct stat st {};
-        if (fstat(f.fd, &st) != 0) throw PackError(path + ": cannot stat (" + Errno() + ")");
+        const File f = OpenRegular(path, "missing shard " + std::to_string(i), st);
         const auto size = static_cast<uint64_t>(st.st_size);
         if (size != e.file_bytes) {
             throw PackError(path + ": " + (size < e.file_bytes ? "truncated" : "wrong size") +
                             ": " + std::to_string(size) + " bytes, the manifest says " +
                             std::to_string(e.file_bytes));
         }
-        char head[sizeof(FileHeader)];
-        if (pread(f.fd, head, sizeof(head), 0) != static_cast<ssize_t>(sizeof(head)))
+        // The header's page, padding included (sizes are checked: the file has at least 64 bytes
+        // here only if the manifest says so, and CheckHeader says when it has fewer).
+        std::string page(std::min<uint64_t>(size, pack::kPage), '\0');
+        if (pread(f.fd, page.data(), page.size(), 0) != static_cast<ssize_t>(page.size()))
             throw PackError(path + ": cannot read the header (" + Errno() + ")");
-        const FileHeader h =
-            CheckHeader(path, std::string_view(head, sizeof(head)), pack::kShardMagic, size);
+        const FileHeader h = CheckHeader(path, page, pack::kShardMagic, size);
+        pack::CheckPadding(page, path);
         const uint64_t vbytes = uint64_t{s.vertex_count} * sizeof(MeshVertex);
         const uint64_t tbytes = uint64_t{s.triangle_count} * sizeof(TriangleRecord);
         const uint64_t abytes = s.triangle_count;
@@ -210,7 +252,15 @@ OpenedPack OpenPack(const std::string& dir, const PackOpenOptions& options) {
             XXH3_freeState(state);
             if (sum != e.checksum)
                 throw PackError(path + ": checksum mismatch: the shard is corrupted");
+            pack::CheckShardTables(info, s, static_cast<const MeshVertex*>(storage->vertices.base),
+                                   static_cast<const TriangleRecord*>(storage->triangles.base),
+                                   static_cast<const TriangleAttributes*>(storage->attributes.base),
+                                   path, tally);
         }
+    }
+    if (options.verify_checksums) {
+        pack::CheckBlockedAgrees(info, tally,
+                                 (std::filesystem::path(dir) / pack::kManifestFile).string());
     }
 
     MeshTables t;
@@ -228,24 +278,12 @@ OpenedPack OpenPack(const std::string& dir, const PackOpenOptions& options) {
     t.shard_origin = info.shard_origin;
     for (const PackShardEntry& e : info.shards) t.shards.push_back(e.shard);
     t.storage = storage;
-    if (options.verify_checksums) {
-        // Indices in range, so that no corruption the checksum missed can send a query astray.
-        for (uint32_t i = 0; i < t.triangle_count; ++i) {
-            for (int k = 0; k < 3; ++k) {
-                const uint32_t v = t.triangles[i].v[static_cast<size_t>(k)];
-                const TriangleId n = t.triangles[i].n[static_cast<size_t>(k)];
-                if (v >= t.vertex_count || (n != kNoTriangle && n >= t.triangle_count)) {
-                    throw PackError(dir + ": triangle " + std::to_string(i) +
-                                    " names a vertex or neighbour out of range");
-                }
-            }
-        }
-    }
     opened.terrain.mesh = TriangleMesh::FromTables(std::move(t));
 
     const std::string index_path = (std::filesystem::path(dir) / info.index_file).string();
     const std::string bytes = ReadWhole(index_path);
     const FileHeader h = CheckHeader(index_path, bytes, pack::kIndexMagic, bytes.size());
+    pack::CheckPadding(bytes, index_path);
     const std::string_view payload(bytes.data() + h.payload_offset, h.payload_bytes);
     if (h.pack_id != info.pack_id || bytes.size() != info.index_bytes ||
         pack::Checksum(payload.data(), payload.size()) != info.index_checksum) {
@@ -265,6 +303,7 @@ OpenedPack OpenPack(const std::string& dir, const PackOpenOptions& options) {
         list->resize(n);
         for (uint32_t& v : *list) v = r.Get<uint32_t>();
     }
+    if (!r.done()) r.Fail("unexpected bytes after the index's last list");
     std::string error;
     opened.terrain.index = GridIndex::FromTables(std::move(it), info.triangle_count, error);
     if (!error.empty()) throw PackError(index_path + ": bad index: " + error);
@@ -280,8 +319,11 @@ std::vector<std::string> VerifyPack(const std::string& dir) {
         return {e.what()};
     }
     const TriangleMesh& mesh = opened.terrain.mesh;
+    const auto info_name = [&](const std::string& file) {
+        return (std::filesystem::path(dir) / file).string();
+    };
     auto fault = [&](const std::string& f) {
-        if (faults.size() < 20) faults.push_back(f);
+        if (faults.size() < 20) faults.push_back(EscapeForMessage(f));
     };
     uint32_t surface = 0;
     for (TriangleId t = 0; t < mesh.triangle_count(); ++t) {
@@ -305,6 +347,23 @@ std::vector<std::string> VerifyPack(const std::string& dir) {
     if (surface != mesh.surface_triangle_count())
         fault(std::to_string(surface) + " triangles, the manifest says " +
               std::to_string(mesh.surface_triangle_count()));
+    // The index's seeds: a cell that no border touches names the triangle holding its centre
+    // (GridIndex::Find walks from there and trusts it), or none.
+    const GridIndexTables index = opened.terrain.index.Tables();
+    constexpr uint32_t kBorderBit = 0x80000000u, kEmpty = 0x7fffffffu;
+    for (uint32_t cy = 0; cy < index.ny; ++cy) {
+        for (uint32_t cx = 0; cx < index.nx; ++cx) {
+            const uint32_t seed = index.cells[size_t{cy} * index.nx + cx];
+            if (seed == kEmpty || (seed & kBorderBit) != 0) continue;
+            const LatticePoint centre{
+                static_cast<int32_t>(index.min_x + int64_t{cx} * index.cell + index.cell / 2),
+                static_cast<int32_t>(index.min_y + int64_t{cy} * index.cell + index.cell / 2)};
+            if (!mesh.Contains(seed, centre))
+                fault(info_name(opened.info.index_file) + ": cell (" + std::to_string(cx) + ", " +
+                      std::to_string(cy) + ") names triangle " + std::to_string(seed) +
+                      ", which does not hold the cell's centre");
+        }
+    }
     return faults;
 }
 

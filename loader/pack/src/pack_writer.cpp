@@ -66,6 +66,16 @@ PackInfo WritePack(const std::string& dir, const Terrain& terrain, const PackMet
         }
     }
 
+    // Every string becomes a proto string field in the server's answers, which must be UTF-8
+    // (a client fails to parse the whole message otherwise): refused here, so no pack holds one.
+    const std::pair<const char*, const std::string*> strings[] = {
+        {"source name", &metadata.source_name},   {"build options", &metadata.build_options},
+        {"CRS WKT", &metadata.crs_wkt},           {"CRS name", &metadata.crs_name},
+        {"horizontal unit", &metadata.horizontal_unit}, {"vertical unit", &metadata.vertical_unit}};
+    for (const auto& [what, text] : strings)
+        if (!IsValidUtf8(*text))
+            throw PackError(dir + ": the " + what + " is not valid UTF-8: '" + *text + "'");
+
     PackInfo info;
     info.format_version = kPackFormatVersion;
     info.vertex_count = t.vertex_count;

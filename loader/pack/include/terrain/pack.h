@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "terrain/locator.h"
+#include "terrain/text_safety.h"
 
 namespace terrain {
 
@@ -51,10 +52,13 @@ struct PackInfo {
     PackMetadata metadata;
 };
 
-// A pack that cannot be written or read: the message names the file and the fault.
+// A pack that cannot be written or read: the message names the file and the fault. Escaped by
+// EscapeForMessage here (as LoadError is), so that a path or a manifest's bytes cannot put
+// control sequences or invalid UTF-8 into a terminal or a log.
 class PackError : public std::runtime_error {
   public:
-    using std::runtime_error::runtime_error;
+    explicit PackError(const std::string& message)
+        : std::runtime_error(EscapeForMessage(message)) {}
 };
 
 // Writes `terrain` as a pack into the folder `dir` (created; files of an older pack there are
@@ -64,8 +68,11 @@ PackInfo WritePack(const std::string& dir, const Terrain& terrain, const PackMet
                    const std::function<void(uint32_t, uint32_t)>& on_shard = {});
 
 struct PackOpenOptions {
-    // Check every shard's checksum at open (reads the whole pack once). Off: only the headers
-    // and sizes are checked and pages are read when first used, for packs larger than memory.
+    // Check every shard's checksum and every table value at open (reads the whole pack once):
+    // finite heights, lattice positions within the limit and the bounds, ids in range, blocked
+    // bits that agree with the manifest. Off (the lazy mode, for packs larger than memory): only
+    // the manifest's values, the files' headers and sizes and the index are checked, and pages
+    // are read when first used, so a corrupted table is trusted as it is.
     bool verify_checksums = true;
 };
 
@@ -75,18 +82,21 @@ struct OpenedPack {
 };
 
 // Opens the pack in `dir`. Throws PackError for a missing, truncated, corrupted or
-// wrong-version file, or a manifest that does not match its shards.
+// wrong-version file, a file that is not a regular one (never blocking on a FIFO), a manifest
+// that does not match its shards, and values no writer makes (see PackOpenOptions).
 [[nodiscard]] OpenedPack OpenPack(const std::string& dir, const PackOpenOptions& options = {});
 
 // The manifest alone (cheap). Throws PackError.
 [[nodiscard]] PackInfo ReadPackInfo(const std::string& dir);
 
-// The full check: opens with checksums, then checks every table entry (indices in range,
-// neighbours symmetric, triangles counter-clockwise, the index's seeds). Returns the faults
-// found, empty when the pack is sound; a pack that does not open gives its PackError message.
+// The full check: opens with checksums (and so every value check), then checks the topology
+// (neighbours symmetric, triangles counter-clockwise, the surface count) and the index's seeds
+// (each names the triangle holding its cell's centre). Returns the faults found, empty when the
+// pack is sound; a pack that does not open gives its PackError message.
 [[nodiscard]] std::vector<std::string> VerifyPack(const std::string& dir);
 
-// XXH3-64 of a file's bytes. Throws PackError.
+// XXH3-64 of a file's bytes, read in chunks. Throws PackError (for a file that is not a regular
+// one too).
 [[nodiscard]] uint64_t FileChecksum(const std::string& path);
 
 }  // namespace terrain

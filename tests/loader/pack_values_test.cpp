@@ -1,0 +1,327 @@
+// The pack's value checks: corruption that a checksum cannot see, because the checksums were
+// recomputed after it (as a buggy writer or a hand-made pack would have them). Each must fail
+// OpenPack (with checksums; the lazy mode checks only the manifest and headers) and VerifyPack
+// with a message that names the file and the fault. And no file that is not a regular one may
+// make an open block.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <future>
+#include <limits>
+#include <thread>
+
+#include "pack_test_support.h"
+#include "terrain/pack.h"
+#include "test_meshes.h"
+
+namespace terrain {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Fresh(const std::string& name) {
+    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+    const fs::path dir = fs::path(::testing::TempDir()) /
+                         (std::string(test->test_suite_name()) + "." + test->name() + "." + name);
+    fs::remove_all(dir);
+    return dir.string();
+}
+
+bool Contains(const std::string& text, const std::string& part) {
+    return text.find(part) != std::string::npos;
+}
+
+class PackValues : public ::testing::Test {
+  protected:
+    void SetUp() override { Write(false); }
+    void Write(bool blocked) {
+        dir_ = Fresh("values.pack");
+        MeshInput in = testing::IrregularInput(40, 40, 10, 0, 0, 0.25, 7);
+        if (blocked) testing::BlockSome(in, 0.05, 3);
+        BuildResult built = BuildMesh(in, {.reorder = true, .shard_size = 120});
+        ASSERT_TRUE(built.ok()) << built.message;
+        const Terrain terrain = Terrain::Make(std::move(built.mesh));
+        ASSERT_GT(terrain.mesh.shards().size(), 2u);
+        (void)WritePack(dir_, terrain, {});
+        ASSERT_TRUE(VerifyPack(dir_).empty());
+    }
+    std::string File(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+
+    // OpenPack with checksums and VerifyPack both fail naming `file` and `fault`; the lazy open
+    // fails too when `lazy_too` (a manifest or header fault), else it opens.
+    void ExpectRefused(const std::string& file, const std::string& fault, bool lazy_too) const {
+        for (const bool verify : {true, false}) {
+            try {
+                (void)OpenPack(dir_, {.verify_checksums = verify});
+                if (verify || lazy_too) ADD_FAILURE() << "opened a pack with " << fault;
+            } catch (const PackError& e) {
+                const std::string what = e.what();
+                EXPECT_TRUE(verify || lazy_too) << "the lazy open checks only headers: " << what;
+                EXPECT_TRUE(Contains(what, file)) << what;
+                EXPECT_TRUE(Contains(what, fault)) << what;
+            }
+        }
+        const std::vector<std::string> faults = VerifyPack(dir_);
+        ASSERT_EQ(faults.size(), 1u);
+        EXPECT_TRUE(Contains(faults[0], file)) << faults[0];
+        EXPECT_TRUE(Contains(faults[0], fault)) << faults[0];
+    }
+    // Sets the attribute byte of the shard's `local`-th triangle.
+    void RewriteShard(uint32_t shard, uint32_t local, uint8_t bits) const {
+        const MeshShard s = ReadPackInfo(dir_).shards.at(shard).shard;
+        testing::RewriteShardPayload(dir_, shard, [&](std::string& payload) {
+            payload.at(size_t{s.vertex_count} * sizeof(MeshVertex) +
+                       size_t{s.triangle_count} * sizeof(TriangleRecord) + local) =
+                static_cast<char>(bits);
+        });
+    }
+    void EditManifest(const std::function<void(PackInfo&)>& edit) const {
+        testing::RewriteManifest(dir_, edit);
+    }
+    std::string dir_;
+};
+
+TEST_F(PackValues, NanHeightIsRefusedNamingTheShardAndVertex) {
+    testing::SetVertexHeight(dir_, 0, 17, std::numeric_limits<float>::quiet_NaN());
+    ExpectRefused("shard-00000.tfp", "shard-00000.tfp: vertex 17 has a non-finite height (nan)",
+                  false);
+}
+
+TEST_F(PackValues, InfiniteHeightInALaterShardIsRefused) {
+    const PackInfo info = ReadPackInfo(dir_);
+    const uint32_t v = info.shards[2].shard.first_vertex + 3;
+    testing::SetVertexHeight(dir_, 2, v, -std::numeric_limits<float>::infinity());
+    ExpectRefused("shard-00002.tfp",
+                  "vertex " + std::to_string(v) + " has a non-finite height (-inf)", false);
+}
+
+TEST_F(PackValues, LatticeCoordinateBeyondTheLimitIsRefused) {
+    testing::RewriteShardPayload(dir_, 1, [](std::string& payload) {
+        const int32_t x = TriangleMesh::kLatticeLimit + 1;
+        std::memcpy(payload.data() + 5 * sizeof(MeshVertex), &x, sizeof x);
+    });
+    const uint32_t v = ReadPackInfo(dir_).shards[1].shard.first_vertex + 5;
+    ExpectRefused("shard-00001.tfp",
+                  "vertex " + std::to_string(v) + " lies at lattice position (536870913",
+                  false);
+}
+
+TEST_F(PackValues, VertexOutsideTheBoundsIsRefused) {
+    // On the lattice, but far outside the footprint the bounds describe.
+    testing::RewriteShardPayload(dir_, 0, [](std::string& payload) {
+        const int32_t y = TriangleMesh::kLatticeLimit;
+        std::memcpy(payload.data() + 2 * sizeof(MeshVertex) + 4, &y, sizeof y);
+    });
+    ExpectRefused("shard-00000.tfp", "vertex 2 at (", false);
+    ExpectRefused("shard-00000.tfp", "lies outside the manifest's bounds", false);
+}
+
+TEST_F(PackValues, TriangleNamingAVertexOutOfRangeIsNamed) {
+    testing::RewriteShardPayload(dir_, 1, [&](std::string& payload) {
+        const PackInfo info = ReadPackInfo(dir_);
+        const size_t at = size_t{info.shards[1].shard.vertex_count} * sizeof(MeshVertex) +
+                          4 * sizeof(TriangleRecord) + 4;  // triangle 4's second corner
+        const uint32_t v = info.vertex_count + 7;
+        std::memcpy(payload.data() + at, &v, sizeof v);
+    });
+    const PackInfo info = ReadPackInfo(dir_);
+    ExpectRefused("shard-00001.tfp",
+                  "triangle " + std::to_string(info.shards[1].shard.first_triangle + 4) +
+                      " names vertex " + std::to_string(info.vertex_count + 7) + ", out of range",
+                  false);
+}
+
+TEST_F(PackValues, BadQuantumIsRefusedAtEveryOpen) {
+    for (const double q : {std::nan(""), 0.0, -0.25, 3.0, std::ldexp(1.0, -1074), double{INFINITY}}) {
+        Write(false);
+        EditManifest([&](PackInfo& info) { info.frame.quantum = q; });
+        ExpectRefused("manifest.tfp", "is not a finite, positive power of two", true);
+    }
+}
+
+TEST_F(PackValues, NonFiniteOriginBoundsAndShardGridAreRefused) {
+    struct Case {
+        std::function<void(PackInfo&)> edit;
+        std::string fault;
+    };
+    const Case cases[] = {
+        {[](PackInfo& i) { i.frame.origin_x = INFINITY; }, "the lattice origin x is inf"},
+        {[](PackInfo& i) { i.bounds.max_y = std::nan(""); }, "are not finite"},
+        {[](PackInfo& i) { std::swap(i.bounds.min_x, i.bounds.max_x); },
+         "minimum exceeds their maximum"},
+        {[](PackInfo& i) { i.bounds.max_x = i.bounds.min_x + 1e20; },
+         "outside the lattice's range"},
+        {[](PackInfo& i) { i.mean_edge_length = -1; }, "the mean edge length is -1"},
+        {[](PackInfo& i) { i.mean_edge_length = std::nan(""); }, "the mean edge length is nan"},
+        {[](PackInfo& i) { i.shard_size = INFINITY; }, "the shard size is inf"},
+        {[](PackInfo& i) { i.shard_origin.y = std::nan(""); }, "the shard grid's origin y is nan"},
+        {[](PackInfo& i) { i.metadata.vertical_scale = std::nan(""); },
+         "the vertical scale is nan"},
+        {[](PackInfo& i) { i.metadata.epsg = -4326; }, "EPSG code -4326 is not one"},
+        {[](PackInfo& i) { i.index_file = "../index.tfp"; },
+         "'../index.tfp' is not a file name in the pack's folder"},
+    };
+    for (const Case& c : cases) {
+        Write(false);
+        EditManifest(c.edit);
+        ExpectRefused("manifest.tfp", c.fault, true);
+    }
+}
+
+TEST_F(PackValues, BlockedBitsMustAgreeWithTheManifest) {
+    // has_blocked false, one triangle blocked: locators would skip its path checks.
+    RewriteShard(1, 9, TriangleAttributes::kBlockedBit);
+    const uint32_t t = ReadPackInfo(dir_).shards[1].shard.first_triangle + 9;
+    ExpectRefused("manifest.tfp",
+                  "the manifest says no triangle is blocked, but 1 are (the first is triangle " +
+                      std::to_string(t) + ", in shard-00001.tfp)",
+                  false);
+
+    Write(false);
+    EditManifest([](PackInfo& info) { info.has_blocked = true; });
+    ExpectRefused("manifest.tfp", "the manifest says some triangles are blocked, but none is",
+                  false);
+
+    Write(true);  // a pack with blocked triangles is fine as it is
+    EXPECT_TRUE(ReadPackInfo(dir_).has_blocked);
+    EXPECT_TRUE(VerifyPack(dir_).empty());
+}
+
+TEST_F(PackValues, ReservedHeaderBytesMustBeZero) {
+    testing::PatchBytes(File("shard-00001.tfp"), 50, "\x01");
+    ExpectRefused("shard-00001.tfp", "the header's reserved bytes (48..63) are not zero", true);
+    Write(false);
+    testing::PatchBytes(File("index.tfp"), 100, "x");
+    ExpectRefused("index.tfp", "byte 100 of the header page is not zero", true);
+    Write(false);
+    testing::PatchBytes(File("manifest.tfp"), 4095, "x");
+    ExpectRefused("manifest.tfp", "byte 4095 of the header page is not zero", true);
+}
+
+TEST_F(PackValues, InvalidUtf8InTheManifestIsACorruptPack) {
+    EditManifest([](PackInfo& info) { info.metadata.crs_wkt = "GEOGCS[\"R\xE9seau\"]"; });
+    ExpectRefused("manifest.tfp", "the CRS WKT is not valid UTF-8", true);
+    // The message itself stays valid UTF-8: the bad byte is shown escaped.
+    try {
+        (void)ReadPackInfo(dir_);
+        ADD_FAILURE();
+    } catch (const PackError& e) {
+        EXPECT_TRUE(IsValidUtf8(e.what()));
+        EXPECT_TRUE(Contains(e.what(), "R\\xE9seau")) << e.what();
+    }
+    Write(false);
+    EditManifest([](PackInfo& info) { info.metadata.source_name = "h\xE4me.asc"; });
+    ExpectRefused("manifest.tfp", "the source name is not valid UTF-8", true);
+}
+
+TEST_F(PackValues, WritePackRefusesMetadataThatIsNotUtf8) {
+    const Terrain terrain = OpenPack(dir_).terrain;
+    PackMetadata meta;
+    meta.crs_name = "R\xE9seau";
+    try {
+        (void)WritePack(Fresh("other.pack"), terrain, meta);
+        ADD_FAILURE() << "wrote a pack with a Latin-1 CRS name";
+    } catch (const PackError& e) {
+        EXPECT_TRUE(Contains(e.what(), "the CRS name is not valid UTF-8")) << e.what();
+    }
+}
+
+TEST_F(PackValues, IndexOffTheLatticeIsRefused) {
+    testing::RewriteIndexPayload(dir_, [](std::string& payload) {
+        const int64_t min_x = INT64_MIN / 2;
+        std::memcpy(payload.data(), &min_x, sizeof min_x);
+    });
+    ExpectRefused("index.tfp", "does not lie on the lattice", true);
+}
+
+TEST_F(PackValues, IndexWithTrailingBytesIsRefused) {
+    testing::RewriteIndexPayload(dir_, [](std::string& payload) { payload += "1234"; });
+    ExpectRefused("index.tfp", "unexpected bytes after the index's last list", true);
+}
+
+TEST_F(PackValues, IndexSeedThatDoesNotHoldItsCellIsAVerifyFault) {
+    // A seed is a valid triangle id (so the pack opens), but not the one under the cell's centre:
+    // GridIndex::Find would start its walk there and trust it.
+    testing::RewriteIndexPayload(dir_, [](std::string& payload) {
+        uint32_t nx = 0, ny = 0;
+        std::memcpy(&nx, payload.data() + 24, 4);
+        std::memcpy(&ny, payload.data() + 28, 4);
+        const size_t cells = 40;  // after the header fields and the cell count
+        for (uint32_t c = 0; c < nx * ny; ++c) {
+            uint32_t v = 0;
+            std::memcpy(&v, payload.data() + cells + 4 * c, 4);
+            if (v == 0x7fffffffu || (v & 0x80000000u) != 0) continue;
+            v = v == 0 ? 1 : 0;
+            std::memcpy(payload.data() + cells + 4 * c, &v, 4);
+            return;
+        }
+        FAIL() << "no seeded cell";
+    });
+    EXPECT_NO_THROW((void)OpenPack(dir_));
+    const std::vector<std::string> faults = VerifyPack(dir_);
+    ASSERT_FALSE(faults.empty());
+    EXPECT_TRUE(Contains(faults[0], "index.tfp: cell (")) << faults[0];
+    EXPECT_TRUE(Contains(faults[0], "which does not hold the cell's centre")) << faults[0];
+}
+
+// Runs `open` on a thread, failing the test when it has not returned within a few seconds; a
+// FIFO's open() blocks until a writer comes, so on a timeout the test opens `fifo` for writing
+// and closes it, which ends the block (the open then sees an empty file).
+std::string OpenErrorWithin(const std::string& fifo, const std::function<void()>& open) {
+    std::packaged_task<std::string()> task([&] {
+        try {
+            open();
+        } catch (const PackError& e) {
+            return std::string(e.what());
+        }
+        return std::string("opened");
+    });
+    std::future<std::string> result = task.get_future();
+    std::thread thread(std::move(task));
+    if (result.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
+        ADD_FAILURE() << "the open blocked on the FIFO " << fifo;
+        const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+        if (fd >= 0) ::close(fd);
+    }
+    thread.join();
+    return result.get();
+}
+
+TEST_F(PackValues, FifoInPlaceOfTheManifestOrAShardIsRefusedWithoutBlocking) {
+    for (const std::string name : {"manifest.tfp", "shard-00001.tfp", "index.tfp"}) {
+        Write(false);
+        const std::string path = File(name);
+        fs::remove(path);
+        ASSERT_EQ(mkfifo(path.c_str(), 0600), 0);
+        for (const bool verify : {true, false}) {
+            const std::string error =
+                OpenErrorWithin(path, [&] { (void)OpenPack(dir_, {.verify_checksums = verify}); });
+            EXPECT_EQ(error, path + " is not a regular file (a FIFO)");
+        }
+        const std::string error =
+            OpenErrorWithin(path, [&] { throw PackError(VerifyPack(dir_).at(0)); });
+        EXPECT_EQ(error, path + " is not a regular file (a FIFO)");
+    }
+}
+
+TEST_F(PackValues, FolderInPlaceOfAShardIsRefused) {
+    fs::remove(File("shard-00002.tfp"));
+    fs::create_directory(File("shard-00002.tfp"));
+    ExpectRefused("shard-00002.tfp", "is not a regular file (a folder)", true);
+}
+
+TEST(FileChecksum, RefusesAFifoWithoutBlocking) {
+    const std::string path = Fresh("input.fifo");
+    ASSERT_EQ(mkfifo(path.c_str(), 0600), 0);
+    const std::string error = OpenErrorWithin(path, [&] { (void)FileChecksum(path); });
+    EXPECT_EQ(error, path + " is not a regular file (a FIFO)");
+}
+
+}  // namespace
+}  // namespace terrain
