@@ -8,6 +8,7 @@ find_package(EXPAT REQUIRED)
 add_library(terrain_loader
   src/blocked_areas.cpp
   src/gdal_support.cpp
+  src/input_file.cpp
   src/landxml_reader.cpp
   src/obj_reader.cpp
   src/ogr_tin_reader.cpp

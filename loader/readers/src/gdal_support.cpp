@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <mutex>
 
+#include "input_file.h"
 #include "terrain/load_error.h"
 
 namespace terrain::detail {
@@ -37,6 +38,7 @@ namespace {
 
 GDALDatasetUniquePtr Open(const std::string& path, unsigned kind, const char* what,
                           const GdalErrorCapture& errors) {
+    RequireDatasetPath(path);
     EnsureGdalRegistered();
     GDALDatasetUniquePtr ds(GDALDataset::Open(
         path.c_str(), kind | GDAL_OF_READONLY | GDAL_OF_VERBOSE_ERROR, nullptr, nullptr, nullptr));

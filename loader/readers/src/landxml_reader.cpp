@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "gdal_support.h"
+#include "input_file.h"
 #include "terrain/load_error.h"
 #include "text_numbers.h"
 
@@ -276,6 +277,7 @@ struct FileCloser {
 }  // namespace
 
 TinTerrain ReadLandXml(const std::string& path, const std::string& surface) {
+    detail::RequireRegularFile(path);
     std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "rb"));
     if (!file) throw LoadError(path + ": cannot open the file (" + std::strerror(errno) + ")");
     std::unique_ptr<XML_ParserStruct, ParserDeleter> parser(XML_ParserCreate(nullptr));

@@ -6,6 +6,7 @@
 #include <string_view>
 #include <vector>
 
+#include "input_file.h"
 #include "terrain/load_error.h"
 #include "text_numbers.h"
 
@@ -112,6 +113,7 @@ TinTerrain ObjParser::Finish() {
 }  // namespace
 
 TinTerrain ReadObj(const std::string& path) {
+    detail::RequireRegularFile(path);
     std::ifstream in(path, std::ios::binary);
     if (!in) throw LoadError(path + ": cannot open the file");
     ObjParser parser(path);

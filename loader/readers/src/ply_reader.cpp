@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "input_file.h"
 #include "terrain/load_error.h"
 #include "text_numbers.h"
 
@@ -527,6 +528,7 @@ void PlyReader::Binary(uint64_t data_bytes) {
 }
 
 TinTerrain PlyReader::Read() {
+    detail::RequireRegularFile(path_);
     in_.open(path_, std::ios::binary);
     if (!in_) throw LoadError(path_ + ": cannot open the file");
     in_.seekg(0, std::ios::end);

@@ -4,6 +4,7 @@
 #include <cctype>
 
 #include "gdal_support.h"
+#include "input_file.h"
 #include "terrain/height_grid.h"
 #include "terrain/landxml_reader.h"
 #include "terrain/load_error.h"
@@ -48,6 +49,7 @@ TerrainFormat DetectTerrainFormat(const std::string& path) {
     if (ext == "xml" || ext == "landxml") return TerrainFormat::kLandXml;
     if (ext == "obj") return TerrainFormat::kObj;
     if (ext == "ply") return TerrainFormat::kPly;
+    detail::RequireDatasetPath(path);
     detail::EnsureGdalRegistered();
     detail::GdalErrorCapture errors;
     GDALDatasetUniquePtr ds(GDALDataset::Open(
