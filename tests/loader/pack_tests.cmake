@@ -1,6 +1,7 @@
 add_executable(pack_tests ${CMAKE_CURRENT_SOURCE_DIR}/pack_test.cpp
                           ${CMAKE_CURRENT_SOURCE_DIR}/pack_values_test.cpp
-                          ${CMAKE_CURRENT_SOURCE_DIR}/pack_test_support.cpp)
+                          ${CMAKE_CURRENT_SOURCE_DIR}/pack_test_support.cpp
+                          ${CMAKE_CURRENT_SOURCE_DIR}/prepare_hygiene_test.cpp)
 # The support code edits packs behind the writer's back through the format's internals.
 target_include_directories(pack_tests PRIVATE ${PROJECT_SOURCE_DIR}/loader/pack/src)
 target_link_libraries(pack_tests PRIVATE terrain_testing terrain::prepare terrain::loader

@@ -45,7 +45,11 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     std::ostringstream options;
     options << "format=" << ToString(format);
     if (format == TerrainFormat::kRaster) {
-        RasterTerrain raster = ReadRaster(o.input, o.band);
+        RasterTerrain raster =
+            ReadRaster(o.input, {.band = o.band,
+                                 .max_memory_bytes = o.max_memory_bytes,
+                                 .bytes_per_sample = kBuildBytesPerSample,
+                                 .purpose = "build"});
         crs = raster.crs;
         options << " band=" << o.band;
         if (o.tin_max_error > 0 || o.tin_triangles > 0) {
@@ -77,12 +81,12 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     }
     if (!o.blocked_mask.empty()) {
         Stage(o, "marking blocked areas");
-        MarkBlockedByMask(input, o.blocked_mask);
+        MarkBlockedByMask(input, o.blocked_mask, o.max_memory_bytes);
         options << " blocked_mask=" << std::filesystem::path(o.blocked_mask).filename().string();
     }
     if (!o.materials.empty()) {
         Stage(o, "reading materials");
-        SetMaterialsFromRaster(input, o.materials);
+        SetMaterialsFromRaster(input, o.materials, o.max_memory_bytes);
         options << " materials=" << std::filesystem::path(o.materials).filename().string();
     }
     const double shard = o.shard_size > 0 ? o.shard_size : AutoShardSize(input);

@@ -185,9 +185,11 @@ class CentroidGrid {
 
 // Calls `use(t, value)` for each triangle whose centroid falls in a data cell of band 1.
 template <typename Use>
-void ForEachCellUnderCentroid(MeshInput& mesh, const std::string& raster_path, Use use) {
+void ForEachCellUnderCentroid(MeshInput& mesh, const std::string& raster_path,
+                              uint64_t max_memory_bytes, Use use) {
     const std::vector<Vec2> centroids = Centroids(mesh, raster_path);
-    const RasterTerrain raster = ReadRaster(raster_path, 1);
+    const RasterTerrain raster =
+        ReadRaster(raster_path, {.band = 1, .max_memory_bytes = max_memory_bytes});
     mesh.attributes.resize(centroids.size());
     const HeightGrid& g = raster.grid;
     // The outer edges of pixel (0, 0): samples stand at pixel centres.
@@ -226,15 +228,17 @@ void MarkBlockedByPolygons(MeshInput& mesh, const std::string& polygon_path,
         });
 }
 
-void MarkBlockedByMask(MeshInput& mesh, const std::string& mask_raster) {
-    ForEachCellUnderCentroid(mesh, mask_raster, [&](size_t t, float v) {
+void MarkBlockedByMask(MeshInput& mesh, const std::string& mask_raster,
+                       uint64_t max_memory_bytes) {
+    ForEachCellUnderCentroid(mesh, mask_raster, max_memory_bytes, [&](size_t t, float v) {
         TriangleAttributes& a = mesh.attributes[t];
         if (v != 0) a = TriangleAttributes::Make(true, a.material());
     });
 }
 
-void SetMaterialsFromRaster(MeshInput& mesh, const std::string& class_raster) {
-    ForEachCellUnderCentroid(mesh, class_raster, [&](size_t t, float v) {
+void SetMaterialsFromRaster(MeshInput& mesh, const std::string& class_raster,
+                            uint64_t max_memory_bytes) {
+    ForEachCellUnderCentroid(mesh, class_raster, max_memory_bytes, [&](size_t t, float v) {
         TriangleAttributes& a = mesh.attributes[t];
         const float clamped = std::clamp(v, 0.0f, float{TriangleAttributes::kMaxClass});
         a = TriangleAttributes::Make(a.blocked(), static_cast<uint8_t>(std::lround(clamped)));

@@ -1,5 +1,7 @@
 #include "terrain/raster_reader.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -23,9 +25,38 @@ std::string Num(double v) {
     return buffer;
 }
 
+std::string Short(double v) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%.3g", v);
+    return buffer;
+}
+
 }  // namespace
 
+uint64_t DefaultMemoryBudget() {
+    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || page <= 0) return uint64_t{4} << 30;  // unknown: a small machine's half
+    return uint64_t(pages) * uint64_t(page) / 2;
+}
+
+std::string FormatBytes(double bytes) {
+    static constexpr const char* kUnits[] = {"KiB", "MiB", "GiB", "TiB", "PiB"};
+    if (bytes < 1024) return std::to_string(static_cast<uint64_t>(bytes)) + " bytes";
+    size_t unit = 0;
+    bytes /= 1024;
+    while (bytes >= 1024 && unit + 1 < std::size(kUnits)) {
+        bytes /= 1024;
+        ++unit;
+    }
+    return Short(bytes) + " " + kUnits[unit];
+}
+
 RasterTerrain ReadRaster(const std::string& path, int band_number) {
+    return ReadRaster(path, RasterReadOptions{.band = band_number});
+}
+
+RasterTerrain ReadRaster(const std::string& path, const RasterReadOptions& options) {
+    const int band_number = options.band;
     detail::GdalErrorCapture errors;
     GDALDatasetUniquePtr ds = detail::OpenRasterDataset(path, errors);
     RasterTerrain out;
@@ -57,6 +88,24 @@ RasterTerrain ReadRaster(const std::string& path, int band_number) {
         throw LoadError(path + ": " + std::to_string(columns) + " x " + std::to_string(rows) +
                         " samples is more than the 2^30 a mesh can hold: read a window or "
                         "resample it first");
+    // The declared size against the budget, before the first allocation: a GeoTIFF of a few
+    // kilobytes (sparse, or compressed) may declare 2^30 samples.
+    const int chunk_rows = static_cast<int>(
+        std::clamp<uint64_t>(kChunkSamples / unsigned(columns), 1, unsigned(rows)));
+    const double read_bytes = double(samples) * sizeof(float) +
+                              double(chunk_rows) * double(columns) * sizeof(double);
+    const double need = std::max(read_bytes, double(samples) * options.bytes_per_sample);
+    const uint64_t budget =
+        options.max_memory_bytes != 0 ? options.max_memory_bytes : DefaultMemoryBudget();
+    if (need > double(budget))
+        throw LoadError(path + ": " + std::to_string(columns) + " x " + std::to_string(rows) +
+                        " samples (" + Short(double(samples)) + ") would need about " +
+                        FormatBytes(need) + " to " + options.purpose +
+                        ", over the memory budget of " + FormatBytes(double(budget)) +
+                        (options.max_memory_bytes != 0
+                             ? " (--max-memory)"
+                             : " (half of this machine's memory; tf-pack build --max-memory "
+                               "sets another)"));
 
     HeightGrid& grid = out.grid;
     grid.columns = static_cast<uint32_t>(columns);
@@ -87,8 +136,6 @@ RasterTerrain ReadRaster(const std::string& path, int band_number) {
     const bool apply = out.crs.scale != 1 || out.crs.offset != 0;
 
     grid.heights.resize(samples);
-    const int chunk_rows = static_cast<int>(
-        std::clamp<uint64_t>(kChunkSamples / unsigned(columns), 1, unsigned(rows)));
     std::vector<double> buffer(size_t(unsigned(chunk_rows)) * unsigned(columns));
     for (int r0 = 0; r0 < rows; r0 += chunk_rows) {
         const int n = std::min(chunk_rows, rows - r0);

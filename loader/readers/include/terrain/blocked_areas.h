@@ -1,6 +1,7 @@
 // Per-triangle attributes from other files: blocked areas (polygons, masks) and classes.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "terrain/mesh_builder.h"
@@ -22,12 +23,15 @@ void MarkBlockedByPolygons(MeshInput& mesh, const std::string& polygon_path,
                            const std::string& layer = "");
 
 // Blocks the triangles whose centroid falls in a non-zero cell of band 1 of `mask_raster`.
-// Zero and nodata cells, and centroids outside the raster, leave the triangle as it was.
-void MarkBlockedByMask(MeshInput& mesh, const std::string& mask_raster);
+// Zero and nodata cells, and centroids outside the raster, leave the triangle as it was. The
+// raster is read within `max_memory_bytes` (0: DefaultMemoryBudget(), see ReadRaster).
+void MarkBlockedByMask(MeshInput& mesh, const std::string& mask_raster,
+                       uint64_t max_memory_bytes = 0);
 
 // Sets each triangle's material to the value of band 1 of `class_raster` in the cell under its
 // centroid, rounded and clamped to 0..127; nodata cells and centroids outside the raster leave
 // it unchanged. The blocked flag is kept.
-void SetMaterialsFromRaster(MeshInput& mesh, const std::string& class_raster);
+void SetMaterialsFromRaster(MeshInput& mesh, const std::string& class_raster,
+                            uint64_t max_memory_bytes = 0);
 
 }  // namespace terrain

@@ -23,9 +23,32 @@ struct RasterTerrain {
     uint64_t nodata_samples = 0;
 };
 
+// Half of this machine's physical memory (sysconf), the default memory budget.
+[[nodiscard]] uint64_t DefaultMemoryBudget();
+
+// "12 GiB", "380 MiB", "512 bytes": a size for people, three significant digits.
+[[nodiscard]] std::string FormatBytes(double bytes);
+
+struct RasterReadOptions {
+    int band = 1;  // 1-based
+    // Bytes the caller may spend on this raster; 0: DefaultMemoryBudget(). A raster whose
+    // declared size would need more is refused before anything is allocated (a tiny sparse
+    // GeoTIFF may declare 2^30 samples).
+    uint64_t max_memory_bytes = 0;
+    // What the caller needs per sample at its peak, reading included (PrepareTerrain's build
+    // needs about 380); 0: reading alone (the float heights and the read buffer).
+    double bytes_per_sample = 0;
+    // What the memory is for, in the message: "would need about 380 GiB to build".
+    std::string purpose = "read";
+};
+
 // Reads band `band` (1-based) of the raster at `path`. Throws LoadError when GDAL cannot open
-// it, the band does not exist, the raster has no geotransform or a rotated or sheared one, or
-// it has more than 2^30 samples (the core's mesh limit).
+// it (or it is a FIFO, socket or device), the band does not exist, the raster has no
+// geotransform or one that is rotated, sheared or unusable (zero or non-finite pixel sizes, an
+// extent whose coordinates are not finite or exceed 1e15 units, pixels too small for the
+// coordinates' precision), it has more than 2^30 samples (the core's mesh limit), or it would
+// need more memory than the budget.
+[[nodiscard]] RasterTerrain ReadRaster(const std::string& path, const RasterReadOptions& options);
 [[nodiscard]] RasterTerrain ReadRaster(const std::string& path, int band = 1);
 
 }  // namespace terrain

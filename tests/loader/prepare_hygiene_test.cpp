@@ -1,0 +1,131 @@
+// PrepareTerrain on input that is fine to read but not fine to build: rasters that declare more
+// than memory holds, unusable geotransforms, side files that miss the terrain, names and CRS
+// text that are not UTF-8.
+#include <gdal_priv.h>
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "terrain/load_error.h"
+#include "terrain/pack.h"
+#include "terrain/prepare.h"
+#include "terrain/raster_reader.h"
+
+namespace terrain {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool Contains(const std::string& text, const std::string& part) {
+    return text.find(part) != std::string::npos;
+}
+
+std::string Temp(const std::string& name) {
+    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+    return (fs::path(::testing::TempDir()) /
+            (std::string(test->test_suite_name()) + "." + test->name() + "." + name))
+        .string();
+}
+
+std::string LoadErrorOf(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const LoadError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "no LoadError";
+    return "";
+}
+
+// A Float32 GeoTIFF of `columns` x `rows` with geotransform `gt`: written in full when `values`
+// has every sample, else left sparse (SPARSE_OK: no block is written, so the file stays tiny
+// whatever size it declares).
+std::string WriteTiff(const std::string& path, int columns, int rows, const double (&gt)[6],
+                      const std::vector<float>& values = {}) {
+    static const bool registered = [] {
+        GDALAllRegister();
+        return true;
+    }();
+    (void)registered;
+    const char* const options[] = {"SPARSE_OK=TRUE", "TILED=YES", nullptr};
+    GDALDatasetUniquePtr ds(GetGDALDriverManager()->GetDriverByName("GTiff")->Create(
+        path.c_str(), columns, rows, 1, GDT_Float32, const_cast<char**>(options)));
+    EXPECT_TRUE(ds) << path;
+    double copy[6];
+    std::memcpy(copy, gt, sizeof copy);
+    ds->SetGeoTransform(copy);
+    if (values.size() == size_t(columns) * size_t(rows)) {
+        std::vector<float> data = values;
+        EXPECT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, columns, rows, data.data(),
+                                                 columns, rows, GDT_Float32, 0, 0, nullptr),
+                  CE_None);
+    }
+    return path;
+}
+
+// A 4 x 4 DEM of 10-unit cells from (x0, y0) (the upper-left corner), heights 0..15.
+std::string SmallDem(const std::string& path, double x0 = 1000, double y0 = 2000) {
+    std::vector<float> heights(16);
+    for (size_t i = 0; i < heights.size(); ++i) heights[i] = float(i);
+    return WriteTiff(path, 4, 4, {x0, 10, 0, y0, 0, -10}, heights);
+}
+
+long PeakRssMiB() {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    return usage.ru_maxrss / 1024;  // KiB on Linux
+}
+
+TEST(PrepareBudget, ASparseTiffDeclaringAGigasampleIsRefusedBeforeAnyAllocation) {
+    const std::string path = WriteTiff(Temp("huge.tif"), 32768, 32768, {0, 1, 0, 0, 0, -1});
+    ASSERT_LT(fs::file_size(path), 2u << 20);  // a tiny file...
+    const std::string message = LoadErrorOf([&] { (void)PrepareTerrain({.input = path}); });
+    // ... that declares 2^30 samples: 380 B each to build.
+    EXPECT_TRUE(Contains(message, path + ": 32768 x 32768 samples (1.07e+09) would need about "
+                                         "380 GiB to build, over the memory budget of "))
+        << message;
+    EXPECT_TRUE(Contains(message, FormatBytes(double(DefaultMemoryBudget())))) << message;
+    EXPECT_TRUE(Contains(message, "half of this machine's memory")) << message;
+    // Refused from the header: the process never held the 4 GiB of heights.
+    EXPECT_LT(PeakRssMiB(), 400) << message;
+
+    const std::string explicit_budget = LoadErrorOf([&] {
+        (void)PrepareTerrain({.input = path, .max_memory_bytes = uint64_t{12} << 30});
+    });
+    EXPECT_TRUE(Contains(explicit_budget, "over the memory budget of 12 GiB (--max-memory)"))
+        << explicit_budget;
+    EXPECT_LT(PeakRssMiB(), 400);
+}
+
+TEST(PrepareBudget, ReadingAloneAndSideRastersHaveTheirOwnEstimate) {
+    const std::string path = WriteTiff(Temp("wide.tif"), 8192, 8192, {0, 1, 0, 0, 0, -1});
+    // 2^26 samples: 256 MiB of heights and a 32 MiB row buffer.
+    const std::string message =
+        LoadErrorOf([&] { (void)ReadRaster(path, {.max_memory_bytes = 100 << 20}); });
+    EXPECT_TRUE(Contains(message, "8192 x 8192 samples (6.71e+07) would need about 288 MiB to "
+                                  "read, over the memory budget of 100 MiB (--max-memory)"))
+        << message;
+    // A mask read within the build's budget.
+    const std::string dem = SmallDem(Temp("dem.tif"), 0, 0);
+    const std::string mask = LoadErrorOf([&] {
+        (void)PrepareTerrain({.input = dem, .blocked_mask = path, .max_memory_bytes = 100 << 20});
+    });
+    EXPECT_TRUE(Contains(mask, path + ": 8192 x 8192 samples")) << mask;
+    EXPECT_LT(PeakRssMiB(), 400);
+}
+
+TEST(PrepareBudget, ARasterWithinTheBudgetBuilds) {
+    const std::string dem = SmallDem(Temp("dem.tif"));
+    // 16 samples at 380 B: 6080 bytes.
+    EXPECT_NO_THROW((void)PrepareTerrain({.input = dem, .max_memory_bytes = 6080}));
+    const std::string message =
+        LoadErrorOf([&] { (void)PrepareTerrain({.input = dem, .max_memory_bytes = 6079}); });
+    EXPECT_TRUE(Contains(message, "4 x 4 samples (16) would need about 5.94 KiB to build"))
+        << message;
+}
+
+}  // namespace
+}  // namespace terrain
