@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -82,6 +83,12 @@ uint64_t Morton(int64_t x, int64_t y) {
     return Spread(ux) | (Spread(uy) << 1);
 }
 
+std::string Num(double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", v);
+    return text;
+}
+
 std::string PointText(const Vec3& p) {
     return "(" + std::to_string(p.x) + ", " + std::to_string(p.y) + ")";
 }
@@ -148,6 +155,16 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
             return Fail(BuildError::kNonFinitePoint,
                         "point " + std::to_string(i) + " has a NaN or infinite coordinate");
+        }
+        if (std::fabs(p.x) > kMaxPlanCoordinate || std::fabs(p.y) > kMaxPlanCoordinate) {
+            return Fail(BuildError::kNonFinitePoint,
+                        "point " + std::to_string(i) + " lies at (" + Num(p.x) + ", " + Num(p.y) +
+                            "), beyond the 1e15 units a terrain's coordinates may reach");
+        }
+        if (!std::isfinite(static_cast<float>(p.z))) {
+            return Fail(BuildError::kNonFinitePoint,
+                        "point " + std::to_string(i) + " has height " + Num(p.z) +
+                            ", beyond a float's range (heights are stored as float)");
         }
         bounds.min_x = std::min(bounds.min_x, p.x);
         bounds.max_x = std::max(bounds.max_x, p.x);

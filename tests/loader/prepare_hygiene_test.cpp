@@ -129,3 +129,64 @@ TEST(PrepareBudget, ARasterWithinTheBudgetBuilds) {
 
 }  // namespace
 }  // namespace terrain
+
+namespace terrain {
+namespace {
+
+TEST(PrepareGeotransform, AHugePixelSizeIsNamedAsTheUsersMistake) {
+    const std::string path =
+        WriteTiff(Temp("dem.tif"), 1000, 1000, {0, 1e300, 0, 0, 0, -1e300});
+    const std::string message = LoadErrorOf([&] { (void)PrepareTerrain({.input = path}); });
+    EXPECT_EQ(message, path + ": pixel size 1e+300 x 1e+300 makes the raster 1e+303 units wide: "
+                              "not a usable geotransform");
+}
+
+TEST(PrepareGeotransform, EveryUnusableGeotransformSaysSo) {
+    struct Case {
+        double gt[6];
+        std::string fault;
+    };
+    // A VRT states its geotransform as text, so it can hold what a GeoTIFF cannot (zero, NaN).
+    const auto vrt = [](const std::string& path, const double (&gt)[6]) {
+        std::ofstream out(path);
+        out << "<VRTDataset rasterXSize=\"1000\" rasterYSize=\"1000\"><GeoTransform>";
+        for (int i = 0; i < 6; ++i) out << (i ? ", " : "") << gt[i];
+        out << "</GeoTransform><VRTRasterBand dataType=\"Float32\" band=\"1\"/></VRTDataset>\n";
+        return path;
+    };
+    const Case cases[] = {
+        {{0, 0, 0, 0, 0, -1}, "pixel size 0 x 1 is zero: not a usable geotransform"},
+        {{0, 1, 0, 0, 0, 1e13}, "pixel size 1 x 1e+13 makes the raster 1e+16 units high"},
+        {{1e300, 1, 0, 0, 0, -1}, "the raster spans x 1e+300 .. 1e+300, y -1e+03 .. 0: "
+                                  "coordinates beyond 1e+15 units: not a usable geotransform"},
+        {{std::nan(""), 1, 0, 0, 0, -1}, "origin (nan, 0), pixel size 1 x 1 has a non-finite term"},
+        {{0, INFINITY, 0, 0, 0, -1}, "has a non-finite term: not a usable geotransform"},
+        {{5e8, 1e-9, 0, 0, 0, -1e-9},
+         "pixel size 1e-09 x 1e-09 is too small for coordinates near 5e+08"},
+    };
+    for (const Case& c : cases) {
+        const std::string path = vrt(Temp("dem.vrt"), c.gt);
+        const std::string message = LoadErrorOf([&] { (void)ReadRaster(path); });
+        EXPECT_EQ(message.rfind(path + ": ", 0), 0u) << message;
+        EXPECT_TRUE(Contains(message, c.fault)) << message;
+    }
+}
+
+TEST(PrepareCoordinates, TinCoordinatesBeyondAnyTerrainAreNamed) {
+    const std::string path = Temp("far.obj");
+    std::ofstream(path) << "v 0 0 0\nv 1e300 0 1\nv 0 1e300 2\nf 1 2 3\n";
+    const std::string message = LoadErrorOf([&] { (void)PrepareTerrain({.input = path}); });
+    EXPECT_EQ(message, path + ": non-finite point: point 1 lies at (1e+300, 0), beyond the 1e15 "
+                              "units a terrain's coordinates may reach");
+}
+
+TEST(PrepareCoordinates, HeightsBeyondAFloatAreRefusedNotStoredAsInfinity) {
+    // 1e39 is a finite double but an infinite float: the pack would have held inf.
+    const std::string path = Temp("tall.obj");
+    std::ofstream(path) << "v 0 0 0\nv 1 0 1e39\nv 0 1 2\nf 1 2 3\n";
+    const std::string message = LoadErrorOf([&] { (void)PrepareTerrain({.input = path}); });
+    EXPECT_TRUE(Contains(message, "point 1 has height 1e+39, beyond a float's range")) << message;
+}
+
+}  // namespace
+}  // namespace terrain

@@ -11,6 +11,11 @@
 
 namespace terrain {
 
+// Plan coordinates beyond this are refused (kNonFinitePoint): 1e15 m is 7000 astronomical units,
+// and past it areas overflow and a double holds a position only to an eighth of a unit. Heights
+// must fit a float (the mesh stores them as one).
+inline constexpr double kMaxPlanCoordinate = 1e15;
+
 // An indexed triangle list in the source CRS. Triangles may be given in either winding.
 struct MeshInput {
     std::vector<Vec3> points;
@@ -46,7 +51,7 @@ enum class BuildError : uint8_t {
     kNone,
     kEmptyInput,
     kBadAttributes,       // attributes given, but not one per triangle
-    kNonFinitePoint,      // NaN or infinite coordinate
+    kNonFinitePoint,      // NaN or infinite coordinate, or one beyond kMaxPlanCoordinate or float
     kIndexOutOfRange,     // a triangle names a point that does not exist
     kTooLarge,            // more than 2^31 triangles or points
     kConflictingHeights,  // two points at one plan position with different heights

@@ -28,9 +28,13 @@ double AutoShardSize(const MeshInput& input) {
         min_y = std::min(min_y, p.y);
         max_y = std::max(max_y, p.y);
     }
-    const double area = std::max((max_x - min_x) * (max_y - min_y), 1e-300);
-    const double per_triangle = area / std::max<double>(1, double(input.triangles.size()));
-    return std::sqrt(per_triangle * double(1u << 20));
+    // sqrt(area / triangles * 2^20), as a product of square roots: the area of a wide footprint
+    // overflows where its sides do not. BuildMesh refuses coordinates that are not usable.
+    const double side = std::sqrt(std::max(max_x - min_x, 1e-150)) *
+                        std::sqrt(std::max(max_y - min_y, 1e-150)) *
+                        std::sqrt(double(1u << 20) /
+                                  std::max<double>(1, double(input.triangles.size())));
+    return std::isfinite(side) ? side : 0;
 }
 
 }  // namespace

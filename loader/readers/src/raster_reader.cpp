@@ -10,6 +10,7 @@
 
 #include "gdal_support.h"
 #include "terrain/load_error.h"
+#include "terrain/mesh_builder.h"
 
 namespace terrain {
 namespace {
@@ -29,6 +30,42 @@ std::string Short(double v) {
     char buffer[32];
     std::snprintf(buffer, sizeof buffer, "%.3g", v);
     return buffer;
+}
+
+// Plan coordinates beyond this are nobody's terrain, and BuildMesh refuses them.
+constexpr double kMaxCoordinate = kMaxPlanCoordinate;
+// Pixels must be this much larger than the ulp of their coordinates, else neighbouring
+// samples round to the same position (2^-40: 40 bits of the 52 left for the fraction).
+constexpr double kMinRelativePixel = 1.0 / double(uint64_t{1} << 40);
+
+// A north-up geotransform the mesh can use: finite terms, non-zero pixel sizes, an extent whose
+// coordinates are finite and within kMaxCoordinate, pixels larger than their precision. The
+// message names the user's numbers, not what would fail later inside the build.
+void CheckGeoTransform(const std::string& path, const double (&gt)[6], int columns, int rows) {
+    const std::string pixel = "pixel size " + Short(gt[1]) + " x " + Short(std::fabs(gt[5]));
+    const std::string unusable = ": not a usable geotransform";
+    if (!std::isfinite(gt[0]) || !std::isfinite(gt[3]) || !std::isfinite(gt[1]) ||
+        !std::isfinite(gt[5]))
+        throw LoadError(path + ": origin (" + Short(gt[0]) + ", " + Short(gt[3]) + "), " + pixel +
+                        " has a non-finite term" + unusable);
+    if (gt[1] == 0 || gt[5] == 0) throw LoadError(path + ": " + pixel + " is zero" + unusable);
+    const double width = std::fabs(gt[1]) * columns, height = std::fabs(gt[5]) * rows;
+    if (!(width <= kMaxCoordinate && height <= kMaxCoordinate)) {
+        const bool wide = !(height > width);
+        throw LoadError(path + ": " + pixel + " makes the raster " + Short(wide ? width : height) +
+                        " units " + (wide ? "wide" : "high") + unusable);
+    }
+    const double x1 = gt[0] + gt[1] * columns, y1 = gt[3] + gt[5] * rows;
+    const double reach = std::max({std::fabs(gt[0]), std::fabs(x1), std::fabs(gt[3]),
+                                   std::fabs(y1)});
+    if (!(reach <= kMaxCoordinate))
+        throw LoadError(path + ": the raster spans x " + Short(std::min(gt[0], x1)) + " .. " +
+                        Short(std::max(gt[0], x1)) + ", y " + Short(std::min(gt[3], y1)) +
+                        " .. " + Short(std::max(gt[3], y1)) + ": coordinates beyond " +
+                        Short(kMaxCoordinate) + " units" + unusable);
+    if (std::min(std::fabs(gt[1]), std::fabs(gt[5])) < reach * kMinRelativePixel)
+        throw LoadError(path + ": " + pixel + " is too small for coordinates near " +
+                        Short(reach) + " (samples would share positions)" + unusable);
 }
 
 }  // namespace
@@ -77,12 +114,10 @@ RasterTerrain ReadRaster(const std::string& path, const RasterReadOptions& optio
         throw LoadError(path + ": the geotransform is rotated or sheared (rotation terms " +
                         Num(gt[2]) + ", " + Num(gt[4]) +
                         "); only north-up grids are read: warp it first (gdalwarp)");
-    if (!(std::isfinite(gt[0]) && std::isfinite(gt[3]) && std::isfinite(gt[1]) &&
-          std::isfinite(gt[5]) && gt[1] != 0 && gt[5] != 0))
-        throw LoadError(path + ": the geotransform has a zero or non-finite term");
 
     const int columns = ds->GetRasterXSize(), rows = ds->GetRasterYSize();
     if (columns < 1 || rows < 1) throw LoadError(path + ": the raster has no samples");
+    CheckGeoTransform(path, gt, columns, rows);
     const uint64_t samples = uint64_t(unsigned(columns)) * unsigned(rows);
     if (samples > kMaxSamples)
         throw LoadError(path + ": " + std::to_string(columns) + " x " + std::to_string(rows) +
