@@ -190,3 +190,38 @@ TEST(PrepareCoordinates, HeightsBeyondAFloatAreRefusedNotStoredAsInfinity) {
 
 }  // namespace
 }  // namespace terrain
+
+namespace terrain {
+namespace {
+
+TEST(PrepareSideFiles, AMaskThatMissesTheTerrainFailsAndOneThatCoversPartOfItWarns) {
+    const std::string dem = SmallDem(Temp("dem.tif"));  // x 1000..1040, y 1960..2000
+    const std::string far = WriteTiff(Temp("far.tif"), 4, 4, {0, 10, 0, 40, 0, -10},
+                                      std::vector<float>(16, 1));
+    const std::string message =
+        LoadErrorOf([&] { (void)PrepareTerrain({.input = dem, .blocked_mask = far}); });
+    EXPECT_TRUE(Contains(message, far + ": the blocked-area mask covers x 0 .. 40, y 0 .. 40, "
+                                        "which does not overlap the terrain (x 1005 .. 1035, "
+                                        "y 1965 .. 1995)"))
+        << message;
+    const std::string classes =
+        LoadErrorOf([&] { (void)PrepareTerrain({.input = dem, .materials = far}); });
+    EXPECT_TRUE(Contains(classes, far + ": the class raster covers")) << classes;
+
+    // The western half of the terrain.
+    const std::string half = WriteTiff(Temp("half.tif"), 2, 4, {1000, 10, 0, 2000, 0, -10},
+                                       std::vector<float>(8, 1));
+    std::vector<std::string> warnings;
+    const PreparedTerrain prepared = PrepareTerrain(
+        {.input = dem,
+         .blocked_mask = half,
+         .warning = [&](std::string_view w) { warnings.emplace_back(w); }});
+    EXPECT_TRUE(prepared.terrain.mesh.has_blocked());
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_TRUE(Contains(warnings[0], half + " covers 9 of the terrain's 18 triangles; the "
+                                             "others stay as they were (not blocked)"))
+        << warnings[0];
+}
+
+}  // namespace
+}  // namespace terrain

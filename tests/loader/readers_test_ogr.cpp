@@ -381,5 +381,78 @@ TEST(BlockedAreas, MismatchedAttributesAndBadIndicesAreLoadErrors) {
     EXPECT_TRUE(good.attributes.empty());
 }
 
+// The grid moved far from every raster and polygon here, as a terrain in another CRS would be.
+MeshInput FarGrid() {
+    MeshInput mesh = SmallGrid();
+    for (Vec3& p : mesh.points) p.x += 1e6, p.y += 5e6;
+    return mesh;
+}
+
+TEST(BlockedAreas, AMaskOrClassRasterThatMissesTheTerrainIsAnErrorNamingBothExtents) {
+    const std::string path = WriteRaster("far_mask.tif", 4, 6, GDT_Byte,
+                                         std::vector<double>(24, 1), {});
+    MeshInput mesh = FarGrid();
+    std::string message = LoadErrorOf([&] { MarkBlockedByMask(mesh, path); });
+    EXPECT_TRUE(Contains(message, path + ": the blocked-area mask covers x 40 .. 120, y -20 .. "
+                                         "100, which does not overlap the terrain (x 1000000 .. "
+                                         "1000100, y 5000000 .. 5000100)"))
+        << message;
+    EXPECT_TRUE(mesh.attributes.empty() || std::none_of(mesh.attributes.begin(),
+                                                       mesh.attributes.end(),
+                                                       [](auto a) { return a.bits != 0; }));
+    message = LoadErrorOf([&] { SetMaterialsFromRaster(mesh, path); });
+    EXPECT_TRUE(Contains(message, path + ": the class raster covers x 40 .. 120")) << message;
+    // Overlapping in part: no error, and the count tells how much (prepare warns).
+    MeshInput near = SmallGrid();
+    const uint64_t covered = MarkBlockedByMask(near, path);
+    EXPECT_GT(covered, 0u);
+    EXPECT_LT(covered, 200u);
+}
+
+TEST(BlockedAreas, PolygonsThatHoldNoTriangleAreAnErrorAndChangeNothing) {
+    const std::string path = ::testing::TempDir() + "far_areas.gpkg";
+    {
+        GDALDatasetUniquePtr ds = CreateVector("GPKG", path);
+        ASSERT_TRUE(ds);
+        OGRSpatialReference srs = Epsg(3067);
+        OGRLayer* layer = ds->CreateLayer("no_go", &srs, wkbPolygon, nullptr);
+        ASSERT_NE(layer, nullptr);
+        AddFeature(*layer, "POLYGON ((10 10, 90 10, 90 90, 10 90, 10 10))");
+        ASSERT_NE(ds->CreateLayer("empty", &srs, wkbPolygon, nullptr), nullptr);
+    }
+    MeshInput mesh = FarGrid();
+    std::string message = LoadErrorOf([&] { MarkBlockedByPolygons(mesh, path, "no_go"); });
+    EXPECT_TRUE(Contains(message, path + ": layer 'no_go': its polygons (x 10 .. 90, y 10 .. 90) "
+                                         "hold no triangle's centroid (the terrain: x 1000000 .. "
+                                         "1000100, y 5000000 .. 5000100): nothing would be "
+                                         "blocked"))
+        << message;
+    EXPECT_TRUE(mesh.attributes.empty());
+    message = LoadErrorOf([&] { MarkBlockedByPolygons(mesh, path, "empty"); });
+    EXPECT_TRUE(Contains(message, "layer 'empty': no polygon in the layer: nothing to block"))
+        << message;
+    MeshInput near = SmallGrid();
+    EXPECT_EQ(MarkBlockedByPolygons(near, path, "no_go"), 128u);  // 8 x 8 cells, 2 triangles each
+}
+
+TEST(BlockedAreas, PolygonCornersAtHugeCoordinatesBucketWithoutOverflow) {
+    // A corner at 1e300 made the centroid grid convert an out-of-range double to size_t
+    // (undefined behaviour; UBSan reports it). The area still holds the centroids it holds.
+    const std::string path = ::testing::TempDir() + "huge_areas.gpkg";
+    {
+        GDALDatasetUniquePtr ds = CreateVector("GPKG", path);
+        ASSERT_TRUE(ds);
+        OGRLayer* layer = ds->CreateLayer("no_go", nullptr, wkbPolygon, nullptr);
+        ASSERT_NE(layer, nullptr);
+        AddFeature(*layer, "POLYGON ((0 0, 1e300 0, 0 1e300, 0 0))");  // holds the whole grid
+    }
+    MeshInput mesh = SmallGrid();
+    const uint64_t inside = MarkBlockedByPolygons(mesh, path);
+    uint64_t blocked = 0;
+    for (const TriangleAttributes a : mesh.attributes) blocked += a.blocked();
+    EXPECT_EQ(blocked, inside);
+    EXPECT_EQ(inside, 200u);
+}
+
 }  // namespace
 }  // namespace terrain

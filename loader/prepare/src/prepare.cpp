@@ -7,6 +7,7 @@
 #include "terrain/blocked_areas.h"
 #include "terrain/load_error.h"
 #include "terrain/raster_reader.h"
+#include "terrain/text_safety.h"
 #include "terrain/terrain_reader.h"
 #include "terrain/tin_simplifier.h"
 
@@ -15,6 +16,15 @@ namespace {
 
 void Stage(const PrepareOptions& o, std::string_view stage) {
     if (o.progress) o.progress(stage);
+}
+
+// A side raster that covers some triangles but not all: a mask or class raster of a smaller
+// area is legitimate, but a wrong window or CRS looks the same, so the user is told.
+void WarnPartial(const PrepareOptions& o, const std::string& path, uint64_t covered,
+                 size_t triangles, const char* rest) {
+    if (!o.warning || covered >= triangles) return;
+    o.warning(EscapeForMessage(path) + " covers " + std::to_string(covered) + " of the terrain's " +
+              std::to_string(triangles) + " triangles; " + rest);
 }
 
 // A tile side that puts about 2^20 triangles in a shard: big enough that padding (under 4096
@@ -85,12 +95,16 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     }
     if (!o.blocked_mask.empty()) {
         Stage(o, "marking blocked areas");
-        MarkBlockedByMask(input, o.blocked_mask, o.max_memory_bytes);
+        WarnPartial(o, o.blocked_mask,
+                    MarkBlockedByMask(input, o.blocked_mask, o.max_memory_bytes),
+                    input.triangles.size(), "the others stay as they were (not blocked)");
         options << " blocked_mask=" << std::filesystem::path(o.blocked_mask).filename().string();
     }
     if (!o.materials.empty()) {
         Stage(o, "reading materials");
-        SetMaterialsFromRaster(input, o.materials, o.max_memory_bytes);
+        WarnPartial(o, o.materials,
+                    SetMaterialsFromRaster(input, o.materials, o.max_memory_bytes),
+                    input.triangles.size(), "the others keep class 0");
         options << " materials=" << std::filesystem::path(o.materials).filename().string();
     }
     const double shard = o.shard_size > 0 ? o.shard_size : AutoShardSize(input);

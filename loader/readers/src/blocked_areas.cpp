@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <vector>
 
@@ -171,7 +172,10 @@ class CentroidGrid {
         if (!(hi > lo)) return 0;
         const double f = (v - lo) / (hi - lo) * static_cast<double>(side_);
         if (!(f > 0)) return 0;
-        return std::min(static_cast<size_t>(f), side_ - 1);
+        // Before the conversion, which is undefined for f beyond size_t (a polygon corner at
+        // 1e300, or infinity).
+        if (!(f < static_cast<double>(side_))) return side_ - 1;
+        return static_cast<size_t>(f);
     }
     [[nodiscard]] size_t Column(double x) const { return Bucket(x, box_.min_x, box_.max_x); }
     [[nodiscard]] size_t Row(double y) const { return Bucket(y, box_.min_y, box_.max_y); }
@@ -183,10 +187,37 @@ class CentroidGrid {
     std::vector<uint32_t> items_;
 };
 
+std::string Num(double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.10g", v);
+    return text;
+}
+
+std::string Extent(const Bounds& b) {
+    return "x " + Num(b.min_x) + " .. " + Num(b.max_x) + ", y " + Num(b.min_y) + " .. " +
+           Num(b.max_y);
+}
+
+// The plan bounds of the points the triangles use.
+Bounds TerrainBounds(const MeshInput& mesh) {
+    Bounds b{INFINITY, INFINITY, -INFINITY, -INFINITY};
+    for (const auto& t : mesh.triangles)
+        for (uint32_t v : t) {
+            const Vec3& p = mesh.points[v];  // Centroids checked the ids
+            b.min_x = std::min(b.min_x, p.x);
+            b.min_y = std::min(b.min_y, p.y);
+            b.max_x = std::max(b.max_x, p.x);
+            b.max_y = std::max(b.max_y, p.y);
+        }
+    return b;
+}
+
 // Calls `use(t, value)` for each triangle whose centroid falls in a data cell of band 1.
+// Returns how many centroids fall on the raster at all; throws LoadError, naming both extents,
+// when none does: the raster is of another place (or another CRS), and would silently do nothing.
 template <typename Use>
-void ForEachCellUnderCentroid(MeshInput& mesh, const std::string& raster_path,
-                              uint64_t max_memory_bytes, Use use) {
+uint64_t ForEachCellUnderCentroid(MeshInput& mesh, const std::string& raster_path,
+                                  uint64_t max_memory_bytes, const char* role, Use use) {
     const std::vector<Vec2> centroids = Centroids(mesh, raster_path);
     const RasterTerrain raster =
         ReadRaster(raster_path, {.band = 1, .max_memory_bytes = max_memory_bytes});
@@ -194,19 +225,30 @@ void ForEachCellUnderCentroid(MeshInput& mesh, const std::string& raster_path,
     const HeightGrid& g = raster.grid;
     // The outer edges of pixel (0, 0): samples stand at pixel centres.
     const double left = g.x0 - 0.5 * g.dx, top = g.y0 - 0.5 * g.dy;
+    uint64_t covered = 0;
     for (size_t t = 0; t < centroids.size(); ++t) {
         const double c = std::floor((centroids[t].x - left) / g.dx);
         const double r = std::floor((centroids[t].y - top) / g.dy);
         if (!(c >= 0 && c < g.columns && r >= 0 && r < g.rows)) continue;  // also NaN
+        ++covered;
         const float v = g.at(static_cast<uint32_t>(c), static_cast<uint32_t>(r));
         if (!std::isnan(v)) use(t, v);
     }
+    if (covered == 0 && !centroids.empty()) {
+        const double right = left + g.dx * g.columns, bottom = top + g.dy * g.rows;
+        const Bounds extent{std::min(left, right), std::min(top, bottom), std::max(left, right),
+                            std::max(top, bottom)};
+        throw LoadError(raster_path + ": the " + role + " covers " + Extent(extent) +
+                        ", which does not overlap the terrain (" + Extent(TerrainBounds(mesh)) +
+                        "): not one triangle lies on it (is it in the terrain's CRS?)");
+    }
+    return covered;
 }
 
 }  // namespace
 
-void MarkBlockedByPolygons(MeshInput& mesh, const std::string& polygon_path,
-                           const std::string& layer_name) {
+uint64_t MarkBlockedByPolygons(MeshInput& mesh, const std::string& polygon_path,
+                               const std::string& layer_name) {
     const std::vector<Vec2> centroids = Centroids(mesh, polygon_path);
     detail::GdalErrorCapture errors;
     GDALDatasetUniquePtr ds = detail::OpenVectorDataset(polygon_path, errors);
@@ -219,26 +261,53 @@ void MarkBlockedByPolygons(MeshInput& mesh, const std::string& polygon_path,
         collector.Feature(*f);
     if (errors.failed()) throw LoadError(where + ": cannot read the features" + errors.Suffix());
 
-    mesh.attributes.resize(centroids.size());
+    // Which triangles are inside, before anything is changed: a layer that holds none is an
+    // error (another place, another CRS, or an empty layer) and leaves the mesh as it was.
+    std::vector<uint8_t> inside(centroids.size(), 0);
+    uint64_t count = 0;
+    Bounds areas{INFINITY, INFINITY, -INFINITY, -INFINITY};
     const CentroidGrid grid(centroids);
-    for (const Area& area : collector.areas())
+    for (const Area& area : collector.areas()) {
+        areas.min_x = std::min(areas.min_x, area.box.min_x);
+        areas.min_y = std::min(areas.min_y, area.box.min_y);
+        areas.max_x = std::max(areas.max_x, area.box.max_x);
+        areas.max_y = std::max(areas.max_y, area.box.max_y);
         grid.ForEachIn(area.box, [&](uint32_t t, Vec2 p) {
-            TriangleAttributes& a = mesh.attributes[t];
-            if (!a.blocked() && Inside(area, p)) a = TriangleAttributes::Make(true, a.material());
+            if (!inside[t] && Inside(area, p)) {
+                inside[t] = 1;
+                ++count;
+            }
         });
+    }
+    if (count == 0 && !centroids.empty()) {
+        if (collector.areas().empty())
+            throw LoadError(where + ": no polygon in the layer: nothing to block");
+        throw LoadError(where + ": its polygons (" + Extent(areas) +
+                        ") hold no triangle's centroid (the terrain: " +
+                        Extent(TerrainBounds(mesh)) +
+                        "): nothing would be blocked (is it in the terrain's CRS?)");
+    }
+    mesh.attributes.resize(centroids.size());
+    for (size_t t = 0; t < inside.size(); ++t) {
+        TriangleAttributes& a = mesh.attributes[t];
+        if (inside[t]) a = TriangleAttributes::Make(true, a.material());
+    }
+    return count;
 }
 
-void MarkBlockedByMask(MeshInput& mesh, const std::string& mask_raster,
-                       uint64_t max_memory_bytes) {
-    ForEachCellUnderCentroid(mesh, mask_raster, max_memory_bytes, [&](size_t t, float v) {
+uint64_t MarkBlockedByMask(MeshInput& mesh, const std::string& mask_raster,
+                           uint64_t max_memory_bytes) {
+    return ForEachCellUnderCentroid(mesh, mask_raster, max_memory_bytes, "blocked-area mask",
+                                    [&](size_t t, float v) {
         TriangleAttributes& a = mesh.attributes[t];
         if (v != 0) a = TriangleAttributes::Make(true, a.material());
     });
 }
 
-void SetMaterialsFromRaster(MeshInput& mesh, const std::string& class_raster,
-                            uint64_t max_memory_bytes) {
-    ForEachCellUnderCentroid(mesh, class_raster, max_memory_bytes, [&](size_t t, float v) {
+uint64_t SetMaterialsFromRaster(MeshInput& mesh, const std::string& class_raster,
+                                uint64_t max_memory_bytes) {
+    return ForEachCellUnderCentroid(mesh, class_raster, max_memory_bytes, "class raster",
+                                    [&](size_t t, float v) {
         TriangleAttributes& a = mesh.attributes[t];
         const float clamped = std::clamp(v, 0.0f, float{TriangleAttributes::kMaxClass});
         a = TriangleAttributes::Make(a.blocked(), static_cast<uint8_t>(std::lround(clamped)));

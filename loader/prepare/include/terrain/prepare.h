@@ -29,6 +29,9 @@ struct PrepareOptions {
     uint64_t max_memory_bytes = 0;
     // Called at the start of each stage ("reading", "triangulating", ...), for progress.
     std::function<void(std::string_view stage)> progress{};
+    // Called for what builds but is probably not what the user meant (a --blocked-mask or
+    // --materials raster that covers only part of the terrain); tf-pack prints it.
+    std::function<void(std::string_view warning)> warning{};
 };
 
 // What building a pack from a raster peaks at per sample (reading, triangulating, the neighbour
