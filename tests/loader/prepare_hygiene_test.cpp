@@ -13,6 +13,7 @@
 #include "terrain/pack.h"
 #include "terrain/prepare.h"
 #include "terrain/raster_reader.h"
+#include "terrain/text_safety.h"
 
 namespace terrain {
 namespace {
@@ -221,6 +222,47 @@ TEST(PrepareSideFiles, AMaskThatMissesTheTerrainFailsAndOneThatCoversPartOfItWar
     EXPECT_TRUE(Contains(warnings[0], half + " covers 9 of the terrain's 18 triangles; the "
                                              "others stay as they were (not blocked)"))
         << warnings[0];
+}
+
+}  // namespace
+}  // namespace terrain
+
+namespace terrain {
+namespace {
+
+const char* kGrid = "ncols 3\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 10\n1 2 3\n4 5 6\n7 8 9\n";
+
+TEST(PrepareUtf8, ALatinOneFileNameIsEscapedIntoThePackAndServesAsUtf8) {
+    const std::string dir = Temp("latin1");
+    fs::create_directories(dir);
+    const std::string path = (fs::path(dir) / "h\xE4me.asc").string();  // Latin-1 ä
+    std::ofstream(path) << kGrid;
+    const std::string mask = (fs::path(dir) / "m\xE4sk.asc").string();
+    std::ofstream(mask) << kGrid;
+    PreparedTerrain prepared = PrepareTerrain({.input = path, .blocked_mask = mask});
+    EXPECT_EQ(prepared.metadata.source_name, "h\\xE4me.asc");
+    EXPECT_TRUE(Contains(prepared.metadata.build_options, "blocked_mask=m\\xE4sk.asc"))
+        << prepared.metadata.build_options;
+    const std::string pack = (fs::path(dir) / "p.pack").string();
+    (void)WritePack(pack, prepared.terrain, prepared.metadata);
+    const OpenedPack opened = OpenPack(pack);
+    EXPECT_EQ(opened.info.metadata.source_name, "h\\xE4me.asc");
+    EXPECT_TRUE(IsValidUtf8(opened.info.metadata.build_options));
+}
+
+TEST(PrepareUtf8, ACrsDefinitionThatIsNotUtf8IsRefusedAtBuild) {
+    const std::string path = Temp("grid.asc");
+    std::ofstream(path) << kGrid;
+    // An ESRI .prj beside it, written in Latin-1 (as older Windows tools do).
+    std::ofstream(fs::path(path).replace_extension(".prj"))
+        << "GEOGCS[\"R\xE9seau g\xE9od\xE9sique\",DATUM[\"D_WGS_1984\",SPHEROID[\"WGS_1984\","
+           "6378137.0,298.257223563]],PRIMEM[\"Greenwich\",0.0],UNIT[\"Degree\","
+           "0.0174532925199433]]";
+    const std::string message = LoadErrorOf([&] { (void)PrepareTerrain({.input = path}); });
+    EXPECT_TRUE(Contains(message, path + ": the CRS ")) << message;
+    EXPECT_TRUE(Contains(message, " the file gives is not valid UTF-8")) << message;
+    EXPECT_TRUE(Contains(message, "R\\xE9seau")) << message;
+    EXPECT_TRUE(IsValidUtf8(message));
 }
 
 }  // namespace

@@ -47,6 +47,23 @@ double AutoShardSize(const MeshInput& input) {
     return std::isfinite(side) ? side : 0;
 }
 
+// A file's name as the pack records it: proto string fields must be UTF-8, and a name in
+// Latin-1 (or any other bytes) is escaped ("h\xE4me.asc") rather than refused: it only names
+// the source, for people.
+std::string NameOf(const std::string& path) {
+    const std::string name = std::filesystem::path(path).filename().string();
+    return IsValidUtf8(name) ? name : EscapeForMessage(name);
+}
+
+// CRS text is data that clients parse (PROJ, the server's transforms): escaping it would name
+// another CRS, so text that is not UTF-8 is refused with the way out.
+void RequireUtf8(const std::string& input, const char* what, const std::string& text) {
+    if (IsValidUtf8(text)) return;
+    throw LoadError(input + ": the " + what +
+                    " the file gives is not valid UTF-8 ('" + text.substr(0, 120) +
+                    "'): re-save its CRS definition (a .prj, the file's metadata) as UTF-8");
+}
+
 }  // namespace
 
 PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
@@ -91,24 +108,30 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     if (!o.blocked_polygons.empty()) {
         Stage(o, "marking blocked areas");
         MarkBlockedByPolygons(input, o.blocked_polygons);
-        options << " blocked=" << std::filesystem::path(o.blocked_polygons).filename().string();
+        options << " blocked=" << NameOf(o.blocked_polygons);
     }
     if (!o.blocked_mask.empty()) {
         Stage(o, "marking blocked areas");
         WarnPartial(o, o.blocked_mask,
                     MarkBlockedByMask(input, o.blocked_mask, o.max_memory_bytes),
                     input.triangles.size(), "the others stay as they were (not blocked)");
-        options << " blocked_mask=" << std::filesystem::path(o.blocked_mask).filename().string();
+        options << " blocked_mask=" << NameOf(o.blocked_mask);
     }
     if (!o.materials.empty()) {
         Stage(o, "reading materials");
         WarnPartial(o, o.materials,
                     SetMaterialsFromRaster(input, o.materials, o.max_memory_bytes),
                     input.triangles.size(), "the others keep class 0");
-        options << " materials=" << std::filesystem::path(o.materials).filename().string();
+        options << " materials=" << NameOf(o.materials);
     }
     const double shard = o.shard_size > 0 ? o.shard_size : AutoShardSize(input);
     options << " shard_size=" << shard;
+
+    // Before the long stages: the CRS strings go into the pack as they are.
+    RequireUtf8(o.input, "CRS WKT", crs.wkt);
+    RequireUtf8(o.input, "CRS name", crs.name);
+    RequireUtf8(o.input, "horizontal unit", crs.horizontal_unit);
+    RequireUtf8(o.input, "vertical unit", crs.vertical_unit);
 
     Stage(o, "building the neighbour tables");
     BuildResult built = BuildMesh(input, {.reorder = true, .shard_size = shard});
@@ -119,7 +142,7 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     prepared.terrain = Terrain::Make(std::move(built.mesh));
 
     Stage(o, "checksumming the input");
-    meta.source_name = std::filesystem::path(o.input).filename().string();
+    meta.source_name = NameOf(o.input);
     meta.source_checksum = FileChecksum(o.input);
     meta.build_options = options.str();
     meta.crs_wkt = crs.wkt;
