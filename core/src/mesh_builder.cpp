@@ -410,10 +410,13 @@ void MeshAssembler::PadShards(MeshTables& tables, Storage& storage,
     HugeVector<MeshVertex> vertices(next_v);
     std::vector<uint32_t> input(next_t, UINT32_MAX);
     for (const MeshShard& shard : shards) {
+        // A shard may own no vertex (every corner of its triangles belongs to an earlier one);
+        // its first_vertex is then the next shard's, or past the last vertex for the last shard,
+        // so its padding uses vertex 0, which the first shard always owns.
+        const uint32_t corner = shard.vertex_count > 0 ? shard.first_vertex : 0;
         for (uint32_t k = 0; k < shard.triangle_count; ++k) {
             const TriangleId id = shard.first_triangle + k;
-            records[id] = {{shard.first_vertex, shard.first_vertex, shard.first_vertex},
-                           {id, id, id}};
+            records[id] = {{corner, corner, corner}, {id, id, id}};
         }
     }
     for (uint32_t old = 0; old < n; ++old) {

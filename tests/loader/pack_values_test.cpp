@@ -18,6 +18,7 @@
 
 #include "pack_test_support.h"
 #include "terrain/pack.h"
+#include "terrain/prepare.h"
 #include "test_meshes.h"
 
 namespace terrain {
@@ -268,6 +269,24 @@ TEST_F(PackValues, IndexSeedThatDoesNotHoldItsCellIsAVerifyFault) {
     ASSERT_FALSE(faults.empty());
     EXPECT_TRUE(Contains(faults[0], "index.tfp: cell (")) << faults[0];
     EXPECT_TRUE(Contains(faults[0], "which does not hold the cell's centre")) << faults[0];
+}
+
+TEST(PackShards, AShardThatOwnsNoVertexPadsWithARealOne) {
+    // A coarse TIN over many small shards: some shards hold triangles all of whose corners
+    // belong to earlier shards. The last such shard's padding named a vertex past the last one,
+    // so tf-pack wrote a pack that OpenPack refused ("names vertex 356352, out of range").
+    PreparedTerrain prepared = PrepareTerrain(
+        {.input = TERRAIN_DEFAULT_GRID, .tin_triangles = 500, .shard_size = 2000});
+    const MeshTables& t = prepared.terrain.mesh.tables();
+    bool empty_shard = false;
+    for (const MeshShard& s : t.shards) empty_shard = empty_shard || s.vertex_count == 0;
+    EXPECT_TRUE(empty_shard) << "the case this test is about";
+    for (uint32_t i = 0; i < t.triangle_count; ++i)
+        for (uint32_t v : t.triangles[i].v) ASSERT_LT(v, t.vertex_count) << "triangle " << i;
+    const std::string dir = Fresh("coarse.pack");
+    (void)WritePack(dir, prepared.terrain, prepared.metadata);
+    EXPECT_NO_THROW((void)OpenPack(dir));
+    EXPECT_TRUE(VerifyPack(dir).empty());
 }
 
 // Runs `open` on a thread, failing the test when it has not returned within a few seconds; a
