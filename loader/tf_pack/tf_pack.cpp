@@ -2,7 +2,11 @@
 //   tf-pack build INPUT -o PACK [options]
 //   tf-pack info PACK
 //   tf-pack verify PACK
+// Exit codes: 0 done, 1 a fault (input, pack), 2 a usage error. Everything printed that comes
+// from a file or an argument is escaped (EscapeForMessage).
 #include <unistd.h>
+
+#include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <cinttypes>
@@ -10,42 +14,27 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "terrain/load_error.h"
 #include "terrain/pack.h"
 #include "terrain/prepare.h"
+#include "terrain/raster_reader.h"
+#include "terrain/text_safety.h"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr const char* kUsage =
-    "usage: tf-pack build INPUT -o PACK [options]   preprocess terrain into a pack\n"
-    "       tf-pack info PACK                       summary: counts, bounds, CRS, shards, "
-    "checksums\n"
-    "       tf-pack verify PACK                     full check of every table\n"
-    "       tf-pack COMMAND --help                  the command's options\n";
+constexpr int kUsageError = 2;
 
-constexpr const char* kBuildUsage =
-    "usage: tf-pack build INPUT -o PACK [options]\n"
-    "INPUT: a raster GDAL opens (GeoTIFF, SRTM .hgt, ESRI ASCII grid, ...), LandXML (.xml),\n"
-    "       Wavefront OBJ (.obj) or an OGR vector TIN (e.g. GeoPackage)\n"
-    "  -o, --output PACK       the pack's folder (created)\n"
-    "  --band N                raster band (default 1)\n"
-    "  --tin-error E           rasters: simplify to a TIN within E (height units) by greedy\n"
-    "                          insertion\n"
-    "  --tin-triangles N       rasters: simplify to a TIN of N triangles\n"
-    "  --blocked FILE          OGR polygon layer: triangles under it are blocked\n"
-    "  --blocked-mask RASTER   non-zero cells mark triangles blocked\n"
-    "  --materials RASTER      class id (0..127) per triangle from the cell under it\n"
-    "  --shard-size S          shard side in the source CRS's units (default: ~2^20 triangles)\n"
-    "Grids become two triangles a cell, split from sample (c, r) to (c+1, r+1); nodata samples\n"
-    "become holes.\n";
+// Text from a file or an argument, made safe for the terminal.
+std::string Safe(const std::string& text) { return terrain::EscapeForMessage(text); }
 
 int Fail(const std::string& message, int code = 1) {
-    std::fprintf(stderr, "tf-pack: %s\n", message.c_str());
+    std::fprintf(stderr, "tf-pack: %s\n", Safe(message).c_str());
     return code;
 }
 
@@ -76,6 +65,10 @@ class Progress {
     void Done() {
         if (tty_) std::fputc('\n', stderr);
     }
+    void Warning(std::string_view text) {
+        if (tty_) std::fputc('\n', stderr);
+        std::fprintf(stderr, "tf-pack: warning: %s\n", Safe(std::string(text)).c_str());
+    }
 
   private:
     void Print(const std::string& text) {
@@ -90,67 +83,30 @@ class Progress {
     Clock::time_point start_;
 };
 
-bool ParseDouble(const char* text, double& out) {
-    char* end = nullptr;
-    out = std::strtod(text, &end);
-    return end != text && *end == '\0' && std::isfinite(out);
+// A CLI11 check: a finite number >= lo (CLI::Range lets NaN through).
+CLI::Validator AtLeast(double lo) {
+    return CLI::Validator(
+        [lo](std::string& text) -> std::string {
+            char* end = nullptr;
+            const double v = std::strtod(text.c_str(), &end);
+            if (end == text.c_str() || *end != '\0' || !std::isfinite(v) || v < lo) {
+                char bound[32];
+                std::snprintf(bound, sizeof bound, "%g", lo);
+                return std::string("takes a number >= ") + bound + ", not '" + text + "'";
+            }
+            return {};
+        },
+        [lo] {
+            char bound[32];
+            std::snprintf(bound, sizeof bound, ">= %g", lo);
+            return std::string(bound);
+        }());
 }
 
-int Build(int argc, char** argv) {
-    terrain::PrepareOptions o;
-    std::string output;
-    for (int i = 0; i < argc; ++i) {
-        const std::string arg = argv[i];
-        auto value = [&]() -> const char* {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "tf-pack build: %s needs a value\n", arg.c_str());
-                std::exit(2);
-            }
-            return argv[++i];
-        };
-        auto number = [&](double lo) {
-            double v = 0;
-            const char* text = value();
-            if (!ParseDouble(text, v) || v < lo) {
-                std::fprintf(stderr, "tf-pack build: %s takes a number >= %g, not '%s'\n",
-                             arg.c_str(), lo, text);
-                std::exit(2);
-            }
-            return v;
-        };
-        if (arg == "--help" || arg == "-h") {
-            std::fputs(kBuildUsage, stdout);
-            return 0;
-        } else if (arg == "-o" || arg == "--output") {
-            output = value();
-        } else if (arg == "--band") {
-            o.band = static_cast<int>(number(1));
-        } else if (arg == "--tin-error") {
-            o.tin_max_error = number(1e-9);
-        } else if (arg == "--tin-triangles") {
-            o.tin_triangles = static_cast<uint64_t>(number(2));
-        } else if (arg == "--blocked") {
-            o.blocked_polygons = value();
-        } else if (arg == "--blocked-mask") {
-            o.blocked_mask = value();
-        } else if (arg == "--materials") {
-            o.materials = value();
-        } else if (arg == "--shard-size") {
-            o.shard_size = number(1e-9);
-        } else if (!arg.empty() && arg[0] == '-') {
-            return Fail("build: unknown option '" + arg + "' (see tf-pack build --help)", 2);
-        } else if (o.input.empty()) {
-            o.input = arg;
-        } else {
-            return Fail("build: one INPUT only, not also '" + arg + "'", 2);
-        }
-    }
-    if (o.input.empty() || output.empty()) {
-        std::fputs(kBuildUsage, stderr);
-        return 2;
-    }
+int Build(terrain::PrepareOptions& o, const std::string& output) {
     Progress progress;
     o.progress = [&](std::string_view stage) { progress.Stage(stage); };
+    o.warning = [&](std::string_view warning) { progress.Warning(warning); };
     const auto t0 = Clock::now();
     try {
         terrain::PreparedTerrain prepared = terrain::PrepareTerrain(o);
@@ -162,7 +118,7 @@ int Build(int argc, char** argv) {
         progress.Done();
         const terrain::TriangleMesh& mesh = prepared.terrain.mesh;
         const auto& r = prepared.report;
-        std::printf("%s: %u triangles, %u shards, pack %016" PRIx64 "\n", output.c_str(),
+        std::printf("%s: %u triangles, %u shards, pack %016" PRIx64 "\n", Safe(output).c_str(),
                     mesh.surface_triangle_count(), static_cast<unsigned>(info.shards.size()),
                     info.pack_id);
         std::printf(
@@ -183,7 +139,7 @@ int Build(int argc, char** argv) {
         return Fail(e.what());
     } catch (const std::bad_alloc&) {
         progress.Done();
-        return Fail(o.input + ": out of memory");
+        return Fail(o.input + ": out of memory (a smaller --max-memory refuses such inputs early)");
     }
     return 0;
 }
@@ -195,16 +151,18 @@ int Info(const std::string& dir) {
     const terrain::PackInfo& i = pack.info;
     const terrain::PackMetadata& m = i.metadata;
     const terrain::Terrain& t = pack.terrain;
-    std::printf("pack        %s (format %u, id %016" PRIx64 ")\n", dir.c_str(), i.format_version,
-                i.pack_id);
-    std::printf("source      %s (xxh3 %016" PRIx64 ")\n", m.source_name.c_str(), m.source_checksum);
-    std::printf("built with  %s\n", m.build_options.c_str());
-    std::printf("CRS         %s%s%s\n", m.crs_name.empty() ? "unknown" : m.crs_name.c_str(),
-                m.epsg ? (" (EPSG:" + std::to_string(m.epsg) + ")").c_str() : "",
-                m.geographic ? ", geographic" : "");
+    // The manifest's strings are valid UTF-8 (OpenPack checks), but may hold control characters.
+    std::printf("pack        %s (format %u, id %016" PRIx64 ")\n", Safe(dir).c_str(),
+                i.format_version, i.pack_id);
+    std::printf("source      %s (xxh3 %016" PRIx64 ")\n", Safe(m.source_name).c_str(),
+                m.source_checksum);
+    std::printf("built with  %s\n", Safe(m.build_options).c_str());
+    const std::string epsg = m.epsg ? " (EPSG:" + std::to_string(m.epsg) + ")" : "";
+    std::printf("CRS         %s%s%s\n", m.crs_name.empty() ? "unknown" : Safe(m.crs_name).c_str(),
+                epsg.c_str(), m.geographic ? ", geographic" : "");
     std::printf("heights     unit %s, scale %g, offset %g\n",
-                m.vertical_unit.empty() ? "unstated" : m.vertical_unit.c_str(), m.vertical_scale,
-                m.vertical_offset);
+                m.vertical_unit.empty() ? "unstated" : Safe(m.vertical_unit).c_str(),
+                m.vertical_scale, m.vertical_offset);
     std::printf("bounds      x %.3f .. %.3f, y %.3f .. %.3f\n", i.bounds.min_x, i.bounds.max_x,
                 i.bounds.min_y, i.bounds.max_y);
     std::printf("counts      %u triangles (%u ids with padding), %u vertex slots, mean edge %.3f\n",
@@ -223,31 +181,91 @@ int Info(const std::string& dir) {
 int Verify(const std::string& dir) {
     const std::vector<std::string> faults = terrain::VerifyPack(dir);
     if (faults.empty()) {
-        std::printf("%s: ok\n", dir.c_str());
+        std::printf("%s: ok\n", Safe(dir).c_str());
         return 0;
     }
-    for (const std::string& f : faults) std::fprintf(stderr, "tf-pack verify: %s\n", f.c_str());
+    for (const std::string& f : faults)
+        std::fprintf(stderr, "tf-pack verify: %s\n", Safe(f).c_str());
     return 1;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
-        std::fputs(kUsage, argc < 2 ? stderr : stdout);
-        return argc < 2 ? 2 : 0;
+    CLI::App app{"tf-pack: terrain in (DEM rasters, TINs), a sharded, memory-mappable pack out"};
+    app.require_subcommand(1);
+    app.fallthrough(false);
+
+    terrain::PrepareOptions o;
+    std::string output;
+    CLI::App* build = app.add_subcommand("build", "Preprocess terrain into a pack");
+    build->footer(
+        "Grids become two triangles a cell, split from sample (c, r) to (c+1, r+1); nodata\n"
+        "samples become holes.");
+    build->add_option("INPUT", o.input,
+                      "A raster GDAL opens (GeoTIFF, SRTM .hgt, ESRI ASCII grid, ...), LandXML "
+                      "(.xml), Wavefront OBJ (.obj), PLY (.ply) or an OGR vector TIN (e.g. "
+                      "GeoPackage)")
+        ->required();
+    build->add_option("-o,--output", output, "The pack's folder (created)")->required();
+    build->add_option("--band", o.band, "Raster band")
+        ->check(CLI::Range(1, std::numeric_limits<int>::max()))
+        ->capture_default_str();
+    build->add_option("--tin-error", o.tin_max_error,
+                      "Rasters: simplify to a TIN within E (height units) by greedy insertion")
+        ->check(AtLeast(1e-9));
+    build->add_option("--tin-triangles", o.tin_triangles,
+                      "Rasters: simplify to a TIN of N triangles")
+        ->check(CLI::Range(uint64_t{2}, std::numeric_limits<uint64_t>::max()));
+    build->add_option("--blocked", o.blocked_polygons,
+                      "OGR polygon layer: triangles under it are blocked");
+    build->add_option("--blocked-mask", o.blocked_mask,
+                      "Raster: non-zero cells mark triangles blocked");
+    build->add_option("--materials", o.materials,
+                      "Raster: class id (0..127) per triangle from the cell under it");
+    build->add_option("--shard-size", o.shard_size,
+                      "Shard side in the source CRS's units (default: ~2^20 triangles)")
+        ->check(AtLeast(1e-9));
+    build->add_option("--max-memory", o.max_memory_bytes,
+                      "Refuse inputs that would need more memory than BYTES to build (suffixes "
+                      "k, M, G: powers of 1024; default: half of this machine's memory, " +
+                          terrain::FormatBytes(double(terrain::DefaultMemoryBudget())) + ")")
+        ->transform(CLI::AsSizeValue(false))
+        ->type_name("BYTES");
+
+    std::string pack;
+    CLI::App* info = app.add_subcommand(
+        "info", "Summary: counts, bounds, CRS, shards, checksums (opens with every check)");
+    info->add_option("PACK", pack, "The pack's folder")->required();
+    CLI::App* verify = app.add_subcommand("verify", "Full check of every table");
+    verify->add_option("PACK", pack, "The pack's folder")->required();
+
+    // CLI11 would call a mistyped command "a subcommand is required".
+    const std::string first = argc > 1 ? argv[1] : "";
+    if (!first.empty() && first[0] != '-' && first != "build" && first != "info" &&
+        first != "verify") {
+        std::fprintf(stderr, "tf-pack: unknown command '%s' (build, info, verify; see tf-pack "
+                     "--help)\n", Safe(argv[1]).c_str());
+        return kUsageError;
     }
-    const std::string command = argv[1];
-    if (command == "build") return Build(argc - 2, argv + 2);
-    if (command != "info" && command != "verify")
-        return Fail("unknown command '" + command + "'\n" + kUsage, 2);
-    if (argc == 3 && (std::strcmp(argv[2], "--help") == 0 || std::strcmp(argv[2], "-h") == 0)) {
-        std::printf("usage: tf-pack %s PACK\n", command.c_str());
-        return 0;
-    }
-    if (argc != 3) return Fail(command + ": needs exactly one PACK", 2);
     try {
-        return command == "info" ? Info(argv[2]) : Verify(argv[2]);
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        // Printed here rather than by app.exit: the message may echo an argument, escaped.
+        const CLI::App* failed = build->parsed() ? build : info->parsed() ? info : verify;
+        const std::string command =
+            failed->parsed() ? "tf-pack " + failed->get_name() : std::string("tf-pack");
+        std::fprintf(stderr, "%s: %s\nRun '%s --help' for the options.\n", command.c_str(),
+                     terrain::EscapeForMessage(e.what()).c_str(), command.c_str());
+        return kUsageError;
+    }
+    if (build->parsed()) return Build(o, output);
+    try {
+        return info->parsed() ? Info(pack) : Verify(pack);
     } catch (const terrain::PackError& e) {
         return Fail(e.what());
     }

@@ -22,3 +22,10 @@ add_test(NAME tf_pack.info_of_no_pack_fails COMMAND tf-pack info ${CMAKE_CURRENT
 add_test(NAME tf_pack.unknown_command_fails COMMAND tf-pack frobnicate)
 set_tests_properties(tf_pack.missing_input_fails tf_pack.info_of_no_pack_fails tf_pack.unknown_command_fails
                      PROPERTIES WILL_FAIL TRUE)
+
+# tf-pack as a user runs it (exit codes, options, escaped messages, FIFOs), through timeout(1).
+add_executable(tf_pack_tests ${CMAKE_CURRENT_SOURCE_DIR}/tf_pack_test.cpp)
+target_link_libraries(tf_pack_tests PRIVATE terrain_testing GTest::gtest_main terrain::warnings)
+target_compile_definitions(tf_pack_tests PRIVATE TF_PACK="$<TARGET_FILE:tf-pack>")
+add_dependencies(tf_pack_tests tf-pack)
+gtest_discover_tests(tf_pack_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
