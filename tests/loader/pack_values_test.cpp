@@ -271,6 +271,19 @@ TEST_F(PackValues, IndexSeedThatDoesNotHoldItsCellIsAVerifyFault) {
     EXPECT_TRUE(Contains(faults[0], "which does not hold the cell's centre")) << faults[0];
 }
 
+TEST_F(PackValues, AShortFileWhosePayloadSizeWrapsAroundIsTruncated) {
+    // 4096 + (2^64 - 3996) wraps to 100: a 100-byte manifest or index "matched" its header,
+    // and its payload was then checksummed past the end of the buffer.
+    for (const std::string name : {"manifest.tfp", "index.tfp"}) {
+        Write(false);
+        const std::string path = File(name);
+        fs::resize_file(path, 100);
+        const uint64_t wrapping = ~uint64_t{0} - 3995;
+        testing::PatchBytes(path, 24, std::string(reinterpret_cast<const char*>(&wrapping), 8));
+        ExpectRefused(name, "truncated or padded", true);
+    }
+}
+
 TEST(PackShards, AShardThatOwnsNoVertexPadsWithARealOne) {
     // A coarse TIN over many small shards: some shards hold triangles all of whose corners
     // belong to earlier shards. The last such shard's padding named a vertex past the last one,

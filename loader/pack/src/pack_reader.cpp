@@ -102,10 +102,14 @@ FileHeader CheckHeader(const std::string& path, std::string_view head, const cha
                         ", this build reads version " + std::to_string(kPackFormatVersion) +
                         " (rebuild the pack with this tf-pack)");
     }
-    if (h.payload_offset != pack::kPage || h.payload_offset + h.payload_bytes != file_bytes) {
-        throw PackError(path + ": truncated or padded: the header describes " +
-                        std::to_string(h.payload_offset + h.payload_bytes) +
-                        " bytes, the file has " + std::to_string(file_bytes));
+    // Compared without adding: offset + bytes wraps around for a payload size near 2^64, which
+    // a file shorter than a page could then match, and its payload would be read past the end.
+    if (h.payload_offset != pack::kPage || file_bytes < pack::kPage ||
+        h.payload_bytes != file_bytes - pack::kPage) {
+        throw PackError(path + ": truncated or padded: the header describes a payload of " +
+                        std::to_string(h.payload_bytes) + " bytes at " +
+                        std::to_string(h.payload_offset) + ", the file has " +
+                        std::to_string(file_bytes) + " bytes");
     }
     return h;
 }
