@@ -54,6 +54,13 @@ void RewriteManifest(const std::string& dir, const std::function<void(PackInfo&)
     ReplacePayload(path, pack::SerializeManifest(info));
 }
 
+void RewriteManifestBytes(const std::string& dir, const std::function<void(std::string&)>& edit) {
+    const std::string path = ManifestPath(dir);
+    std::string payload = Payload(path);
+    edit(payload);
+    ReplacePayload(path, payload);
+}
+
 void RewriteShardPayload(const std::string& dir, uint32_t shard,
                          const std::function<void(std::string&)>& edit) {
     const std::string path = fs::path(dir) / pack::ShardFileName(shard);

@@ -26,6 +26,10 @@ void RewriteIndexPayload(const std::string& dir, const std::function<void(std::s
 // Sets the height of vertex `vertex` (a global id; it must be in shard `shard`) to `z`.
 void SetVertexHeight(const std::string& dir, uint32_t shard, uint32_t vertex, float z);
 
+// Lets `edit` change the manifest's payload bytes (any size), then writes it back with a fresh
+// header checksum: for mutations that need not parse.
+void RewriteManifestBytes(const std::string& dir, const std::function<void(std::string&)>& edit);
+
 // Overwrites bytes of a file in place at `offset`, checksums untouched.
 void PatchBytes(const std::string& path, uint64_t offset, const std::string& bytes);
 

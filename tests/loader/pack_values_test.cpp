@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <future>
 #include <limits>
+#include <random>
 #include <thread>
 
 #include "pack_test_support.h"
@@ -269,6 +270,56 @@ TEST_F(PackValues, IndexSeedThatDoesNotHoldItsCellIsAVerifyFault) {
     ASSERT_FALSE(faults.empty());
     EXPECT_TRUE(Contains(faults[0], "index.tfp: cell (")) << faults[0];
     EXPECT_TRUE(Contains(faults[0], "which does not hold the cell's centre")) << faults[0];
+}
+
+// What a fuzzer does, with the checksums kept right so that the parsers and the value checks see
+// the damage: every mutation opens or gives a PackError, and never crashes (run it under
+// TERRAIN_SANITIZE to see reads out of bounds), in both modes and in VerifyPack.
+TEST_F(PackValues, RandomDamageUnderValidChecksumsOpensOrIsAPackError) {
+    std::mt19937_64 rng(20240607);
+    const auto damage = [&](std::string& bytes) {
+        const int edits = 1 + int(rng() % 4);
+        for (int i = 0; i < edits && !bytes.empty(); ++i) {
+            const size_t at = rng() % bytes.size();
+            switch (rng() % 4) {
+                case 0: bytes[at] = static_cast<char>(rng()); break;
+                case 1: bytes[at] = static_cast<char>(0xFF); break;
+                case 2: bytes.resize(at); break;
+                default: bytes.insert(at, std::string(1 + rng() % 9, static_cast<char>(rng())));
+            }
+        }
+    };
+    const auto try_all = [&](const std::string& what, int round) {
+        for (const bool verify : {true, false}) {
+            try {
+                (void)OpenPack(dir_, {.verify_checksums = verify});
+            } catch (const PackError&) {
+            } catch (const std::exception& e) {
+                ADD_FAILURE() << what << " round " << round << ": not a PackError: " << e.what();
+            }
+        }
+        (void)VerifyPack(dir_);
+    };
+    const std::string pristine = dir_ + ".pristine";
+    fs::remove_all(pristine);
+    fs::copy(dir_, pristine);
+    const auto restore = [&] {
+        fs::remove_all(dir_);
+        fs::copy(pristine, dir_);
+    };
+    for (int round = 0; round < 40; ++round) {
+        restore();
+        testing::RewriteManifestBytes(dir_, damage);
+        try_all("manifest", round);
+        restore();
+        testing::RewriteIndexPayload(dir_, damage);
+        try_all("index", round);
+        restore();
+        testing::RewriteShardPayload(dir_, uint32_t(rng() % 3), [&](std::string& payload) {
+            for (int i = 0; i < 8; ++i) payload[rng() % payload.size()] = static_cast<char>(rng());
+        });
+        try_all("shard", round);
+    }
 }
 
 TEST_F(PackValues, AShortFileWhosePayloadSizeWrapsAroundIsTruncated) {

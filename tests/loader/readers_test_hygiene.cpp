@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <functional>
 #include <future>
+#include <random>
 #include <thread>
 
 #include "readers_test_support.h"
@@ -175,6 +176,71 @@ TEST(ReaderInputs, FoldersAreRefusedByTheTextReadersButLeftToGdal) {
     // And GDAL's virtual paths pass to GDAL untouched.
     const std::string vsi = LoadErrorOf([] { (void)ReadRaster("/vsimem/none.tif"); });
     EXPECT_TRUE(Contains(vsi, "/vsimem/none.tif: GDAL cannot open it")) << vsi;
+}
+
+// What a fuzzer does to the hand-parsed formats: random damage to valid files gives a terrain or
+// a LoadError, never a crash, a hang or another exception (run under TERRAIN_SANITIZE to see
+// reads out of bounds).
+TEST(ReaderInputs, RandomDamageToTextFormatsIsALoadErrorOrATerrain) {
+    const std::string ply_ascii =
+        "ply\nformat ascii 1.0\ncomment x\nelement vertex 4\nproperty float x\nproperty float y\n"
+        "property double z\nproperty uchar red\nelement face 2\nproperty list uchar int "
+        "vertex_indices\nelement edge 1\nproperty list ushort uint pair\nend_header\n"
+        "0 0 1 9\n10 0 2 9\n10 10 3 9\n0 10 4 9\n3 0 1 2\n4 0 2 3 1\n2 0 1\n";
+    std::string ply_binary =
+        "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+        "property float y\nproperty float z\nelement face 1\nproperty list uchar uint "
+        "vertex_indices\nend_header\n";
+    for (const float v : {0.f, 0.f, 1.f, 10.f, 0.f, 2.f, 0.f, 10.f, 3.f})
+        ply_binary.append(reinterpret_cast<const char*>(&v), 4);
+    ply_binary += '\x03';
+    for (const uint32_t i : {0u, 1u, 2u}) ply_binary.append(reinterpret_cast<const char*>(&i), 4);
+    const std::string obj =
+        "o ground\nv 0 0 1\nv 10 0 2\nv 10 10 3\nv 0 10 4\nvt 0 0\nf 1/1 2/1 3/1\n"
+        "f -4//1 -2//1 \\\n -1//1\n";
+    const std::string xml =
+        "<?xml version=\"1.0\"?>\n<LandXML><Units><Metric linearUnit=\"meter\"/></Units>"
+        "<CoordinateSystem epsgCode=\"3067\"/><Surfaces><Surface name=\"g\"><Definition "
+        "surfType=\"TIN\"><Pnts><P id=\"1\">0 0 1</P><P id=\"2\">0 10 2</P><P id=\"3\">10 10 "
+        "3</P><P id=\"4\">10 0 4</P></Pnts><Faces><F>1 2 3</F><F i=\"1\">1 3 4</F><F>1 3 4 "
+        "2</F></Faces></Definition></Surface></Surfaces></LandXML>\n";
+    struct Format {
+        const char* name;
+        const std::string* text;
+        std::function<void(const std::string&)> read;
+    };
+    const Format formats[] = {
+        {"fuzz.ply", &ply_ascii, [](const std::string& p) { (void)ReadPly(p); }},
+        {"fuzz_binary.ply", &ply_binary, [](const std::string& p) { (void)ReadPly(p); }},
+        {"fuzz.obj", &obj, [](const std::string& p) { (void)ReadObj(p); }},
+        {"fuzz.xml", &xml, [](const std::string& p) { (void)ReadLandXml(p); }},
+    };
+    const char* tokens[] = {"-1", "4294967295", "99999999999999999999", "nan", "1e999", " ",
+                            "\n", "\\", "/", "<", "&#0;", "\x80", "\xFF\xFE", "0"};
+    std::mt19937_64 rng(7);
+    for (const Format& f : formats) {
+        for (int round = 0; round < 300; ++round) {
+            std::string text = *f.text;
+            const int edits = 1 + int(rng() % 3);
+            for (int i = 0; i < edits; ++i) {
+                const size_t at = rng() % text.size();
+                switch (rng() % 4) {
+                    case 0: text[at] = static_cast<char>(rng()); break;
+                    case 1: text.erase(at, 1 + rng() % 8); break;
+                    case 2: text.insert(at, tokens[rng() % std::size(tokens)]); break;
+                    default: text.resize(at);
+                }
+                if (text.empty()) text = "x";
+            }
+            const std::string path = WriteTemp(f.name, text);
+            try {
+                f.read(path);
+            } catch (const LoadError&) {
+            } catch (const std::exception& e) {
+                ADD_FAILURE() << f.name << " round " << round << ": not a LoadError: " << e.what();
+            }
+        }
+    }
 }
 
 }  // namespace
