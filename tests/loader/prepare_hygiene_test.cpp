@@ -80,7 +80,20 @@ long PeakRssMiB() {
     return usage.ru_maxrss / 1024;  // KiB on Linux
 }
 
+// The process's peak resident memory may grow by at most `mib` from here on: a reader that
+// allocated what a huge raster declares would raise it by gigabytes. (Relative, so that tests
+// run before it in the same process, which may have peaked higher, do not count.)
+class PeakGrowth {
+  public:
+    PeakGrowth() : start_(PeakRssMiB()) {}
+    [[nodiscard]] long mib() const { return PeakRssMiB() - start_; }
+
+  private:
+    long start_;
+};
+
 TEST(PrepareBudget, ASparseTiffDeclaringAGigasampleIsRefusedBeforeAnyAllocation) {
+    const PeakGrowth peak;
     const std::string path = WriteTiff(Temp("huge.tif"), 32768, 32768, {0, 1, 0, 0, 0, -1});
     ASSERT_LT(fs::file_size(path), 2u << 20);  // a tiny file...
     const std::string message = LoadErrorOf([&] { (void)PrepareTerrain({.input = path}); });
@@ -91,17 +104,18 @@ TEST(PrepareBudget, ASparseTiffDeclaringAGigasampleIsRefusedBeforeAnyAllocation)
     EXPECT_TRUE(Contains(message, FormatBytes(double(DefaultMemoryBudget())))) << message;
     EXPECT_TRUE(Contains(message, "half of this machine's memory")) << message;
     // Refused from the header: the process never held the 4 GiB of heights.
-    EXPECT_LT(PeakRssMiB(), 400) << message;
+    EXPECT_LT(peak.mib(), 200) << message;
 
     const std::string explicit_budget = LoadErrorOf([&] {
         (void)PrepareTerrain({.input = path, .max_memory_bytes = uint64_t{12} << 30});
     });
     EXPECT_TRUE(Contains(explicit_budget, "over the memory budget of 12 GiB (--max-memory)"))
         << explicit_budget;
-    EXPECT_LT(PeakRssMiB(), 400);
+    EXPECT_LT(peak.mib(), 200);
 }
 
 TEST(PrepareBudget, ReadingAloneAndSideRastersHaveTheirOwnEstimate) {
+    const PeakGrowth peak;
     const std::string path = WriteTiff(Temp("wide.tif"), 8192, 8192, {0, 1, 0, 0, 0, -1});
     // 2^26 samples: 256 MiB of heights and a 32 MiB row buffer.
     const std::string message =
@@ -115,7 +129,7 @@ TEST(PrepareBudget, ReadingAloneAndSideRastersHaveTheirOwnEstimate) {
         (void)PrepareTerrain({.input = dem, .blocked_mask = path, .max_memory_bytes = 100 << 20});
     });
     EXPECT_TRUE(Contains(mask, path + ": 8192 x 8192 samples")) << mask;
-    EXPECT_LT(PeakRssMiB(), 400);
+    EXPECT_LT(peak.mib(), 200);
 }
 
 TEST(PrepareBudget, ARasterWithinTheBudgetBuilds) {
