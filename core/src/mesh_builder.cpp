@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -82,6 +83,12 @@ uint64_t Morton(int64_t x, int64_t y) {
     return Spread(ux) | (Spread(uy) << 1);
 }
 
+std::string Num(double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", v);
+    return text;
+}
+
 std::string PointText(const Vec3& p) {
     return "(" + std::to_string(p.x) + ", " + std::to_string(p.y) + ")";
 }
@@ -148,6 +155,16 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
             return Fail(BuildError::kNonFinitePoint,
                         "point " + std::to_string(i) + " has a NaN or infinite coordinate");
+        }
+        if (std::fabs(p.x) > kMaxPlanCoordinate || std::fabs(p.y) > kMaxPlanCoordinate) {
+            return Fail(BuildError::kNonFinitePoint,
+                        "point " + std::to_string(i) + " lies at (" + Num(p.x) + ", " + Num(p.y) +
+                            "), beyond the 1e15 units a terrain's coordinates may reach");
+        }
+        if (!std::isfinite(static_cast<float>(p.z))) {
+            return Fail(BuildError::kNonFinitePoint,
+                        "point " + std::to_string(i) + " has height " + Num(p.z) +
+                            ", beyond a float's range (heights are stored as float)");
         }
         bounds.min_x = std::min(bounds.min_x, p.x);
         bounds.max_x = std::max(bounds.max_x, p.x);
@@ -393,10 +410,13 @@ void MeshAssembler::PadShards(MeshTables& tables, Storage& storage,
     HugeVector<MeshVertex> vertices(next_v);
     std::vector<uint32_t> input(next_t, UINT32_MAX);
     for (const MeshShard& shard : shards) {
+        // A shard may own no vertex (every corner of its triangles belongs to an earlier one);
+        // its first_vertex is then the next shard's, or past the last vertex for the last shard,
+        // so its padding uses vertex 0, which the first shard always owns.
+        const uint32_t corner = shard.vertex_count > 0 ? shard.first_vertex : 0;
         for (uint32_t k = 0; k < shard.triangle_count; ++k) {
             const TriangleId id = shard.first_triangle + k;
-            records[id] = {{shard.first_vertex, shard.first_vertex, shard.first_vertex},
-                           {id, id, id}};
+            records[id] = {{corner, corner, corner}, {id, id, id}};
         }
     }
     for (uint32_t old = 0; old < n; ++old) {

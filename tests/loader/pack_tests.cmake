@@ -1,8 +1,14 @@
-add_executable(pack_tests ${CMAKE_CURRENT_SOURCE_DIR}/pack_test.cpp)
+add_executable(pack_tests ${CMAKE_CURRENT_SOURCE_DIR}/pack_test.cpp
+                          ${CMAKE_CURRENT_SOURCE_DIR}/pack_values_test.cpp
+                          ${CMAKE_CURRENT_SOURCE_DIR}/pack_test_support.cpp
+                          ${CMAKE_CURRENT_SOURCE_DIR}/prepare_hygiene_test.cpp)
+# The support code edits packs behind the writer's back through the format's internals.
+target_include_directories(pack_tests PRIVATE ${PROJECT_SOURCE_DIR}/loader/pack/src)
 target_link_libraries(pack_tests PRIVATE terrain_testing terrain::prepare terrain::loader
                       GTest::gtest_main terrain::warnings)
 target_compile_options(pack_tests PRIVATE -ffp-contract=off)
-gtest_discover_tests(pack_tests DISCOVERY_TIMEOUT 60)
+# A timeout, so that an open that blocks (a FIFO in a pack) fails instead of hanging the suite.
+gtest_discover_tests(pack_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 # tf-pack on the bundled terrain: build, info, verify; bad input exits non-zero with a message.
 set(TF_PACK_OUT ${CMAKE_CURRENT_BINARY_DIR}/bundled.pack)
@@ -16,3 +22,10 @@ add_test(NAME tf_pack.info_of_no_pack_fails COMMAND tf-pack info ${CMAKE_CURRENT
 add_test(NAME tf_pack.unknown_command_fails COMMAND tf-pack frobnicate)
 set_tests_properties(tf_pack.missing_input_fails tf_pack.info_of_no_pack_fails tf_pack.unknown_command_fails
                      PROPERTIES WILL_FAIL TRUE)
+
+# tf-pack as a user runs it (exit codes, options, escaped messages, FIFOs), through timeout(1).
+add_executable(tf_pack_tests ${CMAKE_CURRENT_SOURCE_DIR}/tf_pack_test.cpp)
+target_link_libraries(tf_pack_tests PRIVATE terrain_testing GTest::gtest_main terrain::warnings)
+target_compile_definitions(tf_pack_tests PRIVATE TF_PACK="$<TARGET_FILE:tf-pack>")
+add_dependencies(tf_pack_tests tf-pack)
+gtest_discover_tests(tf_pack_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -7,6 +7,7 @@
 #include "terrain/blocked_areas.h"
 #include "terrain/load_error.h"
 #include "terrain/raster_reader.h"
+#include "terrain/text_safety.h"
 #include "terrain/terrain_reader.h"
 #include "terrain/tin_simplifier.h"
 
@@ -15,6 +16,15 @@ namespace {
 
 void Stage(const PrepareOptions& o, std::string_view stage) {
     if (o.progress) o.progress(stage);
+}
+
+// A side raster that covers some triangles but not all: a mask or class raster of a smaller
+// area is legitimate, but a wrong window or CRS looks the same, so the user is told.
+void WarnPartial(const PrepareOptions& o, const std::string& path, uint64_t covered,
+                 size_t triangles, const char* rest) {
+    if (!o.warning || covered >= triangles) return;
+    o.warning(EscapeForMessage(path) + " covers " + std::to_string(covered) + " of the terrain's " +
+              std::to_string(triangles) + " triangles; " + rest);
 }
 
 // A tile side that puts about 2^20 triangles in a shard: big enough that padding (under 4096
@@ -28,9 +38,30 @@ double AutoShardSize(const MeshInput& input) {
         min_y = std::min(min_y, p.y);
         max_y = std::max(max_y, p.y);
     }
-    const double area = std::max((max_x - min_x) * (max_y - min_y), 1e-300);
-    const double per_triangle = area / std::max<double>(1, double(input.triangles.size()));
-    return std::sqrt(per_triangle * double(1u << 20));
+    // sqrt(area / triangles * 2^20), as a product of square roots: the area of a wide footprint
+    // overflows where its sides do not. BuildMesh refuses coordinates that are not usable.
+    const double side = std::sqrt(std::max(max_x - min_x, 1e-150)) *
+                        std::sqrt(std::max(max_y - min_y, 1e-150)) *
+                        std::sqrt(double(1u << 20) /
+                                  std::max<double>(1, double(input.triangles.size())));
+    return std::isfinite(side) ? side : 0;
+}
+
+// A file's name as the pack records it: proto string fields must be UTF-8, and a name in
+// Latin-1 (or any other bytes) is escaped ("h\xE4me.asc") rather than refused: it only names
+// the source, for people.
+std::string NameOf(const std::string& path) {
+    const std::string name = std::filesystem::path(path).filename().string();
+    return IsValidUtf8(name) ? name : EscapeForMessage(name);
+}
+
+// CRS text is data that clients parse (PROJ, the server's transforms): escaping it would name
+// another CRS, so text that is not UTF-8 is refused with the way out.
+void RequireUtf8(const std::string& input, const char* what, const std::string& text) {
+    if (IsValidUtf8(text)) return;
+    throw LoadError(input + ": the " + what +
+                    " the file gives is not valid UTF-8 ('" + text.substr(0, 120) +
+                    "'): re-save its CRS definition (a .prj, the file's metadata) as UTF-8");
 }
 
 }  // namespace
@@ -45,7 +76,11 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     std::ostringstream options;
     options << "format=" << ToString(format);
     if (format == TerrainFormat::kRaster) {
-        RasterTerrain raster = ReadRaster(o.input, o.band);
+        RasterTerrain raster =
+            ReadRaster(o.input, {.band = o.band,
+                                 .max_memory_bytes = o.max_memory_bytes,
+                                 .bytes_per_sample = kBuildBytesPerSample,
+                                 .purpose = "build"});
         crs = raster.crs;
         options << " band=" << o.band;
         if (o.tin_max_error > 0 || o.tin_triangles > 0) {
@@ -73,20 +108,30 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     if (!o.blocked_polygons.empty()) {
         Stage(o, "marking blocked areas");
         MarkBlockedByPolygons(input, o.blocked_polygons);
-        options << " blocked=" << std::filesystem::path(o.blocked_polygons).filename().string();
+        options << " blocked=" << NameOf(o.blocked_polygons);
     }
     if (!o.blocked_mask.empty()) {
         Stage(o, "marking blocked areas");
-        MarkBlockedByMask(input, o.blocked_mask);
-        options << " blocked_mask=" << std::filesystem::path(o.blocked_mask).filename().string();
+        WarnPartial(o, o.blocked_mask,
+                    MarkBlockedByMask(input, o.blocked_mask, o.max_memory_bytes),
+                    input.triangles.size(), "the others stay as they were (not blocked)");
+        options << " blocked_mask=" << NameOf(o.blocked_mask);
     }
     if (!o.materials.empty()) {
         Stage(o, "reading materials");
-        SetMaterialsFromRaster(input, o.materials);
-        options << " materials=" << std::filesystem::path(o.materials).filename().string();
+        WarnPartial(o, o.materials,
+                    SetMaterialsFromRaster(input, o.materials, o.max_memory_bytes),
+                    input.triangles.size(), "the others keep class 0");
+        options << " materials=" << NameOf(o.materials);
     }
     const double shard = o.shard_size > 0 ? o.shard_size : AutoShardSize(input);
     options << " shard_size=" << shard;
+
+    // Before the long stages: the CRS strings go into the pack as they are.
+    RequireUtf8(o.input, "CRS WKT", crs.wkt);
+    RequireUtf8(o.input, "CRS name", crs.name);
+    RequireUtf8(o.input, "horizontal unit", crs.horizontal_unit);
+    RequireUtf8(o.input, "vertical unit", crs.vertical_unit);
 
     Stage(o, "building the neighbour tables");
     BuildResult built = BuildMesh(input, {.reorder = true, .shard_size = shard});
@@ -97,7 +142,7 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     prepared.terrain = Terrain::Make(std::move(built.mesh));
 
     Stage(o, "checksumming the input");
-    meta.source_name = std::filesystem::path(o.input).filename().string();
+    meta.source_name = NameOf(o.input);
     meta.source_checksum = FileChecksum(o.input);
     meta.build_options = options.str();
     meta.crs_wkt = crs.wkt;

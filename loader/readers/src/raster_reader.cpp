@@ -1,5 +1,7 @@
 #include "terrain/raster_reader.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +10,7 @@
 
 #include "gdal_support.h"
 #include "terrain/load_error.h"
+#include "terrain/mesh_builder.h"
 
 namespace terrain {
 namespace {
@@ -23,9 +26,74 @@ std::string Num(double v) {
     return buffer;
 }
 
+std::string Short(double v) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%.3g", v);
+    return buffer;
+}
+
+// Plan coordinates beyond this are nobody's terrain, and BuildMesh refuses them.
+constexpr double kMaxCoordinate = kMaxPlanCoordinate;
+// Pixels must be this much larger than the ulp of their coordinates, else neighbouring
+// samples round to the same position (2^-40: 40 bits of the 52 left for the fraction).
+constexpr double kMinRelativePixel = 1.0 / double(uint64_t{1} << 40);
+
+// A north-up geotransform the mesh can use: finite terms, non-zero pixel sizes, an extent whose
+// coordinates are finite and within kMaxCoordinate, pixels larger than their precision. The
+// message names the user's numbers, not what would fail later inside the build.
+void CheckGeoTransform(const std::string& path, const double (&gt)[6], int columns, int rows) {
+    const std::string pixel = "pixel size " + Short(gt[1]) + " x " + Short(std::fabs(gt[5]));
+    const std::string unusable = ": not a usable geotransform";
+    if (!std::isfinite(gt[0]) || !std::isfinite(gt[3]) || !std::isfinite(gt[1]) ||
+        !std::isfinite(gt[5]))
+        throw LoadError(path + ": origin (" + Short(gt[0]) + ", " + Short(gt[3]) + "), " + pixel +
+                        " has a non-finite term" + unusable);
+    if (gt[1] == 0 || gt[5] == 0) throw LoadError(path + ": " + pixel + " is zero" + unusable);
+    const double width = std::fabs(gt[1]) * columns, height = std::fabs(gt[5]) * rows;
+    if (!(width <= kMaxCoordinate && height <= kMaxCoordinate)) {
+        const bool wide = !(height > width);
+        throw LoadError(path + ": " + pixel + " makes the raster " + Short(wide ? width : height) +
+                        " units " + (wide ? "wide" : "high") + unusable);
+    }
+    const double x1 = gt[0] + gt[1] * columns, y1 = gt[3] + gt[5] * rows;
+    const double reach = std::max({std::fabs(gt[0]), std::fabs(x1), std::fabs(gt[3]),
+                                   std::fabs(y1)});
+    if (!(reach <= kMaxCoordinate))
+        throw LoadError(path + ": the raster spans x " + Short(std::min(gt[0], x1)) + " .. " +
+                        Short(std::max(gt[0], x1)) + ", y " + Short(std::min(gt[3], y1)) +
+                        " .. " + Short(std::max(gt[3], y1)) + ": coordinates beyond " +
+                        Short(kMaxCoordinate) + " units" + unusable);
+    if (std::min(std::fabs(gt[1]), std::fabs(gt[5])) < reach * kMinRelativePixel)
+        throw LoadError(path + ": " + pixel + " is too small for coordinates near " +
+                        Short(reach) + " (samples would share positions)" + unusable);
+}
+
 }  // namespace
 
+uint64_t DefaultMemoryBudget() {
+    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || page <= 0) return uint64_t{4} << 30;  // unknown: a small machine's half
+    return uint64_t(pages) * uint64_t(page) / 2;
+}
+
+std::string FormatBytes(double bytes) {
+    static constexpr const char* kUnits[] = {"KiB", "MiB", "GiB", "TiB", "PiB"};
+    if (bytes < 1024) return std::to_string(static_cast<uint64_t>(bytes)) + " bytes";
+    size_t unit = 0;
+    bytes /= 1024;
+    while (bytes >= 1024 && unit + 1 < std::size(kUnits)) {
+        bytes /= 1024;
+        ++unit;
+    }
+    return Short(bytes) + " " + kUnits[unit];
+}
+
 RasterTerrain ReadRaster(const std::string& path, int band_number) {
+    return ReadRaster(path, RasterReadOptions{.band = band_number});
+}
+
+RasterTerrain ReadRaster(const std::string& path, const RasterReadOptions& options) {
+    const int band_number = options.band;
     detail::GdalErrorCapture errors;
     GDALDatasetUniquePtr ds = detail::OpenRasterDataset(path, errors);
     RasterTerrain out;
@@ -46,17 +114,33 @@ RasterTerrain ReadRaster(const std::string& path, int band_number) {
         throw LoadError(path + ": the geotransform is rotated or sheared (rotation terms " +
                         Num(gt[2]) + ", " + Num(gt[4]) +
                         "); only north-up grids are read: warp it first (gdalwarp)");
-    if (!(std::isfinite(gt[0]) && std::isfinite(gt[3]) && std::isfinite(gt[1]) &&
-          std::isfinite(gt[5]) && gt[1] != 0 && gt[5] != 0))
-        throw LoadError(path + ": the geotransform has a zero or non-finite term");
 
     const int columns = ds->GetRasterXSize(), rows = ds->GetRasterYSize();
     if (columns < 1 || rows < 1) throw LoadError(path + ": the raster has no samples");
+    CheckGeoTransform(path, gt, columns, rows);
     const uint64_t samples = uint64_t(unsigned(columns)) * unsigned(rows);
     if (samples > kMaxSamples)
         throw LoadError(path + ": " + std::to_string(columns) + " x " + std::to_string(rows) +
                         " samples is more than the 2^30 a mesh can hold: read a window or "
                         "resample it first");
+    // The declared size against the budget, before the first allocation: a GeoTIFF of a few
+    // kilobytes (sparse, or compressed) may declare 2^30 samples.
+    const int chunk_rows = static_cast<int>(
+        std::clamp<uint64_t>(kChunkSamples / unsigned(columns), 1, unsigned(rows)));
+    const double read_bytes = double(samples) * sizeof(float) +
+                              double(chunk_rows) * double(columns) * sizeof(double);
+    const double need = std::max(read_bytes, double(samples) * options.bytes_per_sample);
+    const uint64_t budget =
+        options.max_memory_bytes != 0 ? options.max_memory_bytes : DefaultMemoryBudget();
+    if (need > double(budget))
+        throw LoadError(path + ": " + std::to_string(columns) + " x " + std::to_string(rows) +
+                        " samples (" + Short(double(samples)) + ") would need about " +
+                        FormatBytes(need) + " to " + options.purpose +
+                        ", over the memory budget of " + FormatBytes(double(budget)) +
+                        (options.max_memory_bytes != 0
+                             ? " (--max-memory)"
+                             : " (half of this machine's memory; tf-pack build --max-memory "
+                               "sets another)"));
 
     HeightGrid& grid = out.grid;
     grid.columns = static_cast<uint32_t>(columns);
@@ -87,8 +171,6 @@ RasterTerrain ReadRaster(const std::string& path, int band_number) {
     const bool apply = out.crs.scale != 1 || out.crs.offset != 0;
 
     grid.heights.resize(samples);
-    const int chunk_rows = static_cast<int>(
-        std::clamp<uint64_t>(kChunkSamples / unsigned(columns), 1, unsigned(rows)));
     std::vector<double> buffer(size_t(unsigned(chunk_rows)) * unsigned(columns));
     for (int r0 = 0; r0 < rows; r0 += chunk_rows) {
         const int n = std::min(chunk_rows, rows - r0);
