@@ -1,9 +1,12 @@
 #include "terrain/height_grid.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+
+#include "terrain/text_safety.h"
 
 namespace terrain {
 
@@ -35,10 +38,35 @@ MeshInput TriangulateGrid(const HeightGrid& grid) {
     return input;
 }
 
+namespace {
+
+GridReadResult ReadAsciiGridUnescaped(const std::string& path);
+
+}  // namespace
+
 GridReadResult ReadAsciiGrid(const std::string& path) {
+    GridReadResult result = ReadAsciiGridUnescaped(path);
+    // The message quotes the file (a key, a value): no terminal control may reach a log.
+    if (!result.ok()) result.error = EscapeForMessage(result.error);
+    return result;
+}
+
+namespace {
+
+GridReadResult ReadAsciiGridUnescaped(const std::string& path) {
     GridReadResult result;
+    // A FIFO or device would block or never end: only regular files (checked before opening).
+    std::error_code error;
+    const auto status = std::filesystem::status(path, error);
+    if (error || !std::filesystem::is_regular_file(status)) {
+        result.error = path + (error || !std::filesystem::exists(status)
+                                   ? ": cannot open the file (no such file)"
+                                   : ": not a regular file (a FIFO, device or folder)");
+        return result;
+    }
+    const uintmax_t file_bytes = std::filesystem::file_size(path, error);
     std::ifstream in(path);
-    if (!in) {
+    if (!in || error) {
         result.error = path + ": cannot open the file";
         return result;
     }
@@ -83,6 +111,14 @@ GridReadResult ReadAsciiGrid(const std::string& path) {
                        "xllcenter, yllcorner or yllcenter and a positive cellsize";
         return result;
     }
+    // Every value takes at least two bytes ("0 "): a header that declares more values than the
+    // file can hold is refused before the grid is allocated.
+    if (std::floor(ncols) * std::floor(nrows) > static_cast<double>(file_bytes) / 2 + 1) {
+        result.error = path + ": the header declares " + std::to_string(uint64_t(ncols)) + " x " +
+                       std::to_string(uint64_t(nrows)) + " values, more than the file's " +
+                       std::to_string(file_bytes) + " bytes can hold";
+        return result;
+    }
     HeightGrid& g = result.grid;
     g.columns = static_cast<uint32_t>(ncols);
     g.rows = static_cast<uint32_t>(nrows);
@@ -110,5 +146,7 @@ GridReadResult ReadAsciiGrid(const std::string& path) {
     }
     return result;
 }
+
+}  // namespace
 
 }  // namespace terrain

@@ -2,6 +2,11 @@
 #include "terrain/height_grid.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <chrono>
+#include <cstdio>
+#include <future>
 
 #include <cmath>
 #include <cstdio>
@@ -70,6 +75,37 @@ TEST(HeightGrid, ReaderNamesTheFault) {
     const auto extra =
         WriteTemp("extra.asc", "ncols 1\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n");
     EXPECT_NE(ReadAsciiGrid(extra).error.find("more values"), std::string::npos);
+}
+
+TEST(HeightGrid, AHeaderDeclaringMoreValuesThanTheFileHoldsIsRefusedBeforeAllocating) {
+    // 10^12 floats would be 4 TB: refused from the file's size, not by running out of memory.
+    const auto huge = WriteTemp("huge.asc",
+                                "ncols 1000000\nnrows 1000000\nxllcorner 0\nyllcorner 0\n"
+                                "cellsize 1\n1 2 3\n");
+    const GridReadResult r = ReadAsciiGrid(huge);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error.find("declares 1000000 x 1000000 values, more than the file's"),
+              std::string::npos)
+        << r.error;
+}
+
+TEST(HeightGrid, AFifoIsRefusedWithoutBlocking) {
+    const std::string path = ::testing::TempDir() + "/grid-fifo.asc";
+    std::remove(path.c_str());
+    ASSERT_EQ(::mkfifo(path.c_str(), 0600), 0);
+    auto read = std::async(std::launch::async, [&] { return ReadAsciiGrid(path); });
+    ASSERT_EQ(read.wait_for(std::chrono::seconds(5)), std::future_status::ready)
+        << "ReadAsciiGrid blocked on a FIFO";
+    EXPECT_NE(read.get().error.find("not a regular file"), std::string::npos);
+    std::remove(path.c_str());
+}
+
+TEST(HeightGrid, MessagesQuotingTheFileAreEscaped) {
+    const auto bad = WriteTemp("escape.asc", "ncols 2\nnrows 2\nkey\x1b[2J 4\n");
+    const GridReadResult r = ReadAsciiGrid(bad);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error.find("unknown header key 'key\\x1B[2j'"), std::string::npos) << r.error;
+    EXPECT_EQ(r.error.find('\x1b'), std::string::npos) << r.error;
 }
 
 }  // namespace

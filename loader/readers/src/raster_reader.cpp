@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <fstream>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -70,10 +72,35 @@ void CheckGeoTransform(const std::string& path, const double (&gt)[6], int colum
 
 }  // namespace
 
+namespace {
+
+// The memory limit of this process's cgroup (a container's), when it has one: cgroup v2's
+// memory.max, else v1's memory.limit_in_bytes; 0 when there is none.
+uint64_t CgroupMemoryLimit() {
+    for (const char* path : {"/sys/fs/cgroup/memory.max",
+                             "/sys/fs/cgroup/memory/memory.limit_in_bytes"}) {
+        std::ifstream file(path);
+        std::string text;
+        if (!(file >> text) || text == "max") continue;
+        char* end = nullptr;
+        const unsigned long long limit = std::strtoull(text.c_str(), &end, 10);
+        // v1 reports "no limit" as a huge number near 2^63.
+        if (end != text.c_str() && *end == '\0' && limit > 0 && limit < (1ull << 60)) {
+            return limit;
+        }
+    }
+    return 0;
+}
+
+}  // namespace
+
 uint64_t DefaultMemoryBudget() {
     const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-    if (pages <= 0 || page <= 0) return uint64_t{4} << 30;  // unknown: a small machine's half
-    return uint64_t(pages) * uint64_t(page) / 2;
+    uint64_t memory = pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page)
+                                            : uint64_t{8} << 30;  // unknown: a small machine
+    // In a container the cgroup's limit is what the kernel enforces, not the machine's size.
+    if (const uint64_t limit = CgroupMemoryLimit(); limit != 0) memory = std::min(memory, limit);
+    return memory / 2;
 }
 
 std::string FormatBytes(double bytes) {

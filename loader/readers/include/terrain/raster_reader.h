@@ -23,7 +23,8 @@ struct RasterTerrain {
     uint64_t nodata_samples = 0;
 };
 
-// Half of this machine's physical memory (sysconf), the default memory budget.
+// The default memory budget: half of this machine's physical memory (sysconf), or of the
+// process's cgroup memory limit (a container's) when that is lower.
 [[nodiscard]] uint64_t DefaultMemoryBudget();
 
 // "12 GiB", "380 MiB", "512 bytes": a size for people, three significant digits.
