@@ -1,14 +1,19 @@
-# terrain-follow: tf-server (the gRPC terrain-height service), tf-pack, tf-client and tf-load on
-# Debian 12. The build context is the repository root:
+# terrain-follow on Debian 12, from base images built here (scripts/docker-base: debootstrap, no
+# registry). The build context is the repository root. Two images from one build:
 #
-#   docker build -f docker/Dockerfile -t terrain-follow .
-#   docker run --rm -p 50051:50051 -p 9464:9464 terrain-follow        # the bundled terrain
+#   docker build -f docker/Dockerfile -t terrain-follow .                 # runtime (the default)
+#   docker build -f docker/Dockerfile --target tools -t terrain-follow-tools .
 #
-# docs/deployment.md has the rest (packs under /packs, the environment, compose, the health check);
-# scripts/container-check builds and checks this image without a Docker engine (buildah).
+# runtime: tf-server (packs and ESRI ASCII grids, no GDAL), tf-client, tf-load, the bundled
+#          terrain; non-root, fit for a read-only root file system. What replicas run.
+# tools:   the same plus tf-pack and GDAL: builds packs from any raster or TIN (the one-shot
+#          `pack` service of docker/compose.yaml).
+# docs/deployment.md has the rest (packs under /packs, TLS, the environment, compose).
 
-# ---- build: the project's own scripts/setup (Debian packages, then a Release build in build/) ----
-FROM debian:bookworm AS build
+ARG BASE=terrain-follow/debian
+
+# ---- build: the project's own scripts/setup (Debian packages, then a Release build) ----
+FROM ${BASE}:bookworm AS build
 
 # Parallel compile jobs (scripts/setup builds with `cmake --build`, which reads
 # CMAKE_BUILD_PARALLEL_LEVEL); the test suite is left out of the image build unless asked for.
@@ -24,78 +29,92 @@ COPY scripts/setup scripts/setup
 RUN scripts/setup --no-build && rm -rf /var/lib/apt/lists/*
 
 COPY . .
-# scripts/setup configures build/ (Ninja, Release, ccache) and builds everything; configuring
-# first only records TERRAIN_BUILD_TESTS in build/'s cache, which setup's configure keeps. The
-# ccache cache mount makes rebuilds after a source change incremental (BuildKit, buildah).
+# Two configurations of one tree: build/ as scripts/setup makes it (tf-pack, tf-client, tf-load),
+# and build-lean/ for a tf-server without the input readers (no GDAL in the runtime image). The
+# ccache cache mount makes rebuilds after a source change incremental (BuildKit).
 RUN --mount=type=cache,id=terrain-follow-ccache,target=/var/cache/ccache \
     cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
           -DTERRAIN_BUILD_TESTS=${BUILD_TESTS} >/dev/null \
  && scripts/setup \
- && mkdir -p /out/bin \
- && for name in tf-server tf-pack tf-client tf-load; do \
-      found=$(find build -type f -name "$name" -perm -u+x -not -path '*/CMakeFiles/*' | head -n 1); \
-      if [ -n "$found" ]; then install -m 0755 "$found" /out/bin/; \
-      elif [ "$name" != tf-load ]; then echo "build stage: no $name in build/" >&2; exit 1; fi; \
-    done \
- && strip --strip-unneeded /out/bin/* && ls -l /out/bin
+ && cmake -S . -B build-lean -G Ninja -DCMAKE_BUILD_TYPE=Release -DTERRAIN_BUILD_TESTS=OFF \
+          -DTERRAIN_SERVER_READERS=OFF -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null \
+ && cmake --build build-lean --target tf-server \
+ && mkdir -p /out/runtime /out/tools \
+ && install -m 0755 build-lean/server/tf-server build/client/tf-client build/loadtest/tf-load \
+      /out/runtime/ \
+ && install -m 0755 build/loader/tf_pack/tf-pack build/server/tf-server /out/tools/ \
+ && strip --strip-unneeded /out/runtime/* /out/tools/* && ls -l /out/runtime /out/tools
 
-# ---- runtime: the binaries, their shared libraries, the bundled terrain, a non-root user ----
-FROM debian:bookworm-slim
+# ---- runtime: tf-server, tf-client, tf-load and their libraries; a non-root user ----
+FROM ${BASE}:bookworm-slim AS runtime
 
 LABEL org.opencontainers.image.title="terrain-follow" \
-      org.opencontainers.image.description="tf-server, the gRPC terrain-height service (terrain.v1.TerrainService), with tf-pack, tf-client and tf-load"
+      org.opencontainers.image.description="tf-server, the gRPC terrain-height service (terrain.v1.TerrainService), with tf-client and tf-load"
 
-# What tf-server, tf-pack, tf-client and tf-load link (readelf -d NEEDED, dpkg -S on Debian 12);
-# libgdal32 brings GDAL's and PROJ's data packages as dependencies.
+# What tf-server, tf-client and tf-load link (readelf -d NEEDED, dpkg -S on Debian 12). The build
+# fails below if one is missing.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libabsl20220623 \
-      libembree3-3 \
-      libexpat1 \
-      libfmt9 \
-      libgdal32 \
-      libgmp10 \
-      libgrpc++1.51 \
-      libgrpc29 \
-      libprotobuf32 \
-      libspdlog1.10 \
-      libstdc++6 \
-      libxxhash0 \
- && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb
+      libabsl20220623 libembree3-3 libfmt9 libgmp10 libgrpc++1.51 libgrpc29 \
+      libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libprotobuf32 libspdlog1.10 \
+      libssl3 libstdc++6 libxxhash0 \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /var/log/*
 
 RUN groupadd --system --gid 10001 terrain \
  && useradd --system --uid 10001 --gid terrain --no-create-home --home-dir /nonexistent \
             --shell /usr/sbin/nologin terrain \
  && install -d -o terrain -g terrain -m 0755 /packs
 
-COPY --from=build /out/bin/ /usr/local/bin/
+COPY --from=build /out/runtime/ /usr/local/bin/
 COPY data/default_terrain.asc data/default_terrain.prj data/README.md /usr/local/share/terrain-follow/
 COPY docker/entrypoint.sh /usr/local/bin/terrain-entrypoint
-# Fails the image build when a shared library is missing from the list above.
 RUN chmod 0755 /usr/local/bin/terrain-entrypoint \
  && if ldd /usr/local/bin/tf-* | grep 'not found'; then \
       echo "runtime stage: shared libraries missing (see above)" >&2; exit 1; \
     fi \
- && tf-server --help >/dev/null && tf-pack --help >/dev/null && tf-client --help >/dev/null
+ && tf-server --help >/dev/null && tf-client --help >/dev/null && tf-load --help >/dev/null
 
 # tf-server's options, each also an environment variable TERRAIN_<NAME> (tf-server --help). The
 # compiled-in default terrain points into the build tree, so the bundled copy is named here; it
-# is served unless a pack is given (TERRAIN_PACK=/packs/NAME, or --pack: the entrypoint then drops
-# this default, since tf-server refuses both; TERRAIN_TERRAIN= (empty) does the same).
+# is served unless a pack is given (TERRAIN_PACK=/packs/NAME, or --pack: the entrypoint then
+# drops this default, since tf-server refuses both).
+#
+# A container's address is not loopback: tf-server refuses plaintext there unless told. Give it
+# TLS (TERRAIN_TLS_CERT, TERRAIN_TLS_KEY: docs/deployment.md) or, on a network that is yours
+# alone, TERRAIN_INSECURE=1.
 ENV TERRAIN_TERRAIN=/usr/local/share/terrain-follow/default_terrain.asc \
     TERRAIN_LISTEN=0.0.0.0:50051 \
     TERRAIN_METRICS_LISTEN=0.0.0.0:9464
 
-# Packs (tf-pack build ... -o /packs/NAME): a volume, written by the one-shot pack service.
+# Packs (tf-pack build ... -o /packs/NAME): a volume, written by the tools image.
 VOLUME /packs
 WORKDIR /packs
 # gRPC (terrain.v1.TerrainService, grpc.health.v1, reflection); Prometheus GET /metrics.
 EXPOSE 50051 9464
 USER terrain
 
-# grpc.health.v1 says SERVING once the terrain is loaded; the port follows TERRAIN_LISTEN.
+# grpc.health.v1 says SERVING once the terrain is loaded (the health service needs no token); the
+# port follows TERRAIN_LISTEN, and TLS the server's certificate when it has one.
 HEALTHCHECK --interval=15s --timeout=5s --start-period=60s --retries=3 \
-    CMD tf-client health --timeout 3 --server "127.0.0.1:${TERRAIN_LISTEN##*:}"
+    CMD ["/usr/local/bin/terrain-entrypoint", "health"]
 
 ENTRYPOINT ["/usr/local/bin/terrain-entrypoint"]
 CMD ["tf-server"]
+
+# ---- tools: the runtime plus tf-pack (and a tf-server with every reader) and GDAL ----
+FROM runtime AS tools
+USER root
+RUN apt-get update \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
+      libexpat1 libgdal32 \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /var/log/*
+COPY --from=build /out/tools/tf-pack /usr/local/bin/tf-pack
+COPY --from=build /out/tools/tf-server /usr/local/bin/tf-server
+RUN if ldd /usr/local/bin/tf-* | grep 'not found'; then \
+      echo "tools stage: shared libraries missing (see above)" >&2; exit 1; \
+    fi \
+ && tf-pack --help >/dev/null && tf-server --help >/dev/null
+USER terrain
+
+# The last stage is the default target: `docker build` without --target makes the runtime image.
+FROM runtime

@@ -1,6 +1,6 @@
 #!/bin/sh
 # The image's entrypoint: runs its arguments (CMD: tf-server); arguments that start with '-' are
-# tf-server's options (docker run IMAGE --pack /packs/NAME).
+# tf-server's options (docker run IMAGE --pack /packs/NAME); `health` is the HEALTHCHECK.
 #
 # The image sets TERRAIN_TERRAIN to the bundled terrain so that a bare `docker run` serves it.
 # tf-server refuses a pack and a terrain at once, so when tf-server is given a pack or another
@@ -11,6 +11,14 @@ bundled=/usr/local/share/terrain-follow/default_terrain.asc
 
 case "${1:-}" in
   -*) set -- tf-server "$@" ;;
+  health)
+    # grpc.health.v1 on the server's own port, over TLS when it serves TLS: the CA to trust is
+    # TERRAIN_TLS_CA (tf-client's), the name checked is the certificate's localhost / 127.0.0.1.
+    port=${TERRAIN_LISTEN##*:}
+    if [ -n "${TERRAIN_TLS_CERT:-}" ]; then
+      exec tf-client health --timeout 3 --server "127.0.0.1:$port" --tls
+    fi
+    exec tf-client health --timeout 3 --server "127.0.0.1:$port" ;;
 esac
 
 if [ "${1:-}" = tf-server ] || [ "${1:-}" = /usr/local/bin/tf-server ]; then

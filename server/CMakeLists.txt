@@ -3,6 +3,11 @@ find_package(spdlog CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+# Off: tf-server reads packs and ESRI ASCII grids only, without GDAL (the container image, whose
+# packs tf-pack builds); --terrain of any other input then says so.
+option(TERRAIN_SERVER_READERS "tf-server prepares any tf-pack input at start (links GDAL)" ON)
 
 add_library(terrain_server
   accept_guard.cpp
@@ -26,8 +31,14 @@ add_library(terrain::server ALIAS terrain_server)
 target_include_directories(terrain_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terrain_server
   PUBLIC terrain_proto terrain::core terrain::pack spdlog::spdlog prometheus-cpp::core
-  PRIVATE terrain::baseline terrain::prepare gRPC::grpc++_reflection prometheus-cpp::pull
-          OpenSSL::Crypto ${CMAKE_DL_LIBS} terrain::warnings)
+  PRIVATE terrain::baseline gRPC::grpc++_reflection prometheus-cpp::pull
+          OpenSSL::Crypto PkgConfig::XXHASH ${CMAKE_DL_LIBS} terrain::warnings)
+if(TERRAIN_SERVER_READERS)
+  target_link_libraries(terrain_server PRIVATE terrain::prepare)
+  target_compile_definitions(terrain_server PRIVATE TERRAIN_SERVER_READERS=1)
+else()
+  target_compile_definitions(terrain_server PRIVATE TERRAIN_SERVER_READERS=0)
+endif()
 # The bundled default terrain, served when neither --pack nor --terrain is given.
 target_compile_definitions(terrain_server PRIVATE
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")

@@ -2,7 +2,10 @@
 
 #include <spdlog/spdlog.h>
 
+#include <xxhash.h>
+
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -11,41 +14,61 @@
 #include "terrain/height_grid.h"
 #include "terrain/locators.h"
 #include "terrain/mesh_builder.h"
+#include "terrain/text_safety.h"
+
+#if TERRAIN_SERVER_READERS
 #include "terrain/prepare.h"
+#endif
 
 namespace terrain::server {
 namespace {
-
-uint64_t Fnv1a(uint64_t hash, const void* data, size_t bytes) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < bytes; ++i) {
-        hash ^= p[i];
-        hash *= 0x100000001b3ull;
-    }
-    return hash;
-}
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-Terrain LoadDefaultTerrain() {
-    const std::string path = TERRAIN_DEFAULT_GRID;
+bool EndsWith(const std::string& text, const std::string& suffix) {
+    return text.size() >= suffix.size() &&
+           text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// An ESRI ASCII grid through the core's own reader (no GDAL), with the CRS of its .prj sidecar
+// as far as the WKT alone tells it (the name; the EPSG code needs GDAL's catalogue).
+std::unique_ptr<ServedTerrain> LoadAsciiGrid(const std::string& path, const std::string& locator) {
     GridReadResult grid = ReadAsciiGrid(path);
     if (!grid.ok()) throw std::runtime_error(grid.error);
     BuildResult built = BuildMesh(TriangulateGrid(grid.grid));
-    if (!built.ok()) throw std::runtime_error(path + ": " + built.message);
-    return Terrain::Make(std::move(built.mesh));
+    if (!built.ok()) throw std::runtime_error(EscapeForMessage(path) + ": " + built.message);
+    auto served = MakeServedTerrain(Terrain::Make(std::move(built.mesh)), locator);
+    served->metadata.source_name =
+        EscapeForMessage(std::filesystem::path(path).filename().string());
+    std::string prj = path.substr(0, path.size() - 4) + ".prj";
+    std::ifstream file(prj);
+    std::stringstream wkt;
+    wkt << file.rdbuf();
+    const std::string text = wkt.str();
+    if (IsValidUtf8(text)) {
+        served->metadata.crs_wkt = text;
+        // PROJCS["name",... or GEOGCS["name",...
+        if (const size_t quote = text.find("[\""); quote != std::string::npos) {
+            served->metadata.crs_name = text.substr(quote + 2, text.find('"', quote + 2) - quote - 2);
+            served->metadata.geographic = text.starts_with("GEOGCS");
+        }
+    }
+    return served;
 }
 
 }  // namespace
 
 uint64_t MeshChecksum(const TriangleMesh& mesh) {
     const MeshTables& t = mesh.tables();
-    uint64_t hash = 0xcbf29ce484222325ull;
-    hash = Fnv1a(hash, t.vertices, sizeof(MeshVertex) * t.vertex_count);
-    hash = Fnv1a(hash, t.triangles, sizeof(TriangleRecord) * t.triangle_count);
-    hash = Fnv1a(hash, t.attributes, sizeof(TriangleAttributes) * t.triangle_count);
+    XXH3_state_t* state = XXH3_createState();
+    XXH3_64bits_reset(state);
+    XXH3_64bits_update(state, t.vertices, sizeof(MeshVertex) * t.vertex_count);
+    XXH3_64bits_update(state, t.triangles, sizeof(TriangleRecord) * t.triangle_count);
+    XXH3_64bits_update(state, t.attributes, sizeof(TriangleAttributes) * t.triangle_count);
+    const uint64_t hash = XXH3_64bits_digest(state);
+    XXH3_freeState(state);
     return hash;
 }
 
@@ -69,25 +92,28 @@ std::unique_ptr<ServedTerrain> LoadServedTerrain(const ServerConfig& config) {
         served->pack_format_version = pack.info.format_version;
         served->metadata = std::move(pack.info.metadata);
         spdlog::info("pack {} opened in {:.2f} s", config.pack_path, SecondsSince(start));
-    } else if (!config.terrain_path.empty()) {
+    } else {
+        // No input: the bundled default terrain, read like any other.
+        const std::string input =
+            config.terrain_path.empty() ? std::string(TERRAIN_DEFAULT_GRID) : config.terrain_path;
+#if TERRAIN_SERVER_READERS
         PrepareOptions options;
-        options.input = config.terrain_path;
+        options.input = input;
         options.progress = [](std::string_view stage) { spdlog::info("terrain: {}", stage); };
         PreparedTerrain prepared = PrepareTerrain(options);
         served = MakeServedTerrain(std::move(prepared.terrain), config.locator);
         served->metadata = std::move(prepared.metadata);
-        spdlog::info("terrain {} prepared in {:.2f} s", config.terrain_path, SecondsSince(start));
-    } else {
-        served = MakeServedTerrain(LoadDefaultTerrain(), config.locator);
-        served->metadata.source_name = "default_terrain.asc";
-        // Its CRS sits beside it as an ESRI .prj (WKT); the core's reader does not read it.
-        std::string prj = TERRAIN_DEFAULT_GRID;
-        prj.replace(prj.size() - 4, 4, ".prj");
-        std::ifstream file(prj);
-        std::stringstream wkt;
-        wkt << file.rdbuf();
-        served->metadata.crs_wkt = wkt.str();
-        spdlog::info("default terrain {} loaded in {:.2f} s", TERRAIN_DEFAULT_GRID,
+#else
+        if (!EndsWith(input, ".asc")) {
+            throw std::runtime_error(
+                EscapeForMessage(input) +
+                ": this tf-server reads packs and ESRI ASCII grids only (built without the "
+                "input readers, TERRAIN_SERVER_READERS=OFF): make a pack with tf-pack build and "
+                "serve it with --pack");
+        }
+        served = LoadAsciiGrid(input, config.locator);
+#endif
+        spdlog::info("terrain {} prepared in {:.2f} s", EscapeForMessage(input),
                      SecondsSince(start));
     }
     const TriangleMesh& mesh = served->terrain.mesh;

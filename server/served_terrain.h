@@ -38,7 +38,7 @@ struct ServedTerrain {
     }
 };
 
-// FNV-1a 64 of the mesh's vertex, triangle and attribute tables (in memory, in id order).
+// XXH3-64 of the mesh's vertex, triangle and attribute tables (in memory, in id order).
 [[nodiscard]] uint64_t MeshChecksum(const TriangleMesh& mesh);
 
 // `terrain` with the locator `locator_name` and pack_id = MeshChecksum. Throws

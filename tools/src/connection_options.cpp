@@ -24,11 +24,13 @@ void AddConnectionOptions(CLI::App& app, ConnectionFlags& flags) {
     app.add_option("--tls-ca", flags.ca_file, "PEM CA certificates to trust (implies --tls)")
         ->envname("TERRAIN_TLS_CA")
         ->group(kGroup);
+    // Not TERRAIN_TLS_CERT and TERRAIN_TLS_KEY: those are tf-server's own certificate, and a
+    // client command (the image's health check) may run beside it with the same environment.
     app.add_option("--tls-cert", flags.cert_file, "PEM client certificate, for mTLS")
-        ->envname("TERRAIN_TLS_CERT")
+        ->envname("TERRAIN_CLIENT_CERT")
         ->group(kGroup);
     app.add_option("--tls-key", flags.key_file, "PEM private key of --tls-cert")
-        ->envname("TERRAIN_TLS_KEY")
+        ->envname("TERRAIN_CLIENT_KEY")
         ->group(kGroup);
     app.add_option("--tls-server-name", flags.server_name,
                    "Name the server's certificate must carry (default: the host)")
