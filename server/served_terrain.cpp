@@ -27,6 +27,7 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+#if !TERRAIN_SERVER_READERS
 bool EndsWith(const std::string& text, const std::string& suffix) {
     return text.size() >= suffix.size() &&
            text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -57,6 +58,7 @@ std::unique_ptr<ServedTerrain> LoadAsciiGrid(const std::string& path, const std:
     }
     return served;
 }
+#endif
 
 }  // namespace
 

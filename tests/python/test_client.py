@@ -109,8 +109,11 @@ class InfoAndHealthTest(ClientTestCase):
     def test_info_describes_the_bundled_terrain_and_the_limits(self) -> None:
         info = self.info
         self.assertEqual(info.source_name, "default_terrain.asc")
-        self.assertEqual(info.vertex_count, GRID.ncols * GRID.nrows)
+        # Ids are padded per shard (to multiples of 4096): at least every sample's vertex.
+        self.assertGreaterEqual(info.vertex_count, GRID.ncols * GRID.nrows)
         self.assertEqual(info.surface_triangle_count, 2 * (GRID.ncols - 1) * (GRID.nrows - 1))
+        # Read through GDAL, as any input: its CRS is known by code (issue: it was lost).
+        self.assertEqual(info.epsg, 26918)
         x0, y_north = GRID.vertex(0, 0)
         x1, y_south = GRID.vertex(GRID.nrows - 1, GRID.ncols - 1)
         self.assertEqual(info.bounds, (x0, y_south, x1, y_north))
