@@ -76,6 +76,7 @@ nlohmann::json ReportJson(const LoadReport& r) {
         {"dropped_duplicates", r.dropped_duplicates},
         {"streams_reopened", r.streams_reopened},
         {"entities_replaced", r.entities_replaced},
+        {"stalls", r.stalls},
         {"client_cpu_s", Rounded(r.client_cpu_s, 1e-3)},
         {"run_s", Rounded(r.run_s, 1e-3)},
         {"timeline",
@@ -117,9 +118,10 @@ std::string FormatTable(const std::string& label, const LoadSpec& spec, const Lo
         out += fmt::format("service / ceiling throughput: {:.3f}\n",
                            service.throughput_per_s / ceiling->throughput_per_s);
     }
-    if (service.reconnects + service.resent + service.dropped_duplicates > 0) {
-        out += fmt::format("reconnects {}, updates resent {}, duplicate answers dropped {}\n",
-                           service.reconnects, service.resent, service.dropped_duplicates);
+    if (service.reconnects + service.resent + service.dropped_duplicates + service.stalls > 0) {
+        out += fmt::format(
+            "reconnects {}, updates resent {}, duplicate answers dropped {}, stalled streams {}\n",
+            service.reconnects, service.resent, service.dropped_duplicates, service.stalls);
     }
     if (service.streams_reopened + service.entities_replaced > 0) {
         out += fmt::format("churn: streams reopened {}, entities replaced {}\n",

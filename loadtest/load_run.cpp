@@ -43,6 +43,13 @@ double CpuSeconds() {
 
 // Each stream its own connection, as separate participants would have; gRPC otherwise shares one
 // connection among channels to the same target.
+client::FollowerOptions FollowerOptionsOf(const LoadSpec& spec) {
+    client::FollowerOptions options;
+    options.answer_timeout = std::chrono::milliseconds(
+        static_cast<int64_t>(std::max(spec.answer_timeout_s, 0.0) * 1000));
+    return options;
+}
+
 std::shared_ptr<grpc::Channel> OwnConnection(const std::string& target,
                                             const client::ChannelSecurity& security) {
     client::ChannelOptions options;
@@ -129,7 +136,7 @@ class Stream {
         on_tick_answered_ = std::move(on_tick_answered);
         follower_ = std::make_unique<client::Follower>(
             OwnConnection(target, spec_.security), [this](const v1::EntityResult& r) { OnResult(r); },
-            client::FollowerOptions{},
+            FollowerOptionsOf(spec_),
             [this](const grpc::Status& status) {
                 std::lock_guard lock(mutex_);
                 ++errors_;
@@ -250,10 +257,12 @@ class Stream {
             stats.reconnects += now.reconnects;
             stats.resent_updates += now.resent_updates;
             stats.duplicates_dropped += now.duplicates_dropped;
+            stats.stalls += now.stalls;
         }
         report.reconnects += stats.reconnects;
         report.resent += stats.resent_updates;
         report.dropped_duplicates += stats.duplicates_dropped;
+        report.stalls += stats.stalls;
         report.streams_reopened += reopened_;
         report.entities_replaced += replaced_;
     }
@@ -267,6 +276,7 @@ class Stream {
         stats_.reconnects += s.reconnects;
         stats_.resent_updates += s.resent_updates;
         stats_.duplicates_dropped += s.duplicates_dropped;
+        stats_.stalls += s.stalls;
     }
 
     // Closes the stream (the Follower waits for its answers first) and opens a new one; every

@@ -37,6 +37,9 @@ struct LoadSpec {
     // fraction of the entities per second is released and replaced by new ones (new ids).
     double stream_lifetime_s = 0;
     double entity_churn_per_s = 0;
+    // A stream with no answer for this long is cancelled and its updates resent (a replica cut
+    // off behind a balancer); client::FollowerOptions::answer_timeout.
+    double answer_timeout_s = 10;
     client::ChannelSecurity security{};  // TLS and token of every stream
 };
 
@@ -61,6 +64,7 @@ struct LoadReport {
     uint64_t duplicates = 0, out_of_order = 0, unknown_entities = 0;
     uint64_t by_status[5] = {};  // v1::LocateStatus order
     uint64_t streams_reopened = 0, entities_replaced = 0;  // churn
+    uint64_t stalls = 0;  // streams cancelled for answer_timeout_s
     uint64_t tests = 0;          // point-in-triangle tests reported by the answers
     uint64_t checked = 0, mismatches = 0;
     std::vector<std::string> mismatch_examples;

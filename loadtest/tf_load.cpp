@@ -59,6 +59,9 @@ int main(int argc, char** argv) {
     app.add_option("--entity-churn", spec.entity_churn_per_s,
                    "Churn: release and replace this fraction of the entities per second")
         ->capture_default_str();
+    app.add_option("--answer-timeout", spec.answer_timeout_s,
+                   "Cancel and resend a stream unanswered this long, seconds (0: never)")
+        ->capture_default_str();
     app.add_option("--label", label, "Scenario name in the output")->capture_default_str();
     app.add_flag("--json", json, "One JSON object instead of a table");
     terrain::tools::ConnectionFlags connection;

@@ -85,6 +85,10 @@ std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target,
     args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, Milliseconds(options.max_reconnect_backoff));
     args.SetMaxReceiveMessageSize(options.max_receive_message_bytes);
     if (options.own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
+    if (options.keepalive.count() > 0) {
+        args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, Milliseconds(options.keepalive));
+        args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, Milliseconds(options.keepalive_timeout));
+    }
 
     const ChannelSecurity& s = options.security;
     std::shared_ptr<grpc::ChannelCredentials> credentials;

@@ -128,6 +128,7 @@ Follower::Impl::WriteOp Follower::Impl::NextWriteLocked(Stream& stream) {
         Message message = std::move(queue_.front());
         queue_.pop_front();
         PrepareHintsLocked(*message, stream.id);
+        if (in_flight_.empty()) progress_at_ = Clock::now();  // the answer clock starts here
         in_flight_.push_back(message);
         stream.write_busy = true;
         stream.writing = std::move(message);
@@ -189,6 +190,7 @@ void Follower::Impl::OnResponse(const v1::FollowResponse& response) {
         }
         outage_since_.reset();
         answered_since_open_ = true;
+        progress_at_ = Clock::now();
     }
     // Outside the lock (the callback may Send). Deliveries of one stream never overlap: the next
     // read starts after this returns, and the next stream opens after this one's OnDone.
@@ -277,8 +279,13 @@ void Follower::Impl::Supervise() {
     std::chrono::milliseconds backoff = options_.initial_backoff;
     while (true) {
         // One stream at a time: the next opens once the last is done (its unanswered messages
-        // are back in the queue then).
-        changed_.wait(lock, [this] { return stopping_ || failed_ || open_.empty(); });
+        // are back in the queue then). Meanwhile, a stream that stops answering (a partitioned
+        // replica behind a proxy that keeps the connection open) is cancelled, so that its
+        // updates go to another.
+        while (!changed_.wait_for(lock, StallCheckPeriod(),
+                                  [this] { return stopping_ || failed_ || open_.empty(); })) {
+            CancelIfStalledLocked(lock);
+        }
         if (stopping_ || failed_) return;
         if (streams_opened_ > 0) {
             if (answered_since_open_) backoff = options_.initial_backoff;
@@ -290,6 +297,22 @@ void Follower::Impl::Supervise() {
         }
         if (!OpenStream(lock)) return;
     }
+}
+
+std::chrono::milliseconds Follower::Impl::StallCheckPeriod() const {
+    if (options_.answer_timeout.count() <= 0) return std::chrono::hours(1);
+    return std::max(std::chrono::milliseconds(10), options_.answer_timeout / 4);
+}
+
+void Follower::Impl::CancelIfStalledLocked(std::unique_lock<std::mutex>& lock) {
+    if (options_.answer_timeout.count() <= 0 || in_flight_.empty() || stream_ == nullptr) return;
+    if (Clock::now() - progress_at_ < options_.answer_timeout) return;
+    ++stats_.stalls;
+    progress_at_ = Clock::now();  // once per timeout, while the cancellation takes effect
+    const std::shared_ptr<grpc::ClientContext> context = stream_->context();
+    lock.unlock();
+    context->TryCancel();  // OnDone requeues the unanswered messages; the loop reconnects
+    lock.lock();
 }
 
 bool Follower::Impl::OpenStream(std::unique_lock<std::mutex>& lock) {

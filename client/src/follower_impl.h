@@ -34,6 +34,9 @@ class Follower::Impl {
     void Send(std::span<const EntityUpdate> updates);
     void Release(std::span<const uint64_t> entity_ids);
     bool Flush(Clock::time_point deadline);
+    // How often the supervisor looks for a stalled stream, and the look itself.
+    [[nodiscard]] std::chrono::milliseconds StallCheckPeriod() const;
+    void CancelIfStalledLocked(std::unique_lock<std::mutex>& lock);
     FollowerStats stats() const;
     std::optional<v1::TriangleRef> LastHint(uint64_t entity_id) const;
 
@@ -80,6 +83,8 @@ class Follower::Impl {
     std::unordered_map<uint64_t, Entity> entities_;
     std::deque<Message> queue_;      // not yet written on the current stream, in send order
     std::deque<Message> in_flight_;  // written on the current stream, unanswered, in order
+    // When the stream last made progress: a response, or a write into an empty in_flight_.
+    Clock::time_point progress_at_ = Clock::now();
     uint64_t pending_ = 0;           // updates sent and not yet answered
     Stream* stream_ = nullptr;       // the stream taking writes; null while there is none
     std::vector<Stream*> open_;      // every stream not yet done (stream_ and dying ones)

@@ -256,6 +256,64 @@ TEST(FollowerPushback, ARateLimitedStreamWaitsOutThePushbackAndLosesNothing) {
     EXPECT_GT(server->service->metrics()->Refusals(server::Limit::kClientUpdatesPerSecond), 0u);
 }
 
+// A Follow service that reads every message and never answers: a replica cut off behind a proxy
+// that keeps the client's connection open.
+class SilentService final : public v1::TerrainService::CallbackService {
+  public:
+    grpc::ServerBidiReactor<v1::FollowRequest, v1::FollowResponse>* Follow(
+        grpc::CallbackServerContext* /*context*/) override {
+        class Reactor final
+            : public grpc::ServerBidiReactor<v1::FollowRequest, v1::FollowResponse> {
+          public:
+            explicit Reactor(std::atomic<int>& streams) {
+                ++streams;
+                StartRead(&request_);
+            }
+            void OnReadDone(bool ok) override {
+                if (ok) {
+                    StartRead(&request_);
+                } else {
+                    Finish(grpc::Status::CANCELLED);
+                }
+            }
+            void OnDone() override { delete this; }
+
+          private:
+            v1::FollowRequest request_;
+        };
+        return new Reactor(streams);
+    }
+    std::atomic<int> streams{0};
+};
+
+TEST(FollowerStall, AStreamThatStopsAnsweringIsCancelledAndItsUpdatesResent) {
+    SilentService service;
+    grpc::ServerBuilder builder;
+    int port = 0;
+    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+    builder.RegisterService(&service);
+    std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+    ASSERT_NE(port, 0);
+    FollowerOptions options = FastOptions();
+    options.answer_timeout = 200ms;
+    std::atomic<int> errors{0};
+    {
+        Collector collector;
+        Follower follower(MakeChannel(testing::Target(port)), collector.Callback(), options,
+                          [&](const grpc::Status&) { ++errors; });
+        const auto walks = Walks(3, 2, 5);
+        SendStep(follower, walks, 0);
+        EXPECT_FALSE(follower.Flush(Clock::now() + 1500ms));  // nothing answers
+        const FollowerStats stats = follower.stats();
+        EXPECT_GE(stats.stalls, 2u);      // each silent stream cancelled after 200 ms ...
+        EXPECT_GE(stats.reconnects, 2u);  // ... and the updates written again on a new one
+        EXPECT_GE(stats.resent_updates, 6u);
+        EXPECT_GE(service.streams.load(), 3);
+        EXPECT_EQ(errors.load(), 0);  // a stall is transient: the follower goes on
+    }
+    server->Shutdown();
+}
+
 TEST_F(FollowerTest, TooManyEntitiesIsPermanent) {
     std::promise<grpc::Status> failed;
     Follower follower(

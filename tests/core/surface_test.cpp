@@ -84,7 +84,8 @@ TEST(Surface, HeightIsExactAtEveryVertexOfItsTriangles) {
             EXPECT_EQ(HeightAt(m, t, m.frame().ToWorld(v.xy.x, v.xy.y)), double(v.z));
         }
     // And at the source positions of the points, which snap onto the vertices.
-    NasLocator nas(*new Terrain(Terrain::Make(TriangleMesh(m))));
+    const Terrain terrain = Terrain::Make(TriangleMesh(m));
+    NasLocator nas(terrain);
     for (const Vec3& p : in.points)
         EXPECT_EQ(nas.Locate({p.x, p.y}).height, double(static_cast<float>(p.z)));
 }

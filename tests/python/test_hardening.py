@@ -27,6 +27,9 @@ from terrain_follow._stubs import terrain_pb2
 from tfserver import SOURCE_DIR, TfServer, free_port, server_binary
 
 PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n"
+# Under ASan (scripts/sanitize sets it) freed memory sits in a quarantine: resident memory says
+# nothing about what the server gives back.
+SANITIZED = bool(os.environ.get("TERRAIN_SANITIZED"))
 SHARED_DEM = SOURCE_DIR.parent / "shared" / "data" / "terrain" / "dem" / "N44W072.hgt"
 
 
@@ -238,6 +241,7 @@ class SignalTest(unittest.TestCase):
 
 
 class UnreadAnswersTest(unittest.TestCase):
+    @unittest.skipIf(SANITIZED, "resident memory is not the server's under ASan")
     def test_clients_that_never_read_hold_a_bounded_amount_of_memory(self) -> None:
         metrics_port = free_port()
         server = TfServer(["--metrics-listen", f"127.0.0.1:{metrics_port}",
@@ -282,6 +286,7 @@ class UnreadAnswersTest(unittest.TestCase):
 
 class MemoryReturnTest(unittest.TestCase):
     @unittest.skipUnless(os.environ.get("TF_LOAD"), "set TF_LOAD to the tf-load binary")
+    @unittest.skipIf(SANITIZED, "resident memory is not the server's under ASan")
     def test_memory_of_closed_streams_goes_back_to_the_system(self) -> None:
         server = TfServer().start()
         try:

@@ -174,8 +174,9 @@ TEST(LimitsTest, AStreamWhosePeerStopsReadingIsCancelledAndItsAnswerFreed) {
     EXPECT_TRUE(Eventually(
         [&] { return running->service->metrics()->Refusals(Limit::kWriteTimeout) > 0; }, 15s));
     EXPECT_TRUE(Eventually([&] { return running->service->metrics()->OpenStreams() == 0; }));
+    // The reactor's last reaction returns them just after: wait for it too.
+    EXPECT_TRUE(Eventually([&] { return running->service->accounts().total_sessions() == 0; }));
     EXPECT_EQ(running->service->accounts().total_pending_bytes(), 0u);
-    EXPECT_EQ(running->service->accounts().total_sessions(), 0u);
     writing = false;
     context.TryCancel();
     writer.join();

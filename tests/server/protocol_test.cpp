@@ -81,7 +81,9 @@ TEST(ProtocolTest, AUnaryRequestThatDoesNotParseIsInvalidArgument) {
         EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << method;
         EXPECT_NE(status.error_message().find("does not parse"), std::string::npos) << method;
     }
-    EXPECT_EQ(running->service->accounts().total_unary_calls(), 0u);
+    // Each call's slot goes back in its OnDone, just after the client has the answer.
+    EXPECT_TRUE(testing::Eventually(
+        [&] { return running->service->accounts().total_unary_calls() == 0; }));
 }
 
 TEST(ProtocolTest, MetadataThatIsNotUtf8IsServedEscaped) {

@@ -38,6 +38,11 @@ struct ChannelOptions {
     // A connection of its own, not shared with other channels to the same target (as separate
     // participants would have; a load generator wants that).
     bool own_connection = false;
+    // Pings a connection this long without traffic, and drops it when a ping goes unanswered
+    // for keepalive_timeout: a server that vanished (power, partition) is noticed. tf-server
+    // accepts pings every 10 s at most (--min-client-ping-seconds). 0: no pings.
+    std::chrono::milliseconds keepalive{30'000};
+    std::chrono::milliseconds keepalive_timeout{10'000};
     ChannelSecurity security{};
 };
 

@@ -34,6 +34,10 @@ struct FollowerOptions {
     // No working stream for this long (from construction, or from when the last one broke):
     // the follower fails with UNAVAILABLE.
     std::chrono::milliseconds give_up_after{30000};
+    // A stream with updates in flight and no answer for this long is cancelled and its updates
+    // resent on a new one: behind a proxy, a replica cut off from the network leaves the
+    // client's connection open and silent. 0: wait for ever.
+    std::chrono::milliseconds answer_timeout{10000};
 };
 
 struct FollowerStats {
@@ -42,6 +46,7 @@ struct FollowerStats {
     uint64_t reconnects = 0;          // streams opened after the first
     uint64_t resent_updates = 0;      // updates written again after their stream broke
     uint64_t duplicates_dropped = 0;  // results not newer than their entity's last delivered one
+    uint64_t stalls = 0;              // streams cancelled for answer_timeout
 };
 
 class Follower {
