@@ -20,8 +20,7 @@ FROM ${BASE}:bookworm AS build
 ARG BUILD_JOBS=2
 ARG BUILD_TESTS=OFF
 ENV DEBIAN_FRONTEND=noninteractive \
-    CMAKE_BUILD_PARALLEL_LEVEL=${BUILD_JOBS} \
-    CCACHE_DIR=/var/cache/ccache
+    CMAKE_BUILD_PARALLEL_LEVEL=${BUILD_JOBS}
 
 WORKDIR /src
 # The packages first, on their own layer: it is reused until scripts/setup changes.
@@ -30,16 +29,18 @@ RUN scripts/setup --no-build && rm -rf /var/lib/apt/lists/*
 
 COPY . .
 # Two configurations of one tree: build/ as scripts/setup makes it (tf-pack, tf-client, tf-load),
-# and build-lean/ for a tf-server without the input readers (no GDAL in the runtime image). The
-# ccache cache mount makes rebuilds after a source change incremental (BuildKit).
-RUN --mount=type=cache,id=terrain-follow-ccache,target=/var/cache/ccache \
-    cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
+# and build-lean/ for a tf-server without the input readers (no GDAL in the runtime image). No
+# cache mount: Debian 12's Docker has no BuildKit (buildx is not packaged), so this builds with
+# the classic builder, and a source change rebuilds from here.
+RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
           -DTERRAIN_BUILD_TESTS=${BUILD_TESTS} >/dev/null \
  && scripts/setup \
  && cmake -S . -B build-lean -G Ninja -DCMAKE_BUILD_TYPE=Release -DTERRAIN_BUILD_TESTS=OFF \
-          -DTERRAIN_SERVER_READERS=OFF -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null \
+          -DTERRAIN_SERVER_READERS=OFF >/dev/null \
  && cmake --build build-lean --target tf-server \
- && mkdir -p /out/runtime /out/tools \
+ && mkdir -p /out/runtime /out/tools /out/share \
+ && build/loader/tf_pack/tf-pack build data/default_terrain.asc -o /out/share/default_terrain.pack \
+ && cp data/default_terrain.asc data/default_terrain.prj data/README.md /out/share/ \
  && install -m 0755 build-lean/server/tf-server build/client/tf-client build/loadtest/tf-load \
       /out/runtime/ \
  && install -m 0755 build/loader/tf_pack/tf-pack build/server/tf-server /out/tools/ \
@@ -66,7 +67,9 @@ RUN groupadd --system --gid 10001 terrain \
  && install -d -o terrain -g terrain -m 0755 /packs
 
 COPY --from=build /out/runtime/ /usr/local/bin/
-COPY data/default_terrain.asc data/default_terrain.prj data/README.md /usr/local/share/terrain-follow/
+# The bundled terrain as its source (with its origin and licence) and as a pack made from it at
+# build time, with the CRS that GDAL read (the runtime's tf-server reads packs; no GDAL here).
+COPY --from=build /out/share/ /usr/local/share/terrain-follow/
 COPY docker/entrypoint.sh /usr/local/bin/terrain-entrypoint
 RUN chmod 0755 /usr/local/bin/terrain-entrypoint \
  && if ldd /usr/local/bin/tf-* | grep 'not found'; then \
@@ -75,14 +78,14 @@ RUN chmod 0755 /usr/local/bin/terrain-entrypoint \
  && tf-server --help >/dev/null && tf-client --help >/dev/null && tf-load --help >/dev/null
 
 # tf-server's options, each also an environment variable TERRAIN_<NAME> (tf-server --help). The
-# compiled-in default terrain points into the build tree, so the bundled copy is named here; it
-# is served unless a pack is given (TERRAIN_PACK=/packs/NAME, or --pack: the entrypoint then
-# drops this default, since tf-server refuses both).
+# bundled terrain's pack is served unless another pack or a terrain is given (TERRAIN_PACK or
+# --pack replace it; with --terrain or TERRAIN_TERRAIN the entrypoint drops it, since tf-server
+# refuses a pack and a terrain together).
 #
 # A container's address is not loopback: tf-server refuses plaintext there unless told. Give it
 # TLS (TERRAIN_TLS_CERT, TERRAIN_TLS_KEY: docs/deployment.md) or, on a network that is yours
 # alone, TERRAIN_INSECURE=1.
-ENV TERRAIN_TERRAIN=/usr/local/share/terrain-follow/default_terrain.asc \
+ENV TERRAIN_PACK=/usr/local/share/terrain-follow/default_terrain.pack \
     TERRAIN_LISTEN=0.0.0.0:50051 \
     TERRAIN_METRICS_LISTEN=0.0.0.0:9464
 
@@ -117,4 +120,7 @@ RUN if ldd /usr/local/bin/tf-* | grep 'not found'; then \
 USER terrain
 
 # The last stage is the default target: `docker build` without --target makes the runtime image.
+# REVISION labels a rebuild (a rolling update's new image differs from the old in this alone).
 FROM runtime
+ARG REVISION=dev
+LABEL org.opencontainers.image.revision=${REVISION}

@@ -1,46 +1,76 @@
-# terrain-follow behind a gRPC load balancer: a one-shot `pack` service builds /packs/terrain.pack
-# (tf-pack), three tf-server replicas serve it once that has succeeded, nginx balances gRPC
-# across them on port 50051, and `loadtest` (profile loadtest) runs tf-load against nginx.
+# terrain-follow behind a gRPC load balancer, TLS on both legs, every image built here from the
+# base images of scripts/docker-base (no registry):
+#   certs     (one-shot) a throwaway CA, certificates for nginx and the replicas, a load-test token
+#   pack      (one-shot) tf-pack builds /packs/terrain.pack from the bundled terrain or your DEM
+#   server-N  three tf-server replicas serving it over TLS with tokens, locked down
+#   nginx     the balancer on host port 50051 (TLS), sending new streams to serving replicas
+#   loadtest  (profile loadtest) tf-load through nginx, heights checked against the pack
 #
-#   docker compose -f docker/compose.yaml up --build -d          # bundled terrain
+#   scripts/docker-base                                          # once: the base images
+#   docker-compose -f docker/compose.yaml up --build -d          # bundled terrain
 #   TERRAIN_DEM_DIR=$HOME/dem TERRAIN_DEM=/dem/N44W072.hgt \
-#     docker compose -f docker/compose.yaml up --build -d        # your DEM (any tf-pack input)
-#   docker compose -f docker/compose.yaml --profile loadtest run --rm loadtest
-#   docker compose -f docker/compose.yaml down                   # add -v to drop the packs volume
+#     docker-compose -f docker/compose.yaml up --build -d        # your DEM (any tf-pack input)
+#   docker-compose -f docker/compose.yaml --profile loadtest run --rm loadtest
+#   docker-compose -f docker/compose.yaml down -v                # containers, network, volumes
 #
 # Environment (shell or docker/.env): TERRAIN_DEM_DIR, a host folder mounted read-only at /dem
 # (default: the repository's data/); TERRAIN_DEM, the input inside the container (default: the
-# terrain bundled in the image); TERRAIN_PACK_ARGS, more `tf-pack build` options (e.g.
-# "--tin-error 0.5"); TERRAIN_PORT, the balancer's host port (default 50051). docs/deployment.md
-# has the rest.
+# bundled terrain); TERRAIN_PACK_ARGS, more `tf-pack build` options; TERRAIN_PORT, the
+# balancer's host port (default 50051). docs/deployment.md has the rest, your own certificates
+# included.
 
-x-image: &image
-  image: terrain-follow:${TERRAIN_IMAGE_TAG:-latest}
-  build:
-    context: ..
-    dockerfile: docker/Dockerfile
+x-build: &build
+  context: ..
+  dockerfile: docker/Dockerfile
+  args:
+    BUILD_JOBS: ${TERRAIN_BUILD_JOBS:-2}
 
 x-server: &server
-  <<: *image
+  image: terrain-follow:${TERRAIN_IMAGE_TAG:-latest}
+  build: *build                  # the default target: the runtime image
   command: ["tf-server"]
   environment:
     TERRAIN_PACK: /packs/terrain.pack
-    TERRAIN_TERRAIN: ""            # not the bundled terrain: tf-server takes a pack or a terrain
     TERRAIN_LISTEN: 0.0.0.0:50051
     TERRAIN_METRICS_LISTEN: 0.0.0.0:9464
+    TERRAIN_TLS_CERT: /certs/server.crt
+    TERRAIN_TLS_KEY: /certs/server.key
+    TERRAIN_TLS_CA: /certs/ca.crt  # what the image's health check trusts
+    TERRAIN_TOKENS: /certs/tokens
     TERRAIN_LOG_LEVEL: ${TERRAIN_LOG_LEVEL:-info}
   volumes:
     - packs:/packs:ro
+    - certs:/certs:ro
   depends_on:
+    certs:
+      condition: service_completed_successfully
     pack:
       condition: service_completed_successfully
-  # The image's HEALTHCHECK (tf-client health) decides when nginx starts.
+  # Locked down: nothing to write but /tmp, no capabilities, no privilege gained by exec.
+  read_only: true
+  tmpfs:
+    - /tmp
+  cap_drop: [ALL]
+  security_opt: ["no-new-privileges:true"]
+  # The image's HEALTHCHECK (grpc.health.v1 over TLS) decides when nginx starts.
   restart: unless-stopped
   stop_grace_period: 30s         # tf-server drains its streams on SIGTERM
 
 services:
+  certs:
+    image: terrain-follow-certs:${TERRAIN_IMAGE_TAG:-latest}
+    build:
+      context: ..
+      dockerfile: docker/certs.Dockerfile
+    volumes:
+      - certs:/certs
+    restart: "no"
+
   pack:
-    <<: *image
+    image: terrain-follow-tools:${TERRAIN_IMAGE_TAG:-latest}
+    build:
+      <<: *build
+      target: tools
     # sh -c: TERRAIN_PACK_ARGS splits into options; an empty TERRAIN_DEM means the bundled terrain.
     entrypoint: ["/bin/sh", "-c"]
     command:
@@ -53,6 +83,11 @@ services:
     volumes:
       - packs:/packs
       - ${TERRAIN_DEM_DIR:-../data}:/dem:ro
+    read_only: true
+    tmpfs:
+      - /tmp
+    cap_drop: [ALL]
+    security_opt: ["no-new-privileges:true"]
     healthcheck:
       disable: true
     restart: "no"
@@ -65,9 +100,13 @@ services:
     <<: *server
 
   nginx:
-    image: nginx:1.25
+    image: terrain-follow-nginx:${TERRAIN_IMAGE_TAG:-latest}
+    build:
+      context: ..
+      dockerfile: docker/nginx.Dockerfile
     volumes:
       - ./nginx.conf:/etc/nginx/nginx.conf:ro
+      - certs:/certs:ro
     ports:
       - "${TERRAIN_PORT:-50051}:50051"
     depends_on:
@@ -80,12 +119,16 @@ services:
     restart: unless-stopped
 
   loadtest:
-    <<: *image
+    image: terrain-follow:${TERRAIN_IMAGE_TAG:-latest}
     profiles: ["loadtest"]
     command:
       - tf-load
       - --server
       - nginx:50051
+      - --tls-ca
+      - /certs/ca.crt
+      - --token-file
+      - /certs/loadtest.token
       - --entities
       - "1000"
       - --streams
@@ -94,16 +137,23 @@ services:
       - "30"
       - --duration
       - "30"
+      - --answer-timeout
+      - "2"
       - --check-pack
       - /packs/terrain.pack
     volumes:
       - packs:/packs:ro
+      - certs:/certs:ro
     depends_on:
       nginx:
         condition: service_started
+    read_only: true
+    cap_drop: [ALL]
+    security_opt: ["no-new-privileges:true"]
     healthcheck:
       disable: true
     restart: "no"
 
 volumes:
   packs: {}
+  certs: {}

@@ -2,12 +2,13 @@
 # The image's entrypoint: runs its arguments (CMD: tf-server); arguments that start with '-' are
 # tf-server's options (docker run IMAGE --pack /packs/NAME); `health` is the HEALTHCHECK.
 #
-# The image sets TERRAIN_TERRAIN to the bundled terrain so that a bare `docker run` serves it.
-# tf-server refuses a pack and a terrain at once, so when tf-server is given a pack or another
-# terrain (TERRAIN_PACK, --pack, --terrain), that bundled default steps aside here.
+# The image sets TERRAIN_PACK to the bundled terrain's pack so that a bare `docker run` serves
+# it. tf-server refuses a pack and a terrain at once, so when tf-server is given a terrain
+# (TERRAIN_TERRAIN, --terrain), that bundled default steps aside here; another pack (--pack, or
+# TERRAIN_PACK set) replaces it anyway.
 set -eu
 
-bundled=/usr/local/share/terrain-follow/default_terrain.asc
+bundled=/usr/local/share/terrain-follow/default_terrain.pack
 
 case "${1:-}" in
   -*) set -- tf-server "$@" ;;
@@ -22,15 +23,15 @@ case "${1:-}" in
 esac
 
 if [ "${1:-}" = tf-server ] || [ "${1:-}" = /usr/local/bin/tf-server ]; then
-  if [ "${TERRAIN_TERRAIN:-}" = "$bundled" ]; then
+  if [ "${TERRAIN_PACK:-}" = "$bundled" ]; then
     other=""
-    [ -n "${TERRAIN_PACK:-}" ] && other=yes
+    [ -n "${TERRAIN_TERRAIN:-}" ] && other=yes
     for arg in "$@"; do
       case "$arg" in
-        --pack|--pack=*|--terrain|--terrain=*) other=yes ;;
+        --terrain|--terrain=*) other=yes ;;
       esac
     done
-    [ -z "$other" ] || unset TERRAIN_TERRAIN
+    [ -z "$other" ] || unset TERRAIN_PACK
   fi
 fi
 

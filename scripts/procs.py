@@ -80,6 +80,14 @@ class Server:
             self.log.close()
 
 
+def free_port():
+    """A loopback port nothing listens on right now."""
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 def build_pack(tf_pack, source, pack):
     subprocess.run([tf_pack, "build", source, "-o", pack], check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

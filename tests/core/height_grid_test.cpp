@@ -2,7 +2,9 @@
 #include "terrain/height_grid.h"
 
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -94,8 +96,12 @@ TEST(HeightGrid, AFifoIsRefusedWithoutBlocking) {
     std::remove(path.c_str());
     ASSERT_EQ(::mkfifo(path.c_str(), 0600), 0);
     auto read = std::async(std::launch::async, [&] { return ReadAsciiGrid(path); });
-    ASSERT_EQ(read.wait_for(std::chrono::seconds(5)), std::future_status::ready)
-        << "ReadAsciiGrid blocked on a FIFO";
+    if (read.wait_for(std::chrono::seconds(5)) != std::future_status::ready) {
+        // Open and close the other end, so that the blocked reader (and the test) can finish.
+        const int writer = ::open(path.c_str(), O_WRONLY | O_NONBLOCK);
+        if (writer >= 0) ::close(writer);
+        ADD_FAILURE() << "ReadAsciiGrid blocked on a FIFO";
+    }
     EXPECT_NE(read.get().error.find("not a regular file"), std::string::npos);
     std::remove(path.c_str());
 }

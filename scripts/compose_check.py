@@ -1,0 +1,234 @@
+"""scripts/compose-check's work: docker/compose.yaml brought up as a user would (base images from
+scripts/docker-base, every image built here), then tf-load from a container on the compose
+network through nginx (TLS, a token, heights checked against the pack) while one failure at a
+time is injected:
+
+  kill       one replica container is killed (SIGKILL); its restart policy brings it back
+  partition  one replica is cut off the network (docker network disconnect), then reconnected
+  rolling    the replicas are replaced one by one by a rebuilt image (each drains on SIGTERM)
+
+For each: updates sent and answered, lost, duplicated, out of order, heights checked, the longest
+any update waited for its answer, and how long after the event answers took 10 ms or more. Exits
+non-zero on any loss or wrong answer; removes every container, network and volume it made.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import procs
+from procs import Failure
+
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+COMPOSE_FILE = os.path.join(HERE, "docker", "compose.yaml")
+SERVERS = ("server-1", "server-2", "server-3")
+SLOW_MS = 10.0
+
+
+def log(message):
+    procs.log("compose-check", message)
+
+
+class Compose:
+    """docker-compose (or `docker compose`) on docker/compose.yaml under one project name."""
+
+    def __init__(self, project, env):
+        self.project = project
+        self.env = dict(os.environ, **env)
+        probe = subprocess.run(["docker-compose", "version"], capture_output=True)
+        self.command = ["docker-compose"] if probe.returncode == 0 else ["docker", "compose"]
+
+    def run(self, *args, check=True, capture=False, timeout=1800):
+        command = self.command + ["-p", self.project, "-f", COMPOSE_FILE, *args]
+        done = subprocess.run(command, env=self.env, text=True, timeout=timeout,
+                              capture_output=capture)
+        if check and done.returncode != 0:
+            raise Failure(f"{' '.join(command)} failed ({done.returncode})"
+                          + (f": {done.stderr.strip()[-2000:]}" if capture else ""))
+        return done
+
+    def container(self, service):
+        out = self.run("ps", "-q", service, capture=True).stdout.split()
+        if not out:
+            raise Failure(f"no container for {service}")
+        return out[0]
+
+    def network(self):
+        return f"{self.project}_default"
+
+
+def docker(*args, check=True):
+    done = subprocess.run(["docker", *args], capture_output=True, text=True)
+    if check and done.returncode != 0:
+        raise Failure(f"docker {' '.join(args)} failed: {done.stderr.strip()}")
+    return done.stdout.strip()
+
+
+def wait_healthy(compose, services, timeout=180):
+    deadline = time.monotonic() + timeout
+    for service in services:
+        while True:
+            state = docker("inspect", "--format", "{{.State.Health.Status}}",
+                           compose.container(service), check=False)
+            if state == "healthy":
+                break
+            if time.monotonic() > deadline:
+                raise Failure(f"{service} not healthy after {timeout} s (state {state})")
+            time.sleep(1)
+
+
+def load(compose, seconds, entities, streams):
+    """tf-load through nginx in a container on the compose network; returns its JSON report."""
+    args = ["--profile", "loadtest", "run", "--rm", "--no-deps", "-T", "loadtest", "tf-load",
+            "--server", "nginx:50051", "--tls-ca", "/certs/ca.crt", "--token-file",
+            "/certs/loadtest.token", "--entities", str(entities), "--streams", str(streams),
+            "--rate", "30", "--batch", "50", "--duration", str(seconds), "--warmup", "2",
+            "--answer-timeout", "2", "--flush-timeout", "60", "--check-pack",
+            "/packs/terrain.pack", "--json"]
+    done = compose.run(*args, check=False, capture=True, timeout=seconds + 300)
+    if not done.stdout.strip():
+        raise Failure(f"tf-load gave no report ({done.returncode}): {done.stderr.strip()[-2000:]}")
+    report = json.loads(done.stdout.strip().splitlines()[-1])["service"]
+    report["exit_code"] = done.returncode
+    return report
+
+
+def summarise(name, report, event_unix_s):
+    timeline = report["timeline"]
+    origin, width = timeline["origin_unix_s"], timeline["bin_s"]
+    slow = [i for i, us in enumerate(timeline["max_latency_us"]) if us >= SLOW_MS * 1000]
+    first_event_bin = int((event_unix_s - origin) / width)
+    after = [i for i in slow if i >= first_event_bin]
+    recovery_s = max(0.0, (after[-1] + 1) * width - (event_unix_s - origin)) if after else 0.0
+    return {"phase": name, "sent": report["sent"], "answered": report["answered"],
+            "lost": report["lost"], "duplicates": report["duplicates"],
+            "out_of_order": report["out_of_order"], "errors": report["errors"],
+            "checked": report["checked"], "mismatches": report["mismatches"],
+            "reconnects": report["reconnects"], "resent": report["resent"],
+            "stalls": report.get("stalls", 0), "longest_wait_ms": report["latency_us"]["max"] / 1000,
+            "p99_ms": report["latency_us"]["p99"] / 1000, "recovery_s": round(recovery_s, 2),
+            "correct": report["correct"] and report["exit_code"] == 0}
+
+
+def during_load(compose, seconds, entities, streams, at_s, action):
+    """Runs tf-load for `seconds` and `action()` `at_s` seconds into it; returns the report and
+    the wall-clock time of the action."""
+    result = {}
+
+    def run():
+        result["report"] = load(compose, seconds, entities, streams)
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    time.sleep(at_s + 5)  # the container's start and tf-load's first call come first
+    result["event"] = time.time()
+    action()
+    thread.join()
+    if "report" not in result:
+        raise Failure("tf-load did not report")
+    return result["report"], result["event"]
+
+
+def main():
+    parser = argparse.ArgumentParser(prog="scripts/compose-check", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seconds", type=float, default=40, help="tf-load run per failure")
+    parser.add_argument("--entities", type=int, default=1500)
+    parser.add_argument("--streams", type=int, default=30)
+    parser.add_argument("--short", action="store_true",
+                        help="20 s runs of 600 entities over 12 streams (CI)")
+    parser.add_argument("--keep", action="store_true", help="leave the deployment up")
+    parser.add_argument("--out", default=os.path.join(HERE, "build", "compose-check"))
+    options = parser.parse_args()
+    if options.short:
+        options.seconds, options.entities, options.streams = 20, 600, 12
+    os.makedirs(options.out, exist_ok=True)
+    project = f"tfcheck{os.getpid()}"
+    compose = Compose(project, {"TERRAIN_IMAGE_TAG": project, "TERRAIN_PORT": str(procs.free_port()),
+                                "DOCKER_BUILDKIT": "0", "COMPOSE_DOCKER_CLI_BUILD": "0"})
+    phases = []
+    started = time.monotonic()
+    try:
+        subprocess.run([os.path.join(HERE, "scripts", "docker-base")], check=True)
+        log(f"building the images and bringing {project} up")
+        compose.run("build")
+        compose.run("up", "-d")
+        wait_healthy(compose, SERVERS)
+        log(f"up in {time.monotonic() - started:.0f} s: "
+            + ", ".join(f"{s} {docker('inspect', '--format', '{{.State.Health.Status}}', compose.container(s))}"
+                        for s in SERVERS))
+        image = f"terrain-follow:{project}"
+        size_mb = int(docker("image", "inspect", "--format", "{{.Size}}", image)) / 1e6
+        log(f"runtime image {image}: {size_mb:.0f} MB")
+        at = options.seconds / 3
+
+        # (a) kill
+        victim = compose.container("server-1")
+        report, event = during_load(compose, options.seconds, options.entities, options.streams,
+                                    at, lambda: docker("kill", victim))
+        phases.append(summarise("kill server-1", report, event))
+        wait_healthy(compose, SERVERS)
+
+        # (b) partition
+        cut = compose.container("server-2")
+
+        def partition():
+            docker("network", "disconnect", compose.network(), cut)
+            time.sleep(5)
+            docker("network", "connect", "--alias", "server-2", compose.network(), cut)
+
+        report, event = during_load(compose, options.seconds, options.entities, options.streams,
+                                    at, partition)
+        phases.append(summarise("partition server-2 for 5 s", report, event))
+        wait_healthy(compose, SERVERS)
+
+        # (c) rolling update to a rebuilt image (a new revision label)
+        log("rebuilding the runtime image (revision 2)")
+        docker("build", "-f", os.path.join(HERE, "docker", "Dockerfile"), "--build-arg",
+               "REVISION=2", "-t", image, HERE)
+
+        def roll():
+            for service in SERVERS:
+                compose.run("up", "-d", "--no-deps", service)
+                wait_healthy(compose, [service])
+
+        report, event = during_load(compose, options.seconds * 1.5, options.entities,
+                                    options.streams, at, roll)
+        phases.append(summarise("rolling update of 3 replicas", report, event))
+        revisions = {docker("inspect", "--format",
+                            '{{index .Config.Labels "org.opencontainers.image.revision"}}',
+                            compose.container(s)) for s in SERVERS}
+        if revisions != {"2"}:
+            raise Failure(f"after the rolling update the replicas run revisions {revisions}")
+    finally:
+        if not options.keep:
+            compose.run("--profile", "loadtest", "down", "-v", "--remove-orphans", check=False)
+            for suffix in ("", "-tools", "-nginx", "-certs"):
+                docker("image", "rm", f"terrain-follow{suffix}:{project}", check=False)
+    with open(os.path.join(options.out, "compose-check.json"), "w") as f:
+        json.dump({"phases": phases, "image_mb": round(size_mb, 1)}, f, indent=1)
+    print(f"{'phase':<30} {'sent':>9} {'answered':>9} {'lost':>5} {'dup':>4} {'order':>5} "
+          f"{'heights':>13} {'reconnects':>10} {'stalls':>6} {'longest ms':>10} {'back <10ms s':>12}")
+    for p in phases:
+        print(f"{p['phase']:<30} {p['sent']:>9,} {p['answered']:>9,} {p['lost']:>5} "
+              f"{p['duplicates']:>4} {p['out_of_order']:>5} "
+              f"{p['checked'] - p['mismatches']:>6}/{p['checked']:<6} {p['reconnects']:>10} "
+              f"{p['stalls']:>6} {p['longest_wait_ms']:>10.0f} {p['recovery_s']:>12.2f}")
+    print(f"runtime image: {size_mb:.0f} MB")
+    wrong = [p["phase"] for p in phases if not p["correct"]]
+    if wrong:
+        log(f"answers lost, duplicated, out of order or wrong in: {', '.join(wrong)}")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except Failure as e:
+        log(str(e))
+        sys.exit(1)
