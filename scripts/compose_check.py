@@ -227,8 +227,4 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except Failure as e:
-        log(str(e))
-        sys.exit(1)
+    procs.run_main(main, "compose-check")

@@ -26,11 +26,6 @@ import procs
 from procs import Failure, Server
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DEFAULT_DEMS = [
-    os.path.join(HERE, "..", "shared", "data", "terrain", "dem",
-                 "topotoolbox_srtm_bigtujunga30m_utm11.tif"),
-    os.path.join(HERE, "data", "default_terrain.asc"),
-]
 P99_LIMIT_US = 10_000.0
 
 SCENARIOS = [
@@ -285,7 +280,7 @@ def main():
     known = {name for name, _, _ in SCENARIOS} | {"saturation", "crowd-mtls"}
     if wanted and not wanted <= known:
         parser.error(f"unknown scenario {', '.join(sorted(wanted - known))}")
-    dem = options.dem or next((d for d in DEFAULT_DEMS if os.path.exists(d)), None)
+    dem = options.dem or procs.default_dem()
     if not dem or not os.path.exists(dem):
         parser.error(f"no DEM at {dem}")
     binaries = procs.binaries(options.build_dir, ("tf-server", "tf-pack", "tf-load"))
@@ -354,8 +349,4 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except Failure as e:
-        log(str(e))
-        sys.exit(1)
+    procs.run_main(main, "loadtest")

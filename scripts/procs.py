@@ -13,6 +13,30 @@ class Failure(Exception):
     pass
 
 
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# The terrain the scripts serve unless told: a real 30 m DEM of ../shared/data/terrain, else the
+# bundled one.
+DEFAULT_DEMS = [
+    os.path.join(HERE, "..", "shared", "data", "terrain", "dem",
+                 "topotoolbox_srtm_bigtujunga30m_utm11.tif"),
+    os.path.join(HERE, "data", "default_terrain.asc"),
+]
+
+
+def default_dem():
+    """The first of DEFAULT_DEMS that exists, or None."""
+    return next((d for d in DEFAULT_DEMS if os.path.exists(d)), None)
+
+
+def run_main(main, prefix):
+    """sys.exit(main()), a Failure logged as `prefix: message` with exit status 1."""
+    try:
+        sys.exit(main())
+    except Failure as e:
+        log(prefix, str(e))
+        sys.exit(1)
+
+
 def log(prefix, message):
     print(f"{prefix}: {message}", file=sys.stderr, flush=True)
 

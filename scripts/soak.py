@@ -20,11 +20,6 @@ import procs
 from procs import Failure, Server
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DEFAULT_DEMS = [
-    os.path.join(HERE, "..", "shared", "data", "terrain", "dem",
-                 "topotoolbox_srtm_bigtujunga30m_utm11.tif"),
-    os.path.join(HERE, "data", "default_terrain.asc"),
-]
 GROWTH_LIMIT = 0.05
 
 
@@ -55,7 +50,7 @@ def main():
     if options.quick:
         options.minutes, options.entities, options.streams = 20 / 60, 2000, 20
         options.stream_lifetime, options.entity_churn, options.sample_seconds = 3.0, 0.05, 2.0
-    dem = options.dem or next((d for d in DEFAULT_DEMS if os.path.exists(d)), None)
+    dem = options.dem or procs.default_dem()
     if not dem:
         parser.error("no DEM")
     binaries = procs.binaries(options.build_dir, ("tf-server", "tf-pack", "tf-load"))
@@ -133,8 +128,4 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except Failure as e:
-        log(str(e))
-        sys.exit(1)
+    procs.run_main(main, "soak")

@@ -28,7 +28,7 @@ set_tests_properties(server.cpus_pins_every_thread PROPERTIES TIMEOUT 60)
 # More integration tests: a real DEM pack against the oracle, reflection, SIGTERM draining a real
 # tf-server process, idle session expiry, SamplePath stopping at a blocked strip.
 add_executable(server_more_tests server_more_test.cpp)
-target_link_libraries(server_more_tests PRIVATE terrain_testing terrain_server terrain_proto
+target_link_libraries(server_more_tests PRIVATE terrain_server_testing terrain_proto
                       terrain::baseline terrain::prepare terrain::pack GTest::gtest_main
                       terrain::warnings)
 target_compile_definitions(server_more_tests PRIVATE TF_SERVER_BINARY="$<TARGET_FILE:tf-server>")

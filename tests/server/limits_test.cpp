@@ -17,10 +17,10 @@ namespace terrain::server {
 namespace {
 
 using namespace std::chrono_literals;
-using testing::Eventually;
-using testing::Start;
-using testing::StubFor;
-using testing::Update;
+using testkit::Eventually;
+using testkit::Start;
+using testkit::StubFor;
+using testkit::Update;
 
 using Stream = grpc::ClientReaderWriter<v1::FollowRequest, v1::FollowResponse>;
 

@@ -20,14 +20,14 @@
 namespace terrain::server {
 namespace {
 
-using testing::HttpGet;
-using testing::Sample;
-using testing::ScrapeUntil;
-using testing::Start;
-using testing::Update;
+using testkit::HttpGet;
+using testkit::Sample;
+using testkit::ScrapeUntil;
+using testkit::Start;
+using testkit::Update;
 
 std::unique_ptr<v1::TerrainService::Stub> StubFor(const RunningServer& running) {
-    return testing::StubFor(running.port);
+    return testkit::StubFor(running.port);
 }
 
 TEST(MetricsTest, TheEndpointCountsFollowUpdatesByStatusAndGaugesStreamsAndSessions) {

@@ -15,9 +15,9 @@ namespace terrain::server {
 namespace {
 
 using namespace std::chrono_literals;
-using testing::ChannelTo;
-using testing::Start;
-using testing::StubFor;
+using testkit::ChannelTo;
+using testkit::Start;
+using testkit::StubFor;
 
 grpc::ByteBuffer Bytes(const std::string& bytes) {
     grpc::Slice slice(bytes);
@@ -43,7 +43,7 @@ TEST(ProtocolTest, AFollowMessageThatDoesNotParseEndsTheStreamWithInvalidArgumen
     ASSERT_TRUE(step(1));
     // First a good message, answered; then garbage.
     v1::FollowRequest good;
-    *good.add_updates() = testing::Update(1, 1, 55, 55);
+    *good.add_updates() = testkit::Update(1, 1, 55, 55);
     call->Write(Bytes(good.SerializeAsString()), reinterpret_cast<void*>(2));
     ASSERT_TRUE(step(2));
     grpc::ByteBuffer answer;
@@ -82,12 +82,12 @@ TEST(ProtocolTest, AUnaryRequestThatDoesNotParseIsInvalidArgument) {
         EXPECT_NE(status.error_message().find("does not parse"), std::string::npos) << method;
     }
     // Each call's slot goes back in its OnDone, just after the client has the answer.
-    EXPECT_TRUE(testing::Eventually(
+    EXPECT_TRUE(testkit::Eventually(
         [&] { return running->service->accounts().total_unary_calls() == 0; }));
 }
 
 TEST(ProtocolTest, MetadataThatIsNotUtf8IsServedEscaped) {
-    std::shared_ptr<ServedTerrain> served = testing::MakeSmallTerrain();
+    std::shared_ptr<ServedTerrain> served = testkit::MakeSmallTerrain();
     served->metadata.source_name = "h\xE4me.asc";           // Latin-1
     served->metadata.crs_name = "bad \x1B[2J name \xC0\xAF";  // an escape and an overlong form
     ServerConfig config;

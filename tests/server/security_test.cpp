@@ -15,11 +15,11 @@
 namespace terrain::server {
 namespace {
 
-using testing::ChannelTo;
-using testing::Start;
-using testing::StubFor;
-using testing::TempFile;
-using testing::TestCertificates;
+using testkit::ChannelTo;
+using testkit::Start;
+using testkit::StubFor;
+using testkit::TempFile;
+using testkit::TestCertificates;
 
 std::string Cert(const std::string& name) { return TestCertificates() + "/" + name; }
 
@@ -59,7 +59,7 @@ grpc::Status OneFollow(const std::shared_ptr<grpc::Channel>& channel) {
     context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
     auto stream = stub->Follow(&context);
     v1::FollowRequest request;
-    *request.add_updates() = testing::Update(1, 1, 55, 55);
+    *request.add_updates() = testkit::Update(1, 1, 55, 55);
     v1::FollowResponse response;
     if (stream->Write(request) && stream->Read(&response)) {
         stream->WritesDone();
@@ -98,7 +98,7 @@ TEST(SecurityTest, AClientIsNamedByItsCertificateSubject) {
     grpc::ClientContext first;
     auto open = stub->Follow(&first);  // holds the client's only stream
     v1::FollowRequest request;
-    *request.add_updates() = testing::Update(1, 1, 55, 55);
+    *request.add_updates() = testkit::Update(1, 1, 55, 55);
     v1::FollowResponse response;
     ASSERT_TRUE(open->Write(request) && open->Read(&response));
     const grpc::Status second = OneFollow(channel);
@@ -171,7 +171,7 @@ TEST_F(TokenTest, TheTokenNamesTheClientForItsLimits) {
     grpc::ClientContext first;
     auto open = stub->Follow(&first);
     v1::FollowRequest request;
-    *request.add_updates() = testing::Update(1, 1, 55, 55);
+    *request.add_updates() = testkit::Update(1, 1, 55, 55);
     v1::FollowResponse response;
     ASSERT_TRUE(open->Write(request) && open->Read(&response));
     const grpc::Status second = OneFollow(alice);

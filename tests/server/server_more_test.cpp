@@ -34,6 +34,7 @@
 #include "terrain/pack.h"
 #include "terrain/prepare.h"
 #include "terrain/v1/terrain.grpc.pb.h"
+#include "server_test_support.h"
 #include "test_meshes.h"
 
 extern char** environ;
@@ -48,14 +49,7 @@ std::shared_ptr<grpc::Channel> Connect(int port) {
                                grpc::InsecureChannelCredentials());
 }
 
-v1::EntityUpdate Update(uint64_t id, uint64_t sequence, double x, double y) {
-    v1::EntityUpdate u;
-    u.set_entity_id(id);
-    u.set_sequence(sequence);
-    u.set_x(x);
-    u.set_y(y);
-    return u;
-}
+using testkit::Update;
 
 // A folder under the test temp dir, unique to the running test and process, removed at the end.
 struct TempFolder {

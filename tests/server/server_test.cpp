@@ -18,6 +18,7 @@
 
 #include "terrain/locators.h"
 #include "terrain/v1/terrain.grpc.pb.h"
+#include "server_test_support.h"
 #include "test_meshes.h"
 
 namespace terrain::server {
@@ -70,12 +71,7 @@ class ServerTest : public ::testing::Test {
     }
 
     static v1::EntityUpdate Update(uint64_t id, uint64_t sequence, double x, double y) {
-        v1::EntityUpdate u;
-        u.set_entity_id(id);
-        u.set_sequence(sequence);
-        u.set_x(x);
-        u.set_y(y);
-        return u;
+        return testkit::Update(id, sequence, x, y);
     }
 
     static inline const ServedTerrain* served_ = nullptr;

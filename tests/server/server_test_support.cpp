@@ -14,7 +14,7 @@
 
 #include "test_meshes.h"
 
-namespace terrain::server::testing {
+namespace terrain::server::testkit {
 
 std::unique_ptr<ServedTerrain> MakeSmallTerrain(const std::string& locator) {
     const MeshInput input =
@@ -128,4 +128,4 @@ std::string TempFile(const std::string& name, const std::string& text) {
     return path;
 }
 
-}  // namespace terrain::server::testing
+}  // namespace terrain::server::testkit

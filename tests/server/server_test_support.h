@@ -13,7 +13,7 @@
 #include "terrain/client/channel.h"
 #include "terrain/v1/terrain.grpc.pb.h"
 
-namespace terrain::server::testing {
+namespace terrain::server::testkit {
 
 // A 20 x 20-cell grid of 10 m hills at the origin, served with `locator`.
 [[nodiscard]] std::unique_ptr<ServedTerrain> MakeSmallTerrain(const std::string& locator = "nas");
@@ -50,4 +50,4 @@ namespace terrain::server::testing {
 // Writes `text` to a new temporary file; returns its path.
 [[nodiscard]] std::string TempFile(const std::string& name, const std::string& text);
 
-}  // namespace terrain::server::testing
+}  // namespace terrain::server::testkit
