@@ -71,7 +71,8 @@ TEST(LimitsTest, AClientsSessionsAreBoundedAcrossItsStreams) {
         << status.error_message();
     // b's sessions went with it; a still works.
     EXPECT_TRUE(Send(*a, 400, 3));
-    EXPECT_EQ(running->service->accounts().total_sessions(), 8u);
+    // b's two are returned in its OnDone, just after the client saw it end.
+    EXPECT_TRUE(Eventually([&] { return running->service->accounts().total_sessions() == 8u; }));
     a->WritesDone();
     EXPECT_TRUE(a->Finish().ok());
     EXPECT_TRUE(Eventually([&] { return running->service->accounts().total_sessions() == 0; }));
@@ -213,7 +214,8 @@ TEST(LimitsTest, AnAnswerOverMaxAnswerBytesIsRefusedNamingTheLimit) {
     const grpc::Status refused = stub->SamplePath(&sample, path, &samples);
     EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
     EXPECT_NE(refused.error_message().find("SamplePath answer"), std::string::npos);
-    EXPECT_EQ(running->service->accounts().total_pending_bytes(), 0u);
+    EXPECT_TRUE(
+        Eventually([&] { return running->service->accounts().total_pending_bytes() == 0u; }));
 }
 
 TEST(LimitsTest, TheLimitsArePublishedInGetTerrainInfo) {
