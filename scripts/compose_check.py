@@ -24,7 +24,6 @@ import procs
 from procs import Failure
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-COMPOSE_FILE = os.path.join(HERE, "docker", "compose.yaml")
 SERVERS = ("server-1", "server-2", "server-3")
 SLOW_MS = 10.0
 
@@ -36,14 +35,15 @@ def log(message):
 class Compose:
     """docker-compose (or `docker compose`) on docker/compose.yaml under one project name."""
 
-    def __init__(self, project, env):
+    def __init__(self, project, env, source):
         self.project = project
+        self.file = os.path.join(source, "docker", "compose.yaml")
         self.env = dict(os.environ, **env)
         probe = subprocess.run(["docker-compose", "version"], capture_output=True)
         self.command = ["docker-compose"] if probe.returncode == 0 else ["docker", "compose"]
 
     def run(self, *args, check=True, capture=False, timeout=1800):
-        command = self.command + ["-p", self.project, "-f", COMPOSE_FILE, *args]
+        command = self.command + ["-p", self.project, "-f", self.file, *args]
         done = subprocess.run(command, env=self.env, text=True, timeout=timeout,
                               capture_output=capture)
         if check and done.returncode != 0:
@@ -59,6 +59,28 @@ class Compose:
 
     def network(self):
         return f"{self.project}_default"
+
+
+def snapshot(out):
+    """The tree as it is now (git's tracked files and the untracked ones it does not ignore),
+    copied to `out`: the images are built from it, so edits made meanwhile change nothing."""
+    import shutil
+    target = os.path.join(out, "source")
+    shutil.rmtree(target, ignore_errors=True)
+    listed = subprocess.run(["git", "-C", HERE, "ls-files", "-co", "--exclude-standard", "-z"],
+                            capture_output=True)
+    if listed.returncode == 0:
+        names = [n for n in listed.stdout.decode().split("\0") if n]
+    else:  # not a checkout (a tarball): everything but build trees
+        names = [os.path.relpath(os.path.join(d, f), HERE)
+                 for d, dirs, files in os.walk(HERE)
+                 for f in files if not os.path.relpath(d, HERE).startswith("build")]
+    for name in names:
+        source = os.path.join(HERE, name)
+        if os.path.isfile(source):
+            os.makedirs(os.path.dirname(os.path.join(target, name)), exist_ok=True)
+            shutil.copy2(source, os.path.join(target, name))
+    return target
 
 
 def docker(*args, check=True):
@@ -148,8 +170,9 @@ def main():
         options.seconds, options.entities, options.streams = 20, 600, 12
     os.makedirs(options.out, exist_ok=True)
     project = f"tfcheck{os.getpid()}"
+    source = snapshot(options.out)
     compose = Compose(project, {"TERRAIN_IMAGE_TAG": project, "TERRAIN_PORT": str(procs.free_port()),
-                                "DOCKER_BUILDKIT": "0", "COMPOSE_DOCKER_CLI_BUILD": "0"})
+                                "DOCKER_BUILDKIT": "0", "COMPOSE_DOCKER_CLI_BUILD": "0"}, source)
     phases = []
     started = time.monotonic()
     try:
@@ -188,8 +211,8 @@ def main():
 
         # (c) rolling update to a rebuilt image (a new revision label)
         log("rebuilding the runtime image (revision 2)")
-        docker("build", "-f", os.path.join(HERE, "docker", "Dockerfile"), "--build-arg",
-               "REVISION=2", "-t", image, HERE)
+        docker("build", "-f", os.path.join(source, "docker", "Dockerfile"), "--build-arg",
+               "REVISION=2", "-t", image, source)
 
         def roll():
             for service in SERVERS:

@@ -90,6 +90,9 @@ class Follower:
         initial_backoff, max_backoff: delay before the first reconnect attempt and its cap (it
             doubles per failed attempt, with jitter).
         retry_codes: the statuses treated as transient.
+        answer_timeout: a stream with updates in flight and no answer for this many seconds is
+            cancelled and its updates resent on a new one (a replica cut off behind a proxy
+            leaves the connection open and silent); None: wait for ever.
 
     Typical use::
 
@@ -106,7 +109,8 @@ class Follower:
                  on_result: Optional[Callable[[EntityResult], None]] = None,
                  reconnect_timeout: float = 30.0, initial_backoff: float = 0.05,
                  max_backoff: float = 2.0,
-                 retry_codes: Iterable[grpc.StatusCode] = DEFAULT_RETRY_CODES) -> None:
+                 retry_codes: Iterable[grpc.StatusCode] = DEFAULT_RETRY_CODES,
+                 answer_timeout: Optional[float] = 10.0) -> None:
         self._client = client
         self._on_result = on_result
         self._reconnect_timeout = reconnect_timeout
@@ -126,8 +130,14 @@ class Follower:
         self.reconnects = 0  # reconnect attempts after broken streams
         self.duplicates_dropped = 0  # results dropped as already delivered
         self.delivered = 0  # results delivered
+        self.stalls = 0  # streams cancelled for answer_timeout
+        self._answer_timeout = answer_timeout
+        self._progress_at = time.monotonic()  # the last answer, or a send into an empty queue
         self._thread = threading.Thread(target=self._run, name="terrain-follower", daemon=True)
         self._thread.start()
+        if answer_timeout:
+            threading.Thread(target=self._watch, name="terrain-follower-watch",
+                             daemon=True).start()
         client._register(self)
 
     # ---- the caller's side ----------------------------------------------------------------
@@ -263,6 +273,8 @@ class Follower:
         return remaining > 0 and (self._cond.wait(remaining) or time.monotonic() < deadline)
 
     def _submit(self, request: _Request) -> None:  # held
+        if not self._pending:
+            self._progress_at = time.monotonic()  # the answer clock starts here
         self._pending.append(request)
         if self._stream is not None:
             self._stream.requests.put(self._message(request, self._stream))
@@ -302,6 +314,7 @@ class Follower:
     def _deliver(self, response: terrain_pb2.FollowResponse) -> None:
         fresh: List[EntityResult] = []
         with self._cond:
+            self._progress_at = time.monotonic()
             if self._pending:
                 self._pending.popleft()
             for r in response.results:
@@ -345,6 +358,25 @@ class Follower:
                     pass
         finally:
             ready.cancel()
+
+    def _watch(self) -> None:
+        """Cancels a stream that has updates in flight and has answered nothing for
+        answer_timeout; _run then resends them on a new stream (CANCELLED is transient)."""
+        period = max(0.01, self._answer_timeout / 4)
+        while True:
+            with self._cond:
+                if self._error is not None or self._cancelled or (
+                        self._closing and not self._pending):
+                    return
+                call = None
+                if (self._pending and self._stream is not None and self._stream.call is not None
+                        and time.monotonic() - self._progress_at > self._answer_timeout):
+                    call = self._stream.call
+                    self.stalls += 1
+                    self._progress_at = time.monotonic()
+            if call is not None:
+                call.cancel()
+            time.sleep(period)
 
     def _run(self) -> None:
         try:
