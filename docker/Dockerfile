@@ -28,15 +28,18 @@ COPY scripts/setup scripts/setup
 RUN scripts/setup --no-build && rm -rf /var/lib/apt/lists/*
 
 COPY . .
-# Two configurations of one tree: build/ as scripts/setup makes it (tf-pack, tf-client, tf-load),
-# and build-lean/ for a tf-server without the input readers (no GDAL in the runtime image). No
-# cache mount: Debian 12's Docker has no BuildKit (buildx is not packaged), so this builds with
-# the classic builder, and a source change rebuilds from here.
-RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
-          -DTERRAIN_BUILD_TESTS=${BUILD_TESTS} >/dev/null \
- && scripts/setup \
+# Two configurations of one tree, only the commands the images carry: build/ (tf-pack, tf-client,
+# tf-load, a tf-server with every reader) and build-lean/ for a tf-server without the input
+# readers (no GDAL in the runtime image), the second mostly from ccache. No cache mount: Debian
+# 12's Docker has no BuildKit (buildx is not packaged), so this builds with the classic builder,
+# and a source change rebuilds from here. BUILD_TESTS=ON builds everything scripts/setup does.
+ENV CCACHE_DIR=/tmp/ccache
+RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DTERRAIN_BUILD_TESTS=${BUILD_TESTS} \
+          -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null \
+ && if [ "${BUILD_TESTS}" = ON ]; then scripts/setup; else \
+      cmake --build build --target tf-pack tf-client tf-load tf-server; fi \
  && cmake -S . -B build-lean -G Ninja -DCMAKE_BUILD_TYPE=Release -DTERRAIN_BUILD_TESTS=OFF \
-          -DTERRAIN_SERVER_READERS=OFF >/dev/null \
+          -DTERRAIN_SERVER_READERS=OFF -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null \
  && cmake --build build-lean --target tf-server \
  && mkdir -p /out/runtime /out/tools /out/share \
  && build/loader/tf_pack/tf-pack build data/default_terrain.asc -o /out/share/default_terrain.pack \
@@ -44,7 +47,8 @@ RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
  && install -m 0755 build-lean/server/tf-server build/client/tf-client build/loadtest/tf-load \
       /out/runtime/ \
  && install -m 0755 build/loader/tf_pack/tf-pack build/server/tf-server /out/tools/ \
- && strip --strip-unneeded /out/runtime/* /out/tools/* && ls -l /out/runtime /out/tools
+ && strip --strip-unneeded /out/runtime/* /out/tools/* && ls -l /out/runtime /out/tools \
+ && rm -rf /tmp/ccache
 
 # ---- runtime: tf-server, tf-client, tf-load and their libraries; a non-root user ----
 FROM ${BASE}:bookworm-slim AS runtime
