@@ -21,6 +21,8 @@ from typing import List, Optional
 
 import h2.config
 import h2.connection
+import h2.errors
+import h2.events
 
 from terrain_follow import TerrainClient, TerrainError
 from terrain_follow._stubs import terrain_pb2
@@ -170,6 +172,67 @@ class ConnectionTest(unittest.TestCase):
             capture_output=True, text=True, timeout=30)
         self.assertEqual(result.returncode, 1, result.stdout + result.stderr)
         self.assertIn(f"cannot listen on {self.server.address}", result.stdout + result.stderr)
+
+
+class KeepaliveTest(unittest.TestCase):
+    def test_a_client_that_pings_too_often_is_disconnected(self) -> None:
+        with TfServer(["--min-client-ping-seconds", "10"]) as server:
+            raw = RawGrpc(server.port)
+            try:
+                goaway = False
+                for i in range(6):  # without data, one ping in ten seconds is allowed
+                    raw.conn.ping(struct.pack(">Q", i))
+                    raw.sock.sendall(raw.conn.data_to_send())
+                    time.sleep(0.05)
+                raw.sock.settimeout(5)
+                deadline = time.monotonic() + 5
+                while time.monotonic() < deadline and not goaway:
+                    data = raw.sock.recv(65536)
+                    if not data:
+                        break
+                    for event in raw.conn.receive_data(data):
+                        if isinstance(event, h2.events.ConnectionTerminated):
+                            goaway = True
+                            self.assertEqual(event.error_code, h2.errors.ErrorCodes.ENHANCE_YOUR_CALM)
+                self.assertTrue(goaway, "no GOAWAY for too many pings")
+            finally:
+                raw.close()
+
+    def test_connections_are_closed_at_their_maximum_age(self) -> None:
+        with TfServer(["--max-connection-age-seconds", "1",
+                       "--max-connection-age-grace-seconds", "1"]) as server:
+            raw = RawGrpc(server.port)  # a stream open all along: age, not idleness, ends it
+            update = terrain_pb2.FollowRequest()
+            update.updates.add(entity_id=1, sequence=1, x=670000.0, y=4885000.0)
+            raw.call("/terrain.v1.TerrainService/Follow", update.SerializeToString(),
+                     end_stream=False)
+            try:
+                self.assertTrue(closed_by_peer(raw.sock, 8.0))
+            finally:
+                raw.close()
+
+
+class UnaryLimitTest(unittest.TestCase):
+    def test_calls_beyond_a_clients_limit_are_refused_while_its_answers_wait(self) -> None:
+        metrics_port = free_port()
+        with TfServer(["--metrics-listen", f"127.0.0.1:{metrics_port}",
+                       "--max-client-unary-calls", "3"]) as server:
+            with TerrainClient(server.address) as client:
+                info = client.info()
+            path = terrain_pb2.SamplePathRequest(spacing=(info.max_x - info.min_x) / 90_000)
+            path.vertices.add(x=info.min_x, y=info.min_y)
+            path.vertices.add(x=info.max_x, y=info.min_y)
+            raw = RawGrpc(server.port)  # never reads: each call keeps its slot
+            try:
+                for _ in range(8):
+                    raw.call("/terrain.v1.TerrainService/SamplePath", path.SerializeToString())
+                deadline = time.monotonic() + 5
+                series = 'terrain_limit_refusals_total{limit="max_client_unary_calls"}'
+                while metric(metrics_port, series) < 5:
+                    self.assertLess(time.monotonic(), deadline, "calls over the limit were taken")
+                    time.sleep(0.1)
+            finally:
+                raw.close()
 
 
 class MetricsEndpointTest(unittest.TestCase):
