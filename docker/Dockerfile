@@ -15,10 +15,9 @@ ARG BASE=terrain-follow/debian
 # ---- build: the project's own scripts/setup (Debian packages, then a Release build) ----
 FROM ${BASE}:bookworm AS build
 
-# Parallel compile jobs (scripts/setup builds with `cmake --build`, which reads
-# CMAKE_BUILD_PARALLEL_LEVEL); the test suite is left out of the image build unless asked for.
+# Parallel compile jobs (`cmake --build` reads CMAKE_BUILD_PARALLEL_LEVEL). The tests, docs and
+# most scripts are not in the build context (.dockerignore): the images need none of them.
 ARG BUILD_JOBS=2
-ARG BUILD_TESTS=OFF
 ENV DEBIAN_FRONTEND=noninteractive \
     CMAKE_BUILD_PARALLEL_LEVEL=${BUILD_JOBS}
 
@@ -32,12 +31,11 @@ COPY . .
 # tf-load, a tf-server with every reader) and build-lean/ for a tf-server without the input
 # readers (no GDAL in the runtime image), the second mostly from ccache. No cache mount: Debian
 # 12's Docker has no BuildKit (buildx is not packaged), so this builds with the classic builder,
-# and a source change rebuilds from here. BUILD_TESTS=ON builds everything scripts/setup does.
+# and a source change rebuilds from here.
 ENV CCACHE_DIR=/tmp/ccache
-RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DTERRAIN_BUILD_TESTS=${BUILD_TESTS} \
+RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DTERRAIN_BUILD_TESTS=OFF \
           -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null \
- && if [ "${BUILD_TESTS}" = ON ]; then scripts/setup; else \
-      cmake --build build --target tf-pack tf-client tf-load tf-server; fi \
+ && cmake --build build --target tf-pack tf-client tf-load tf-server \
  && cmake -S . -B build-lean -G Ninja -DCMAKE_BUILD_TYPE=Release -DTERRAIN_BUILD_TESTS=OFF \
           -DTERRAIN_SERVER_READERS=OFF -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null \
  && cmake --build build-lean --target tf-server \

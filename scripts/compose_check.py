@@ -3,7 +3,7 @@ scripts/docker-base, every image built here), then tf-load from a container on t
 network through nginx (TLS, a token, heights checked against the pack) while one failure at a
 time is injected:
 
-  kill       one replica container is killed (SIGKILL); its restart policy brings it back
+  kill       one replica container is killed (docker kill: SIGKILL), started again afterwards
   partition  one replica is cut off the network (docker network disconnect), then reconnected
   rolling    the replicas are replaced one by one by a rebuilt image (each drains on SIGTERM)
 
@@ -88,6 +88,13 @@ def docker(*args, check=True):
     if check and done.returncode != 0:
         raise Failure(f"docker {' '.join(args)} failed: {done.stderr.strip()}")
     return done.stdout.strip()
+
+
+def reload_nginx(compose):
+    """nginx resolves the replicas' names when it (re)loads its configuration: after a replica
+    came back with another address, a graceful reload points it there (streams in flight stay
+    on the old workers until they end)."""
+    docker("exec", compose.container("nginx"), "nginx", "-s", "reload")
 
 
 def wait_healthy(compose, services, timeout=180):
@@ -194,7 +201,11 @@ def main():
         report, event = during_load(compose, options.seconds, options.entities, options.streams,
                                     at, lambda: docker("kill", victim))
         phases.append(summarise("kill server-1", report, event))
+        # A killed container stays down (Docker counts `docker kill` as a stop: no restart
+        # policy); start it again for the next phase.
+        docker("start", victim)
         wait_healthy(compose, SERVERS)
+        reload_nginx(compose)
 
         # (b) partition
         cut = compose.container("server-2")
@@ -203,6 +214,7 @@ def main():
             docker("network", "disconnect", compose.network(), cut)
             time.sleep(5)
             docker("network", "connect", "--alias", "server-2", compose.network(), cut)
+            reload_nginx(compose)  # its address may have changed
 
         report, event = during_load(compose, options.seconds, options.entities, options.streams,
                                     at, partition)
@@ -218,6 +230,7 @@ def main():
             for service in SERVERS:
                 compose.run("up", "-d", "--no-deps", service)
                 wait_healthy(compose, [service])
+                reload_nginx(compose)  # the new container's address
 
         report, event = during_load(compose, options.seconds * 1.5, options.entities,
                                     options.streams, at, roll)
