@@ -179,22 +179,41 @@ class KeepaliveTest(unittest.TestCase):
         with TfServer(["--min-client-ping-seconds", "10"]) as server:
             raw = RawGrpc(server.port)
             try:
-                goaway = False
-                for i in range(6):  # without data, one ping in ten seconds is allowed
-                    raw.conn.ping(struct.pack(">Q", i))
-                    raw.sock.sendall(raw.conn.data_to_send())
-                    time.sleep(0.05)
-                raw.sock.settimeout(5)
-                deadline = time.monotonic() + 5
-                while time.monotonic() < deadline and not goaway:
-                    data = raw.sock.recv(65536)
+                codes: list[int] = []
+
+                def read_events(timeout: float) -> bool:
+                    """Reads what the server sent; False once it has closed the connection."""
+                    raw.sock.settimeout(timeout)
+                    try:
+                        data = raw.sock.recv(65536)
+                    except socket.timeout:
+                        return True
+                    except ConnectionResetError:
+                        return False
                     if not data:
-                        break
+                        return False
                     for event in raw.conn.receive_data(data):
                         if isinstance(event, h2.events.ConnectionTerminated):
-                            goaway = True
-                            self.assertEqual(event.error_code, h2.errors.ErrorCodes.ENHANCE_YOUR_CALM)
-                self.assertTrue(goaway, "no GOAWAY for too many pings")
+                            codes.append(event.error_code)
+                    return True
+
+                # Without data, one ping in ten seconds is allowed; the server may close the
+                # connection right after its GOAWAY, so each ping is followed by a read.
+                for i in range(6):
+                    if codes:
+                        break
+                    try:
+                        raw.conn.ping(struct.pack(">Q", i))
+                        raw.sock.sendall(raw.conn.data_to_send())
+                    except (BrokenPipeError, ConnectionResetError):
+                        break
+                    if not read_events(0.05):
+                        break
+                deadline = time.monotonic() + 5
+                while not codes and time.monotonic() < deadline and read_events(0.5):
+                    pass
+                self.assertTrue(codes, "no GOAWAY for too many pings")
+                self.assertEqual(codes[0], h2.errors.ErrorCodes.ENHANCE_YOUR_CALM)
             finally:
                 raw.close()
 
@@ -354,13 +373,20 @@ class MemoryReturnTest(unittest.TestCase):
         server = TfServer().start()
         try:
             base = server.rss_bytes()
-            load = subprocess.run(
+            load = subprocess.Popen(
                 [os.environ["TF_LOAD"], "--server", server.address, "--entities", "300000",
                  "--streams", "30", "--rate", "0.5", "--batch", "1000", "--duration", "3",
-                 "--warmup", "0", "--check-every", "0"], capture_output=True, text=True,
-                timeout=120)
-            self.assertEqual(load.returncode, 0, load.stdout + load.stderr)
-            grown = server.rss_bytes() - base
+                 "--warmup", "0", "--check-every", "0"], stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT, text=True)
+            # The peak is sampled while the streams are open: once they close, the
+            # housekeeper may give the memory back before the load has even exited.
+            peak = base
+            while load.poll() is None:
+                peak = max(peak, server.rss_bytes())
+                time.sleep(0.05)
+            output = load.communicate(timeout=120)[0]
+            self.assertEqual(load.returncode, 0, output)
+            grown = peak - base
             self.assertGreater(grown, 20 << 20)  # 300,000 sessions were held
             deadline = time.monotonic() + 10
             while server.rss_bytes() - base > grown // 4:
