@@ -97,7 +97,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             FollowStream stream(*f.served, f.config, f.accounts->Get("fuzz"));
             uint32_t now_s = 0;
             while (size >= 2) {
-                const size_t length = std::min<size_t>(data[0] | (data[1] << 8), size - 2);
+                const size_t length =
+                    std::min<size_t>(size_t{data[0]} | (size_t{data[1]} << 8u), size - 2);
                 v1::FollowRequest request;
                 const bool parsed = request.ParseFromArray(data + 2, static_cast<int>(length));
                 data += 2 + length;

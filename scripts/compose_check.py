@@ -111,18 +111,31 @@ def wait_healthy(compose, services, timeout=180):
 
 
 def load(compose, seconds, entities, streams):
-    """tf-load through nginx in a container on the compose network; returns its JSON report."""
-    args = ["--profile", "loadtest", "run", "--rm", "--no-deps", "-T", "loadtest", "tf-load",
-            "--server", "nginx:50051", "--tls-ca", "/certs/ca.crt", "--token-file",
+    """tf-load through nginx in a container on the compose network; returns its JSON report.
+
+    The report is read with `docker logs` after the container exits, not from an attached
+    `run`: output attached through compose can come back cut or garbled at the container's exit
+    (docker/compose#658, moby/moby#49655), and the report is one long line."""
+    name = f"{compose.project}-load-{int(time.time() * 1000)}"
+    args = ["--profile", "loadtest", "run", "-d", "--name", name, "--no-deps", "loadtest",
+            "tf-load", "--server", "nginx:50051", "--tls-ca", "/certs/ca.crt", "--token-file",
             "/certs/loadtest.token", "--entities", str(entities), "--streams", str(streams),
             "--rate", "30", "--batch", "50", "--duration", str(seconds), "--warmup", "2",
             "--answer-timeout", "2", "--flush-timeout", "60", "--check-pack",
             "/packs/terrain.pack", "--json"]
-    done = compose.run(*args, check=False, capture=True, timeout=seconds + 300)
-    if not done.stdout.strip():
-        raise Failure(f"tf-load gave no report ({done.returncode}): {done.stderr.strip()[-2000:]}")
-    report = json.loads(done.stdout.strip().splitlines()[-1])["service"]
-    report["exit_code"] = done.returncode
+    compose.run(*args, capture=True)
+    try:
+        waited = subprocess.run(["docker", "wait", name], capture_output=True, text=True,
+                                timeout=seconds + 300)
+        logs = subprocess.run(["docker", "logs", name], capture_output=True, text=True)
+    finally:
+        docker("rm", "-f", name, check=False)
+    lines = [line for line in logs.stdout.splitlines() if line.startswith("{")]
+    if waited.returncode != 0 or not lines:
+        raise Failure(f"tf-load gave no report (exit {waited.stdout.strip()}): "
+                      f"{logs.stderr.strip()[-2000:]}")
+    report = json.loads(lines[-1])["service"]
+    report["exit_code"] = int(waited.stdout.strip())
     return report
 
 
@@ -149,7 +162,10 @@ def during_load(compose, seconds, entities, streams, at_s, action):
     result = {}
 
     def run():
-        result["report"] = load(compose, seconds, entities, streams)
+        try:
+            result["report"] = load(compose, seconds, entities, streams)
+        except Exception as e:  # re-raised below, in the caller's thread
+            result["error"] = e
 
     thread = threading.Thread(target=run)
     thread.start()
@@ -157,8 +173,8 @@ def during_load(compose, seconds, entities, streams, at_s, action):
     result["event"] = time.time()
     action()
     thread.join()
-    if "report" not in result:
-        raise Failure("tf-load did not report")
+    if "error" in result:
+        raise result["error"]
     return result["report"], result["event"]
 
 

@@ -10,10 +10,9 @@
 namespace terrain::server {
 
 FollowReactor::FollowReactor(grpc::CallbackServerContext* context, const ServedTerrain& served,
-                             const ServerConfig& config, Metrics& metrics,
-                             Housekeeper& housekeeper, std::shared_ptr<ClientAccount> account)
+                             const ServerConfig& config, Metrics& metrics, Housekeeper& housekeeper,
+                             std::shared_ptr<ClientAccount> account)
     : context_(context),
-      served_(served),
       config_(config),
       metrics_(metrics),
       housekeeper_(housekeeper),
@@ -54,8 +53,7 @@ void FollowReactor::OnReadDone(bool ok) {
 
 grpc::Status FollowReactor::Answer() {
     const size_t bytes = read_buffer_.Length();
-    if (!grpc::SerializationTraits<v1::FollowRequest>::Deserialize(&read_buffer_, &request_)
-             .ok()) {
+    if (!grpc::SerializationTraits<v1::FollowRequest>::Deserialize(&read_buffer_, &request_).ok()) {
         metrics_.CountUnparsable();
         return Unparsable("terrain.v1.FollowRequest", bytes);
     }
@@ -111,8 +109,7 @@ void FollowReactor::Sweep(Clock::time_point now) {
         if (ended_) return;
         stream_.ExpireIdle(SecondsOpen(now));
         if (write_started_at_ != Clock::time_point{}) {
-            stalled =
-                now - write_started_at_ > std::chrono::seconds(config_.write_timeout_seconds);
+            stalled = now - write_started_at_ > std::chrono::seconds(config_.write_timeout_seconds);
             if (stalled) end_status_ = "write timeout: the peer does not read its answers";
         } else {
             idle = config_.idle_stream_seconds != 0 &&

@@ -51,7 +51,6 @@ class FollowReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grp
     [[nodiscard]] uint32_t SecondsOpen(Clock::time_point now) const;
 
     grpc::CallbackServerContext* const context_;
-    const ServedTerrain& served_;
     const ServerConfig& config_;
     Metrics& metrics_;
     Housekeeper& housekeeper_;
