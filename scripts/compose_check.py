@@ -110,32 +110,28 @@ def wait_healthy(compose, services, timeout=180):
             time.sleep(1)
 
 
-def load(compose, seconds, entities, streams):
+def load(compose, seconds, entities, streams, reports):
     """tf-load through nginx in a container on the compose network; returns its JSON report.
 
-    The report is read with `docker logs` after the container exits, not from an attached
-    `run`: output attached through compose can come back cut or garbled at the container's exit
-    (docker/compose#658, moby/moby#49655), and the report is one long line."""
-    name = f"{compose.project}-load-{int(time.time() * 1000)}"
-    args = ["--profile", "loadtest", "run", "-d", "--name", name, "--no-deps", "loadtest",
-            "tf-load", "--server", "nginx:50051", "--tls-ca", "/certs/ca.crt", "--token-file",
-            "/certs/loadtest.token", "--entities", str(entities), "--streams", str(streams),
-            "--rate", "30", "--batch", "50", "--duration", str(seconds), "--warmup", "2",
-            "--answer-timeout", "2", "--flush-timeout", "60", "--check-pack",
-            "/packs/terrain.pack", "--json"]
-    compose.run(*args, capture=True)
-    try:
-        waited = subprocess.run(["docker", "wait", name], capture_output=True, text=True,
-                                timeout=seconds + 300)
-        logs = subprocess.run(["docker", "logs", name], capture_output=True, text=True)
-    finally:
-        docker("rm", "-f", name, check=False)
-    lines = [line for line in logs.stdout.splitlines() if line.startswith("{")]
-    if waited.returncode != 0 or not lines:
-        raise Failure(f"tf-load gave no report (exit {waited.stdout.strip()}): "
-                      f"{logs.stderr.strip()[-2000:]}")
-    report = json.loads(lines[-1])["service"]
-    report["exit_code"] = int(waited.stdout.strip())
+    tf-load writes the report into `reports` (a host folder mounted into the container): output
+    attached through compose, or read back with `docker logs`, came back cut at a multiple of
+    4 KiB here (docker/compose#658, moby/moby#49655), and the report is one long line."""
+    name = f"load-{int(time.time() * 1000)}.json"
+    command = ["tf-load", "--server", "nginx:50051", "--tls-ca", "/certs/ca.crt",
+               "--token-file", "/certs/loadtest.token", "--entities", str(entities),
+               "--streams", str(streams), "--rate", "30", "--batch", "50", "--duration",
+               str(seconds), "--warmup", "2", "--answer-timeout", "2", "--flush-timeout", "60",
+               "--check-pack", "/packs/terrain.pack", "--json"]
+    done = compose.run("--profile", "loadtest", "run", "--rm", "--no-deps", "-T", "-v",
+                       f"{reports}:/reports", "loadtest", "sh", "-c",
+                       f'exec "$@" > /reports/{name}', "sh", *command,
+                       check=False, capture=True, timeout=seconds + 300)
+    path = os.path.join(reports, name)
+    if not os.path.exists(path) or os.path.getsize(path) == 0:
+        raise Failure(f"tf-load gave no report ({done.returncode}): {done.stderr.strip()[-2000:]}")
+    with open(path) as f:
+        report = json.load(f)["service"]
+    report["exit_code"] = done.returncode
     return report
 
 
@@ -156,14 +152,19 @@ def summarise(name, report, event_unix_s):
             "correct": report["correct"] and report["exit_code"] == 0}
 
 
-def during_load(compose, seconds, entities, streams, at_s, action):
+def record(phases, phase):
+    log(json.dumps(phase))  # as it comes: a later phase's failure leaves this one on record
+    phases.append(phase)
+
+
+def during_load(compose, seconds, entities, streams, reports, at_s, action):
     """Runs tf-load for `seconds` and `action()` `at_s` seconds into it; returns the report and
     the wall-clock time of the action."""
     result = {}
 
     def run():
         try:
-            result["report"] = load(compose, seconds, entities, streams)
+            result["report"] = load(compose, seconds, entities, streams, reports)
         except Exception as e:  # re-raised below, in the caller's thread
             result["error"] = e
 
@@ -194,6 +195,9 @@ def main():
     os.makedirs(options.out, exist_ok=True)
     project = f"tfcheck{os.getpid()}"
     source = snapshot(options.out)
+    reports = os.path.join(options.out, "reports")  # tf-load's, written as the image's user
+    os.makedirs(reports, exist_ok=True)
+    os.chmod(reports, 0o777)
     compose = Compose(project, {"TERRAIN_IMAGE_TAG": project, "TERRAIN_PORT": str(procs.free_port()),
                                 "DOCKER_BUILDKIT": "0", "COMPOSE_DOCKER_CLI_BUILD": "0"}, source)
     phases = []
@@ -215,8 +219,8 @@ def main():
         # (a) kill
         victim = compose.container("server-1")
         report, event = during_load(compose, options.seconds, options.entities, options.streams,
-                                    at, lambda: docker("kill", victim))
-        phases.append(summarise("kill server-1", report, event))
+                                    reports, at, lambda: docker("kill", victim))
+        record(phases, summarise("kill server-1", report, event))
         # A killed container stays down (Docker counts `docker kill` as a stop: no restart
         # policy); start it again for the next phase.
         docker("start", victim)
@@ -233,8 +237,8 @@ def main():
             reload_nginx(compose)  # its address may have changed
 
         report, event = during_load(compose, options.seconds, options.entities, options.streams,
-                                    at, partition)
-        phases.append(summarise("partition server-2 for 5 s", report, event))
+                                    reports, at, partition)
+        record(phases, summarise("partition server-2 for 5 s", report, event))
         wait_healthy(compose, SERVERS)
 
         # (c) rolling update to a rebuilt image (a new revision label)
@@ -249,8 +253,8 @@ def main():
                 reload_nginx(compose)  # the new container's address
 
         report, event = during_load(compose, options.seconds * 1.5, options.entities,
-                                    options.streams, at, roll)
-        phases.append(summarise("rolling update of 3 replicas", report, event))
+                                    options.streams, reports, at, roll)
+        record(phases, summarise("rolling update of 3 replicas", report, event))
         revisions = {docker("inspect", "--format",
                             '{{index .Config.Labels "org.opencontainers.image.revision"}}',
                             compose.container(s)) for s in SERVERS}
