@@ -4,7 +4,9 @@
 // --locator null: the same server with no terrain work) and reports the service's throughput as
 // a ratio of that ceiling. Exits 1 when any answer is wrong, lost, duplicated or out of order.
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <optional>
 #include <string>
@@ -85,7 +87,12 @@ int main(int argc, char** argv) {
         }
         const std::string out = json ? terrain::load::FormatJson(label, spec, service, ceiling)
                                      : terrain::load::FormatTable(label, spec, service, ceiling);
-        std::fputs(out.c_str(), stdout);
+        // Flushed here, not at exit: a report piped to a file must be whole even if something
+        // after main fails, and a write error (a full disk) is an error.
+        if (std::fputs(out.c_str(), stdout) < 0 || std::fflush(stdout) != 0) {
+            std::fprintf(stderr, "tf-load: cannot write the report: %s\n", std::strerror(errno));
+            return 1;
+        }
         const bool correct = service.Correct() && (!ceiling || ceiling->Correct());
         if (!correct) {
             std::fprintf(stderr,

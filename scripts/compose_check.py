@@ -132,6 +132,8 @@ def load(compose, seconds, entities, streams, reports):
     with open(path) as f:
         report = json.load(f)["service"]
     report["exit_code"] = done.returncode
+    if done.returncode != 0:
+        log(f"tf-load exited {done.returncode}: {done.stderr.strip()[-2000:]}")
     return report
 
 
