@@ -69,10 +69,11 @@ TEST(LimitsTest, AClientsSessionsAreBoundedAcrossItsStreams) {
                                           std::to_string(10 * FollowStream::kSessionBytes)),
               std::string::npos)
         << status.error_message();
-    // b's sessions went with it; a still works.
+    // b's sessions went with it, returned in its OnDone, just after the client saw it end;
+    // then a still works.
+    EXPECT_TRUE(Eventually([&] { return running->service->accounts().total_sessions() == 5u; }));
     EXPECT_TRUE(Send(*a, 400, 3));
-    // b's two are returned in its OnDone, just after the client saw it end.
-    EXPECT_TRUE(Eventually([&] { return running->service->accounts().total_sessions() == 8u; }));
+    EXPECT_EQ(running->service->accounts().total_sessions(), 8u);
     a->WritesDone();
     EXPECT_TRUE(a->Finish().ok());
     EXPECT_TRUE(Eventually([&] { return running->service->accounts().total_sessions() == 0; }));
