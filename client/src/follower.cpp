@@ -240,8 +240,6 @@ void Follower::Impl::OnDone(Stream* stream, const grpc::Status& status) {
     {
         std::lock_guard lock(mu_);
         if (stream_ == stream) stream_ = nullptr;
-        std::erase(open_, stream);
-        delete stream;
         if (!stopping_ && !failed_) {
             const RetryAdvice advice = AdviseRetry(
                 status.error_code(), RetryPushback(stream_context->GetServerTrailingMetadata()));
@@ -262,8 +260,14 @@ void Follower::Impl::OnDone(Stream* stream, const grpc::Status& status) {
             }
         }
     }
-    changed_.notify_all();
+    // While the stream is still in open_, Close waits: this object outlives the callback.
     if (report && on_error_) on_error_(status);
+    // The last touch of this object: once the lock is released with open_ empty, Close may
+    // return and the Follower be destroyed, so the notification is sent under the lock.
+    std::lock_guard lock(mu_);
+    std::erase(open_, stream);
+    delete stream;
+    changed_.notify_all();
 }
 
 void Follower::Impl::Fail(std::unique_lock<std::mutex>& lock, const grpc::Status& status) {
