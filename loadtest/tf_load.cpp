@@ -14,10 +14,8 @@
 #include "load_report_format.h"
 #include "load_run.h"
 #include "terrain/tools/connection_options.h"
-#include "terrain/tools/grpc_runtime.h"
 
 int main(int argc, char** argv) {
-    const terrain::tools::GrpcRuntime grpc_runtime;  // first: gRPC shuts down after the rest
     using terrain::load::LoadSpec;
     LoadSpec spec;
     std::string server = "127.0.0.1:50051", null_server, label = "load", mode = "open";

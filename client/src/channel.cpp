@@ -1,11 +1,14 @@
 #include "terrain/client/channel.h"
 
 #include <grpcpp/create_channel.h>
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/security/credentials.h>
 #include <grpcpp/support/channel_arguments.h>
 #include <grpcpp/support/client_interceptor.h>
 
+#include <chrono>
 #include <fstream>
+#include <future>
 #include <sstream>
 #include <vector>
 
@@ -17,8 +20,7 @@ namespace {
 int Milliseconds(std::chrono::milliseconds ms) { return static_cast<int>(ms.count()); }
 
 ClientError BadOption(const std::string& message) {
-    return ClientError("MakeChannel",
-                       grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, message));
+    return ClientError("MakeChannel", grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, message));
 }
 
 std::string ReadFile(const std::string& path, const char* what) {
@@ -29,6 +31,31 @@ std::string ReadFile(const std::string& path, const char* what) {
         throw BadOption("cannot read the " + std::string(what) + " " + path);
     }
     return bytes.str();
+}
+
+// gRPC 1.51 serves the callback API of every channel from one process-wide queue where its I/O
+// manager does not poll in the background (Linux). Channels hold references to that queue; when
+// the last one goes, gRPC shuts the queue down and joins its threads, and makes a new one for the
+// next channel. That teardown races with the queue's own threads: a double free in
+// grpc_cq_internal_unref, which ASan caught in tf-load after its streams reconnected through
+// nginx (couchbase-cxx-client hit the same). So one channel that has made a callback call is
+// kept for the life of the process, and the queue is never torn down.
+void KeepTheCallbackQueue() {
+    static std::shared_ptr<grpc::Channel>* const kept = [] {
+        auto* channel = new std::shared_ptr<grpc::Channel>(
+            grpc::CreateChannel("ipv4:127.0.0.1:1", grpc::InsecureChannelCredentials()));
+        grpc::GenericStub stub(*channel);
+        grpc::ClientContext context;
+        context.set_deadline(std::chrono::system_clock::now());  // the call need only exist
+        grpc::Slice empty("");
+        grpc::ByteBuffer request(&empty, 1), response;  // an empty message (a default is none)
+        std::promise<void> done;
+        stub.UnaryCall(&context, "/terrain.v1.TerrainService/GetTerrainInfo", grpc::StubOptions(),
+                       &request, &response, [&done](const grpc::Status&) { done.set_value(); });
+        done.get_future().wait();
+        return channel;
+    }();
+    (void)kept;
 }
 
 // Adds the bearer token to every call's metadata. An interceptor rather than call credentials:
@@ -79,6 +106,7 @@ bool IsLoopbackTarget(const std::string& target) {
 
 std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target,
                                            const ChannelOptions& options) {
+    KeepTheCallbackQueue();
     grpc::ChannelArguments args;
     args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, Milliseconds(options.min_reconnect_backoff));
     args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, Milliseconds(options.min_reconnect_backoff));

@@ -11,10 +11,8 @@
 #include "input.h"
 #include "terrain/client/client_error.h"
 #include "terrain/tools/connection_options.h"
-#include "terrain/tools/grpc_runtime.h"
 
 int main(int argc, char** argv) {
-    const terrain::tools::GrpcRuntime grpc_runtime;  // first: gRPC shuts down after the rest
     using namespace tf_client;
     Global global;
     CLI::App app{"tf-client: the terrain-height service from the command line"};
