@@ -59,7 +59,10 @@ BuildResult Fail(BuildError error, std::string message) {
 // A power of two such that the footprint, centred on the origin, spans at most
 // +-(kLatticeLimit - 2) lattice units; the margin leaves room for queries snapped just outside.
 double ChooseQuantum(const Bounds& b) {
-    const double half = std::max({b.width(), b.height(), 1e-300}) / 2;
+    // Floored so that 1 / quantum stays finite: a footprint narrower than 2^-900 units (pixels of
+    // denormal size in a damaged GeoTIFF, found by fuzzing) merges its points instead of
+    // overflowing the lattice arithmetic.
+    const double half = std::max({b.width(), b.height(), 0x1p-900}) / 2;
     const double limit = TriangleMesh::kLatticeLimit - 2;
     double q = std::exp2(std::ceil(std::log2(half / limit)));
     while (half / q > limit) q *= 2;

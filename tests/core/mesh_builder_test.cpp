@@ -217,4 +217,19 @@ TEST(BuildMesh, ReachesEveryTriangleAroundAVertexByTurning) {
 }
 
 }  // namespace
+// Found by fuzzing (a GeoTIFF with pixels of denormal size): a footprint far narrower than any
+// lattice quantum must merge its points, not overflow the snapping arithmetic (1 / quantum).
+TEST(BuildMesh, AFootprintOfDenormalWidthMergesItsPointsWithoutOverflow) {
+    MeshInput tiny = Square();
+    for (Vec3& p : tiny.points) {
+        p.x *= 1e-310;
+        p.y *= 1e-310;
+    }
+    const BuildResult r = BuildMesh(tiny);
+    // Every point merges into one plan position (the UBSan build of this test caught the
+    // overflow before): a clear refusal, the heights conflicting there.
+    EXPECT_FALSE(r.ok());
+    EXPECT_NE(r.message.find("share the plan position"), std::string::npos) << r.message;
+}
+
 }  // namespace terrain
