@@ -9,12 +9,19 @@
 #include <chrono>
 #include <fstream>
 #include <future>
+#include <mutex>
 #include <sstream>
 #include <vector>
 
 #include "terrain/client/client_error.h"
 
 namespace terrain::client {
+namespace detail {
+// Never destroyed (KeepTheCallbackQueue below); a global with external linkage, so that it is
+// kept and leak checkers see the channel as reachable.
+extern std::shared_ptr<grpc::Channel>* kept_callback_channel;
+std::shared_ptr<grpc::Channel>* kept_callback_channel = nullptr;
+}  // namespace detail
 namespace {
 
 int Milliseconds(std::chrono::milliseconds ms) { return static_cast<int>(ms.count()); }
@@ -41,7 +48,8 @@ std::string ReadFile(const std::string& path, const char* what) {
 // nginx (couchbase-cxx-client hit the same). So one channel that has made a callback call is
 // kept for the life of the process, and the queue is never torn down.
 void KeepTheCallbackQueue() {
-    static std::shared_ptr<grpc::Channel>* const kept = [] {
+    static std::once_flag once;
+    std::call_once(once, [] {
         auto* channel = new std::shared_ptr<grpc::Channel>(
             grpc::CreateChannel("ipv4:127.0.0.1:1", grpc::InsecureChannelCredentials()));
         grpc::GenericStub stub(*channel);
@@ -53,9 +61,8 @@ void KeepTheCallbackQueue() {
         stub.UnaryCall(&context, "/terrain.v1.TerrainService/GetTerrainInfo", grpc::StubOptions(),
                        &request, &response, [&done](const grpc::Status&) { done.set_value(); });
         done.get_future().wait();
-        return channel;
-    }();
-    (void)kept;
+        detail::kept_callback_channel = channel;
+    });
 }
 
 // Adds the bearer token to every call's metadata. An interceptor rather than call credentials:
