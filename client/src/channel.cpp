@@ -50,8 +50,10 @@ std::string ReadFile(const std::string& path, const char* what) {
 void KeepTheCallbackQueue() {
     static std::once_flag once;
     std::call_once(once, [] {
-        auto* channel = new std::shared_ptr<grpc::Channel>(
-            grpc::CreateChannel("ipv4:127.0.0.1:1", grpc::InsecureChannelCredentials()));
+        grpc::ChannelArguments idle;  // the queue's reference lives with the channel object,
+        idle.SetInt(GRPC_ARG_CLIENT_IDLE_TIMEOUT_MS, 1000);  // so it need not keep connecting
+        auto* channel = new std::shared_ptr<grpc::Channel>(grpc::CreateCustomChannel(
+            "ipv4:127.0.0.1:1", grpc::InsecureChannelCredentials(), idle));
         grpc::GenericStub stub(*channel);
         grpc::ClientContext context;
         context.set_deadline(std::chrono::system_clock::now());  // the call need only exist
