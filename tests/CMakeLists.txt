@@ -34,10 +34,10 @@ gtest_discover_tests(baseline_tests DISCOVERY_TIMEOUT 60)
 
 # The quick start's main job runs and fails cleanly on bad input.
 add_test(NAME demo.runs_on_the_bundled_terrain COMMAND tf-demo --quiet --entities 16 --steps 50)
-add_test(NAME demo.rejects_unknown_arguments COMMAND tf-demo --bogus)
-set_tests_properties(demo.rejects_unknown_arguments PROPERTIES WILL_FAIL TRUE)
-add_test(NAME demo.reports_a_missing_terrain COMMAND tf-demo --terrain missing.asc)
-set_tests_properties(demo.reports_a_missing_terrain PROPERTIES WILL_FAIL TRUE)
+add_test(NAME demo.rejects_unknown_arguments
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=unknown argument .--bogus." -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-demo> --bogus)
+add_test(NAME demo.reports_a_missing_terrain
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=1 "-DMESSAGE=missing.asc: cannot open the file" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-demo> --terrain missing.asc)
 
 # tf-bench --quick: output parses, every locator reports, no mismatch (no timings checked).
 add_test(NAME bench.quick_run_parses_and_agrees_with_the_oracle

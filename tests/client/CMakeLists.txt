@@ -14,8 +14,8 @@ target_compile_definitions(client_tests PRIVATE
 gtest_discover_tests(client_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 add_test(NAME client.tf_client_help_runs COMMAND tf-client --help)
-add_test(NAME client.tf_client_rejects_unknown_arguments COMMAND tf-client --bogus)
-set_tests_properties(client.tf_client_rejects_unknown_arguments PROPERTIES WILL_FAIL TRUE)
+add_test(NAME client.tf_client_rejects_unknown_arguments
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=A subcommand is required" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-client> --bogus)
 # info, health, query (arguments, CSV, stdin), sample and follow against a tf-server process; bad
 # input and an unreachable server exit with their codes and a one-line message.
 add_test(NAME client.tf_client_against_a_tf_server

@@ -17,11 +17,12 @@ add_test(NAME tf_pack.info_bundled COMMAND tf-pack info ${TF_PACK_OUT})
 add_test(NAME tf_pack.verify_bundled COMMAND tf-pack verify ${TF_PACK_OUT})
 set_tests_properties(tf_pack.info_bundled tf_pack.verify_bundled PROPERTIES DEPENDS tf_pack.build_bundled)
 set_tests_properties(tf_pack.info_bundled PROPERTIES PASS_REGULAR_EXPRESSION "checksums   ok")
-add_test(NAME tf_pack.missing_input_fails COMMAND tf-pack build missing.tif -o ${CMAKE_CURRENT_BINARY_DIR}/x.pack)
-add_test(NAME tf_pack.info_of_no_pack_fails COMMAND tf-pack info ${CMAKE_CURRENT_BINARY_DIR})
-add_test(NAME tf_pack.unknown_command_fails COMMAND tf-pack frobnicate)
-set_tests_properties(tf_pack.missing_input_fails tf_pack.info_of_no_pack_fails tf_pack.unknown_command_fails
-                     PROPERTIES WILL_FAIL TRUE)
+add_test(NAME tf_pack.missing_input_fails
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=1 "-DMESSAGE=missing.tif: not LandXML" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-pack> build missing.tif -o ${CMAKE_CURRENT_BINARY_DIR}/x.pack)
+add_test(NAME tf_pack.info_of_no_pack_fails
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=1 "-DMESSAGE=no manifest: not a terrain pack" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-pack> info ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME tf_pack.unknown_command_fails
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=unknown command .frobnicate." -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-pack> frobnicate)
 
 # tf-pack as a user runs it (exit codes, options, escaped messages, FIFOs), through timeout(1).
 add_executable(tf_pack_tests ${CMAKE_CURRENT_SOURCE_DIR}/tf_pack_test.cpp)

@@ -14,10 +14,10 @@ target_link_libraries(server_tests PRIVATE terrain_server_testing terrain_proto
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 add_test(NAME server.help_runs COMMAND tf-server --help)
-add_test(NAME server.rejects_unknown_arguments COMMAND tf-server --bogus)
-set_tests_properties(server.rejects_unknown_arguments PROPERTIES WILL_FAIL TRUE)
-add_test(NAME server.rejects_an_unknown_locator COMMAND tf-server --locator nope)
-set_tests_properties(server.rejects_an_unknown_locator PROPERTIES WILL_FAIL TRUE)
+add_test(NAME server.rejects_unknown_arguments
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=argument was not expected: --bogus" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-server> --bogus)
+add_test(NAME server.rejects_an_unknown_locator
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=unknown locator .nope." -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-server> --locator nope)
 add_test(NAME server.sigterm_shuts_down_cleanly
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sigterm_drains.sh $<TARGET_FILE:tf-server>)
 set_tests_properties(server.sigterm_shuts_down_cleanly PROPERTIES TIMEOUT 60)
