@@ -8,7 +8,8 @@ time is injected:
   rolling    the replicas are replaced one by one by a rebuilt image (each drains on SIGTERM)
 
 For each: updates sent and answered, lost, duplicated, out of order, heights checked, the longest
-any update waited for its answer, and how long after the event answers took 10 ms or more. Exits
+any update waited for its answer, how long after the event answers took 10 ms or more, and the
+share of 100 ms bins that already held such an answer before the event (the host's own noise). Exits
 non-zero on any loss or wrong answer; removes every container, network and volume it made.
 """
 
@@ -144,6 +145,10 @@ def summarise(name, report, event_unix_s):
     first_event_bin = int((event_unix_s - origin) / width)
     after = [i for i in slow if i >= first_event_bin]
     recovery_s = max(0.0, (after[-1] + 1) * width - (event_unix_s - origin)) if after else 0.0
+    # How often the machine was already slow before the failure: a recovery time is only
+    # meaningful when this is near 0 (a saturated host keeps slow bins to the run's end).
+    before = min(first_event_bin, len(timeline["max_latency_us"]))
+    slow_before_pct = 100.0 * sum(1 for i in slow if i < before) / before if before else 0.0
     return {"phase": name, "sent": report["sent"], "answered": report["answered"],
             "lost": report["lost"], "duplicates": report["duplicates"],
             "out_of_order": report["out_of_order"], "errors": report["errors"],
@@ -151,6 +156,7 @@ def summarise(name, report, event_unix_s):
             "reconnects": report["reconnects"], "resent": report["resent"],
             "stalls": report.get("stalls", 0), "longest_wait_ms": report["latency_us"]["max"] / 1000,
             "p99_ms": report["latency_us"]["p99"] / 1000, "recovery_s": round(recovery_s, 2),
+            "slow_bins_before_pct": round(slow_before_pct, 1),
             "correct": report["correct"] and report["exit_code"] == 0}
 
 
@@ -270,12 +276,14 @@ def main():
     with open(os.path.join(options.out, "compose-check.json"), "w") as f:
         json.dump({"phases": phases, "image_mb": round(size_mb, 1)}, f, indent=1)
     print(f"{'phase':<30} {'sent':>9} {'answered':>9} {'lost':>5} {'dup':>4} {'order':>5} "
-          f"{'heights':>13} {'reconnects':>10} {'stalls':>6} {'longest ms':>10} {'back <10ms s':>12}")
+          f"{'heights':>13} {'reconnects':>10} {'stalls':>6} {'longest ms':>10} {'back <10ms s':>12} "
+          f"{'slow before':>11}")
     for p in phases:
         print(f"{p['phase']:<30} {p['sent']:>9,} {p['answered']:>9,} {p['lost']:>5} "
               f"{p['duplicates']:>4} {p['out_of_order']:>5} "
               f"{p['checked'] - p['mismatches']:>6}/{p['checked']:<6} {p['reconnects']:>10} "
-              f"{p['stalls']:>6} {p['longest_wait_ms']:>10.0f} {p['recovery_s']:>12.2f}")
+              f"{p['stalls']:>6} {p['longest_wait_ms']:>10.0f} {p['recovery_s']:>12.2f} "
+              f"{p['slow_bins_before_pct']:>10.1f}%")
     print(f"runtime image: {size_mb:.0f} MB")
     wrong = [p["phase"] for p in phases if not p["correct"]]
     if wrong:
