@@ -271,7 +271,7 @@ def main():
     parser.add_argument("--quick", action="store_true",
                         help="3 s runs and a short ramp (about 2 minutes)")
     parser.add_argument("--only", help="comma-separated scenario names (vr-room, crowd, "
-                                       "sim-host, saturation)")
+                                       "sim-host, crowd-mtls, saturation)")
     parser.add_argument("--time-limit", type=float, default=1800,
                         help="stop everything after this many seconds (default 1800)")
     options = parser.parse_args()
