@@ -118,7 +118,8 @@ std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target,
     KeepTheCallbackQueue();
     grpc::ChannelArguments args;
     args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, Milliseconds(options.min_reconnect_backoff));
-    args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, Milliseconds(options.min_reconnect_backoff));
+    // Despite its name, gRPC reads this as the connect timeout (subchannel.cc), not a backoff.
+    args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, Milliseconds(options.connect_timeout));
     args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, Milliseconds(options.max_reconnect_backoff));
     args.SetMaxReceiveMessageSize(options.max_receive_message_bytes);
     if (options.own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);

@@ -2,6 +2,7 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -68,6 +69,78 @@ int FreePort() {
 }
 
 std::string Target(int port) { return "127.0.0.1:" + std::to_string(port); }
+
+SlowLink::SlowLink(int target_port, std::chrono::milliseconds delay)
+    : target_port_(target_port), delay_(delay) {
+    listener_ = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t length = sizeof address;
+    if (listener_ < 0 ||
+        bind(listener_, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0 ||
+        listen(listener_, 16) != 0 ||
+        getsockname(listener_, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
+        ADD_FAILURE() << "SlowLink: cannot listen on a loopback port";
+        return;
+    }
+    port_ = ntohs(address.sin_port);
+    acceptor_ = std::thread([this] { Accept(); });
+}
+
+SlowLink::~SlowLink() {
+    stopping_ = true;
+    if (acceptor_.joinable()) acceptor_.join();
+    {
+        std::lock_guard lock(mu_);
+        for (const int fd : sockets_) shutdown(fd, SHUT_RDWR);
+    }
+    for (std::thread& t : threads_) t.join();
+    for (const int fd : sockets_) close(fd);
+    if (listener_ >= 0) close(listener_);
+}
+
+void SlowLink::Accept() {
+    while (!stopping_) {
+        pollfd ready{listener_, POLLIN, 0};
+        if (poll(&ready, 1, 50) <= 0) continue;
+        const int client = accept(listener_, nullptr, nullptr);
+        if (client < 0) continue;
+        const int server = socket(AF_INET, SOCK_STREAM, 0);
+        sockaddr_in address{};
+        address.sin_family = AF_INET;
+        address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        address.sin_port = htons(static_cast<uint16_t>(target_port_));
+        if (connect(server, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) {
+            close(client);
+            close(server);
+            continue;
+        }
+        std::lock_guard lock(mu_);
+        sockets_.push_back(client);
+        sockets_.push_back(server);
+        threads_.emplace_back([this, client, server] { Pipe(client, server); });
+        threads_.emplace_back([this, client, server] { Pipe(server, client); });
+    }
+}
+
+void SlowLink::Pipe(int from, int to) {
+    char buffer[1 << 16];
+    for (;;) {
+        const ssize_t n = read(from, buffer, sizeof buffer);
+        if (n <= 0) break;
+        std::this_thread::sleep_for(delay_);
+        for (ssize_t sent = 0; sent < n;) {
+            const ssize_t k = send(to, buffer + sent, static_cast<size_t>(n - sent), MSG_NOSIGNAL);
+            if (k <= 0) {
+                shutdown(from, SHUT_RDWR);
+                return;
+            }
+            sent += k;
+        }
+    }
+    shutdown(to, SHUT_WR);
+}
 
 Follower::ResultCallback Collector::Callback() {
     return [this](const v1::EntityResult& result) {

@@ -4,11 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "server.h"
@@ -36,6 +39,31 @@ inline constexpr uint32_t kMaxEntities = 64;
 // A loopback port nothing listens on right now.
 [[nodiscard]] int FreePort();
 [[nodiscard]] std::string Target(int port);
+
+// A TCP forwarder on a loopback port to 127.0.0.1:`target_port` that holds every chunk it reads,
+// either way, for `delay` before passing it on: a link with a round trip of about 2 x delay.
+class SlowLink {
+  public:
+    SlowLink(int target_port, std::chrono::milliseconds delay);
+    ~SlowLink();
+    SlowLink(const SlowLink&) = delete;
+    SlowLink& operator=(const SlowLink&) = delete;
+    [[nodiscard]] int port() const { return port_; }
+
+  private:
+    void Accept();
+    void Pipe(int from, int to);
+
+    int target_port_;
+    std::chrono::milliseconds delay_;
+    int listener_ = -1;
+    int port_ = 0;
+    std::atomic<bool> stopping_{false};
+    std::mutex mu_;
+    std::vector<int> sockets_;
+    std::vector<std::thread> threads_;
+    std::thread acceptor_;
+};
 
 // Results by entity, in delivery order; thread-safe.
 class Collector {

@@ -144,6 +144,22 @@ TEST(TerrainClient, AnUnreachableServerThrowsUnavailableAtOnce) {
     EXPECT_LT(std::chrono::steady_clock::now() - start, 5s);
 }
 
+// A connection that takes longer than the reconnect backoff to set up (a slow or far link: TCP,
+// TLS and HTTP/2 SETTINGS take a few round trips) still connects: gRPC takes its connect timeout
+// from GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, which once held the 100 ms backoff, so a first call
+// over a 250 ms round trip failed UNAVAILABLE ("timed out before receiving SETTINGS frame").
+TEST_F(TerrainClientTest, AServerBehindASlowLinkAnswersTheFirstCall) {
+    const testing::SlowLink link(server_->port, 125ms);
+    ASSERT_NE(link.port(), 0);
+    const TerrainClient client(testing::Target(link.port()));
+    try {
+        const v1::GetTerrainInfoResponse info = client.Info({.timeout = 10s});
+        EXPECT_EQ(info.pack_id(), testing::SharedTerrain()->pack_id);
+    } catch (const ClientError& e) {
+        FAIL() << e.what();
+    }
+}
+
 TEST(TerrainClient, WaitForReadyEndsAtTheDeadline) {
     const TerrainClient client(MakeChannel(testing::Target(testing::FreePort())));
     const auto start = std::chrono::steady_clock::now();

@@ -71,7 +71,8 @@ grpc::Status OneFollow(const std::shared_ptr<grpc::Channel>& channel) {
 TEST(SecurityTest, ATlsServerAnswersTlsClientsAndNotPlaintextOnes) {
     auto running = Start(TlsConfig(false));
     v1::GetTerrainInfoResponse info;
-    ASSERT_TRUE(Info(running->port, TlsClient(), &info).ok());
+    const grpc::Status tls = Info(running->port, TlsClient(), &info);
+    ASSERT_TRUE(tls.ok()) << tls.error_code() << " " << tls.error_message();
     EXPECT_GT(info.triangle_count(), 0u);
     const grpc::Status plaintext = Info(running->port, {});
     EXPECT_EQ(plaintext.error_code(), grpc::StatusCode::UNAVAILABLE);

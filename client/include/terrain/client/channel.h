@@ -33,6 +33,10 @@ struct ChannelOptions {
     // to 120 s, far slower than a restarted server comes back).
     std::chrono::milliseconds min_reconnect_backoff{100};
     std::chrono::milliseconds max_reconnect_backoff{2000};
+    // How long one connection attempt (TCP, TLS, the server's HTTP/2 SETTINGS) may take: a few
+    // round trips, so seconds over a slow link. gRPC's default; an unreachable server is still
+    // reported at once (connection refused) and a silent one when the call's deadline ends.
+    std::chrono::milliseconds connect_timeout{20'000};
     // Largest message received: SamplePath answers run to megabytes. [Limit: <= 2^31 - 1]
     int max_receive_message_bytes = 256 << 20;
     // A connection of its own, not shared with other channels to the same target (as separate
