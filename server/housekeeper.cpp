@@ -10,6 +10,14 @@ namespace terrain::server {
 Housekeeper::Housekeeper(std::chrono::milliseconds period, std::function<void()> after_sweep)
     : period_(period), after_sweep_(std::move(after_sweep)), thread_([this] { Run(); }) {}
 
+Housekeeper::~Housekeeper() {
+    Stop();
+    // The last Remove ran on a gRPC thread, ordered before this by the server's shutdown through
+    // gRPC's own (uninstrumented) locks; taking mu_ makes that order visible to TSan too.
+    std::lock_guard lock(mu_);
+    objects_.clear();
+}
+
 void Housekeeper::Add(Sweepable* object) {
     std::lock_guard lock(mu_);
     objects_.insert(object);

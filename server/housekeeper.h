@@ -31,7 +31,7 @@ class Housekeeper {
   public:
     // `after_sweep` runs on the thread after each round, outside the lock.
     Housekeeper(std::chrono::milliseconds period, std::function<void()> after_sweep = {});
-    ~Housekeeper() { Stop(); }
+    ~Housekeeper();
     Housekeeper(const Housekeeper&) = delete;
     Housekeeper& operator=(const Housekeeper&) = delete;
 

@@ -412,7 +412,10 @@ TEST(ServerMoreTest, SigtermAnswersEveryReceivedUpdateRefusesNewStreamsAndExitsZ
         if (!draining) std::this_thread::sleep_for(20ms);
     }
     ASSERT_TRUE(draining) << ReadFile(log);
-    {
+    // The log line comes just before the main thread starts the shutdown, so a stream opened in
+    // between (microseconds; more under TSan) is still taken: the first ones may be answered.
+    bool refused = false;
+    for (int attempt = 0; attempt < 50 && !refused; ++attempt) {
         grpc::ClientContext late_context;
         late_context.set_deadline(std::chrono::system_clock::now() + 2s);
         auto late = v1::TerrainService::NewStub(channel)->Follow(&late_context);
@@ -422,10 +425,11 @@ TEST(ServerMoreTest, SigtermAnswersEveryReceivedUpdateRefusesNewStreamsAndExitsZ
         const bool answered = late->Write(one) && late->Read(&answer);
         late->WritesDone();
         const grpc::Status status = late->Finish();
-        EXPECT_FALSE(answered);
-        EXPECT_FALSE(status.ok());
-        RecordProperty("late_stream_status", static_cast<int>(status.error_code()));
+        refused = !answered && !status.ok();
+        if (refused) RecordProperty("late_stream_status", static_cast<int>(status.error_code()));
+        if (!refused) std::this_thread::sleep_for(20ms);
     }
+    EXPECT_TRUE(refused) << "new streams were still answered 1 s after the drain began";
 
     stream->WritesDone();
     const grpc::Status status = stream->Finish();
