@@ -429,7 +429,7 @@ TEST(ServerMoreTest, SigtermAnswersEveryReceivedUpdateRefusesNewStreamsAndExitsZ
         if (refused) RecordProperty("late_stream_status", static_cast<int>(status.error_code()));
         if (!refused) std::this_thread::sleep_for(20ms);
     }
-    EXPECT_TRUE(refused) << "new streams were still answered 1 s after the drain began";
+    EXPECT_TRUE(refused) << "new streams were still answered after 50 tries, well into the drain";
 
     stream->WritesDone();
     const grpc::Status status = stream->Finish();
