@@ -27,7 +27,14 @@ add_test(NAME client.tf_client_unreachable_server_exits_1
 set_tests_properties(client.tf_client_unreachable_server_exits_1 PROPERTIES TIMEOUT 30)
 
 # cmake --install into a temporary prefix, then find_package(terrain_client) from an outside
-# project (tests/client/consumer) that builds and runs against it.
+# project (tests/client/consumer) that builds and runs against it. A sanitizer build installs
+# instrumented libraries, so the consumer links the same runtime.
+set(consumer_sanitizer "")
+if(TERRAIN_SANITIZE)
+  set(consumer_sanitizer "-fsanitize=address,undefined")
+elseif(TERRAIN_TSAN)
+  set(consumer_sanitizer "-fsanitize=thread")
+endif()
 add_test(NAME client.installed_package_builds_a_consumer
          COMMAND ${CMAKE_COMMAND}
                  -DBUILD_DIR=${PROJECT_BINARY_DIR}
@@ -35,5 +42,6 @@ add_test(NAME client.installed_package_builds_a_consumer
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/installed_package
                  -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
                  -DGENERATOR=${CMAKE_GENERATOR}
+                 -DSANITIZER_FLAGS=${consumer_sanitizer}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
 set_tests_properties(client.installed_package_builds_a_consumer PROPERTIES TIMEOUT 300)

@@ -1,7 +1,7 @@
 # Installs the build tree BUILD_DIR into WORK_DIR/prefix, then configures, builds and runs the
 # outside project CONSUMER_SOURCE against that prefix with find_package(terrain_client).
 # cmake -DBUILD_DIR=... -DCONSUMER_SOURCE=... -DWORK_DIR=... [-DCXX_COMPILER=...]
-#       [-DGENERATOR=...] -P install_consumer.cmake
+#       [-DGENERATOR=...] [-DSANITIZER_FLAGS=-fsanitize=...] -P install_consumer.cmake
 foreach(var BUILD_DIR CONSUMER_SOURCE WORK_DIR)
   if(NOT DEFINED ${var})
     message(FATAL_ERROR "install_consumer.cmake: ${var} is not set")
@@ -40,6 +40,9 @@ if(GENERATOR)
 endif()
 if(CXX_COMPILER)
   list(APPEND args "-DCMAKE_CXX_COMPILER=${CXX_COMPILER}")
+endif()
+if(SANITIZER_FLAGS)
+  list(APPEND args "-DCMAKE_CXX_FLAGS=${SANITIZER_FLAGS}" "-DCMAKE_EXE_LINKER_FLAGS=${SANITIZER_FLAGS}")
 endif()
 run("configure the consumer" ${CMAKE_COMMAND} ${args})
 run("build the consumer" ${CMAKE_COMMAND} --build "${WORK_DIR}/build")
