@@ -32,6 +32,14 @@ const Shared& Get() {
     return *shared;
 }
 
+sockaddr_in LoopbackAddress(int port) {
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    address.sin_port = htons(static_cast<uint16_t>(port));
+    return address;
+}
+
 }  // namespace
 
 std::shared_ptr<const server::ServedTerrain> SharedTerrain() { return Get().served; }
@@ -54,10 +62,7 @@ std::unique_ptr<server::RunningServer> StartServer(server::ServerConfig config, 
 
 int FreePort() {
     const int fd = socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in address{};
-    address.sin_family = AF_INET;
-    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    address.sin_port = 0;
+    sockaddr_in address = LoopbackAddress(0);
     socklen_t length = sizeof address;
     int port = 0;
     if (bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0 &&
@@ -73,9 +78,7 @@ std::string Target(int port) { return "127.0.0.1:" + std::to_string(port); }
 SlowLink::SlowLink(int target_port, std::chrono::milliseconds delay)
     : target_port_(target_port), delay_(delay) {
     listener_ = socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in address{};
-    address.sin_family = AF_INET;
-    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    sockaddr_in address = LoopbackAddress(0);
     socklen_t length = sizeof address;
     if (listener_ < 0 ||
         bind(listener_, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0 ||
@@ -107,10 +110,7 @@ void SlowLink::Accept() {
         const int client = accept(listener_, nullptr, nullptr);
         if (client < 0) continue;
         const int server = socket(AF_INET, SOCK_STREAM, 0);
-        sockaddr_in address{};
-        address.sin_family = AF_INET;
-        address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-        address.sin_port = htons(static_cast<uint16_t>(target_port_));
+        sockaddr_in address = LoopbackAddress(target_port_);
         if (connect(server, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) {
             close(client);
             close(server);
