@@ -18,6 +18,7 @@ option(TERRAIN_FUZZ "Build the libFuzzer targets (clang; implies ASan and UBSan)
 include(cmake/terrain_warnings.cmake)
 
 add_subdirectory(core)
+add_subdirectory(geo)
 add_subdirectory(baseline)
 add_subdirectory(loader)
 add_subdirectory(proto)

@@ -1,7 +1,9 @@
 // server-bench: what one entity update costs in tf-server. Starts the server in-process on
 // 127.0.0.1:0 over the bundled terrain and measures
 //  (a) in process, without gRPC: the body of the Follow update path (Locator::Follow on the
-//      entity's session, then FillGround into an EntityResult), as the reactor runs it;
+//      entity's session, then FillGround into an EntityResult), as the reactor runs it, and
+//      what converting a message's positions from a request frame to the source CRS adds per
+//      point (longitude/latitude, another UTM zone's CRS, a local east-north-up frame);
 //  (b) over loopback: one Follow stream, messages of 1, 100 and 1,000 updates for 256
 //      random-waypoint entities at 0.1 mean edge lengths per step, round trip per message.
 //  (c) a million sessions: 10 streams of 100,000 entities, every answer checked;
@@ -21,6 +23,7 @@
 #include <vector>
 
 #include "server.h"
+#include "terrain/frame.h"
 #include "terrain/v1/terrain.grpc.pb.h"
 
 namespace {
@@ -137,6 +140,53 @@ int main() {
                     kEntities * kSteps, median, 1e9 / median,
                     static_cast<double>(tests) / static_cast<double>(updates));
         if (sink == 42.4242) std::printf(" ");  // keeps the loop's results alive
+    }
+
+    // (a') Frames: a message's positions converted to the source CRS in one PROJ call, as
+    // FollowStream does, in batches of 1,000 points.
+    if (!served->source_crs.wkt.empty()) {
+        constexpr size_t kBatch = 1000;
+        constexpr size_t kBatches = 200;
+        Walkers walkers(box, step, 3);
+        std::vector<Vec2> source(kBatch * kBatches);
+        for (size_t i = 0; i < source.size(); ++i) source[i] = walkers.Next(i % kEntities);
+        const std::vector<Vec2> wgs84 = [&] {
+            std::vector<Vec2> lonlat = source;
+            geo::TransformFor(served->source_crs, geo::FrameSpec::Crs("EPSG:4326"))
+                .FromSource(lonlat);
+            return lonlat;
+        }();
+        struct FrameCase {
+            const char* label;
+            geo::FrameSpec frame;
+        };
+        const Vec2 origin = wgs84[0];
+        for (const FrameCase& c :
+             {FrameCase{"frame EPSG:4326 to source", geo::FrameSpec::Crs("EPSG:4326")},
+              FrameCase{"frame EPSG:32617 to source", geo::FrameSpec::Crs("EPSG:32617")},
+              FrameCase{"frame local ENU to source", geo::FrameSpec::Local(origin.x, origin.y, 0)}}) {
+            const geo::FrameTransform& transform = geo::TransformFor(served->source_crs, c.frame);
+            std::vector<Vec2> in_frame = source;
+            transform.FromSource(in_frame);
+            std::vector<Vec2> batch(kBatch);
+            std::vector<double> ns;
+            double sink = 0;
+            for (int run = 0; run <= kRuns; ++run) {
+                const auto start = Clock::now();
+                for (size_t b = 0; b < kBatches; ++b) {
+                    std::copy_n(in_frame.begin() + static_cast<std::ptrdiff_t>(b * kBatch), kBatch,
+                                batch.begin());
+                    transform.ToSource(batch);
+                    sink += batch[b % kBatch].x;
+                }
+                const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+                if (run > 0) ns.push_back(seconds * 1e9 / static_cast<double>(source.size()));
+            }
+            const double median = Median(ns);
+            std::printf("%-34s %10zu %12.1f %14.0f %10s\n", c.label, source.size(), median,
+                        1e9 / median, "-");
+            if (sink == 42.4242) std::printf(" ");
+        }
     }
 
     // (b) Over loopback: one Follow stream, a message of `batch` updates, its answer, repeat.

@@ -54,13 +54,14 @@ FROM ${BASE}:bookworm-slim AS runtime
 LABEL org.opencontainers.image.title="terrain-follow" \
       org.opencontainers.image.description="tf-server, the gRPC terrain-height service (terrain.v1.TerrainService), with tf-client and tf-load"
 
-# What tf-server, tf-client and tf-load link (readelf -d NEEDED, dpkg -S on Debian 12). The build
+# What tf-server, tf-client and tf-load link (readelf -d NEEDED, dpkg -S on Debian 12; libproj25
+# brings proj-data, the EPSG database request frames are read from). The build
 # fails below if one is missing.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libabsl20220623 libembree3-3 libfmt9 libgmp10 libgrpc++1.51 libgrpc29 \
       libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libprotobuf32 libspdlog1.10 \
-      libssl3 libstdc++6 libxxhash0 \
+      libproj25 libssl3 libstdc++6 libxxhash0 \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /var/log/*
 
 RUN groupadd --system --gid 10001 terrain \

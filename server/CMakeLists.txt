@@ -16,6 +16,7 @@ add_library(terrain_server
   cpu_pinning.cpp
   follow_reactor.cpp
   follow_stream.cpp
+  frames.cpp
   handlers.cpp
   housekeeper.cpp
   metrics.cpp
@@ -30,7 +31,7 @@ add_library(terrain_server
 add_library(terrain::server ALIAS terrain_server)
 target_include_directories(terrain_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terrain_server
-  PUBLIC terrain_proto terrain::core terrain::pack spdlog::spdlog prometheus-cpp::core
+  PUBLIC terrain_proto terrain::core terrain::geo terrain::pack spdlog::spdlog prometheus-cpp::core
   PRIVATE terrain::baseline gRPC::grpc++_reflection prometheus-cpp::pull
           OpenSSL::Crypto PkgConfig::XXHASH ${CMAKE_DL_LIBS} terrain::warnings)
 if(TERRAIN_SERVER_READERS)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "frames.h"
 #include "status_mapping.h"
 
 namespace terrain::server {
@@ -22,15 +23,36 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
     if (count > config_.max_batch_updates) {
         return BatchTooLarge("FollowRequest.updates", count, config_.max_batch_updates);
     }
+    // The frame before any update: a frame that cannot be served answers none of them.
+    const geo::FrameTransform* frame = nullptr;
+    if (request.has_frame()) {
+        geo::FrameSpec spec = ToFrameSpec(request.frame());
+        if (grpc::Status status = ResolveFrame(served_, spec, "FollowRequest.frame", frame);
+            !status.ok()) {
+            return status;
+        }
+        frame_ = std::move(spec);
+    } else if (!frame_.is_source()) {
+        if (grpc::Status status = ResolveFrame(served_, frame_, "FollowRequest.frame", frame);
+            !status.ok()) {
+            return status;
+        }
+    }
     if (count > 0) {
         refusal = account_->TryUpdates(count);
         if (refusal) return Refused(*refusal, account_->identity());
     }
     ExpireIdle(now_s);
 
+    positions_.clear();
+    for (const v1::EntityUpdate& update : updates) positions_.push_back({update.x(), update.y()});
+    if (frame != nullptr) frame->ToSource(positions_);
+    const double height_offset = frame != nullptr ? frame->height_offset() : 0;
+
     response.mutable_results()->Reserve(updates.size());
     // In order: an entity updated twice in one message is answered twice, in that order.
-    for (const v1::EntityUpdate& update : updates) {
+    for (int i = 0; i < updates.size(); ++i) {
+        const v1::EntityUpdate& update = updates[i];
         auto it = entities_.find(update.entity_id());
         if (it == entities_.end()) {
             if (entities_.size() >= config_.max_entities_per_stream) {
@@ -43,16 +65,22 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
             totals_.peak_entities = std::max(totals_.peak_entities, entities_.size());
         }
         it->second.last_update_s = now_s;
-        const LocateResult located = served_.Follow(it->second.session, {update.x(), update.y()});
+        const LocateResult located =
+            served_.Follow(it->second.session, positions_[static_cast<size_t>(i)]);
 
         v1::EntityResult& result = *response.add_results();
         result.set_entity_id(update.entity_id());
         result.set_sequence(update.sequence());
-        FillGround(served_, located, result, &it->second.session);
+        FillGround(served_, located, result, &it->second.session, height_offset);
+        // The queried position as the client gave it, or where a blocked move stopped (in the
+        // stream's frame).
+        Vec2 at{update.x(), update.y()};
+        if (located.status == LocateStatus::kBlocked) {
+            at = frame != nullptr ? frame->FromSource(located.position) : located.position;
+        }
         v1::Point2& position = *result.mutable_position();
-        const bool moved = located.status == LocateStatus::kBlocked;
-        position.set_x(moved ? located.position.x : update.x());
-        position.set_y(moved ? located.position.y : update.y());
+        position.set_x(at.x);
+        position.set_y(at.y);
 
         ++counts.by_status[static_cast<size_t>(located.status)];
         counts.tests += located.cost.triangle_tests;

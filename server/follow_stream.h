@@ -11,11 +11,13 @@
 #include <optional>
 #include <unordered_map>
 #include <utility>
+#include <vector>
 
 #include "client_accounts.h"
 #include "metrics.h"
 #include "served_terrain.h"
 #include "server_config.h"
+#include "terrain/frame.h"
 #include "terrain/v1/terrain.pb.h"
 
 namespace terrain::server {
@@ -75,6 +77,8 @@ class FollowStream {
     const ServerConfig& config_;
     const std::shared_ptr<ClientAccount> account_;
     std::unordered_map<uint64_t, Entity> entities_;
+    geo::FrameSpec frame_;         // the stream's frame: the last one a request set
+    std::vector<Vec2> positions_;  // one request's positions in the source CRS (kept for reuse)
     uint32_t last_sweep_s_ = 0;
     Totals totals_;
 };

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "follow_stream.h"
+#include "frames.h"
 #include "status_mapping.h"
+#include "terrain/geodesic_path.h"
 #include "terrain/text_safety.h"
 
 namespace terrain::server {
@@ -66,10 +69,21 @@ grpc::Status AnswerQueryHeights(const ServedTerrain& served, const ServerConfig&
     if (count > config.max_batch_updates) {
         return BatchTooLarge("QueryHeightsRequest.points", count, config.max_batch_updates);
     }
+    const geo::FrameTransform* frame = nullptr;
+    if (grpc::Status status = ResolveFrame(served, ToFrameSpec(request.frame()),
+                                           "QueryHeightsRequest.frame", frame);
+        !status.ok()) {
+        return status;
+    }
+    std::vector<Vec2> points;
+    points.reserve(count);
+    for (const v1::Point2& p : request.points()) points.push_back({p.x(), p.y()});
+    frame->ToSource(points);
     response.mutable_results()->Reserve(request.points_size());
-    for (const v1::Point2& p : request.points()) {
+    for (const Vec2 p : points) {
         Session fresh;
-        FillGround(served, served.Follow(fresh, {p.x(), p.y()}), *response.add_results(), &fresh);
+        FillGround(served, served.Follow(fresh, p), *response.add_results(), &fresh,
+                   frame->height_offset());
     }
     return grpc::Status::OK;
 }
@@ -84,14 +98,29 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
     }
     const double spacing = request.spacing();
     if (!std::isfinite(spacing) || spacing <= 0) return BadPath("spacing must be finite and > 0");
+    const geo::FrameTransform* frame = nullptr;
+    if (grpc::Status status = ResolveFrame(served, ToFrameSpec(request.frame()),
+                                           "SamplePathRequest.frame", frame);
+        !status.ok()) {
+        return status;
+    }
+    // Geodesics in a geographic frame (lengths in metres), straight lines in a projected one.
+    const bool geodesic = frame->geographic();
+    const geo::Ellipsoid& ellipsoid = frame->ellipsoid();
+    std::vector<geo::PathSegment> segments;
+    segments.reserve(static_cast<size_t>(vertices.size()));
     double length = 0;
     for (int i = 0; i < vertices.size(); ++i) {
         if (!std::isfinite(vertices[i].x()) || !std::isfinite(vertices[i].y())) {
             return BadPath("a vertex has a NaN or infinite coordinate");
         }
+        if (geodesic && std::abs(vertices[i].y()) > 90) {
+            return BadPath("a vertex's latitude is beyond +-90 degrees");
+        }
         if (i > 0) {
-            length += std::hypot(vertices[i].x() - vertices[i - 1].x(),
-                                 vertices[i].y() - vertices[i - 1].y());
+            segments.emplace_back(Vec2{vertices[i - 1].x(), vertices[i - 1].y()},
+                                  Vec2{vertices[i].x(), vertices[i].y()}, geodesic, ellipsoid);
+            length += segments.back().length();
         }
     }
     const double samples = std::floor(length / spacing) + 2;
@@ -106,25 +135,30 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
 
     // One walker along the polyline: every sample, and every interior vertex too (so that the
     // blocked rule follows the polyline and not the chord between two samples across a corner;
-    // a vertex is reported only when the walk stops there).
+    // a vertex is reported only when the walk stops there). Positions are in the request's frame
+    // and converted one by one (the walk stops at the first blocked triangle).
     const Locator& locator = *served.locator;
+    const double height_offset = frame->height_offset();
     Session walker;
     Vec2 last{vertices[0].x(), vertices[0].y()};
     double last_distance = 0;
     // Returns false when the walk stopped at a blocked triangle.
     auto visit = [&](Vec2 p, double distance, bool report) {
-        const LocateResult located = locator.Follow(walker, p);
+        Vec2 source = p;
+        frame->ToSource({&source, 1});
+        const LocateResult located = locator.Follow(walker, source);
         const bool blocked = located.status == LocateStatus::kBlocked;
         if (report || blocked) {
             v1::PathSample& sample = *response.add_samples();
-            const Vec2 at = blocked ? located.position : p;
-            sample.set_distance(blocked ? last_distance + std::hypot(at.x - last.x, at.y - last.y)
+            const Vec2 at = blocked ? frame->FromSource(located.position) : p;
+            sample.set_distance(blocked ? last_distance +
+                                              geo::PathDistance(last, at, geodesic, ellipsoid)
                                         : distance);
             sample.mutable_position()->set_x(at.x);
             sample.mutable_position()->set_y(at.y);
             sample.set_status(ToProto(located.status));
             const bool ground = located.triangle != kNoTriangle;
-            sample.set_height(ground ? located.height : std::nan(""));
+            sample.set_height(ground ? located.height - height_offset : std::nan(""));
             if (ground) {
                 sample.mutable_triangle()->set_pack_id(served.pack_id);
                 sample.mutable_triangle()->set_triangle(located.triangle);
@@ -135,29 +169,26 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
         return !blocked;
     };
 
-    double segment_start = 0;  // distance at vertices[i - 1]
-    double next_sample = 0;
+    double segment_start = 0;  // distance at the segment's first vertex
     if (!visit(last, 0, true)) {
         response.set_blocked(true);
         return grpc::Status::OK;
     }
-    next_sample = spacing;
-    for (int i = 1; i < vertices.size(); ++i) {
-        const Vec2 a{vertices[i - 1].x(), vertices[i - 1].y()};
-        const Vec2 b{vertices[i].x(), vertices[i].y()};
-        const double segment = std::hypot(b.x - a.x, b.y - a.y);
+    double next_sample = spacing;
+    for (size_t i = 0; i < segments.size(); ++i) {
+        const geo::PathSegment& segment = segments[i];
         // Samples strictly inside the segment, then its end vertex.
-        while (next_sample < segment_start + segment) {
-            const double f = (next_sample - segment_start) / segment;
-            if (!visit({a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)}, next_sample, true)) {
+        while (next_sample < segment_start + segment.length()) {
+            if (!visit(segment.At(next_sample - segment_start), next_sample, true)) {
                 response.set_blocked(true);
                 return grpc::Status::OK;
             }
             next_sample += spacing;
         }
-        segment_start += segment;
-        const bool end = i + 1 == vertices.size();
-        if (!visit(b, segment_start, end)) {
+        segment_start += segment.length();
+        const auto end = static_cast<int>(i) + 1;
+        if (!visit({vertices[end].x(), vertices[end].y()}, segment_start,
+                   i + 1 == segments.size())) {
             response.set_blocked(true);
             return grpc::Status::OK;
         }

@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "terrain/crs_identity.h"
 #include "terrain/height_grid.h"
 #include "terrain/locators.h"
 #include "terrain/mesh_builder.h"
@@ -34,28 +35,35 @@ bool EndsWith(const std::string& text, const std::string& suffix) {
 }
 
 // An ESRI ASCII grid through the core's own reader (no GDAL), with the CRS of its .prj sidecar
-// as far as the WKT alone tells it (the name; the EPSG code needs GDAL's catalogue).
+// as PROJ identifies it from the WKT alone.
 std::unique_ptr<ServedTerrain> LoadAsciiGrid(const std::string& path, const std::string& locator) {
     GridReadResult grid = ReadAsciiGrid(path);
     if (!grid.ok()) throw std::runtime_error(grid.error);
     BuildResult built = BuildMesh(TriangulateGrid(grid.grid));
     if (!built.ok()) throw std::runtime_error(EscapeForMessage(path) + ": " + built.message);
     auto served = MakeServedTerrain(Terrain::Make(std::move(built.mesh)), locator);
-    served->metadata.source_name =
-        EscapeForMessage(std::filesystem::path(path).filename().string());
+    PackMetadata metadata;
+    metadata.source_name = EscapeForMessage(std::filesystem::path(path).filename().string());
     std::string prj = path.substr(0, path.size() - 4) + ".prj";
     std::ifstream file(prj);
     std::stringstream wkt;
     wkt << file.rdbuf();
     const std::string text = wkt.str();
-    if (IsValidUtf8(text)) {
-        served->metadata.crs_wkt = text;
-        // PROJCS["name",... or GEOGCS["name",...
-        if (const size_t quote = text.find("[\""); quote != std::string::npos) {
-            served->metadata.crs_name = text.substr(quote + 2, text.find('"', quote + 2) - quote - 2);
-            served->metadata.geographic = text.starts_with("GEOGCS");
+    if (!text.empty() && IsValidUtf8(text)) {
+        // The EPSG code, name and kind by PROJ, as GDAL's catalogue would give them.
+        try {
+            const geo::CrsIdentity crs = geo::IdentifyCrs(text);
+            metadata.crs_wkt = text;
+            metadata.epsg = crs.epsg;
+            metadata.crs_name = crs.name;
+            metadata.geographic = crs.geographic;
+            metadata.horizontal_unit = crs.horizontal_unit;
+        } catch (const geo::FrameError& error) {
+            spdlog::warn("{}: the CRS is not readable ({}); serving without one",
+                         EscapeForMessage(prj), error.what());
         }
     }
+    served->SetMetadata(std::move(metadata));
     return served;
 }
 #endif
@@ -74,10 +82,26 @@ uint64_t MeshChecksum(const TriangleMesh& mesh) {
     return hash;
 }
 
+void ServedTerrain::SetMetadata(PackMetadata m) {
+    metadata = std::move(m);
+    source_crs = {pack_id, metadata.crs_wkt, metadata.geographic};
+    ellipsoid.reset();
+    if (!metadata.geographic) return;
+    ellipsoid = geo::Ellipsoid{};  // WGS 84 unless the CRS says otherwise
+    if (metadata.crs_wkt.empty()) return;
+    try {
+        ellipsoid = geo::EllipsoidOf(metadata.crs_wkt);
+    } catch (const geo::FrameError& error) {
+        spdlog::warn("the terrain's CRS gives no ellipsoid ({}): normals use WGS 84's",
+                     error.what());
+    }
+}
+
 std::unique_ptr<ServedTerrain> MakeServedTerrain(Terrain terrain, const std::string& locator_name) {
     auto served = std::make_unique<ServedTerrain>();
     served->terrain = std::move(terrain);
     served->pack_id = MeshChecksum(served->terrain.mesh);
+    served->source_crs.id = served->pack_id;
     served->null_answers = locator_name == kNullLocator;
     served->locator = MakeLocator(served->null_answers ? "nas" : locator_name, served->terrain);
     if (!served->locator) throw std::runtime_error("unknown locator '" + locator_name + "'");
@@ -92,7 +116,7 @@ std::unique_ptr<ServedTerrain> LoadServedTerrain(const ServerConfig& config) {
         served = MakeServedTerrain(std::move(pack.terrain), config.locator);
         served->pack_id = pack.info.pack_id;  // the pack's own id, as tf-pack info shows it
         served->pack_format_version = pack.info.format_version;
-        served->metadata = std::move(pack.info.metadata);
+        served->SetMetadata(std::move(pack.info.metadata));
         spdlog::info("pack {} opened in {:.2f} s", config.pack_path, SecondsSince(start));
     } else {
         // No input: the bundled default terrain, read like any other.
@@ -104,7 +128,7 @@ std::unique_ptr<ServedTerrain> LoadServedTerrain(const ServerConfig& config) {
         options.progress = [](std::string_view stage) { spdlog::info("terrain: {}", stage); };
         PreparedTerrain prepared = PrepareTerrain(options);
         served = MakeServedTerrain(std::move(prepared.terrain), config.locator);
-        served->metadata = std::move(prepared.metadata);
+        served->SetMetadata(std::move(prepared.metadata));
 #else
         if (!EndsWith(input, ".asc")) {
             throw std::runtime_error(

@@ -4,11 +4,14 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 
 #include "server_config.h"
 #include "status_mapping.h"
+#include "terrain/ellipsoid.h"
+#include "terrain/frame.h"
 #include "terrain/locator.h"
 #include "terrain/pack.h"
 #include "terrain/surface.h"
@@ -22,7 +25,11 @@ struct ServedTerrain {
     // built in memory at start (deterministic, so a restart on the same input keeps its hints).
     uint64_t pack_id = 0;
     uint32_t pack_format_version = 0;  // 0: not from a pack
-    PackMetadata metadata;
+    PackMetadata metadata;  // set by SetMetadata
+    // What frames convert to (pack id, WKT, geographic) and, on a geographic terrain, the
+    // ellipsoid that makes its normals metric. Derived from `metadata` by SetMetadata.
+    geo::SourceCrs source_crs;
+    std::optional<geo::Ellipsoid> ellipsoid;
     std::unique_ptr<Locator> locator;  // over `terrain`, so a ServedTerrain never moves
     // --locator null: Follow and QueryHeights answer without terrain work (see kNullLocator);
     // `locator` is then nas, for SamplePath.
@@ -31,6 +38,9 @@ struct ServedTerrain {
     [[nodiscard]] std::string_view locator_name() const {
         return null_answers ? std::string_view(kNullLocator) : locator->name();
     }
+    // Records `metadata` and what follows from it (after pack_id is final).
+    void SetMetadata(PackMetadata metadata);
+
     // The answer to an entity at p: the locator's, or the null service's fixed one.
     [[nodiscard]] LocateResult Follow(Session& session, Vec2 p) const {
         if (null_answers) return {LocateStatus::kOk, 0, p, 0.0, {}};
@@ -53,21 +63,25 @@ struct ServedTerrain {
 // The ground part of a result, shared by HeightResult and EntityResult (same field names).
 // `session`: the one the answer came from, when there is one; while it stands on the answer's
 // triangle its copy of the corners gives the normal, sparing the mesh reads (cache misses on a
-// large terrain with many entities). The same doubles either way.
+// large terrain with many entities). The same doubles either way. `height_offset`: the request
+// frame's (subtracted from the height).
 template <typename Result>
 void FillGround(const ServedTerrain& served, const LocateResult& located, Result& out,
-                const Session* session = nullptr) {
+                const Session* session = nullptr, double height_offset = 0) {
     out.set_status(ToProto(located.status));
     out.set_tests(located.cost.triangle_tests);
-    out.set_height(located.triangle == kNoTriangle ? std::nan("") : located.height);
+    out.set_height(located.triangle == kNoTriangle ? std::nan("")
+                                                   : located.height - height_offset);
     if (located.triangle == kNoTriangle) return;
     v1::TriangleRef& ref = *out.mutable_triangle();
     ref.set_pack_id(served.pack_id);
     ref.set_triangle(located.triangle);
     const TriangleMesh& mesh = served.terrain.mesh;
-    const Vec3 n = session != nullptr && session->triangle == located.triangle
-                       ? PlaneNormal(session->corner, session->z, mesh.frame().quantum)
-                       : SurfaceNormal(mesh, located.triangle);
+    Vec3 n = session != nullptr && session->triangle == located.triangle
+                 ? PlaneNormal(session->corner, session->z, mesh.frame().quantum)
+                 : SurfaceNormal(mesh, located.triangle);
+    // Degrees in plan against metres in height: the same plane in metres east, north and up.
+    if (served.ellipsoid) n = geo::MetricNormal(n, *served.ellipsoid, located.position.y);
     v1::Vector3& normal = *out.mutable_normal();
     normal.set_x(n.x);
     normal.set_y(n.y);

@@ -26,6 +26,13 @@ target_link_libraries(core_tests PRIVATE terrain_testing GTest::gtest_main terra
 target_compile_options(core_tests PRIVATE -ffp-contract=off)
 gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
 
+# Frames and the ellipsoid's metric, checked against GDAL's own transformations.
+add_executable(geo_tests geo/geo_test.cpp)
+target_link_libraries(geo_tests PRIVATE terrain::geo GDAL::GDAL GTest::gtest_main terrain::warnings)
+target_compile_definitions(geo_tests PRIVATE
+  TERRAIN_DEFAULT_PRJ="${PROJECT_SOURCE_DIR}/data/default_terrain.prj")
+gtest_discover_tests(geo_tests DISCOVERY_TIMEOUT 60)
+
 add_executable(baseline_tests baseline/baseline_test.cpp)
 target_link_libraries(baseline_tests PRIVATE terrain_testing terrain::baseline GTest::gtest_main
                       terrain::warnings)

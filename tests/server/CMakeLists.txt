@@ -34,3 +34,10 @@ target_link_libraries(server_more_tests PRIVATE terrain_server_testing terrain_p
 target_compile_definitions(server_more_tests PRIVATE TF_SERVER_BINARY="$<TARGET_FILE:tf-server>")
 add_dependencies(server_more_tests tf-server)
 gtest_discover_tests(server_more_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# Frames on real terrain (PROJ through the server's handlers) against GDAL's own transformations,
+# the brute-force oracle and a GDAL warp to UTM.
+add_executable(frame_tests frame_test.cpp)
+target_link_libraries(frame_tests PRIVATE terrain_server_testing terrain_proto terrain::prepare
+                      terrain::baseline GDAL::GDAL GTest::gtest_main terrain::warnings)
+gtest_discover_tests(frame_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -80,8 +80,11 @@ TEST(MetricsTest, TheEndpointCountsFollowUpdatesByStatusAndGaugesStreamsAndSessi
     // Per update: 3 + 3 + 0 (the release-only message has none).
     EXPECT_NE(scrape.find("# TYPE terrain_update_latency_seconds histogram"), std::string::npos);
     EXPECT_EQ(Sample(scrape, "terrain_update_latency_seconds_count"), 6);
-    EXPECT_GE(Sample(scrape, "terrain_update_latency_seconds_sum"),
-              Sample(scrape, "terrain_message_latency_seconds_sum"));
+    // Each update observes its message's latency, and no message had more than 3 updates
+    // (whatever the three latencies were: the release-only message may be the slowest).
+    EXPECT_GT(Sample(scrape, "terrain_update_latency_seconds_sum"), 0);
+    EXPECT_LE(Sample(scrape, "terrain_update_latency_seconds_sum"),
+              3 * Sample(scrape, "terrain_message_latency_seconds_sum") * (1 + 1e-9));
     EXPECT_EQ(Sample(scrape, "terrain_streams"), 1);
     // Entities 1..5 each got a session (NaN and outside ones too); 1 was released.
     EXPECT_EQ(Sample(scrape, "terrain_sessions"), 4);
