@@ -61,7 +61,7 @@ bool IsGeographic(const ProjContext& context, const PJ* crs) {
 std::string LocalDefinition(const FrameSpec& frame) {
     char text[200];
     std::snprintf(text, sizeof text,
-                  "+proj=aeqd +lat_0=%.17g +lon_0=%.17g +x_0=0 +y_0=0 +datum=WGS84 +units=m "
+                  "+proj=tmerc +lat_0=%.17g +lon_0=%.17g +k=1 +x_0=0 +y_0=0 +datum=WGS84 +units=m "
                   "+type=crs",
                   frame.latitude, frame.longitude);
     return text;

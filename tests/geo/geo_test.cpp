@@ -107,9 +107,10 @@ TEST(FrameTest, ALocalFrameIsEastNorthMetresAboutItsOrigin) {
     t.ToSource(points);
     EXPECT_NEAR(points[0].x, -97.4, 1e-12);
     EXPECT_NEAR(points[0].y, 32.8, 1e-12);
-    // 1 km east and north of the origin, by the geodesic's length.
+    // 1 km east and north of the origin, by the geodesic's length (east: within transverse
+    // Mercator's scale error there).
     const Ellipsoid wgs84;
-    EXPECT_NEAR(PathDistance({-97.4, 32.8}, points[1], true, wgs84), 1000, 1e-6);
+    EXPECT_NEAR(PathDistance({-97.4, 32.8}, points[1], true, wgs84), 1000, 1e-4);
     EXPECT_NEAR(points[1].y, 32.8, 1e-4);  // a parallel curves away from the east line slowly
     EXPECT_NEAR(PathDistance({-97.4, 32.8}, points[2], true, wgs84), 1000, 1e-6);
     EXPECT_NEAR(points[2].x, -97.4, 1e-12);

@@ -108,7 +108,7 @@ v1::Frame LocalFrame(double longitude, double latitude, double height) {
 }
 
 const char* kLocalDefinition =
-    "+proj=aeqd +lat_0=%.17g +lon_0=%.17g +x_0=0 +y_0=0 +datum=WGS84 +units=m +type=crs";
+    "+proj=tmerc +lat_0=%.17g +lon_0=%.17g +k=1 +x_0=0 +y_0=0 +datum=WGS84 +units=m +type=crs";
 
 std::string LocalProj(double longitude, double latitude) {
     char text[200];

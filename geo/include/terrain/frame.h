@@ -7,9 +7,10 @@
 // y = latitude in degrees, whatever axis order their definition declares (as GIS software does).
 //
 // A local frame is flat, as VR and game engines assume: plan x (east) and y (north) are metres in
-// the azimuthal equidistant projection about the origin (distances and bearings from the origin
-// are true; the scale error is 1e-9 at 1 km, 1.3e-6 at 10 km), and heights are the terrain's
-// heights minus the origin's height (the earth's curvature, 7.8 m at 10 km, is not subtracted).
+// the transverse Mercator projection about the origin with scale 1 on its meridian (the scale
+// error is 1.2e-8 at 1 km east or west and 1.2e-6 at 10 km), and heights are the terrain's heights
+// minus the origin's height (the earth's curvature, 7.8 m at 10 km, is not subtracted).
+// Transverse Mercator rather than azimuthal equidistant: PROJ converts it in half the time.
 #pragma once
 
 #include <cstddef>
