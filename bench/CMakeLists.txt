@@ -11,7 +11,10 @@ target_compile_definitions(tf-bench PRIVATE
 # server-bench: per-update cost of tf-server, in process (no gRPC) and over a loopback Follow
 # stream with messages of 1, 100 and 1,000 updates.
 add_executable(server-bench server_bench.cpp)
-target_link_libraries(server-bench PRIVATE terrain_server terrain_proto terrain::warnings)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BENCH_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # (e): the HTTP API's client
+target_link_libraries(server-bench PRIVATE terrain_server terrain_proto PkgConfig::BENCH_HTTPLIB
+                      terrain::warnings)
 target_compile_definitions(server-bench PRIVATE
   TERRAIN_BUILD_TYPE="$<CONFIG>"
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")

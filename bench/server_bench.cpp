@@ -7,7 +7,9 @@
 //  (b) over loopback: one Follow stream, messages of 1, 100 and 1,000 updates for 256
 //      random-waypoint entities at 0.1 mean edge lengths per step, round trip per message.
 //  (c) a million sessions: 10 streams of 100,000 entities, every answer checked;
-//  (d) 2,000 Follow streams open at once, one entity each.
+//  (d) 2,000 Follow streams open at once, one entity each;
+//  (e) the OpenTopoData-compatible HTTP API: GET /v1/default with 100 locations a request on one
+//      keep-alive connection, beside QueryHeights of the same 100 points on gRPC.
 // Each timing of (a) and (b) is the median of 5 runs; the whole program takes a few seconds.
 #include <grpcpp/grpcpp.h>
 #include <sched.h>
@@ -21,6 +23,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <httplib.h>
 
 #include "server.h"
 #include "terrain/frame.h"
@@ -89,6 +93,9 @@ int main() {
 
     ServerConfig config;
     config.listen_address = "127.0.0.1:0";
+    config.http.listen = "127.0.0.1:0";
+    // One client opens (d)'s 2,000 streams: over the default per-client limit of 1,000.
+    config.limits.max_client_streams = 4000;
     std::shared_ptr<const ServedTerrain> served = LoadServedTerrain(config);
     std::unique_ptr<RunningServer> running = BuildServer(config, served);
     const TriangleMesh& mesh = served->terrain.mesh;
@@ -384,6 +391,64 @@ int main() {
             static_cast<unsigned long long>(expected), total == expected ? "ok" : "FAILED", seconds,
             static_cast<double>(total) / seconds);
         if (total != expected) return 1;
+    }
+    // (e) HTTP against gRPC, 100 points a request, one connection, request after request.
+    {
+        constexpr int kPoints = 100;
+        constexpr int kRequests = 400;
+        Walkers walkers(box, step * 50, 4);
+        std::vector<Vec2> lonlat(kPoints);
+        for (Vec2& p : lonlat) p = walkers.Random();
+        geo::TransformFor(served->source_crs, geo::FrameSpec::Crs("EPSG:4326")).FromSource(lonlat);
+        std::string locations;
+        v1::QueryHeightsRequest query;
+        query.mutable_frame()->set_crs("EPSG:4326");
+        for (const Vec2 p : lonlat) {
+            char pair[64];
+            std::snprintf(pair, sizeof pair, "%s%.7f,%.7f", locations.empty() ? "" : "|", p.y, p.x);
+            locations += pair;
+            v1::Point2& q = *query.add_points();
+            q.set_x(p.x);
+            q.set_y(p.y);
+        }
+        const std::string path = "/v1/default?locations=" + locations;
+        httplib::Client http("127.0.0.1", running->http_port);
+        http.set_keep_alive(true);
+        http.set_tcp_nodelay(true);
+        auto unary = v1::TerrainService::NewStub(grpc::CreateChannel(
+            "127.0.0.1:" + std::to_string(running->port), grpc::InsecureChannelCredentials()));
+        std::vector<double> http_rates, grpc_rates;
+        for (int run = 0; run <= kRuns; ++run) {
+            auto start = Clock::now();
+            for (int i = 0; i < kRequests; ++i) {
+                const auto response = http.Get(path);
+                if (!response || response->status != 200) {
+                    std::printf("HTTP API: request failed\n");
+                    return 1;
+                }
+            }
+            const double http_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+            start = Clock::now();
+            for (int i = 0; i < kRequests; ++i) {
+                grpc::ClientContext context;
+                v1::QueryHeightsResponse response;
+                if (!unary->QueryHeights(&context, query, &response).ok()) {
+                    std::printf("QueryHeights failed\n");
+                    return 1;
+                }
+            }
+            const double grpc_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+            if (run == 0) continue;  // warms both up
+            http_rates.push_back(kRequests * kPoints / http_seconds);
+            grpc_rates.push_back(kRequests * kPoints / grpc_seconds);
+        }
+        const double http_rate = Median(http_rates), grpc_rate = Median(grpc_rates);
+        std::printf("\n%-34s %10d %12.1f %14.0f\n", "HTTP GET /v1, 100 lat,lng/request",
+                    kRequests * kPoints, 1e9 / http_rate, http_rate);
+        std::printf("%-34s %10d %12.1f %14.0f\n", "gRPC QueryHeights, 100 points", kRequests * kPoints,
+                    1e9 / grpc_rate, grpc_rate);
+        std::printf("HTTP API: %.2f of QueryHeights' points per second (one connection, in turn)\n",
+                    http_rate / grpc_rate);
     }
     running->Shutdown(std::chrono::milliseconds(1000));
     return 0;

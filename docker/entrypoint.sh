@@ -4,8 +4,8 @@
 #
 # The image sets TERRAIN_PACK to the bundled terrain's pack so that a bare `docker run` serves
 # it. tf-server refuses a pack and a terrain at once, so when tf-server is given a terrain
-# (TERRAIN_TERRAIN, --terrain), that bundled default steps aside here; another pack (--pack, or
-# TERRAIN_PACK set) replaces it anyway.
+# (TERRAIN_TERRAIN, --terrain) or a catalogue folder (TERRAIN_CATALOGUE, --catalogue), that
+# bundled default steps aside here; another pack (--pack, or TERRAIN_PACK set) replaces it anyway.
 set -eu
 
 bundled=/usr/local/share/terrain-follow/default_terrain.pack
@@ -26,9 +26,10 @@ if [ "${1:-}" = tf-server ] || [ "${1:-}" = /usr/local/bin/tf-server ]; then
   if [ "${TERRAIN_PACK:-}" = "$bundled" ]; then
     other=""
     [ -n "${TERRAIN_TERRAIN:-}" ] && other=yes
+    [ -n "${TERRAIN_CATALOGUE:-}" ] && other=yes
     for arg in "$@"; do
       case "$arg" in
-        --terrain|--terrain=*) other=yes ;;
+        --terrain|--terrain=*|--catalogue|--catalogue=*) other=yes ;;
       esac
     done
     [ -z "$other" ] || unset TERRAIN_PACK

@@ -24,7 +24,8 @@ using namespace terrain;
 using namespace terrain::server;
 
 struct Fixture {
-    std::unique_ptr<ServedTerrain> served;
+    std::shared_ptr<const ServedTerrain> served;
+    std::unique_ptr<LiveCatalogue> catalogue;  // "default" and "second", the same terrain
     ServerConfig config;
     Metrics metrics;
     std::unique_ptr<ClientAccounts> accounts;
@@ -35,6 +36,9 @@ struct Fixture {
         BuildResult built = BuildMesh(TriangulateGrid(grid.grid));
         if (!built.ok()) std::abort();
         served = MakeServedTerrain(Terrain::Make(std::move(built.mesh)), "nas");
+        auto two = std::make_shared<Catalogue>(*SingleDatasetCatalogue(served));
+        two->datasets["second"] = served;
+        catalogue = std::make_unique<LiveCatalogue>(std::move(two));
         // Small enough that one input stays fast, large enough to reach every limit.
         config.max_batch_updates = 256;
         config.max_entities_per_stream = 512;
@@ -68,15 +72,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             v1::GetTerrainInfoRequest request;
             if (!request.ParseFromArray(data, static_cast<int>(size))) return 0;
             v1::GetTerrainInfoResponse response;
-            AnswerGetTerrainInfo(*f.served, f.config, response);
-            Check(response.triangle_count() > 0);
+            if (AnswerGetTerrainInfo(*f.catalogue->Get(), f.config, request, response).ok()) {
+                Check(response.triangle_count() > 0);
+                Check(response.datasets_size() == 2);
+            }
             break;
         }
         case 1: {
             v1::QueryHeightsRequest request;
             if (!request.ParseFromArray(data, static_cast<int>(size))) return 0;
             v1::QueryHeightsResponse response;
-            if (AnswerQueryHeights(*f.served, f.config, request, response).ok()) {
+            if (AnswerQueryHeights(*f.catalogue->Get(), f.config, request, response).ok()) {
                 Check(response.results_size() == request.points_size());
                 for (const auto& r : response.results()) CheckGround(r);
             }
@@ -86,7 +92,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             v1::SamplePathRequest request;
             if (!request.ParseFromArray(data, static_cast<int>(size))) return 0;
             v1::SamplePathResponse response;
-            if (AnswerSamplePath(*f.served, f.config, request, response).ok()) {
+            if (AnswerSamplePath(*f.catalogue->Get(), f.config, request, response).ok()) {
                 Check(response.samples_size() >= 1);
                 Check(static_cast<uint32_t>(response.samples_size()) <= f.config.max_path_samples);
                 for (const auto& s : response.samples()) CheckGround(s);
@@ -94,7 +100,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             break;
         }
         default: {
-            FollowStream stream(*f.served, f.config, f.accounts->Get("fuzz"));
+            FollowStream stream(*f.catalogue, f.config, f.accounts->Get("fuzz"));
             uint32_t now_s = 0;
             while (size >= 2) {
                 const size_t length =

@@ -3,23 +3,30 @@ find_package(spdlog CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # the HTTP API
 # Off: tf-server reads packs and ESRI ASCII grids only, without GDAL (the container image, whose
 # packs tf-pack builds); --terrain of any other input then says so.
 option(TERRAIN_SERVER_READERS "tf-server prepares any tf-pack input at start (links GDAL)" ON)
 
 add_library(terrain_server
   accept_guard.cpp
+  admin_service.cpp
   auth.cpp
+  catalogue.cpp
   client_accounts.cpp
   cpu_pinning.cpp
+  elevation_api.cpp
   follow_reactor.cpp
   follow_stream.cpp
   frames.cpp
   handlers.cpp
   housekeeper.cpp
+  http_api.cpp
   metrics.cpp
+  reloader.cpp
   served_terrain.cpp
   server.cpp
   server_config.cpp
@@ -33,7 +40,7 @@ target_include_directories(terrain_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terrain_server
   PUBLIC terrain_proto terrain::core terrain::geo terrain::pack spdlog::spdlog prometheus-cpp::core
   PRIVATE terrain::baseline gRPC::grpc++_reflection prometheus-cpp::pull
-          OpenSSL::Crypto PkgConfig::XXHASH ${CMAKE_DL_LIBS} terrain::warnings)
+          OpenSSL::SSL OpenSSL::Crypto PkgConfig::HTTPLIB nlohmann_json::nlohmann_json PkgConfig::XXHASH ${CMAKE_DL_LIBS} terrain::warnings)
 if(TERRAIN_SERVER_READERS)
   target_link_libraries(terrain_server PRIVATE terrain::prepare)
   target_compile_definitions(terrain_server PRIVATE TERRAIN_SERVER_READERS=1)

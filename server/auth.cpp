@@ -124,46 +124,56 @@ Authenticator::Authenticator(std::vector<TokenEntry> tokens) : tokens_(std::move
 
 grpc::Status Authenticator::Authenticate(const grpc::ServerContextBase& context, Scope needed,
                                          Caller& caller) const {
-    if (!tokens_.empty()) {
-        const auto& metadata = context.client_metadata();
-        const auto found = metadata.find("authorization");
-        if (found == metadata.end()) {
-            return {grpc::StatusCode::UNAUTHENTICATED,
-                    "terrain service: this server needs a token: send the metadata "
-                    "'authorization: Bearer TOKEN'"};
+    std::optional<std::string_view> authorization;
+    const auto& metadata = context.client_metadata();
+    if (const auto found = metadata.find("authorization"); found != metadata.end()) {
+        authorization = std::string_view(found->second.data(), found->second.size());
+    }
+    std::string fallback;
+    if (tokens_.empty()) {
+        if (const std::shared_ptr<const grpc::AuthContext> auth = context.auth_context();
+            auth && auth->IsPeerAuthenticated()) {
+            std::string subject = FirstProperty(*auth, "x509_subject");
+            if (subject.empty()) subject = FirstProperty(*auth, "x509_common_name");
+            if (!subject.empty()) fallback = "cert:" + subject;
         }
-        const std::string_view value(found->second.data(), found->second.size());
-        constexpr std::string_view kBearer = "Bearer ";
-        const std::string_view token =
-            value.starts_with(kBearer) ? value.substr(kBearer.size()) : std::string_view{};
-        const TokenEntry* match = nullptr;
-        for (const TokenEntry& entry : tokens_) {  // every entry, so the time says nothing
-            if (ConstantTimeEquals(entry.token, token)) match = &entry;
-        }
-        if (match == nullptr) {
-            return {grpc::StatusCode::UNAUTHENTICATED,
-                    "terrain service: the token is not valid (expected 'authorization: Bearer "
-                    "TOKEN' with a token of the server's tokens file)"};
-        }
-        if ((match->scopes & static_cast<uint8_t>(needed)) == 0) {
-            return {grpc::StatusCode::PERMISSION_DENIED,
-                    fmt::format("terrain service: the token of '{}' does not grant the '{}' scope "
-                                "this call needs",
-                                EscapeForMessage(match->name), ScopeName(needed))};
-        }
-        caller.identity = "token:" + match->name;
+        if (fallback.empty()) fallback = "peer:" + PeerAddress(context.peer());
+    }
+    return Authenticate(authorization, fallback, needed, caller);
+}
+
+grpc::Status Authenticator::Authenticate(std::optional<std::string_view> authorization,
+                                         const std::string& fallback, Scope needed,
+                                         Caller& caller) const {
+    if (tokens_.empty()) {
+        caller.identity = fallback;
         return grpc::Status::OK;
     }
-    if (const std::shared_ptr<const grpc::AuthContext> auth = context.auth_context();
-        auth && auth->IsPeerAuthenticated()) {
-        std::string subject = FirstProperty(*auth, "x509_subject");
-        if (subject.empty()) subject = FirstProperty(*auth, "x509_common_name");
-        if (!subject.empty()) {
-            caller.identity = "cert:" + subject;
-            return grpc::Status::OK;
-        }
+    if (!authorization) {
+        return {grpc::StatusCode::UNAUTHENTICATED,
+                "terrain service: this server needs a token: send the metadata "
+                "'authorization: Bearer TOKEN'"};
     }
-    caller.identity = "peer:" + PeerAddress(context.peer());
+    constexpr std::string_view kBearer = "Bearer ";
+    const std::string_view token = authorization->starts_with(kBearer)
+                                       ? authorization->substr(kBearer.size())
+                                       : std::string_view{};
+    const TokenEntry* match = nullptr;
+    for (const TokenEntry& entry : tokens_) {  // every entry, so the time says nothing
+        if (ConstantTimeEquals(entry.token, token)) match = &entry;
+    }
+    if (match == nullptr) {
+        return {grpc::StatusCode::UNAUTHENTICATED,
+                "terrain service: the token is not valid (expected 'authorization: Bearer "
+                "TOKEN' with a token of the server's tokens file)"};
+    }
+    if ((match->scopes & static_cast<uint8_t>(needed)) == 0) {
+        return {grpc::StatusCode::PERMISSION_DENIED,
+                fmt::format("terrain service: the token of '{}' does not grant the '{}' scope "
+                            "this call needs",
+                            EscapeForMessage(match->name), ScopeName(needed))};
+    }
+    caller.identity = "token:" + match->name;
     return grpc::Status::OK;
 }
 

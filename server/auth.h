@@ -12,7 +12,9 @@
 #include <grpcpp/support/status.h>
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace terrain::server {
@@ -50,6 +52,11 @@ class Authenticator {
     // UNAUTHENTICATED (no or unknown token) or PERMISSION_DENIED (the token lacks the scope),
     // each with a message.
     [[nodiscard]] grpc::Status Authenticate(const grpc::ServerContextBase& context, Scope needed,
+                                            Caller& caller) const;
+    // The same outside gRPC (the HTTP API): `authorization` is the header's value, when sent;
+    // `fallback` names the caller when the server has no tokens ("cert:..." or "peer:...").
+    [[nodiscard]] grpc::Status Authenticate(std::optional<std::string_view> authorization,
+                                            const std::string& fallback, Scope needed,
                                             Caller& caller) const;
 
   private:

@@ -9,7 +9,7 @@
 
 namespace terrain::server {
 
-FollowReactor::FollowReactor(grpc::CallbackServerContext* context, const ServedTerrain& served,
+FollowReactor::FollowReactor(grpc::CallbackServerContext* context, const LiveCatalogue& catalogue,
                              const ServerConfig& config, Metrics& metrics, Housekeeper& housekeeper,
                              std::shared_ptr<ClientAccount> account)
     : context_(context),
@@ -17,7 +17,7 @@ FollowReactor::FollowReactor(grpc::CallbackServerContext* context, const ServedT
       metrics_(metrics),
       housekeeper_(housekeeper),
       account_(std::move(account)),
-      stream_(served, config, account_),
+      stream_(catalogue, config, account_),
       last_message_at_(opened_) {
     spdlog::info("follow stream opened: peer={} client={}", context_->peer(),
                  EscapeForMessage(account_->identity()));
@@ -146,11 +146,12 @@ void FollowReactor::OnDone() {
     spdlog::info(
         "follow stream closed: peer={} client={} seconds={:.1f} messages={} updates={} ok={} "
         "outside={} blocked={} invalid={} tests_per_update={:.2f} released={} expired={} "
-        "entities={} peak_entities={} status=\"{}\"",
+        "entities={} peak_entities={} dataset={} terrain_switches={} status=\"{}\"",
         context_->peer(), EscapeForMessage(account_->identity()), seconds, t.messages, t.updates,
         t.by_status[0], t.by_status[1], t.by_status[2], t.by_status[3],
         t.updates == 0 ? 0.0 : static_cast<double>(t.tests) / static_cast<double>(t.updates),
         t.released, t.expired, stream_.entity_count(), t.peak_entities,
+        stream_.dataset().empty() ? "-" : stream_.dataset(), t.terrain_switches,
         EscapeForMessage(end_status_));
     if (held_bytes_ != 0) account_->ReleaseAnswer(held_bytes_);
     account_->CloseStream();

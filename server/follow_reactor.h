@@ -21,7 +21,7 @@
 #include "follow_stream.h"
 #include "housekeeper.h"
 #include "metrics.h"
-#include "served_terrain.h"
+#include "catalogue.h"
 #include "server_config.h"
 #include "terrain/v1/terrain.pb.h"
 
@@ -30,10 +30,10 @@ namespace terrain::server {
 class FollowReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>,
                             public Sweepable {
   public:
-    // `served`, `config`, `metrics` and `housekeeper` outlive the reactor (the server waits for
+    // `catalogue`, `config`, `metrics` and `housekeeper` outlive the reactor (the server waits for
     // every stream to end). The stream is already counted in metrics' open streams and in the
     // account's; OnDone uncounts both.
-    FollowReactor(grpc::CallbackServerContext* context, const ServedTerrain& served,
+    FollowReactor(grpc::CallbackServerContext* context, const LiveCatalogue& catalogue,
                   const ServerConfig& config, Metrics& metrics, Housekeeper& housekeeper,
                   std::shared_ptr<ClientAccount> account);
 

@@ -7,9 +7,33 @@
 
 namespace terrain::server {
 
-FollowStream::FollowStream(const ServedTerrain& served, const ServerConfig& config,
+FollowStream::FollowStream(const LiveCatalogue& catalogue, const ServerConfig& config,
                            std::shared_ptr<ClientAccount> account)
-    : served_(served), config_(config), account_(std::move(account)) {}
+    : catalogue_(catalogue), config_(config), account_(std::move(account)) {}
+
+grpc::Status FollowStream::ResolveTerrain(const v1::FollowRequest& request) {
+    const std::shared_ptr<const Catalogue> catalogue = catalogue_.Get();
+    if (!served_) {
+        dataset_ = request.dataset().empty() ? catalogue->default_name : request.dataset();
+    } else if (!request.dataset().empty() && request.dataset() != dataset_) {
+        return {grpc::StatusCode::INVALID_ARGUMENT,
+                "FollowRequest.dataset: this stream's dataset is '" + dataset_ +
+                    "' (set by its first request); open another stream for another dataset"};
+    }
+    std::shared_ptr<const ServedTerrain> current;
+    if (grpc::Status status = catalogue->Lookup(dataset_, "FollowRequest.dataset", current);
+        !status.ok()) {
+        return status;
+    }
+    if (served_ && current != served_) {
+        // A reload replaced the terrain: the sessions' triangles belong to the old mesh, so each
+        // entity is located afresh on the new one at its next update.
+        for (auto& [id, entity] : entities_) entity.session = Session{};
+        ++totals_.terrain_switches;
+    }
+    served_ = std::move(current);
+    return grpc::Status::OK;
+}
 
 FollowStream::~FollowStream() { account_->ReleaseSessions(entities_.size()); }
 
@@ -23,17 +47,19 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
     if (count > config_.max_batch_updates) {
         return BatchTooLarge("FollowRequest.updates", count, config_.max_batch_updates);
     }
-    // The frame before any update: a frame that cannot be served answers none of them.
+    // The terrain and the frame before any update: if either cannot be served, no update is.
+    if (grpc::Status status = ResolveTerrain(request); !status.ok()) return status;
+    const ServedTerrain& served = *served_;
     const geo::FrameTransform* frame = nullptr;
     if (request.has_frame()) {
         geo::FrameSpec spec = ToFrameSpec(request.frame());
-        if (grpc::Status status = ResolveFrame(served_, spec, "FollowRequest.frame", frame);
+        if (grpc::Status status = ResolveFrame(served, spec, "FollowRequest.frame", frame);
             !status.ok()) {
             return status;
         }
         frame_ = std::move(spec);
     } else if (!frame_.is_source()) {
-        if (grpc::Status status = ResolveFrame(served_, frame_, "FollowRequest.frame", frame);
+        if (grpc::Status status = ResolveFrame(served, frame_, "FollowRequest.frame", frame);
             !status.ok()) {
             return status;
         }
@@ -66,12 +92,12 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
         }
         it->second.last_update_s = now_s;
         const LocateResult located =
-            served_.Follow(it->second.session, positions_[static_cast<size_t>(i)]);
+            served.Follow(it->second.session, positions_[static_cast<size_t>(i)]);
 
         v1::EntityResult& result = *response.add_results();
         result.set_entity_id(update.entity_id());
         result.set_sequence(update.sequence());
-        FillGround(served_, located, result, &it->second.session, height_offset);
+        FillGround(served, located, result, &it->second.session, height_offset);
         // The queried position as the client gave it, or where a blocked move stopped (in the
         // stream's frame).
         Vec2 at{update.x(), update.y()};
@@ -124,8 +150,8 @@ size_t FollowStream::ExpireIdle(uint32_t now_s) {
 void FollowStream::SeedFromHint(const v1::EntityUpdate& update, Session& session) const {
     if (!update.has_hint()) return;
     const v1::TriangleRef& hint = update.hint();
-    const TriangleMesh& mesh = served_.terrain.mesh;
-    if (hint.pack_id() != served_.pack_id || hint.triangle() >= mesh.triangle_count()) return;
+    const TriangleMesh& mesh = served_->terrain.mesh;
+    if (hint.pack_id() != served_->pack_id || hint.triangle() >= mesh.triangle_count()) return;
     // A session on the triangle through the public API: locate its centroid from scratch. The
     // check that the centroid landed on the hinted triangle also rejects padding triangles.
     int64_t sx = 0, sy = 0;
@@ -136,7 +162,7 @@ void FollowStream::SeedFromHint(const v1::EntityUpdate& update, Session& session
     const Vec2 centroid =
         mesh.frame().ToWorld(static_cast<double>(sx) / 3.0, static_cast<double>(sy) / 3.0);
     Session seed;
-    const LocateResult located = served_.locator->Follow(seed, centroid);
+    const LocateResult located = served_->locator->Follow(seed, centroid);
     if (located.status == LocateStatus::kOk && located.triangle == hint.triangle()) {
         session = seed;
     }

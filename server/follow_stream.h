@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "catalogue.h"
 #include "client_accounts.h"
 #include "metrics.h"
 #include "served_terrain.h"
@@ -36,9 +37,10 @@ class FollowStream {
     static constexpr size_t kSessionBytes =
         sizeof(std::pair<const uint64_t, Entity>) + 2 * sizeof(void*);
 
-    // `served` and `config` outlive the stream; `account` is the client's, charged for every
-    // session and update.
-    FollowStream(const ServedTerrain& served, const ServerConfig& config,
+    // `catalogue` and `config` outlive the stream; `account` is the client's, charged for every
+    // session and update. The stream's dataset is its first request's; each request is answered
+    // from that dataset's terrain in the catalogue of the moment (a reload may have replaced it).
+    FollowStream(const LiveCatalogue& catalogue, const ServerConfig& config,
                  std::shared_ptr<ClientAccount> account);
     // Returns the sessions to the account.
     ~FollowStream();
@@ -57,23 +59,31 @@ class FollowStream {
 
     [[nodiscard]] size_t entity_count() const { return entities_.size(); }
     [[nodiscard]] const ClientAccount& account() const { return *account_; }
+    // The stream's dataset; empty before its first request.
+    [[nodiscard]] const std::string& dataset() const { return dataset_; }
 
     // For the close log line.
     struct Totals {
         uint64_t messages = 0, updates = 0, tests = 0, released = 0, expired = 0;
+        uint64_t terrain_switches = 0;  // a reload replaced the stream's terrain
         std::array<uint64_t, 4> by_status{};  // LocateStatus order
         size_t peak_entities = 0;
     };
     [[nodiscard]] const Totals& totals() const { return totals_; }
 
   private:
+    // The terrain of the stream's dataset now, into served_ (sessions start afresh when a reload
+    // replaced it), or why not (the dataset changed or was removed).
+    [[nodiscard]] grpc::Status ResolveTerrain(const v1::FollowRequest& request);
     // Starts a new entity's session on its hint's triangle, when the hint names one of ours.
     void SeedFromHint(const v1::EntityUpdate& update, Session& session) const;
     // Erases entities for which `drop` holds, returning their sessions to the account.
     template <typename Predicate>
     size_t EraseIf(Predicate drop);
 
-    const ServedTerrain& served_;
+    const LiveCatalogue& catalogue_;
+    std::shared_ptr<const ServedTerrain> served_;  // null until the first request
+    std::string dataset_;                          // the stream's, set by its first request
     const ServerConfig& config_;
     const std::shared_ptr<ClientAccount> account_;
     std::unordered_map<uint64_t, Entity> entities_;

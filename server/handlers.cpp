@@ -62,30 +62,125 @@ void AnswerGetTerrainInfo(const ServedTerrain& served, const ServerConfig& confi
     r.set_max_answer_bytes(l.max_answer_bytes);
 }
 
-grpc::Status AnswerQueryHeights(const ServedTerrain& served, const ServerConfig& config,
-                                const v1::QueryHeightsRequest& request,
-                                v1::QueryHeightsResponse& response) {
+namespace {
+
+struct NamedTerrain {
+    const ServedTerrain* served;
+    const std::string* name;  // null: do not name it in the results
+};
+
+// Each point by the first dataset with ground there, else by the first dataset's answer.
+grpc::Status QueryDatasets(const std::vector<NamedTerrain>& datasets, const ServerConfig& config,
+                           const v1::QueryHeightsRequest& request,
+                           v1::QueryHeightsResponse& response) {
     const auto count = static_cast<size_t>(request.points_size());
     if (count > config.max_batch_updates) {
         return BatchTooLarge("QueryHeightsRequest.points", count, config.max_batch_updates);
     }
-    const geo::FrameTransform* frame = nullptr;
-    if (grpc::Status status = ResolveFrame(served, ToFrameSpec(request.frame()),
-                                           "QueryHeightsRequest.frame", frame);
+    const geo::FrameSpec spec = ToFrameSpec(request.frame());
+    response.mutable_results()->Reserve(request.points_size());
+    for (int i = 0; i < request.points_size(); ++i) response.add_results();
+    std::vector<bool> answered(count, false);
+    std::vector<Vec2> points;
+    points.reserve(count);
+    for (size_t d = 0; d < datasets.size(); ++d) {
+        const ServedTerrain& served = *datasets[d].served;
+        const geo::FrameTransform* frame = nullptr;
+        if (grpc::Status status = ResolveFrame(served, spec, "QueryHeightsRequest.frame", frame);
+            !status.ok()) {
+            return status;
+        }
+        // This dataset's CRS may differ from the previous one's: convert the points afresh.
+        points.clear();
+        for (const v1::Point2& p : request.points()) points.push_back({p.x(), p.y()});
+        frame->ToSource(points);
+        for (size_t i = 0; i < count; ++i) {
+            if (answered[i]) continue;
+            Session fresh;
+            const LocateResult located = served.Follow(fresh, points[i]);
+            // Ground answers; where no dataset has any, the first dataset's answer stands (its
+            // OUTSIDE or INVALID_POSITION).
+            const bool ground = located.triangle != kNoTriangle;
+            if (!ground && d > 0) continue;
+            v1::HeightResult& r = *response.mutable_results(static_cast<int>(i));
+            r.Clear();
+            FillGround(served, located, r, &fresh, frame->height_offset());
+            if (datasets[d].name != nullptr) r.set_dataset(*datasets[d].name);
+            answered[i] = ground;
+        }
+    }
+    return grpc::Status::OK;
+}
+
+}  // namespace
+
+grpc::Status AnswerGetTerrainInfo(const Catalogue& catalogue, const ServerConfig& config,
+                                  const v1::GetTerrainInfoRequest& request,
+                                  v1::GetTerrainInfoResponse& response) {
+    std::shared_ptr<const ServedTerrain> served;
+    if (grpc::Status status =
+            catalogue.Lookup(request.dataset(), "GetTerrainInfoRequest.dataset", served);
         !status.ok()) {
         return status;
     }
-    std::vector<Vec2> points;
-    points.reserve(count);
-    for (const v1::Point2& p : request.points()) points.push_back({p.x(), p.y()});
-    frame->ToSource(points);
-    response.mutable_results()->Reserve(request.points_size());
-    for (const Vec2 p : points) {
-        Session fresh;
-        FillGround(served, served.Follow(fresh, p), *response.add_results(), &fresh,
-                   frame->height_offset());
+    AnswerGetTerrainInfo(*served, config, response);
+    response.set_dataset(request.dataset().empty() ? catalogue.default_name : request.dataset());
+    response.set_catalogue_generation(catalogue.generation);
+    for (const auto& [name, dataset] : catalogue.datasets) {
+        v1::DatasetSummary& summary = *response.add_datasets();
+        summary.set_name(name);
+        summary.set_pack_id(dataset->pack_id);
+        summary.set_source_name(Utf8(dataset->metadata.source_name));
+        summary.set_epsg(dataset->metadata.epsg);
+        summary.set_crs_name(Utf8(dataset->metadata.crs_name));
+        summary.set_geographic(dataset->metadata.geographic);
+        summary.set_is_default(name == catalogue.default_name);
     }
     return grpc::Status::OK;
+}
+
+grpc::Status AnswerQueryHeights(const Catalogue& catalogue, const ServerConfig& config,
+                                const v1::QueryHeightsRequest& request,
+                                v1::QueryHeightsResponse& response) {
+    if (request.datasets_size() > kMaxQueryDatasets) {
+        return {grpc::StatusCode::INVALID_ARGUMENT,
+                "QueryHeightsRequest.datasets: " + std::to_string(request.datasets_size()) +
+                    " datasets, over the limit of " + std::to_string(kMaxQueryDatasets)};
+    }
+    std::vector<std::shared_ptr<const ServedTerrain>> held;  // alive for the call
+    std::vector<NamedTerrain> datasets;
+    if (request.datasets().empty()) {
+        held.push_back(catalogue.Find(""));
+        datasets.push_back({held.back().get(), nullptr});
+    }
+    for (const std::string& name : request.datasets()) {
+        std::shared_ptr<const ServedTerrain> served;
+        if (grpc::Status status = catalogue.Lookup(name, "QueryHeightsRequest.datasets", served);
+            !status.ok()) {
+            return status;
+        }
+        held.push_back(std::move(served));
+        datasets.push_back({held.back().get(), request.datasets_size() > 1 ? &name : nullptr});
+    }
+    return QueryDatasets(datasets, config, request, response);
+}
+
+grpc::Status AnswerQueryHeights(const ServedTerrain& served, const ServerConfig& config,
+                                const v1::QueryHeightsRequest& request,
+                                v1::QueryHeightsResponse& response) {
+    return QueryDatasets({{&served, nullptr}}, config, request, response);
+}
+
+grpc::Status AnswerSamplePath(const Catalogue& catalogue, const ServerConfig& config,
+                              const v1::SamplePathRequest& request,
+                              v1::SamplePathResponse& response) {
+    std::shared_ptr<const ServedTerrain> served;
+    if (grpc::Status status = catalogue.Lookup(request.dataset(), "SamplePathRequest.dataset",
+                                               served);
+        !status.ok()) {
+        return status;
+    }
+    return AnswerSamplePath(*served, config, request, response);
 }
 
 grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& config,

@@ -5,20 +5,39 @@
 
 #include <grpcpp/support/status.h>
 
+#include "catalogue.h"
 #include "served_terrain.h"
 #include "server_config.h"
 #include "terrain/v1/terrain.pb.h"
 
 namespace terrain::server {
 
+// The catalogue's forms resolve the request's dataset names (NOT_FOUND for an unknown one); the
+// ServedTerrain forms answer from that one terrain, whatever the request names.
+
+[[nodiscard]] grpc::Status AnswerGetTerrainInfo(const Catalogue& catalogue,
+                                                const ServerConfig& config,
+                                                const v1::GetTerrainInfoRequest& request,
+                                                v1::GetTerrainInfoResponse& response);
 void AnswerGetTerrainInfo(const ServedTerrain& served, const ServerConfig& config,
                           v1::GetTerrainInfoResponse& response);
 
+// The most datasets one QueryHeights may name.
+inline constexpr int kMaxQueryDatasets = 16;
+
+[[nodiscard]] grpc::Status AnswerQueryHeights(const Catalogue& catalogue,
+                                              const ServerConfig& config,
+                                              const v1::QueryHeightsRequest& request,
+                                              v1::QueryHeightsResponse& response);
 [[nodiscard]] grpc::Status AnswerQueryHeights(const ServedTerrain& served,
                                               const ServerConfig& config,
                                               const v1::QueryHeightsRequest& request,
                                               v1::QueryHeightsResponse& response);
 
+[[nodiscard]] grpc::Status AnswerSamplePath(const Catalogue& catalogue,
+                                            const ServerConfig& config,
+                                            const v1::SamplePathRequest& request,
+                                            v1::SamplePathResponse& response);
 [[nodiscard]] grpc::Status AnswerSamplePath(const ServedTerrain& served,
                                             const ServerConfig& config,
                                             const v1::SamplePathRequest& request,

@@ -1,5 +1,7 @@
 #include "served_terrain.h"
 
+#include "catalogue.h"
+
 #include <spdlog/spdlog.h>
 
 #include <xxhash.h>
@@ -108,26 +110,28 @@ std::unique_ptr<ServedTerrain> MakeServedTerrain(Terrain terrain, const std::str
     return served;
 }
 
-std::unique_ptr<ServedTerrain> LoadServedTerrain(const ServerConfig& config) {
+std::unique_ptr<ServedTerrain> LoadServedTerrain(const DatasetSource& source,
+                                                 const std::string& locator) {
     const auto start = std::chrono::steady_clock::now();
     std::unique_ptr<ServedTerrain> served;
-    if (!config.pack_path.empty()) {
-        OpenedPack pack = OpenPack(config.pack_path);
-        served = MakeServedTerrain(std::move(pack.terrain), config.locator);
+    if (!source.pack_path.empty()) {
+        OpenedPack pack = OpenPack(source.pack_path);
+        served = MakeServedTerrain(std::move(pack.terrain), locator);
         served->pack_id = pack.info.pack_id;  // the pack's own id, as tf-pack info shows it
         served->pack_format_version = pack.info.format_version;
         served->SetMetadata(std::move(pack.info.metadata));
-        spdlog::info("pack {} opened in {:.2f} s", config.pack_path, SecondsSince(start));
+        spdlog::info("dataset {}: pack {} opened in {:.2f} s", source.name,
+                     EscapeForMessage(source.pack_path), SecondsSince(start));
     } else {
         // No input: the bundled default terrain, read like any other.
         const std::string input =
-            config.terrain_path.empty() ? std::string(TERRAIN_DEFAULT_GRID) : config.terrain_path;
+            source.terrain_path.empty() ? std::string(TERRAIN_DEFAULT_GRID) : source.terrain_path;
 #if TERRAIN_SERVER_READERS
         PrepareOptions options;
         options.input = input;
         options.progress = [](std::string_view stage) { spdlog::info("terrain: {}", stage); };
         PreparedTerrain prepared = PrepareTerrain(options);
-        served = MakeServedTerrain(std::move(prepared.terrain), config.locator);
+        served = MakeServedTerrain(std::move(prepared.terrain), locator);
         served->SetMetadata(std::move(prepared.metadata));
 #else
         if (!EndsWith(input, ".asc")) {
@@ -137,18 +141,23 @@ std::unique_ptr<ServedTerrain> LoadServedTerrain(const ServerConfig& config) {
                 "input readers, TERRAIN_SERVER_READERS=OFF): make a pack with tf-pack build and "
                 "serve it with --pack");
         }
-        served = LoadAsciiGrid(input, config.locator);
+        served = LoadAsciiGrid(input, locator);
 #endif
-        spdlog::info("terrain {} prepared in {:.2f} s", EscapeForMessage(input),
-                     SecondsSince(start));
+        spdlog::info("dataset {}: terrain {} prepared in {:.2f} s", source.name,
+                     EscapeForMessage(input), SecondsSince(start));
     }
+    served->source_path = !source.pack_path.empty() ? source.pack_path : source.terrain_path;
     const TriangleMesh& mesh = served->terrain.mesh;
     spdlog::info(
-        "serving {} triangles ({} vertices, {:.1f} B/triangle), pack id {:016x}, "
+        "dataset {}: {} triangles ({} vertices, {:.1f} B/triangle), pack id {:016x}, "
         "locator {}",
-        mesh.surface_triangle_count(), mesh.vertex_count(), served->terrain.BytesPerTriangle(),
-        served->pack_id, served->locator_name());
+        source.name, mesh.surface_triangle_count(), mesh.vertex_count(),
+        served->terrain.BytesPerTriangle(), served->pack_id, served->locator_name());
     return served;
+}
+
+std::unique_ptr<ServedTerrain> LoadServedTerrain(const ServerConfig& config) {
+    return LoadServedTerrain(DatasetSources(config).front(), config.locator);
 }
 
 }  // namespace terrain::server

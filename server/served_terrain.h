@@ -25,6 +25,7 @@ struct ServedTerrain {
     // built in memory at start (deterministic, so a restart on the same input keeps its hints).
     uint64_t pack_id = 0;
     uint32_t pack_format_version = 0;  // 0: not from a pack
+    std::string source_path;           // the pack folder or input it was loaded from
     PackMetadata metadata;  // set by SetMetadata
     // What frames convert to (pack id, WKT, geographic) and, on a geographic terrain, the
     // ellipsoid that makes its normals metric. Derived from `metadata` by SetMetadata.
@@ -56,8 +57,13 @@ struct ServedTerrain {
 [[nodiscard]] std::unique_ptr<ServedTerrain> MakeServedTerrain(Terrain terrain,
                                                                const std::string& locator_name);
 
-// The terrain `config` names (--pack, --terrain or the bundled default), logging each stage.
-// Throws (PackError, LoadError, std::runtime_error) with a message naming the file: start-up only.
+struct DatasetSource;
+
+// One dataset (a pack, an input prepared now, or the bundled default terrain), logging each
+// stage. Throws (PackError, LoadError, std::runtime_error) with a message naming the file.
+[[nodiscard]] std::unique_ptr<ServedTerrain> LoadServedTerrain(const DatasetSource& source,
+                                                               const std::string& locator);
+// The first dataset `config` names (tests and benchmarks that serve one terrain).
 [[nodiscard]] std::unique_ptr<ServedTerrain> LoadServedTerrain(const ServerConfig& config);
 
 // The ground part of a result, shared by HeightResult and EntityResult (same field names).

@@ -104,10 +104,16 @@ void RunningServer::Shutdown(std::chrono::milliseconds deadline) {
         server.reset();
     }
     metrics.reset();  // stops its threads
+    http.reset();
 }
 
 std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
                                            std::shared_ptr<const ServedTerrain> served) {
+    return BuildServer(config, SingleDatasetCatalogue(std::move(served)));
+}
+
+std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
+                                           std::shared_ptr<const Catalogue> catalogue) {
     // Both are process-wide switches that take effect for builders created afterwards.
     grpc::EnableDefaultHealthCheckService(true);
     if (config.reflection) grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -119,11 +125,15 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
     const std::shared_ptr<grpc::ServerCredentials> credentials = MakeServerCredentials(config.tls);
 
     auto running = std::make_unique<RunningServer>();
-    running->service =
-        std::make_unique<TerrainServiceImpl>(std::move(served), config, std::move(authenticator));
+    running->service = std::make_unique<TerrainServiceImpl>(std::move(catalogue), config,
+                                                            std::move(authenticator));
+    running->reloader = std::make_unique<Reloader>(config, running->service->catalogue());
+    running->admin =
+        std::make_unique<AdminServiceImpl>(running->service->authenticator(), *running->reloader);
     grpc::ServerBuilder builder;
     builder.AddListeningPort(config.listen_address, credentials, &running->port);
     builder.RegisterService(running->service.get());
+    builder.RegisterService(running->admin.get());
     ApplyTransportLimits(builder, config);
     running->server = builder.BuildAndStart();
     if (!running->server || running->port == 0) {
@@ -134,6 +144,12 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
         running->metrics =
             std::make_unique<MetricsEndpoint>(config.metrics_listen, running->service->metrics());
         running->metrics_port = running->metrics->port();
+    }
+    if (!MetricsDisabled(config.http.listen)) {
+        running->http = std::make_unique<HttpApi>(config, running->service->catalogue(),
+                                                  running->service->authenticator(),
+                                                  running->service->accounts());
+        running->http_port = running->http->port();
     }
     running->server->GetHealthCheckService()->SetServingStatus(kServiceName, true);
     return running;
@@ -162,7 +178,15 @@ int RunServer(const ServerConfig& config) {
             if (sigwait(&handled, &signal) != 0) continue;
             if (quitting.load()) return;
             if (signal == SIGHUP) {
-                spdlog::warn("SIGHUP received: reloading is not supported yet; ignored");
+                RunningServer* running = serving.load();
+                if (running == nullptr) {
+                    spdlog::warn("SIGHUP received while loading the datasets: ignored");
+                } else if (!running->reloader->Start([](const grpc::Status&,
+                                                        const v1::ReloadResponse&) {})) {
+                    spdlog::warn("SIGHUP received while a reload runs: ignored");
+                } else {
+                    spdlog::info("SIGHUP received: reloading the datasets");
+                }
             } else if (signal == SIGUSR1) {
                 LogState(serving.load(), cap);
             } else if (signal == SIGUSR2) {
@@ -187,7 +211,7 @@ int RunServer(const ServerConfig& config) {
     std::unique_ptr<RunningServer> running;
     try {
         if (config.cpus > 0) spdlog::info("pinned to CPUs {}", PinProcessToCpus(config.cpus));
-        running = BuildServer(config, LoadServedTerrain(config));
+        running = BuildServer(config, LoadCatalogue(config));
     } catch (const std::exception& e) {
         spdlog::critical("{}", e.what());
         quitting.store(true);
@@ -196,13 +220,15 @@ int RunServer(const ServerConfig& config) {
         return 1;
     }
     spdlog::info(
-        "serving {} on port {}; transport {}; metrics {}; session memory {} B per entity; "
+        "serving {} on port {}; transport {}; metrics {}; HTTP API {}; session memory {} B per "
+        "entity; "
         "descriptors {} (connections refused at {})",
         kServiceName, running->port,
         !config.tls.enabled()               ? "plaintext"
         : config.tls.client_ca_file.empty() ? "TLS"
                                             : "mTLS",
         running->metrics ? "on port " + std::to_string(running->metrics_port) : std::string("off"),
+        running->http ? "on port " + std::to_string(running->http_port) : std::string("off"),
         FollowStream::kSessionBytes, descriptors, cap);
     if (!config.port_file.empty() && !WritePortFile(config.port_file, running->port)) {
         spdlog::critical("cannot write the port file {}", EscapeForMessage(config.port_file));

@@ -7,7 +7,11 @@
 #include <chrono>
 #include <memory>
 
+#include "admin_service.h"
+#include "catalogue.h"
+#include "http_api.h"
 #include "metrics.h"
+#include "reloader.h"
 #include "served_terrain.h"
 #include "server_config.h"
 #include "terrain_service.h"
@@ -15,13 +19,20 @@
 namespace terrain::server {
 
 struct RunningServer {
-    // Declared first so that it is destroyed last: the server must stop before its service.
+    // Declared first so that they are destroyed last: the server must stop before its services
+    // (and a reload's thread, which answers a Reload call, before the catalogue it swaps).
     std::unique_ptr<TerrainServiceImpl> service;
+    std::unique_ptr<Reloader> reloader;
+    std::unique_ptr<AdminServiceImpl> admin;
+    // The HTTP API on config.http.listen; null when that is off. Answers from `service`'s
+    // catalogue and accounts, so it stops before them.
+    std::unique_ptr<HttpApi> http;
     // GET /metrics on config.metrics_listen; null when that is off. Reads service's counters.
     std::unique_ptr<MetricsEndpoint> metrics;
     std::unique_ptr<grpc::Server> server;
     int port = 0;          // the bound port (config.listen_address may ask for port 0)
     int metrics_port = 0;  // the metrics endpoint's bound port; 0 when off
+    int http_port = 0;     // the HTTP API's bound port; 0 when off
 
     RunningServer() = default;
     RunningServer(const RunningServer&) = delete;
@@ -34,16 +45,19 @@ struct RunningServer {
     void Shutdown(std::chrono::milliseconds deadline);
 };
 
-// Serves `served` as `config` says (listen address, credentials, tokens, limits, metrics
-// endpoint; --cpus and the descriptor cap are tf-server's, in RunServer). Throws
-// std::runtime_error when the address or the metrics address cannot be bound (a port in use
-// included), or a TLS or tokens file is unusable.
+// Serves `catalogue` as `config` says (listen address, credentials, tokens, limits, metrics
+// endpoint; --cpus and the descriptor cap are tf-server's, in RunServer); a reload rereads the
+// datasets `config` names. Throws std::runtime_error when the address or the metrics address
+// cannot be bound (a port in use included), or a TLS or tokens file is unusable.
+[[nodiscard]] std::unique_ptr<RunningServer> BuildServer(
+    const ServerConfig& config, std::shared_ptr<const Catalogue> catalogue);
+// One terrain, as the dataset "default" (tests and benchmarks).
 [[nodiscard]] std::unique_ptr<RunningServer> BuildServer(
     const ServerConfig& config, std::shared_ptr<const ServedTerrain> served);
 
 // tf-server's life: loads the terrain, serves until SIGTERM or SIGINT, shuts down gracefully.
 // Signals: SIGTERM and SIGINT drain (up to 5 s); SIGQUIT stops at once, cancelling calls;
-// SIGHUP is logged and ignored (reloading comes later); SIGUSR1 logs the server's state;
+// SIGHUP reloads the datasets (as TerrainAdmin.Reload does); SIGUSR1 logs the server's state;
 // SIGUSR2 is ignored. A stop signal while the terrain loads exits at once (status 1).
 // `config` must be valid. Returns the exit code: 0, or 1 when the terrain or address fails.
 int RunServer(const ServerConfig& config);

@@ -90,8 +90,9 @@ void ValidateLimits(const ServerConfig& config, std::vector<std::string>& proble
 
 std::vector<std::string> Validate(const ServerConfig& config) {
     std::vector<std::string> problems;
-    if (!config.pack_path.empty() && !config.terrain_path.empty()) {
-        problems.emplace_back("give --pack or --terrain, not both");
+    if ((!config.packs.empty() || !config.catalogue_dir.empty()) &&
+        !config.terrain_path.empty()) {
+        problems.emplace_back("give --pack or --catalogue, or --terrain, not both");
     }
     if (config.listen_address.empty()) problems.emplace_back("--listen is empty");
     const std::vector<std::string> names = ServedLocatorNames();
@@ -127,9 +128,16 @@ std::vector<std::string> Validate(const ServerConfig& config) {
 }
 
 std::string Describe(const ServerConfig& config) {
-    const std::string source = !config.pack_path.empty()      ? "pack " + config.pack_path
-                               : !config.terrain_path.empty() ? "terrain " + config.terrain_path
-                                                              : std::string("default terrain");
+    std::string source;
+    for (const std::string& pack : config.packs) source += (source.empty() ? "pack " : ", pack ") + pack;
+    if (!config.catalogue_dir.empty()) {
+        source += (source.empty() ? "catalogue " : ", catalogue ") + config.catalogue_dir;
+    }
+    if (source.empty()) {
+        source = !config.terrain_path.empty() ? "terrain " + config.terrain_path
+                                              : std::string("default terrain");
+    }
+    if (!config.default_dataset.empty()) source += " (default " + config.default_dataset + ")";
     const ClientLimits& l = config.limits;
     const ConnectionLimits& c = config.connections;
     const std::string transport =

@@ -58,10 +58,22 @@ struct ConnectionLimits {
     uint32_t max_descriptors = 0;
 };
 
+// The OpenTopoData-compatible HTTP API (docs/http-api.md), on its own port.
+struct HttpConfig {
+    std::string listen{};          // host:port; "" or "off": no HTTP API
+    uint32_t max_locations = 100;  // per request (OpenTopoData's default)
+    uint32_t threads = 4;          // requests served at once; more wait in a queue of 20
+    uint32_t max_body_bytes = 1u << 20;  // a POST body
+    uint32_t request_timeout_ms = 10'000;  // a request (headers and body) slower than this: closed
+};
+
 struct ServerConfig {
-    std::string pack_path{};     // --pack: a pack folder (tf-pack build)
-    std::string terrain_path{};  // --terrain: any input tf-pack accepts, prepared at start
-    // Neither: the bundled default terrain (data/default_terrain.asc).
+    // --pack [NAME=]PATH, repeatable: pack folders (tf-pack build), each a dataset.
+    std::vector<std::string> packs{};
+    std::string catalogue_dir{};  // --catalogue: every pack folder in it is a dataset
+    std::string default_dataset{};  // the dataset of requests that name none; "": the first
+    std::string terrain_path{};   // --terrain: any input tf-pack accepts, prepared at start
+    // None of them: the bundled default terrain (data/default_terrain.asc), named "default".
     std::string listen_address = "127.0.0.1:50051";  // loopback: expose it on purpose
     std::string locator = "nas";
     uint32_t max_batch_updates = 10'000;         // updates per Follow message, points per query
@@ -83,6 +95,7 @@ struct ServerConfig {
     // find a port 0 picked, instead of reading the log.
     std::string port_file{};
 
+    HttpConfig http;
     TlsConfig tls;
     bool insecure = false;       // allow plaintext on an address that is not loopback
     std::string tokens_file{};   // bearer tokens (docs/security.md); empty: no authentication

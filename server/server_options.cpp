@@ -34,8 +34,19 @@ void AddServerOptions(CLI::App& app, ServerConfig& config) {
     constexpr const char* kLimits = "Limits per client and in all (0: none, where it says so)";
     constexpr const char* kConnections = "Connections (seconds; 0: off)";
 
-    app.add_option("--pack", config.pack_path, "Serve this pack folder (tf-pack build)")
+    app.add_option("--pack", config.packs,
+                   "Serve this pack folder (tf-pack build) as a dataset: [NAME=]PATH, repeatable "
+                   "(no NAME: the folder's name)")
         ->envname("TERRAIN_PACK")
+        ->group(kTerrain);
+    app.add_option("--catalogue", config.catalogue_dir,
+                   "Serve every pack folder in this folder, each named by its folder")
+        ->envname("TERRAIN_CATALOGUE")
+        ->group(kTerrain);
+    app.add_option("--default-dataset", config.default_dataset,
+                   "The dataset of requests that name none (default: the first --pack, else "
+                   "the catalogue's first by name)")
+        ->envname("TERRAIN_DEFAULT_DATASET")
         ->group(kTerrain);
     app.add_option("--terrain", config.terrain_path,
                    "Serve this input (any tf-pack input), prepared at start")
@@ -55,6 +66,13 @@ void AddServerOptions(CLI::App& app, ServerConfig& config) {
         "Write the bound gRPC port to this file once listening (for --listen HOST:0)", kService);
     Add(app, "--metrics-listen", config.metrics_listen,
         "Prometheus GET /metrics on host:port (\"\" or off: none)", kService);
+    constexpr const char* kHttp = "HTTP API (OpenTopoData-compatible, docs/http-api.md)";
+    Add(app, "--http-listen", config.http.listen,
+        "GET and POST /v1/<dataset>, /health on host:port (\"\" or off: none); the same TLS and "
+        "tokens as gRPC",
+        kHttp);
+    Add(app, "--http-max-locations", config.http.max_locations, "Locations per request", kHttp);
+    Add(app, "--http-threads", config.http.threads, "Requests served at once", kHttp);
     Add(app, "--cpus", config.cpus,
         "Run on this many CPUs (0: all); gRPC's worker threads share them", kService);
     Add(app, "--log-level", config.log_level, "trace, debug, info, warn, error, critical or off",

@@ -25,9 +25,9 @@ class RefusedStream final
 
 }  // namespace
 
-TerrainServiceImpl::TerrainServiceImpl(std::shared_ptr<const ServedTerrain> served,
+TerrainServiceImpl::TerrainServiceImpl(std::shared_ptr<const Catalogue> catalogue,
                                        ServerConfig config, Authenticator authenticator)
-    : served_(std::move(served)),
+    : catalogue_(std::move(catalogue)),
       config_(std::move(config)),
       authenticator_(std::move(authenticator)),
       accounts_(config_, *metrics_, FollowStream::kSessionBytes),
@@ -103,10 +103,9 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::GetTerrainInfo(grpc::CallbackServe
                                                              grpc::ByteBuffer* response) {
     return Unary<v1::GetTerrainInfoRequest, v1::GetTerrainInfoResponse>(
         context, Scope::kInfo, "GetTerrainInfo", request, response,
-        [this](const v1::GetTerrainInfoRequest&, v1::GetTerrainInfoResponse& out, ClientAccount&,
-               std::optional<Refusal>&) {
-            AnswerGetTerrainInfo(*served_, config_, out);
-            return grpc::Status::OK;
+        [this](const v1::GetTerrainInfoRequest& in, v1::GetTerrainInfoResponse& out,
+               ClientAccount&, std::optional<Refusal>&) {
+            return AnswerGetTerrainInfo(*catalogue_.Get(), config_, in, out);
         });
 }
 
@@ -122,7 +121,7 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::QueryHeights(grpc::CallbackServerC
                 refusal = account.TryUpdates(points);
                 if (refusal) return Refused(*refusal, account.identity());
             }
-            grpc::Status status = AnswerQueryHeights(*served_, config_, in, out);
+            grpc::Status status = AnswerQueryHeights(*catalogue_.Get(), config_, in, out);
             if (status.ok()) metrics_->AddQueryPoints(points);
             return status;
         });
@@ -134,7 +133,9 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::SamplePath(grpc::CallbackServerCon
     return Unary<v1::SamplePathRequest, v1::SamplePathResponse>(
         context, Scope::kQuery, "SamplePath", request, response,
         [this](const v1::SamplePathRequest& in, v1::SamplePathResponse& out, ClientAccount&,
-               std::optional<Refusal>&) { return AnswerSamplePath(*served_, config_, in, out); });
+               std::optional<Refusal>&) {
+            return AnswerSamplePath(*catalogue_.Get(), config_, in, out);
+        });
 }
 
 grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* TerrainServiceImpl::Follow(
@@ -157,7 +158,7 @@ grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* TerrainServiceImpl:
         return new RefusedStream(Refused(*refusal, caller.identity));
     }
     // Deletes itself in OnDone, uncounting its stream there.
-    return new FollowReactor(context, *served_, config_, *metrics_, housekeeper_,
+    return new FollowReactor(context, catalogue_, config_, *metrics_, housekeeper_,
                              std::move(account));
 }
 

@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "auth.h"
+#include "catalogue.h"
 #include "client_accounts.h"
 #include "housekeeper.h"
 #include "metrics.h"
@@ -26,13 +27,18 @@ using RawTerrainService = v1::TerrainService::WithRawCallbackMethod_GetTerrainIn
 
 class TerrainServiceImpl final : public RawTerrainService {
   public:
-    TerrainServiceImpl(std::shared_ptr<const ServedTerrain> served, ServerConfig config,
+    TerrainServiceImpl(std::shared_ptr<const Catalogue> catalogue, ServerConfig config,
                        Authenticator authenticator);
     ~TerrainServiceImpl() override;
 
     // The service's counters, for the metrics endpoint (and tests).
     [[nodiscard]] const std::shared_ptr<Metrics>& metrics() const { return metrics_; }
     [[nodiscard]] const ClientAccounts& accounts() const { return accounts_; }
+    [[nodiscard]] ClientAccounts& accounts() { return accounts_; }
+    // The datasets served; a reload swaps them.
+    [[nodiscard]] LiveCatalogue& catalogue() { return catalogue_; }
+    [[nodiscard]] const ServerConfig& config() const { return config_; }
+    [[nodiscard]] const Authenticator& authenticator() const { return authenticator_; }
 
     grpc::ServerUnaryReactor* GetTerrainInfo(grpc::CallbackServerContext* context,
                                              const grpc::ByteBuffer* request,
@@ -54,7 +60,7 @@ class TerrainServiceImpl final : public RawTerrainService {
                                     const char* rpc, const grpc::ByteBuffer* request,
                                     grpc::ByteBuffer* response, Answer answer);
 
-    const std::shared_ptr<const ServedTerrain> served_;
+    LiveCatalogue catalogue_;
     const ServerConfig config_;
     const Authenticator authenticator_;
     const std::shared_ptr<Metrics> metrics_ = std::make_shared<Metrics>();

@@ -60,9 +60,18 @@ Follower::Impl::~Impl() {
     changed_.wait(lock, [this] { return open_.empty(); });
 }
 
+std::shared_ptr<v1::FollowRequest> Follower::Impl::NewMessage() const {
+    auto message = std::make_shared<v1::FollowRequest>();
+    if (options_.frame.kind_case() != v1::Frame::KIND_NOT_SET) {
+        *message->mutable_frame() = options_.frame;
+    }
+    message->set_dataset(options_.dataset);
+    return message;
+}
+
 void Follower::Impl::Send(std::span<const EntityUpdate> updates) {
     if (updates.empty()) return;
-    auto message = std::make_shared<v1::FollowRequest>();
+    auto message = NewMessage();
     message->mutable_updates()->Reserve(static_cast<int>(updates.size()));
     WriteOp op;
     {
@@ -88,7 +97,7 @@ void Follower::Impl::Release(std::span<const uint64_t> entity_ids) {
     {
         std::lock_guard lock(mu_);
         // The newest unwritten message, so the release follows every update sent before it.
-        if (queue_.empty()) queue_.push_back(std::make_shared<v1::FollowRequest>());
+        if (queue_.empty()) queue_.push_back(NewMessage());
         v1::FollowRequest& message = *queue_.back();
         for (const uint64_t id : entity_ids) {
             message.add_released_entity_ids(id);

@@ -32,6 +32,8 @@ class Follower::Impl {
     ~Impl();
 
     void Send(std::span<const EntityUpdate> updates);
+    // An empty message carrying the options' frame and dataset.
+    [[nodiscard]] std::shared_ptr<v1::FollowRequest> NewMessage() const;
     void Release(std::span<const uint64_t> entity_ids);
     bool Flush(Clock::time_point deadline);
     // How often the supervisor looks for a stalled stream, and the look itself.

@@ -43,13 +43,17 @@ const char* ToString(HealthStatus status) {
 TerrainClient::TerrainClient(const std::string& target) : TerrainClient(MakeChannel(target)) {}
 
 TerrainClient::TerrainClient(std::shared_ptr<grpc::Channel> channel)
-    : channel_(std::move(channel)), stub_(v1::TerrainService::NewStub(channel_)) {}
+    : channel_(std::move(channel)),
+      stub_(v1::TerrainService::NewStub(channel_)),
+      admin_(v1::TerrainAdmin::NewStub(channel_)) {}
 
 v1::GetTerrainInfoResponse TerrainClient::Info(const CallOptions& options) const {
     grpc::ClientContext context;
     Prepare(context, options);
+    v1::GetTerrainInfoRequest request;
+    if (!options.datasets.empty()) request.set_dataset(options.datasets.front());
     v1::GetTerrainInfoResponse response;
-    Check("GetTerrainInfo", stub_->GetTerrainInfo(&context, {}, &response));
+    Check("GetTerrainInfo", stub_->GetTerrainInfo(&context, request, &response));
     return response;
 }
 
@@ -58,6 +62,8 @@ v1::QueryHeightsResponse TerrainClient::QueryHeights(std::span<const Point> poin
     v1::QueryHeightsRequest request;
     request.mutable_points()->Reserve(static_cast<int>(points.size()));
     for (const Point& p : points) Fill(*request.add_points(), p);
+    if (options.frame.kind_case() != v1::Frame::KIND_NOT_SET) *request.mutable_frame() = options.frame;
+    for (const std::string& name : options.datasets) request.add_datasets(name);
     grpc::ClientContext context;
     Prepare(context, options);
     v1::QueryHeightsResponse response;
@@ -70,10 +76,20 @@ v1::SamplePathResponse TerrainClient::SamplePath(std::span<const Point> polyline
     v1::SamplePathRequest request;
     for (const Point& p : polyline) Fill(*request.add_vertices(), p);
     request.set_spacing(spacing);
+    if (options.frame.kind_case() != v1::Frame::KIND_NOT_SET) *request.mutable_frame() = options.frame;
+    if (!options.datasets.empty()) request.set_dataset(options.datasets.front());
     grpc::ClientContext context;
     Prepare(context, options);
     v1::SamplePathResponse response;
     Check("SamplePath", stub_->SamplePath(&context, request, &response));
+    return response;
+}
+
+v1::ReloadResponse TerrainClient::Reload(const CallOptions& options) const {
+    grpc::ClientContext context;
+    Prepare(context, options);
+    v1::ReloadResponse response;
+    Check("Reload", admin_->Reload(&context, {}, &response));
     return response;
 }
 

@@ -50,11 +50,19 @@ int Info(const Global& global) {
             .Add("max_message_bytes", info.max_message_bytes())
             .Add("idle_session_seconds", info.idle_session_seconds())
             .Add("max_path_samples", info.max_path_samples())
-            .Add("session_bytes", info.session_bytes());
+            .Add("session_bytes", info.session_bytes())
+            .Add("dataset", info.dataset())
+            .Add("catalogue_generation", info.catalogue_generation());
         std::printf("%s\n", o.Render().c_str());
         return kOk;
     }
     Table t({"field", "value"});
+    std::string datasets;
+    for (const v1::DatasetSummary& d : info.datasets()) {
+        datasets += (datasets.empty() ? "" : ", ") + d.name() + (d.is_default() ? " (default)" : "");
+    }
+    t.Add({"dataset", info.dataset().empty() ? "-" : info.dataset()});
+    t.Add({"datasets", datasets.empty() ? "-" : datasets});
     t.Add({"pack_id", pack_id});
     t.Add({"pack_format_version", std::to_string(info.pack_format_version())});
     t.Add({"source_name", info.source_name()});
@@ -82,6 +90,32 @@ int Info(const Global& global) {
     return kOk;
 }
 
+int Reload(const Global& global) {
+    const terrain::client::TerrainClient client(global.Channel());
+    const v1::ReloadResponse r = client.Reload(global.Call());
+    auto names = [](const google::protobuf::RepeatedPtrField<std::string>& list) {
+        std::string text;
+        for (const std::string& name : list) text += (text.empty() ? "" : ",") + name;
+        return text.empty() ? std::string("-") : text;
+    };
+    if (global.json) {
+        JsonObject o;
+        o.Add("generation", r.generation())
+            .Add("added", names(r.added()))
+            .Add("removed", names(r.removed()))
+            .Add("replaced", names(r.replaced()))
+            .Add("unchanged", names(r.unchanged()))
+            .Add("seconds", r.seconds());
+        std::printf("%s\n", o.Render().c_str());
+        return kOk;
+    }
+    std::printf("generation %llu in %.2f s: added %s, removed %s, replaced %s, unchanged %s\n",
+                static_cast<unsigned long long>(r.generation()), r.seconds(),
+                names(r.added()).c_str(), names(r.removed()).c_str(),
+                names(r.replaced()).c_str(), names(r.unchanged()).c_str());
+    return kOk;
+}
+
 int Health(const Global& global, const std::string& service) {
     const terrain::client::TerrainClient client(global.Channel());
     const terrain::client::HealthStatus status = client.Health(service, global.Call());
@@ -106,7 +140,10 @@ int Query(const Global& global, const std::vector<std::string>& coordinates,
     const terrain::client::TerrainClient client(global.Channel());
     // Batches within the server's limit.
     const size_t batch = std::max<uint32_t>(1, client.Info(global.Call()).max_batch_updates());
-    Table table({"x", "y", "status", "height", "triangle", "slope_deg", "tests"});
+    const bool fallback = global.datasets.size() > 1;  // then each result names its dataset
+    std::vector<std::string> columns{"x", "y", "status", "height", "triangle", "slope_deg", "tests"};
+    if (fallback) columns.emplace_back("dataset");
+    Table table(columns);
     for (size_t start = 0; start < points.size(); start += batch) {
         const std::span<const terrain::client::Point> chunk =
             std::span(points).subspan(start, std::min(batch, points.size() - start));
@@ -120,11 +157,15 @@ int Query(const Global& global, const std::vector<std::string>& coordinates,
                 o.Add("height", r.height());
                 if (r.has_triangle()) o.Add("triangle", r.triangle().triangle());
                 o.Add("slope_degrees", r.slope_degrees()).Add("tests", r.tests());
+                if (fallback) o.Add("dataset", r.dataset());
                 std::printf("%s\n", o.Render().c_str());
             } else {
-                table.Add({Number(p.x), Number(p.y), StatusName(r.status()), Fixed(r.height(), 3),
-                           Triangle(r.triangle(), r.has_triangle()), Fixed(r.slope_degrees(), 2),
-                           std::to_string(r.tests())});
+                std::vector<std::string> row{Number(p.x), Number(p.y), StatusName(r.status()),
+                                             Fixed(r.height(), 3),
+                                             Triangle(r.triangle(), r.has_triangle()),
+                                             Fixed(r.slope_degrees(), 2), std::to_string(r.tests())};
+                if (fallback) row.push_back(r.dataset());
+                table.Add(row);
             }
         }
     }

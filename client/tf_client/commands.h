@@ -22,6 +22,8 @@ struct Global {
     bool json = false;
     double timeout_seconds = 10;
     terrain::client::ChannelSecurity security;  // TLS and token, from the Connection options
+    terrain::v1::Frame frame;                   // --frame or --local; unset: the source CRS
+    std::vector<std::string> datasets;          // --dataset, in order; empty: the default
 
     [[nodiscard]] std::shared_ptr<grpc::Channel> Channel() const {
         terrain::client::ChannelOptions options;
@@ -31,11 +33,13 @@ struct Global {
 
     [[nodiscard]] terrain::client::CallOptions Call() const {
         const double ms = std::min(timeout_seconds, 1e7) * 1000;  // a day is plenty
-        return {std::chrono::milliseconds(static_cast<int64_t>(ms)), false};
+        return {std::chrono::milliseconds(static_cast<int64_t>(ms)), false, frame, datasets};
     }
 };
 
 int Info(const Global& global);
+// TerrainAdmin.Reload: prints what changed.
+int Reload(const Global& global);
 // Exit 0 only when `service` ("" for the whole server) is SERVING.
 int Health(const Global& global, const std::string& service);
 // Points from `coordinates` (X Y pairs) or else `csv` (a file, "-" for stdin).

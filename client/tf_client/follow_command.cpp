@@ -108,6 +108,10 @@ int Follow(const Global& global, const FollowArgs& args) {
     const std::vector<Point> path =
         args.path.empty() ? std::vector<Point>{} : ReadPoints(args.path);
     if (!args.path.empty() && path.empty()) throw InputError(args.path + ": no points");
+    if (global.frame.kind_case() != v1::Frame::KIND_NOT_SET && args.path.empty()) {
+        throw InputError("--frame and --local apply to --path: random walks are in the source CRS");
+    }
+    if (global.datasets.size() > 1) throw InputError("follow takes one --dataset");
 
     const terrain::client::TerrainClient client(global.Channel());
     const v1::GetTerrainInfoResponse info = client.Info(global.Call());
@@ -125,6 +129,8 @@ int Follow(const Global& global, const FollowArgs& args) {
     std::optional<grpc::Status> error;
     terrain::client::FollowerOptions options;
     options.give_up_after = global.Call().timeout;
+    options.frame = global.frame;
+    if (!global.datasets.empty()) options.dataset = global.datasets.front();
     terrain::client::Follower follower(client.channel(), queue.Callback(), options,
                                        [&](const grpc::Status& status) {
                                            std::lock_guard lock(error_mu);

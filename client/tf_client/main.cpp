@@ -27,8 +27,27 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     terrain::tools::ConnectionFlags connection;
     terrain::tools::AddConnectionOptions(app, connection);
+    std::string frame_crs;
+    std::vector<double> local;
+    constexpr const char* kWhere = "Frame and dataset";
+    app.add_option("--frame", frame_crs,
+                   "The CRS of positions in and out: EPSG:4326 (x longitude, y latitude), any "
+                   "EPSG code, a PROJ string or WKT (default: the terrain's own)")
+        ->group(kWhere);
+    app.add_option("--local", local,
+                   "A local east-north-up frame in metres about LON,LAT,HEIGHT (WGS 84)")
+        ->delimiter(',')
+        ->expected(3)
+        ->excludes("--frame")
+        ->group(kWhere);
+    app.add_option("--dataset", global.datasets,
+                   "The dataset to ask (repeat for query: each point from the first with ground)")
+        ->envname("TERRAIN_DATASET")
+        ->group(kWhere);
 
     app.add_subcommand("info", "The served terrain: bounds, CRS, counts, pack id, limits");
+    app.add_subcommand("reload",
+                       "TerrainAdmin.Reload: the server rereads its datasets (an admin token)");
 
     std::string service;
     CLI::App* health = app.add_subcommand(
@@ -39,7 +58,7 @@ int main(int argc, char** argv) {
     std::string csv;
     CLI::App* query =
         app.add_subcommand("query", "Heights at points: X Y [X Y ...], --csv FILE or - (stdin)");
-    query->add_option("coordinates", coordinates, "X Y pairs, source CRS; - reads stdin");
+    query->add_option("coordinates", coordinates, "X Y pairs (--frame's, else the source CRS); - reads stdin");
     query->add_option("--csv", csv, "Points from a file of \"x,y\" or \"x y\" lines (-: stdin)");
 
     double spacing = 0;
@@ -47,7 +66,9 @@ int main(int argc, char** argv) {
         app.add_subcommand("sample", "A height profile along a polyline: X1 Y1 X2 Y2 ...");
     sample->add_option("coordinates", coordinates, "The polyline's vertices, X Y pairs")
         ->required();
-    sample->add_option("--spacing", spacing, "Distance between samples, plan units")->required();
+    sample->add_option("--spacing", spacing,
+                       "Distance between samples: metres in a geographic frame, else plan units")
+        ->required();
 
     FollowArgs follow_args;
     CLI::App* follow = app.add_subcommand(
@@ -75,7 +96,15 @@ int main(int argc, char** argv) {
 
     try {
         global.security = terrain::tools::ChannelSecurityFrom(connection);
+        if (!frame_crs.empty()) global.frame.set_crs(frame_crs);
+        if (local.size() == 3) {
+            terrain::v1::LocalFrame& l = *global.frame.mutable_local();
+            l.set_longitude(local[0]);
+            l.set_latitude(local[1]);
+            l.set_height(local[2]);
+        }
         if (app.got_subcommand("info")) return Info(global);
+        if (app.got_subcommand("reload")) return Reload(global);
         if (app.got_subcommand(health)) return Health(global, service);
         if (app.got_subcommand(query)) return Query(global, coordinates, csv);
         if (app.got_subcommand(sample)) return Sample(global, coordinates, spacing);

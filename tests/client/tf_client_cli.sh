@@ -1,6 +1,7 @@
 #!/bin/sh
 # tf-client against a tf-server process on the bundled terrain: info, health, query (arguments,
-# CSV file, stdin), sample and follow --summary answer with exit 0 and the expected output; bad
+# CSV file, stdin, frames, datasets), sample, follow --summary and reload answer with exit 0 and
+# the expected output; bad
 # input exits 2 with a one-line message. Usage: tf_client_cli.sh TF_SERVER TF_CLIENT
 set -u
 server=$1
@@ -64,6 +65,17 @@ expect 0 '"answered":500,"ok":500,.*"reconnects":0' --json follow --entities 5 -
 expect 0 '^ +1 +2 +[0-9.]+ +[0-9.]+ +OK' follow --entities 2 --steps 3
 printf '670000,4880000\n670010,4880000\n670020,4880000\n' >"$work/path.csv"
 expect 0 '"sequence":3,' --json follow --path "$work/path.csv"
+
+# Frames and datasets: longitude/latitude in and out, a local frame's heights about its origin,
+# metres along a geodesic, the dataset listed and an unknown one refused, a reload from here.
+expect 0 '^-72.9 +44.1 +OK +409.990' --frame EPSG:4326 query -- -72.9 44.1
+expect 0 '^0 +0 +OK +209.990' --local=-72.9,44.1,200 query 0 0
+expect 0 'length 4003.568, 6 samples' --frame EPSG:4326 sample --spacing 1000 -- -72.9 44.1 -72.85 44.1
+expect 0 'datasets +default \(default\)' info
+expect 1 "NOT_FOUND: GetTerrainInfoRequest.dataset: no dataset 'mars'" --dataset mars info
+expect 1 'INVALID_ARGUMENT: QueryHeightsRequest.frame' --frame EPSG:0 query 670000 4880000
+expect 0 'generation 1 .*unchanged default' reload
+expect 2 'apply to --path' --frame EPSG:4326 follow --entities 1 --steps 1
 
 # Bad input: exit 2 and a message, no crash.
 expect 2 'odd number of coordinates' query 670000 4880000 1

@@ -16,8 +16,8 @@ from typing import Dict, List, Tuple
 
 import grpc
 
-from terrain_follow import (EntityResult, HealthStatus, LocateStatus, TerrainClient, TerrainError,
-                            TriangleRef)
+from terrain_follow import (EntityResult, HealthStatus, LocalFrame, LocateStatus, TerrainClient,
+                            TerrainError, TriangleRef)
 from terrain_follow._stubs import terrain_pb2
 from terrain_follow.follower import _Request
 from tfserver import SOURCE_DIR, AsciiGrid, TfServer, free_port
@@ -187,13 +187,64 @@ class QueryHeightsTest(ClientTestCase):
     def test_an_empty_batch_gets_no_results(self) -> None:
         self.assertEqual(self.client.query_heights([]), [])
 
-    def test_a_batch_over_max_batch_raises_invalid_argument(self) -> None:
+    def test_a_batch_over_max_batch_is_split_and_the_raw_call_is_refused(self) -> None:
+        points = [GRID.vertex(r % GRID.nrows, r % GRID.ncols) for r in range(2 * MAX_BATCH + 3)]
+        results = self.client.query_heights(points)  # three calls within the server's limit
+        self.assertEqual(len(results), len(points))
+        for (x, y), result in zip(points, results):
+            self.assertEqual(result.status, LocateStatus.OK)
+        self.assertEqual([r.height for r in results[:MAX_BATCH]],
+                         [r.height for r in self.client.query_heights(points[:MAX_BATCH])])
+        request = terrain_pb2.QueryHeightsRequest()
+        for x, y in points[:MAX_BATCH + 1]:
+            request.points.add(x=x, y=y)
+        with self.assertRaises(grpc.RpcError) as caught:
+            self.client.stub.QueryHeights(request, timeout=10)
+        self.assertEqual(caught.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("max_batch_updates", caught.exception.details())
+
+
+class FrameTest(ClientTestCase):
+    # A point of the bundled terrain (NAD83 / UTM 18N, Vermont) by its longitude and latitude.
+    LONLAT = (-72.9, 44.1)
+
+    def test_longitude_latitude_and_a_local_frame_name_the_same_ground(self) -> None:
+        [wgs84] = self.client.query_heights([self.LONLAT], frame="EPSG:4326")
+        self.assertEqual(wgs84.status, LocateStatus.OK)
+        [local] = self.client.query_heights([(0.0, 0.0)], frame=LocalFrame(*self.LONLAT, 100.0))
+        self.assertEqual(local.triangle, wgs84.triangle)
+        self.assertAlmostEqual(local.height, wgs84.height - 100.0, places=6)
+
+    def test_numpy_columns_in_and_out(self) -> None:
+        import numpy as np
+        east = np.column_stack([np.linspace(-500, 500, 2 * MAX_BATCH + 1), np.zeros(2 * MAX_BATCH + 1)])
+        columns = self.client.query_heights_array(east, frame=LocalFrame(*self.LONLAT, 0.0))
+        self.assertEqual(columns["height"].shape, (2 * MAX_BATCH + 1,))
+        self.assertEqual(columns["normal"].shape, (2 * MAX_BATCH + 1, 3))
+        self.assertTrue((columns["status"] == int(LocateStatus.OK)).all())
+        one = self.client.query_heights([tuple(east[7])], frame=LocalFrame(*self.LONLAT, 0.0))
+        self.assertEqual(columns["height"][7], one[0].height)
+        with self.assertRaises(ValueError):
+            self.client.query_heights_array(np.zeros((3, 3)))
+
+    def test_a_bad_frame_and_an_unknown_dataset_raise(self) -> None:
         with self.assertRaises(TerrainError) as caught:
-            self.client.query_heights([GRID.vertex(0, 0)] * (MAX_BATCH + 1))
+            self.client.query_heights([self.LONLAT], frame="EPSG:0")
         self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
-        self.assertIn("max_batch_updates", caught.exception.message)
-        self.assertEqual(len(self.client.query_heights([GRID.vertex(0, 0)] * MAX_BATCH)),
-                         MAX_BATCH)
+        self.assertIn("QueryHeightsRequest.frame", caught.exception.message)
+        with self.assertRaises(TerrainError) as caught:
+            self.client.info("mars")
+        self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
+        self.assertEqual(self.info.datasets, ("default",))
+        self.assertEqual(self.info.default_dataset, "default")
+
+    def test_a_follower_in_a_frame_is_answered_in_it(self) -> None:
+        [expected] = self.client.query_heights([self.LONLAT], frame="EPSG:4326")
+        with self.client.follower(frame="EPSG:4326", dataset="default") as follower:
+            follower.send([(1, *self.LONLAT)])
+            [result] = list(follower.results(timeout=10))
+        self.assertEqual(result.height, expected.height)
+        self.assertEqual(result.position, self.LONLAT)
 
 
 class SamplePathTest(ClientTestCase):

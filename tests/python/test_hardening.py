@@ -281,7 +281,9 @@ class SignalTest(unittest.TestCase):
         try:
             for sig in (signal.SIGHUP, signal.SIGUSR1, signal.SIGUSR2):
                 server.process.send_signal(sig)
-            self.assertTrue(log_has(server, "SIGHUP received: reloading is not supported yet"))
+            # SIGHUP reloads the datasets (the bundled terrain here: prepared again, replaced).
+            self.assertTrue(log_has(server, "SIGHUP received: reloading the datasets"))
+            self.assertTrue(log_has(server, "reloaded in "))
             self.assertTrue(log_has(server, "SIGUSR1: streams="))
             with TerrainClient(server.address, timeout=5.0) as client:
                 self.assertGreater(client.info().triangle_count, 0)

@@ -3,14 +3,18 @@ mTLS and tokens; the retry table shared with the C++ client (tests/client/retry_
 
 from __future__ import annotations
 
+import http.client
+import json
+import ssl
 import tempfile
 import unittest
 from pathlib import Path
+from typing import Optional, Tuple
 
 import grpc
 
 from terrain_follow import TerrainClient, TerrainError, advise_retry, retry_pushback, tls_credentials
-from tfserver import SOURCE_DIR, TfServer, make_test_certs
+from tfserver import SOURCE_DIR, TfServer, free_port, make_test_certs
 
 ALICE = "alice-token-0123456789"
 QUENTIN = "quentin-token-0123456789"
@@ -48,9 +52,11 @@ class SecureServerTest(unittest.TestCase):
         tokens.write_text(f"alice {ALICE}\nquentin {QUENTIN} query\n")
         cls.good = tls_credentials(cls.certs / "ca.crt", cls.certs / "client.crt",
                                    cls.certs / "client.key")
+        cls.http_port = free_port()
         cls.server = TfServer(
             ["--tls-cert", str(cls.certs / "server.crt"), "--tls-key", str(cls.certs / "server.key"),
-             "--tls-client-ca", str(cls.certs / "ca.crt"), "--tokens", str(tokens)],
+             "--tls-client-ca", str(cls.certs / "ca.crt"), "--tokens", str(tokens),
+             "--http-listen", f"127.0.0.1:{cls.http_port}"],
             client_options={"credentials": cls.good}).start()
 
     @classmethod
@@ -61,6 +67,39 @@ class SecureServerTest(unittest.TestCase):
     def client(self, **kwargs) -> TerrainClient:
         kwargs.setdefault("credentials", self.good)
         return TerrainClient(self.server.address, timeout=5.0, **kwargs)
+
+    def test_the_http_api_takes_the_same_mtls_and_tokens(self) -> None:
+        context = ssl.create_default_context(cafile=str(self.certs / "ca.crt"))
+        context.load_cert_chain(str(self.certs / "client.crt"), str(self.certs / "client.key"))
+        path = "/v1/default?locations=44.1,-72.9"
+
+        def get(token: Optional[str]) -> Tuple[int, dict]:
+            connection = http.client.HTTPSConnection("localhost", self.http_port,
+                                                     context=context, timeout=5)
+            headers = {"Authorization": f"Bearer {token}"} if token else {}
+            connection.request("GET", path, headers=headers)
+            response = connection.getresponse()
+            body = json.loads(response.read())
+            connection.close()
+            return response.status, body
+
+        status, body = get(QUENTIN)
+        self.assertEqual(status, 200, body)
+        self.assertEqual(body["status"], "OK")
+        with self.client(token=QUENTIN) as client:
+            [expected] = client.query_heights([(-72.9, 44.1)], frame="EPSG:4326")
+        self.assertEqual(body["results"][0]["elevation"], expected.height)
+        status, body = get(None)
+        self.assertEqual(status, 401)
+        self.assertIn("token", body["error"])
+        # Without a client certificate the TLS handshake itself fails.
+        bare = ssl.create_default_context(cafile=str(self.certs / "ca.crt"))
+        connection = http.client.HTTPSConnection("localhost", self.http_port, context=bare,
+                                                 timeout=5)
+        with self.assertRaises((ssl.SSLError, ConnectionError, OSError)):
+            connection.request("GET", path)
+            connection.getresponse().read()
+        connection.close()
 
     def test_mtls_with_a_token_answers(self) -> None:
         with self.client(token=ALICE) as client:

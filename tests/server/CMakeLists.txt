@@ -21,6 +21,10 @@ add_test(NAME server.rejects_an_unknown_locator
 add_test(NAME server.sigterm_shuts_down_cleanly
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sigterm_drains.sh $<TARGET_FILE:tf-server>)
 set_tests_properties(server.sigterm_shuts_down_cleanly PROPERTIES TIMEOUT 60)
+add_test(NAME server.sighup_reloads_the_catalogue
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sighup_reloads.sh $<TARGET_FILE:tf-server>
+                 $<TARGET_FILE:tf-pack> ${PROJECT_SOURCE_DIR}/data/default_terrain.asc)
+set_tests_properties(server.sighup_reloads_the_catalogue PROPERTIES TIMEOUT 60)
 add_test(NAME server.cpus_pins_every_thread
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cpus_pins_threads.sh $<TARGET_FILE:tf-server>)
 set_tests_properties(server.cpus_pins_every_thread PROPERTIES TIMEOUT 60)
@@ -41,3 +45,18 @@ add_executable(frame_tests frame_test.cpp)
 target_link_libraries(frame_tests PRIVATE terrain_server_testing terrain_proto terrain::prepare
                       terrain::baseline GDAL::GDAL GTest::gtest_main terrain::warnings)
 gtest_discover_tests(frame_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# Many datasets in one server, fallback across them, and reloads under load (real DEM packs).
+add_executable(catalogue_tests catalogue_test.cpp)
+target_link_libraries(catalogue_tests PRIVATE terrain_server_testing terrain_proto
+                      terrain::prepare terrain::pack terrain::baseline GDAL::GDAL
+                      GTest::gtest_main terrain::warnings)
+gtest_discover_tests(catalogue_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
+
+# The OpenTopoData-compatible HTTP API: its answers on real DEM packs and the endpoint itself.
+find_package(nlohmann_json CONFIG REQUIRED)
+add_executable(http_api_tests http_api_test.cpp)
+target_link_libraries(http_api_tests PRIVATE terrain_server_testing terrain_proto terrain::prepare
+                      terrain::pack GDAL::GDAL nlohmann_json::nlohmann_json GTest::gtest_main
+                      terrain::warnings)
+gtest_discover_tests(http_api_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

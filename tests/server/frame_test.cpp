@@ -29,11 +29,11 @@
 namespace terrain::server {
 namespace {
 
-std::unique_ptr<ServedTerrain> Serve(const std::string& path) {
+std::shared_ptr<ServedTerrain> Serve(const std::string& path) {
     PrepareOptions options;
     options.input = path;
     PreparedTerrain prepared = PrepareTerrain(options);
-    auto served = MakeServedTerrain(std::move(prepared.terrain), "nas");
+    std::shared_ptr<ServedTerrain> served = MakeServedTerrain(std::move(prepared.terrain), "nas");
     served->SetMetadata(std::move(prepared.metadata));
     return served;
 }
@@ -200,7 +200,8 @@ TEST(FrameServingTest, AFollowStreamAnswersInItsFrameUntilItChangesIt) {
     ServerConfig config;
     Metrics metrics;
     ClientAccounts accounts(config, metrics, FollowStream::kSessionBytes);
-    FollowStream stream(*served, config, accounts.Get("test"));
+    const LiveCatalogue catalogue(SingleDatasetCatalogue(served));
+    FollowStream stream(catalogue, config, accounts.Get("test"));
     MessageCounts counts;
     std::optional<Refusal> refusal;
 

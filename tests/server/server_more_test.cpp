@@ -87,7 +87,7 @@ TEST(ServerMoreTest, FollowOnARealDemPackEqualsTheBruteForceOracle) {
         ASSERT_GT(info.shards.size(), 1u);  // several shards: ids with padding between them
     }
     ServerConfig config;
-    config.pack_path = pack_dir;
+    config.packs = {pack_dir};
     config.listen_address = "127.0.0.1:0";
     std::shared_ptr<const ServedTerrain> served = LoadServedTerrain(config);  // as tf-server --pack
     ASSERT_NE(served->pack_format_version, 0u);

@@ -53,6 +53,11 @@ v1::EntityUpdate Update(uint64_t id, uint64_t sequence, double x, double y) {
 }
 
 std::string HttpGet(int port, const std::string& path) {
+    return HttpExchange(port,
+                        "GET " + path + " HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n");
+}
+
+std::string HttpExchange(int port, const std::string& request) {
     const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
     if (fd < 0) return "";
     sockaddr_in address{};
@@ -61,8 +66,6 @@ std::string HttpGet(int port, const std::string& path) {
     address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     std::string response;
     if (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0) {
-        const std::string request =
-            "GET " + path + " HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n";
         if (::send(fd, request.data(), request.size(), MSG_NOSIGNAL) ==
             static_cast<ssize_t>(request.size())) {
             char buffer[4096];

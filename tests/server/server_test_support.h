@@ -33,6 +33,8 @@ namespace terrain::server::testkit {
 
 // The whole HTTP response to GET `path` on 127.0.0.1:port ("" when it cannot connect).
 [[nodiscard]] std::string HttpGet(int port, const std::string& path);
+// The whole HTTP response to the raw `request` (it should ask Connection: close).
+[[nodiscard]] std::string HttpExchange(int port, const std::string& request);
 // The value of the sample `series` (name with its labels) in a scrape; NaN when absent.
 [[nodiscard]] double Sample(const std::string& scrape, const std::string& series);
 // Scrapes until `done` holds for the scrape, at most `limit`; returns the last scrape.

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 import weakref
-from typing import Any, Callable, Iterable, List, Optional, Sequence, Tuple, TypeVar
+from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Tuple, TypeVar
 
 import grpc
 
@@ -12,7 +12,8 @@ from ._stubs import health_pb2, health_pb2_grpc, terrain_pb2, terrain_pb2_grpc
 from .errors import TerrainError
 from .follower import Follower
 from .security import TokenInterceptor, is_loopback_target
-from .model import HealthStatus, HeightResult, Point, SampledPath, TerrainInfo, point_proto
+from .model import (Frame, HealthStatus, HeightResult, Point, SampledPath, TerrainInfo,
+                    frame_proto, point_proto)
 
 DEFAULT_TARGET = "127.0.0.1:50051"
 SERVICE_NAME = "terrain.v1.TerrainService"
@@ -72,7 +73,9 @@ class TerrainClient:
                 channel = grpc.intercept_channel(channel, TokenInterceptor(token))
         self._channel = channel
         self._stub = terrain_pb2_grpc.TerrainServiceStub(channel)
+        self._admin = terrain_pb2_grpc.TerrainAdminStub(channel)
         self._health = health_pb2_grpc.HealthStub(channel)
+        self._max_batch: Optional[int] = None  # the server's max_batch_updates, once asked
         self._followers: "weakref.WeakSet[Follower]" = weakref.WeakSet()
 
     @property
@@ -92,31 +95,91 @@ class TerrainClient:
         except grpc.RpcError as error:
             raise TerrainError.from_rpc_error(error, method) from None
 
-    def info(self) -> TerrainInfo:
-        """GetTerrainInfo: bounds, CRS, counts, the locator, the pack's identity, limits."""
+    def info(self, dataset: Optional[str] = None) -> TerrainInfo:
+        """GetTerrainInfo of `dataset` (None: the server's default): bounds, CRS, counts, the
+        locator, the pack's identity, limits, and the names of every dataset served."""
         response = self._call("GetTerrainInfo", self._stub.GetTerrainInfo,
-                              terrain_pb2.GetTerrainInfoRequest())
+                              terrain_pb2.GetTerrainInfoRequest(dataset=dataset or ""))
         return TerrainInfo.from_proto(response)
 
-    def query_heights(self, points: Iterable[Point]) -> List[HeightResult]:
+    def reload(self) -> "terrain_pb2.ReloadResponse":
+        """TerrainAdmin.Reload: the server rereads its datasets (an admin token, or a server
+        without tokens on this machine). Returns what changed (added, removed, replaced)."""
+        return self._call("Reload", self._admin.Reload, terrain_pb2.ReloadRequest())
+
+    def _batch_limit(self) -> int:
+        if self._max_batch is None:
+            self._max_batch = max(1, self.info().max_batch_updates)
+        return self._max_batch
+
+    def _query(self, points: Sequence[Point], frame: Frame,
+               datasets: Sequence[str]) -> List["terrain_pb2.HeightResult"]:
+        """QueryHeights in batches of the server's max_batch_updates (asked once)."""
+        frame_message = frame_proto(frame)
+        limit = self._batch_limit()
+        results: List[terrain_pb2.HeightResult] = []
+        for start in range(0, len(points), limit):
+            request = terrain_pb2.QueryHeightsRequest(
+                points=[point_proto(p) for p in points[start:start + limit]],
+                datasets=list(datasets))
+            if frame_message is not None:
+                request.frame.CopyFrom(frame_message)
+            results.extend(self._call("QueryHeights", self._stub.QueryHeights, request).results)
+        return results
+
+    def query_heights(self, points: Iterable[Point], *, frame: Frame = None,
+                      datasets: Sequence[str] = ()) -> List[HeightResult]:
         """QueryHeights: the ground at each (x, y), one result per point, in order.
 
-        Per-point problems are statuses (OUTSIDE, INVALID_POSITION for NaN or infinities);
-        more points than TerrainInfo.max_batch_updates raise TerrainError(INVALID_ARGUMENT).
+        ``frame``: what the points are in (None: the terrain's source CRS; "EPSG:4326" for
+        longitude/latitude; a LocalFrame). ``datasets``: each point from the first of them with
+        ground there (empty: the default dataset); then each result names its dataset when
+        several were given. Any number of points: they go in batches of the server's
+        max_batch_updates. Per-point problems are statuses (OUTSIDE, INVALID_POSITION).
         """
-        request = terrain_pb2.QueryHeightsRequest(points=[point_proto(p) for p in points])
-        response = self._call("QueryHeights", self._stub.QueryHeights, request)
-        return [HeightResult.from_proto(r) for r in response.results]
+        return [HeightResult.from_proto(r)
+                for r in self._query(list(points), frame, datasets)]
 
-    def sample_path(self, points: Iterable[Point], spacing: float) -> SampledPath:
-        """SamplePath: heights along the polyline through `points` every `spacing` plan units
-        (and at its end), walked as an entity would: it stops at the first blocked triangle.
+    def query_heights_array(self, xy: Any, *, frame: Frame = None,
+                            datasets: Sequence[str] = ()) -> Dict[str, Any]:
+        """QueryHeights for an (n, 2) array of positions, answered as numpy columns: "height"
+        (NaN where there is no ground), "status" (LocateStatus values), "slope_degrees",
+        "normal" (n, 3), "triangle" (-1 where none) and "tests"; "dataset" (strings) when
+        several datasets were given. Needs numpy."""
+        import numpy as np  # only this method needs it
+
+        points = np.asarray(xy, dtype=np.float64)
+        if points.ndim != 2 or points.shape[1] != 2:
+            raise ValueError(f"xy must have shape (n, 2), not {points.shape}")
+        results = self._query([(float(x), float(y)) for x, y in points], frame, datasets)
+        columns: Dict[str, Any] = {
+            "height": np.array([r.height for r in results], dtype=np.float64),
+            "status": np.array([r.status for r in results], dtype=np.int32),
+            "slope_degrees": np.array([r.slope_degrees for r in results], dtype=np.float64),
+            "normal": np.array([(r.normal.x, r.normal.y, r.normal.z) for r in results],
+                               dtype=np.float64).reshape(len(results), 3),
+            "triangle": np.array([r.triangle.triangle if r.HasField("triangle") else -1
+                                  for r in results], dtype=np.int64),
+            "tests": np.array([r.tests for r in results], dtype=np.int32),
+        }
+        if len(datasets) > 1:
+            columns["dataset"] = np.array([r.dataset for r in results], dtype=object)
+        return columns
+
+    def sample_path(self, points: Iterable[Point], spacing: float, *, frame: Frame = None,
+                    dataset: Optional[str] = None) -> SampledPath:
+        """SamplePath: heights along the polyline through `points` every `spacing` (metres in a
+        geographic frame, along the geodesic; else the frame's plan units) and at its end,
+        walked as an entity would: it stops at the first blocked triangle.
 
         An empty polyline, spacing <= 0 or more than TerrainInfo.max_path_samples samples raise
         TerrainError(INVALID_ARGUMENT).
         """
         request = terrain_pb2.SamplePathRequest(vertices=[point_proto(p) for p in points],
-                                                spacing=float(spacing))
+                                                spacing=float(spacing), dataset=dataset or "")
+        frame_message = frame_proto(frame)
+        if frame_message is not None:
+            request.frame.CopyFrom(frame_message)
         return SampledPath.from_proto(
             self._call("SamplePath", self._stub.SamplePath, request))
 

@@ -28,7 +28,7 @@ import grpc
 
 from ._stubs import terrain_pb2
 from .errors import TerrainError
-from .model import EntityResult, TriangleRef
+from .model import EntityResult, Frame, TriangleRef, frame_proto
 from .retry import RETRIED_CODES, advise_retry, retry_pushback
 
 if TYPE_CHECKING:
@@ -110,8 +110,13 @@ class Follower:
                  reconnect_timeout: float = 30.0, initial_backoff: float = 0.05,
                  max_backoff: float = 2.0,
                  retry_codes: Iterable[grpc.StatusCode] = DEFAULT_RETRY_CODES,
-                 answer_timeout: Optional[float] = 10.0) -> None:
+                 answer_timeout: Optional[float] = 10.0, frame: Frame = None,
+                 dataset: Optional[str] = None) -> None:
         self._client = client
+        # Every message carries the frame and the dataset, so a stream opened after a reconnect
+        # has them from its first message.
+        self._frame = frame_proto(frame)
+        self._dataset = dataset or ""
         self._on_result = on_result
         self._reconnect_timeout = reconnect_timeout
         self._initial_backoff = initial_backoff
@@ -283,7 +288,9 @@ class Follower:
     def _message(self, request: _Request, stream: _Stream) -> terrain_pb2.FollowRequest:  # held
         """The wire form of `request` on `stream`: an entity's first update on a stream
         carries the entity's last triangle as the hint (the stream has no session yet)."""
-        message = terrain_pb2.FollowRequest()
+        message = terrain_pb2.FollowRequest(dataset=self._dataset)
+        if self._frame is not None:
+            message.frame.CopyFrom(self._frame)
         for entity, sequence, x, y in request.updates:
             update = message.updates.add(entity_id=entity, sequence=sequence, x=x, y=y)
             if entity not in stream.entities:

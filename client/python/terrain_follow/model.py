@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, fields
-from typing import List, NamedTuple, Optional, Tuple
+from typing import List, NamedTuple, Optional, Tuple, Union
 
 from ._stubs import health_pb2, terrain_pb2
 
@@ -84,6 +84,7 @@ class HeightResult:
     normal: Optional[Vector3]
     slope_degrees: float
     tests: int  # point-in-triangle tests the answer cost
+    dataset: str = ""  # the dataset that answered, when the query named several
 
     @property
     def ok(self) -> bool:
@@ -92,7 +93,7 @@ class HeightResult:
     @classmethod
     def from_proto(cls, m: "terrain_pb2.HeightResult") -> "HeightResult":
         return cls(_status(m.status), m.height, _triangle(m), _normal(m), m.slope_degrees,
-                   m.tests)
+                   m.tests, m.dataset)
 
 
 @dataclass(frozen=True)
@@ -184,6 +185,10 @@ class TerrainInfo:
     idle_session_seconds: int
     max_path_samples: int
     session_bytes: int
+    dataset: str = ""  # the dataset described
+    datasets: Tuple[str, ...] = ()  # every dataset served, by name
+    default_dataset: str = ""
+    catalogue_generation: int = 0  # one more per reload that changed something
 
     @property
     def bounds(self) -> Tuple[float, float, float, float]:
@@ -196,7 +201,38 @@ class TerrainInfo:
 
     @classmethod
     def from_proto(cls, m: "terrain_pb2.GetTerrainInfoResponse") -> "TerrainInfo":
-        return cls(**{f.name: getattr(m, f.name) for f in fields(cls)})
+        derived = {"datasets", "default_dataset"}
+        values = {f.name: getattr(m, f.name) for f in fields(cls) if f.name not in derived}
+        values["datasets"] = tuple(d.name for d in m.datasets)
+        values["default_dataset"] = next((d.name for d in m.datasets if d.is_default), "")
+        return cls(**values)
+
+
+class LocalFrame(NamedTuple):
+    """A local east-north-up frame in metres about an origin (WGS 84 degrees; height in the
+    terrain's vertical datum): what a VR world uses. See terrain.v1.LocalFrame."""
+
+    longitude: float
+    latitude: float
+    height: float = 0.0
+
+
+# A request's frame: None (the terrain's source CRS), a CRS string ("EPSG:4326": x longitude,
+# y latitude; any EPSG code, PROJ string or WKT) or a LocalFrame.
+Frame = Union[None, str, LocalFrame]
+
+
+def frame_proto(frame: Frame) -> "Optional[terrain_pb2.Frame]":
+    """The proto of `frame`, or None for the source CRS."""
+    if frame is None:
+        return None
+    if isinstance(frame, str):
+        return terrain_pb2.Frame(crs=frame)
+    if isinstance(frame, LocalFrame):
+        return terrain_pb2.Frame(local=terrain_pb2.LocalFrame(
+            longitude=float(frame.longitude), latitude=float(frame.latitude),
+            height=float(frame.height)))
+    raise TypeError(f"a frame is None, a CRS string or a LocalFrame, not {type(frame).__name__}")
 
 
 def point_proto(point: Point) -> "terrain_pb2.Point2":

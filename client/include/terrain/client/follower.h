@@ -38,6 +38,11 @@ struct FollowerOptions {
     // resent on a new one: behind a proxy, a replica cut off from the network leaves the
     // client's connection open and silent. 0: wait for ever.
     std::chrono::milliseconds answer_timeout{10000};
+    // The frame of the updates' positions and the results' (every message carries it, so a new
+    // stream after a reconnect has it too); unset: the source CRS.
+    v1::Frame frame{};
+    // The dataset followed; empty: the server's default.
+    std::string dataset{};
 };
 
 struct FollowerStats {

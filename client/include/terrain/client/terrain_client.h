@@ -8,13 +8,15 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "terrain/client/client_error.h"
 #include "terrain/v1/terrain.grpc.pb.h"
 
 namespace terrain::client {
 
-// A plan position in the served terrain's source CRS. [(x, y)]
+// A plan position in the call's frame (CallOptions::frame; by default the served terrain's
+// source CRS). [(x, y)]
 struct Point {
     double x = 0;
     double y = 0;
@@ -26,6 +28,13 @@ struct CallOptions {
     // Wait (up to the deadline) for the channel to connect instead of failing at once with
     // UNAVAILABLE when the server cannot be reached.
     bool wait_for_ready = false;
+    // The frame of the call's points and of its answers' positions (QueryHeights, SamplePath);
+    // unset: the source CRS. [Limit: a frame the server cannot serve is INVALID_ARGUMENT]
+    v1::Frame frame{};
+    // The datasets to ask: QueryHeights takes each point from the first with ground there; Info
+    // and SamplePath ask the first. Empty: the server's default. [Limit: an unknown name is
+    // NOT_FOUND; at most 16 for QueryHeights]
+    std::vector<std::string> datasets{};
 };
 
 // grpc.health.v1.HealthCheckResponse.ServingStatus.
@@ -53,6 +62,9 @@ class TerrainClient {
     // (> 0). [Limit: GetTerrainInfoResponse.max_path_samples samples, else INVALID_ARGUMENT]
     [[nodiscard]] v1::SamplePathResponse SamplePath(std::span<const Point> polyline, double spacing,
                                                     const CallOptions& options = {}) const;
+    // TerrainAdmin.Reload: the server rereads its datasets. [Limit: an admin token, or a
+    // server without tokens on this machine, else PERMISSION_DENIED]
+    [[nodiscard]] v1::ReloadResponse Reload(const CallOptions& options = {}) const;
     // grpc.health.v1.Health/Check for `service` ("" is the whole server). A service the
     // server does not know throws ClientError NOT_FOUND.
     [[nodiscard]] HealthStatus Health(const std::string& service = "",
@@ -63,6 +75,7 @@ class TerrainClient {
   private:
     std::shared_ptr<grpc::Channel> channel_;
     std::unique_ptr<v1::TerrainService::Stub> stub_;
+    std::unique_ptr<v1::TerrainAdmin::Stub> admin_;
 };
 
 }  // namespace terrain::client

@@ -86,6 +86,9 @@ struct OpenedPack {
 // that does not match its shards, and values no writer makes (see PackOpenOptions).
 [[nodiscard]] OpenedPack OpenPack(const std::string& dir, const PackOpenOptions& options = {});
 
+// The file in a pack folder that makes it a pack (written last).
+inline constexpr const char* kPackManifestFile = "manifest.tfp";
+
 // The manifest alone (cheap). Throws PackError.
 [[nodiscard]] PackInfo ReadPackInfo(const std::string& dir);
 

@@ -1,0 +1,74 @@
+#include "reloader.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <exception>
+#include <utility>
+
+namespace terrain::server {
+namespace {
+
+std::string Join(const std::vector<std::string>& names) {
+    std::string text;
+    for (const std::string& name : names) text += (text.empty() ? "" : ",") + name;
+    return text.empty() ? "-" : text;
+}
+
+}  // namespace
+
+Reloader::Reloader(ServerConfig config, LiveCatalogue& live)
+    : config_(std::move(config)), live_(live) {}
+
+Reloader::~Reloader() {
+    std::lock_guard lock(mutex_);
+    if (thread_.joinable()) thread_.join();
+}
+
+bool Reloader::Start(Done done) {
+    std::lock_guard lock(mutex_);
+    if (running_) return false;
+    running_ = true;
+    if (thread_.joinable()) thread_.join();  // the last reload, finished
+    thread_ = std::thread([this, done = std::move(done)] {
+        Run(done);
+        std::lock_guard finished(mutex_);
+        running_ = false;
+    });
+    return true;
+}
+
+void Reloader::Run(const Done& done) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::shared_ptr<const Catalogue> before = live_.Get();
+    v1::ReloadResponse response;
+    std::shared_ptr<const Catalogue> after;
+    try {
+        after = LoadCatalogue(config_, before.get());
+    } catch (const std::exception& error) {
+        spdlog::error("reload failed, still serving generation {}: {}", before->generation,
+                      error.what());
+        response.set_generation(before->generation);
+        done({grpc::StatusCode::FAILED_PRECONDITION,
+              std::string("reload failed, nothing changed: ") + error.what()},
+             response);
+        return;
+    }
+    live_.Set(after);
+    const CatalogueChanges changes = CompareCatalogues(*before, *after);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    spdlog::info(
+        "reloaded in {:.2f} s: generation {}, added {}, removed {}, replaced {}, unchanged {}",
+        seconds, after->generation, Join(changes.added), Join(changes.removed),
+        Join(changes.replaced), Join(changes.unchanged));
+    response.set_generation(after->generation);
+    for (const std::string& name : changes.added) response.add_added(name);
+    for (const std::string& name : changes.removed) response.add_removed(name);
+    for (const std::string& name : changes.replaced) response.add_replaced(name);
+    for (const std::string& name : changes.unchanged) response.add_unchanged(name);
+    response.set_seconds(seconds);
+    done(grpc::Status::OK, response);
+}
+
+}  // namespace terrain::server
