@@ -35,6 +35,7 @@ void AnswerGetTerrainInfo(const ServedTerrain& served, const ServerConfig& confi
     r.set_geographic(meta.geographic);
     r.set_horizontal_unit(Utf8(meta.horizontal_unit));
     r.set_vertical_unit(Utf8(meta.vertical_unit));
+    r.set_vertical_datum(Utf8(meta.vertical_datum));
     r.set_min_x(mesh.bounds().min_x);
     r.set_min_y(mesh.bounds().min_y);
     r.set_max_x(mesh.bounds().max_x);

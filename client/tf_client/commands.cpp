@@ -34,6 +34,7 @@ int Info(const Global& global) {
             .Add("geographic", info.geographic())
             .Add("horizontal_unit", info.horizontal_unit())
             .Add("vertical_unit", info.vertical_unit())
+            .Add("vertical_datum", info.vertical_datum())
             .Add("min_x", info.min_x())
             .Add("min_y", info.min_y())
             .Add("max_x", info.max_x())
@@ -69,6 +70,7 @@ int Info(const Global& global) {
     t.Add({"crs", info.crs_name().empty() ? "-" : info.crs_name()});
     t.Add({"epsg", std::to_string(info.epsg())});
     t.Add({"geographic", info.geographic() ? "yes" : "no"});
+    t.Add({"vertical_datum", info.vertical_datum().empty() ? "-" : info.vertical_datum()});
     t.Add({"units", (info.horizontal_unit().empty() ? "-" : info.horizontal_unit()) + " / " +
                         (info.vertical_unit().empty() ? "-" : info.vertical_unit())});
     t.Add({"bounds", Number(info.min_x()) + " " + Number(info.min_y()) + " .. " +

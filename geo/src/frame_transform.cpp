@@ -85,7 +85,14 @@ FrameTransform::FrameTransform(const SourceCrs& source, const FrameSpec& frame) 
                          "coordinates only (no frame)");
     }
     ProjContext& context = ThisThreadContext();
-    const ProjObject source_crs = context.CreateCrs(source.wkt);
+    ProjObject source_crs = context.CreateCrs(source.wkt);
+    // Plan positions only: a compound CRS (a horizontal one plus heights on a geoid) converts by
+    // its horizontal part, so no geoid grid is ever needed.
+    if (proj_get_type(source_crs.get()) == PJ_TYPE_COMPOUND_CRS) {
+        if (ProjObject horizontal{proj_crs_get_sub_crs(context.get(), source_crs.get(), 0)}) {
+            source_crs = std::move(horizontal);
+        }
+    }
     const std::string definition =
         frame.kind == FrameSpec::Kind::kLocal ? LocalDefinition(frame) : frame.crs;
     const ProjObject frame_crs = context.CreateCrs(definition);

@@ -160,8 +160,9 @@ int Info(const std::string& dir) {
     const std::string epsg = m.epsg ? " (EPSG:" + std::to_string(m.epsg) + ")" : "";
     std::printf("CRS         %s%s%s\n", m.crs_name.empty() ? "unknown" : Safe(m.crs_name).c_str(),
                 epsg.c_str(), m.geographic ? ", geographic" : "");
-    std::printf("heights     unit %s, scale %g, offset %g\n",
+    std::printf("heights     unit %s, datum %s, scale %g, offset %g\n",
                 m.vertical_unit.empty() ? "unstated" : Safe(m.vertical_unit).c_str(),
+                m.vertical_datum.empty() ? "unstated" : Safe(m.vertical_datum).c_str(),
                 m.vertical_scale, m.vertical_offset);
     std::printf("bounds      x %.3f .. %.3f, y %.3f .. %.3f\n", i.bounds.min_x, i.bounds.max_x,
                 i.bounds.min_y, i.bounds.max_y);

@@ -408,3 +408,51 @@ TEST(FileChecksum, RefusesAFifoWithoutBlocking) {
 
 }  // namespace
 }  // namespace terrain
+
+namespace terrain {
+namespace {
+
+// Every file of the pack in `dir` relabelled as format `version` (the header's u32 at byte 8).
+void RelabelVersion(const std::string& dir, uint32_t version) {
+    std::string bytes(sizeof version, '\0');
+    std::memcpy(bytes.data(), &version, sizeof version);
+    for (const auto& entry : fs::directory_iterator(dir)) {
+        testing::PatchBytes(entry.path().string(), 8, bytes);
+    }
+}
+
+TEST(PackVersions, TheVerticalDatumRoundTripsAndAVersionOnePackStillOpens) {
+    const std::string dir = Fresh("versions.pack");
+    BuildResult built = BuildMesh(testing::IrregularInput(20, 20, 10, 0, 0, 0.25, 3),
+                                  {.reorder = true, .shard_size = 1e9});
+    ASSERT_TRUE(built.ok()) << built.message;
+    const Terrain terrain = Terrain::Make(std::move(built.mesh));
+    PackMetadata meta;
+    meta.vertical_datum = "EGM2008 height";
+    (void)WritePack(dir, terrain, meta);
+    EXPECT_EQ(ReadPackInfo(dir).format_version, kPackFormatVersion);
+    EXPECT_EQ(ReadPackInfo(dir).metadata.vertical_datum, "EGM2008 height");
+
+    // Version 1: the same manifest without the datum's string (a u32 length and its bytes).
+    const size_t datum = sizeof(uint32_t) + meta.vertical_datum.size();
+    testing::RewriteManifestBytes(dir, [&](std::string& payload) {
+        ASSERT_TRUE(payload.ends_with(meta.vertical_datum));
+        payload.resize(payload.size() - datum);
+    });
+    RelabelVersion(dir, 1);
+    const OpenedPack opened = OpenPack(dir);
+    EXPECT_EQ(opened.info.format_version, 1u);
+    EXPECT_EQ(opened.info.metadata.vertical_datum, "");
+    EXPECT_EQ(opened.terrain.mesh.triangle_count(), terrain.mesh.triangle_count());
+
+    RelabelVersion(dir, 3);
+    try {
+        (void)ReadPackInfo(dir);
+        ADD_FAILURE() << "a version 3 pack opened";
+    } catch (const PackError& e) {
+        EXPECT_TRUE(Contains(e.what(), "reads versions 1 to 2")) << e.what();
+    }
+}
+
+}  // namespace
+}  // namespace terrain

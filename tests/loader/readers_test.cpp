@@ -1,6 +1,7 @@
 // The loader's raster reader on the shared real DEMs and on small GeoTIFFs written here, and
 // the format dispatch (ReadTerrain).
 #include <gdal_priv.h>
+#include <gdal_utils.h>
 #include <gtest/gtest.h>
 #include <ogr_spatialref.h>
 
@@ -159,6 +160,33 @@ TEST(ReadRaster, EveryRealDemGdalOpensReadsWithTheReadmeDimensionsAndGdalsValues
     EXPECT_EQ(opened, int(ReadmeDems().size()));
 }
 
+TEST(ReadRaster, AGeoTiffsVerticalCrsGivesTheDatumAndUnit) {
+    // As Copernicus DEM tiles are tagged: WGS 84 plus EGM2008 heights (VerticalCSTypeGeoKey).
+    RegisterGdal();
+    const std::string source = SharedTerrain("dem/pysheds_dem.tif");
+    const std::string tagged =
+        (std::filesystem::path(::testing::TempDir()) / "egm2008_tagged.tif").string();
+    GDALDatasetH in = GDALOpen(source.c_str(), GA_ReadOnly);
+    ASSERT_NE(in, nullptr);
+    char** argv = nullptr;
+    for (const char* a : {"-a_srs", "EPSG:4326+3855", "-of", "GTiff"}) argv = CSLAddString(argv, a);
+    GDALTranslateOptions* options = GDALTranslateOptionsNew(argv, nullptr);
+    CSLDestroy(argv);
+    int failed = 0;
+    GDALClose(GDALTranslate(tagged.c_str(), in, options, &failed));
+    GDALTranslateOptionsFree(options);
+    GDALClose(in);
+    ASSERT_EQ(failed, 0);
+    const RasterTerrain r = ReadRaster(tagged);
+    EXPECT_EQ(r.crs.vertical_datum, "EGM2008 height");
+    EXPECT_EQ(r.crs.vertical_unit, "metre");
+    EXPECT_EQ(r.crs.epsg, 9518);  // the compound CRS's own code: WGS 84 + EGM2008 height
+    EXPECT_TRUE(r.crs.geographic);
+    std::filesystem::remove(tagged);
+    // An untagged GeoTIFF states no datum.
+    EXPECT_EQ(ReadRaster(source).crs.vertical_datum, "");
+}
+
 TEST(ReadRaster, HgtSamplesStandOnTheWholeDegreePosts) {
     const std::string path = SharedTerrain("dem/N44W072.hgt");
     // GDAL's SRTMHGT driver already shifts the geotransform half a pixel out (origin
@@ -179,6 +207,7 @@ TEST(ReadRaster, HgtSamplesStandOnTheWholeDegreePosts) {
     EXPECT_NEAR(r.grid.x0 + 1200 * r.grid.dx, -71.0, 1e-9);  // the last is 44N 71W
     EXPECT_NEAR(r.grid.y0 + 1200 * r.grid.dy, 44.0, 1e-9);
     EXPECT_EQ(r.crs.vertical_unit, "m");
+    EXPECT_EQ(r.crs.vertical_datum, "EGM96 height");  // the format's (NASA's SRTM documentation)
     EXPECT_EQ(r.crs.horizontal_unit, "degree");
     EXPECT_EQ(r.nodata_samples, 0u);
     float lo = INFINITY, hi = -INFINITY;

@@ -165,6 +165,39 @@ TEST(FrameServingTest, AGeographicDemAnswersGdalsValuesInUtmAndInALocalFrame) {
     }
 }
 
+TEST(FrameServingTest, ATerrainWithHeightsOnAGeoidConvertsByItsHorizontalCrs) {
+    // Copernicus tiles are WGS 84 + EGM2008 height: plan positions convert without a geoid grid.
+    const std::string path = testing::SharedTerrain("dem/pysheds_dem.tif");
+    const auto served = Serve(path);
+    OGRSpatialReference compound;
+    ASSERT_EQ(compound.SetFromUserInput("EPSG:4326+3855"), OGRERR_NONE);
+    char* wkt = nullptr;
+    const char* const options[] = {"FORMAT=WKT2_2019", nullptr};
+    compound.exportToWkt(&wkt, options);
+    PackMetadata metadata = served->metadata;
+    metadata.crs_wkt = wkt;
+    CPLFree(wkt);
+    served->SetMetadata(metadata);
+    served->source_crs.id ^= 1;  // another terrain build for the transform cache
+    const HeightGrid grid = testing::ReadWithGdal(path);
+    const std::vector<Sample> samples = RandomSamples(grid, 50, 6);
+    const GdalTransform to_utm("EPSG:4326", "EPSG:32614");
+    std::vector<Vec2> lonlat, utm;
+    for (const Sample& s : samples) {
+        lonlat.push_back(s.at);
+        utm.push_back(to_utm(s.at));
+    }
+    const v1::QueryHeightsResponse in_lonlat = Query(*served, lonlat, CrsFrame("EPSG:4326"));
+    const v1::QueryHeightsResponse in_utm = Query(*served, utm, CrsFrame("EPSG:32614"));
+    for (size_t i = 0; i < samples.size(); ++i) {
+        const auto k = static_cast<int>(i);
+        ASSERT_EQ(in_lonlat.results(k).status(), v1::LOCATE_STATUS_OK) << i;
+        EXPECT_NEAR(in_lonlat.results(k).height(), samples[i].height, 1e-9) << i;
+        ASSERT_EQ(in_utm.results(k).status(), v1::LOCATE_STATUS_OK) << i;
+        EXPECT_NEAR(in_utm.results(k).height(), samples[i].height, 1e-4) << i;
+    }
+}
+
 TEST(FrameServingTest, ALandXmlTinInLongitudeLatitudeAgreesWithTheOracle) {
     const auto served =
         Serve(testing::SharedTerrain("tin/qgis-landxml_3D_modell_underlag_skyfall_20230915.xml"));

@@ -189,6 +189,7 @@ class TerrainInfo:
     datasets: Tuple[str, ...] = ()  # every dataset served, by name
     default_dataset: str = ""
     catalogue_generation: int = 0  # one more per reload that changed something
+    vertical_datum: str = ""  # "EGM96 height", ...; "" when the source does not say
 
     @property
     def bounds(self) -> Tuple[float, float, float, float]:

@@ -114,6 +114,7 @@ void CheckManifestValues(const PackInfo& info, const std::string& path) {
     RequireUtf8(path, "CRS name", m.crs_name);
     RequireUtf8(path, "horizontal unit", m.horizontal_unit);
     RequireUtf8(path, "vertical unit", m.vertical_unit);
+    RequireUtf8(path, "vertical datum", m.vertical_datum);
     for (const PackShardEntry& e : info.shards) RequirePlainName(path, "shard file name", e.file);
     RequirePlainName(path, "index file name", info.index_file);
 }

@@ -58,10 +58,11 @@ std::string SerializeManifest(const PackInfo& info) {
     w.PutString(m.vertical_unit);
     w.Put(m.vertical_scale);
     w.Put(m.vertical_offset);
+    w.PutString(m.vertical_datum);
     return w.bytes();
 }
 
-PackInfo ParseManifest(std::string_view payload, const std::string& file) {
+PackInfo ParseManifest(std::string_view payload, const std::string& file, uint32_t version) {
     Reader r(payload, file);
     PackInfo info;
     info.vertex_count = r.Get<uint32_t>();
@@ -110,6 +111,7 @@ PackInfo ParseManifest(std::string_view payload, const std::string& file) {
     m.vertical_unit = r.GetString();
     m.vertical_scale = r.Get<double>();
     m.vertical_offset = r.Get<double>();
+    if (version >= 2) m.vertical_datum = r.GetString();
     if (!r.done()) r.Fail("unexpected bytes after the manifest's last field");
     return info;
 }

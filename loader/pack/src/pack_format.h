@@ -93,6 +93,8 @@ class Reader {
 };
 
 std::string SerializeManifest(const PackInfo& info);
-PackInfo ParseManifest(std::string_view payload, const std::string& file);
+// `version`: the file header's (version 1 has no vertical datum).
+PackInfo ParseManifest(std::string_view payload, const std::string& file,
+                       uint32_t version = kPackFormatVersion);
 
 }  // namespace terrain::pack

@@ -97,9 +97,10 @@ FileHeader CheckHeader(const std::string& path, std::string_view head, const cha
     if (std::memcmp(h.magic, magic, sizeof(h.magic)) != 0) {
         throw PackError(path + ": not a terrain pack file of this kind (bad magic number)");
     }
-    if (h.format_version != kPackFormatVersion) {
+    if (h.format_version < kOldestPackFormatVersion || h.format_version > kPackFormatVersion) {
         throw PackError(path + ": pack format version " + std::to_string(h.format_version) +
-                        ", this build reads version " + std::to_string(kPackFormatVersion) +
+                        ", this build reads versions " + std::to_string(kOldestPackFormatVersion) +
+                        " to " + std::to_string(kPackFormatVersion) +
                         " (rebuild the pack with this tf-pack)");
     }
     // Compared without adding: offset + bytes wraps around for a payload size near 2^64, which
@@ -147,7 +148,7 @@ PackInfo ReadManifest(const std::string& dir) {
     if (pack::Checksum(payload.data(), payload.size()) != h.payload_checksum) {
         throw PackError(path + ": checksum mismatch: the manifest is corrupted");
     }
-    PackInfo info = pack::ParseManifest(payload, path);
+    PackInfo info = pack::ParseManifest(payload, path, h.format_version);
     pack::CheckManifestValues(info, path);
     info.format_version = h.format_version;
     info.pack_id = h.pack_id;

@@ -71,7 +71,8 @@ PackInfo WritePack(const std::string& dir, const Terrain& terrain, const PackMet
     const std::pair<const char*, const std::string*> strings[] = {
         {"source name", &metadata.source_name},   {"build options", &metadata.build_options},
         {"CRS WKT", &metadata.crs_wkt},           {"CRS name", &metadata.crs_name},
-        {"horizontal unit", &metadata.horizontal_unit}, {"vertical unit", &metadata.vertical_unit}};
+        {"horizontal unit", &metadata.horizontal_unit}, {"vertical unit", &metadata.vertical_unit},
+        {"vertical datum", &metadata.vertical_datum}};
     for (const auto& [what, text] : strings)
         if (!IsValidUtf8(*text))
             throw PackError(dir + ": the " + what + " is not valid UTF-8: '" + *text + "'");

@@ -132,6 +132,7 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     RequireUtf8(o.input, "CRS name", crs.name);
     RequireUtf8(o.input, "horizontal unit", crs.horizontal_unit);
     RequireUtf8(o.input, "vertical unit", crs.vertical_unit);
+    RequireUtf8(o.input, "vertical datum", crs.vertical_datum);
 
     Stage(o, "building the neighbour tables");
     BuildResult built = BuildMesh(input, {.reorder = true, .shard_size = shard});
@@ -151,6 +152,7 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     meta.geographic = crs.geographic;
     meta.horizontal_unit = crs.horizontal_unit;
     meta.vertical_unit = crs.vertical_unit;
+    meta.vertical_datum = crs.vertical_datum;
     meta.vertical_scale = crs.scale;
     meta.vertical_offset = crs.offset;
     return prepared;

@@ -5,6 +5,7 @@
 
 #include <cstdlib>
 #include <mutex>
+#include <string_view>
 
 #include "input_file.h"
 #include "terrain/load_error.h"
@@ -72,7 +73,12 @@ int BestEpsgMatch(const OGRSpatialReference& srs) {
 }  // namespace
 
 GDALDatasetUniquePtr OpenRasterDataset(const std::string& path, const GdalErrorCapture& errors) {
-    return Open(path, GDAL_OF_RASTER, "raster", errors);
+    // A GeoTIFF's vertical CRS (VerticalCSTypeGeoKey: Copernicus DEMs say EGM2008) is reported
+    // only when asked for.
+    CPLSetThreadLocalConfigOption("GTIFF_REPORT_COMPD_CS", "YES");
+    GDALDatasetUniquePtr ds = Open(path, GDAL_OF_RASTER, "raster", errors);
+    CPLSetThreadLocalConfigOption("GTIFF_REPORT_COMPD_CS", nullptr);
+    return ds;
 }
 
 GDALDatasetUniquePtr OpenVectorDataset(const std::string& path, const GdalErrorCapture& errors) {
@@ -114,7 +120,15 @@ CrsInfo CrsFromSpatialRef(const OGRSpatialReference* srs) {
     if (srs->IsCompound() || srs->IsVertical()) {
         const char* vertical = nullptr;
         srs->GetTargetLinearUnits("VERT_CS", &vertical);
-        if (vertical != nullptr) info.vertical_unit = vertical;
+        if (vertical != nullptr && std::string_view(vertical) != "unknown") {
+            info.vertical_unit = vertical;
+        }
+        const char* datum = srs->GetAttrValue(srs->IsCompound() ? "COMPD_CS|VERT_CS" : "VERT_CS");
+        if (datum != nullptr) info.vertical_datum = datum;
+    } else if (info.geographic && srs->GetAxesCount() == 3) {
+        // A geographic 3D CRS: heights above its ellipsoid.
+        const char* datum = srs->GetAttrValue("DATUM");
+        info.vertical_datum = std::string("ellipsoidal (") + (datum != nullptr ? datum : "") + ")";
     }
     return info;
 }

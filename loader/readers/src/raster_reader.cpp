@@ -180,6 +180,16 @@ RasterTerrain ReadRaster(const std::string& path, const RasterReadOptions& optio
     out.crs = detail::CrsFromSpatialRef(ds->GetSpatialRef());
     if (const char* unit = band->GetUnitType(); unit != nullptr && *unit != '\0')
         out.crs.vertical_unit = unit;
+    // Formats whose definition fixes the datum: SRTM HGT heights are on EGM96 (NASA's SRTM
+    // documentation), DTED says which in its header.
+    const std::string driver = ds->GetDriver() != nullptr ? ds->GetDriver()->GetDescription() : "";
+    if (out.crs.vertical_datum.empty() && driver == "SRTMHGT") out.crs.vertical_datum = "EGM96 height";
+    if (out.crs.vertical_datum.empty() && driver == "DTED") {
+        const char* datum = ds->GetMetadataItem("DTED_VerticalDatum");
+        const std::string_view d = datum != nullptr ? datum : "";
+        if (d == "E96") out.crs.vertical_datum = "EGM96 height";
+        else if (d == "MSL") out.crs.vertical_datum = "mean sea level";
+    }
     int has_scale = 0, has_offset = 0, has_nodata = 0;
     const double scale = band->GetScale(&has_scale);
     const double offset = band->GetOffset(&has_offset);

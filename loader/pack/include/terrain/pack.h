@@ -13,7 +13,9 @@
 
 namespace terrain {
 
-inline constexpr uint32_t kPackFormatVersion = 1;
+// Version 2 added the vertical datum to the manifest; version 1 packs still open (no datum).
+inline constexpr uint32_t kPackFormatVersion = 2;
+inline constexpr uint32_t kOldestPackFormatVersion = 1;
 
 // What a pack records of its source, besides the mesh.
 struct PackMetadata {
@@ -25,6 +27,9 @@ struct PackMetadata {
     std::string crs_name;
     bool geographic = false;
     std::string horizontal_unit, vertical_unit;
+    // The heights' datum as the source states it ("EGM96 height", "EGM2008 height",
+    // "ellipsoidal (WGS 84)"), or "" when it does not (format version 2).
+    std::string vertical_datum;
     double vertical_scale = 1, vertical_offset = 0;  // already applied to the heights
 };
 

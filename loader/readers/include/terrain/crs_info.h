@@ -15,6 +15,9 @@ struct CrsInfo {
     bool geographic = false;      // x, y are longitude and latitude
     std::string horizontal_unit;  // unit of x and y: "degree", "metre", ...
     std::string vertical_unit;    // unit of heights as the file states it ("m", "meter"), or ""
+    // The heights' datum as the file states it (a compound CRS's vertical part, "ellipsoidal
+    // (DATUM)" for a geographic 3D CRS, a format's own: SRTM HGT and DTED are EGM96), or "".
+    std::string vertical_datum;
     // Heights were computed as stored * scale + offset (a raster band's scale and offset). The
     // readers have already applied them; they are recorded for the record.
     double scale = 1, offset = 0;
