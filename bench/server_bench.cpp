@@ -12,6 +12,7 @@
 //      keep-alive connection, beside QueryHeights of the same 100 points on gRPC.
 // Each timing of (a) and (b) is the median of 5 runs; the whole program takes a few seconds.
 #include <grpcpp/grpcpp.h>
+#include <httplib.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
 
@@ -23,8 +24,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <httplib.h>
 
 #include "server.h"
 #include "terrain/frame.h"
@@ -171,7 +170,8 @@ int main() {
         for (const FrameCase& c :
              {FrameCase{"frame EPSG:4326 to source", geo::FrameSpec::Crs("EPSG:4326")},
               FrameCase{"frame EPSG:32617 to source", geo::FrameSpec::Crs("EPSG:32617")},
-              FrameCase{"frame local ENU to source", geo::FrameSpec::Local(origin.x, origin.y, 0)}}) {
+              FrameCase{"frame local ENU to source",
+                        geo::FrameSpec::Local(origin.x, origin.y, 0)}}) {
             const geo::FrameTransform& transform = geo::TransformFor(served->source_crs, c.frame);
             std::vector<Vec2> in_frame = source;
             transform.FromSource(in_frame);
@@ -445,8 +445,8 @@ int main() {
         const double http_rate = Median(http_rates), grpc_rate = Median(grpc_rates);
         std::printf("\n%-34s %10d %12.1f %14.0f\n", "HTTP GET /v1, 100 lat,lng/request",
                     kRequests * kPoints, 1e9 / http_rate, http_rate);
-        std::printf("%-34s %10d %12.1f %14.0f\n", "gRPC QueryHeights, 100 points", kRequests * kPoints,
-                    1e9 / grpc_rate, grpc_rate);
+        std::printf("%-34s %10d %12.1f %14.0f\n", "gRPC QueryHeights, 100 points",
+                    kRequests * kPoints, 1e9 / grpc_rate, grpc_rate);
         std::printf("HTTP API: %.2f of QueryHeights' points per second (one connection, in turn)\n",
                     http_rate / grpc_rate);
     }

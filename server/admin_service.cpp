@@ -25,9 +25,8 @@ grpc::ServerUnaryReactor* AdminServiceImpl::Reload(grpc::CallbackServerContext* 
         return reactor;
     }
     spdlog::info("reload requested by {}", caller.identity);
-    const bool started =
-        reloader_.Start([reactor, response](const grpc::Status& outcome,
-                                            const v1::ReloadResponse& answer) {
+    const bool started = reloader_.Start(
+        [reactor, response](const grpc::Status& outcome, const v1::ReloadResponse& answer) {
             *response = answer;
             reactor->Finish(outcome);
         });

@@ -107,9 +107,9 @@ grpc::Status Catalogue::Lookup(std::string_view name, const char* field,
                                std::shared_ptr<const ServedTerrain>& out) const {
     out = Find(name);
     if (out) return grpc::Status::OK;
-    return {grpc::StatusCode::NOT_FOUND,
-            std::string(field) + ": no dataset '" + EscapeForMessage(std::string(name)) +
-                "' (datasets: " + Names() + ")"};
+    return {grpc::StatusCode::NOT_FOUND, std::string(field) + ": no dataset '" +
+                                             EscapeForMessage(std::string(name)) +
+                                             "' (datasets: " + Names() + ")"};
 }
 
 std::string Catalogue::Names() const {
@@ -133,8 +133,8 @@ std::shared_ptr<const Catalogue> LoadCatalogue(const ServerConfig& config,
                                                const Catalogue* current) {
     const std::vector<DatasetSource> sources = DatasetSources(config);
     auto catalogue = std::make_shared<Catalogue>();
-    catalogue->default_name = config.default_dataset.empty() ? sources.front().name
-                                                             : config.default_dataset;
+    catalogue->default_name =
+        config.default_dataset.empty() ? sources.front().name : config.default_dataset;
     for (const DatasetSource& source : sources) {
         try {
             std::shared_ptr<const ServedTerrain> kept;
@@ -153,7 +153,8 @@ std::shared_ptr<const Catalogue> LoadCatalogue(const ServerConfig& config,
                 // An input prepared again into the same mesh (the same id): the old one stays.
                 const std::shared_ptr<const ServedTerrain> old =
                     current != nullptr ? current->Find(source.name) : nullptr;
-                if (old && old->pack_id == kept->pack_id && current->datasets.contains(source.name)) {
+                if (old && old->pack_id == kept->pack_id &&
+                    current->datasets.contains(source.name)) {
                     kept = old;
                 }
             }
@@ -164,8 +165,7 @@ std::shared_ptr<const Catalogue> LoadCatalogue(const ServerConfig& config,
         catalogue->sources[source.name] = source;
     }
     if (!catalogue->datasets.contains(catalogue->default_name)) {
-        throw std::runtime_error("--default-dataset '" +
-                                 EscapeForMessage(catalogue->default_name) +
+        throw std::runtime_error("--default-dataset '" + EscapeForMessage(catalogue->default_name) +
                                  "' is not a dataset (datasets: " + catalogue->Names() + ")");
     }
     if (current != nullptr) {

@@ -64,7 +64,9 @@ struct Catalogue {
 // What a reload changed, by dataset name.
 struct CatalogueChanges {
     std::vector<std::string> added, removed, replaced, unchanged;
-    [[nodiscard]] bool any() const { return !added.empty() || !removed.empty() || !replaced.empty(); }
+    [[nodiscard]] bool any() const {
+        return !added.empty() || !removed.empty() || !replaced.empty();
+    }
 };
 [[nodiscard]] CatalogueChanges CompareCatalogues(const Catalogue& before, const Catalogue& after);
 

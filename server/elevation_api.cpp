@@ -1,10 +1,9 @@
 #include "elevation_api.h"
 
-#include <nlohmann/json.hpp>
-
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
 
 #include "handlers.h"
 #include "terrain/frame.h"
@@ -80,8 +79,9 @@ ElevationAnswer ElevationError(int http_status, const std::string& message, cons
 ParsedLocations ParseLocations(std::string_view text, size_t max_locations) {
     ParsedLocations out;
     if (text.empty()) {
-        out.error = "No locations provided. Add locations in a query string: "
-                    "?locations=lat1,lon1|lat2,lon2.";
+        out.error =
+            "No locations provided. Add locations in a query string: "
+            "?locations=lat1,lon1|lat2,lon2.";
         return out;
     }
     if (text.starts_with("enc:")) {
@@ -102,8 +102,8 @@ ParsedLocations ParseLocations(std::string_view text, size_t max_locations) {
                                                   : ParseNumber(pair.substr(comma + 1));
             if (!lat || !lng) {
                 out.error = "Unable to parse location '" +
-                            EscapeForMessage(std::string(pair.substr(0, 100))) +
-                            "' in position " + std::to_string(out.points.size() + 1) + ".";
+                            EscapeForMessage(std::string(pair.substr(0, 100))) + "' in position " +
+                            std::to_string(out.points.size() + 1) + ".";
                 return out;
             }
             out.points.push_back({*lng, *lat});
@@ -154,9 +154,8 @@ ElevationAnswer AnswerElevation(const Catalogue& catalogue, const ServerConfig& 
             return ElevationError(400, "Invalid nodata_value: use null, nan or an integer.");
         }
     }
-    const ParsedLocations parsed =
-        ParseLocations(request.locations, std::min<size_t>(config.http.max_locations,
-                                                            config.max_batch_updates));
+    const ParsedLocations parsed = ParseLocations(
+        request.locations, std::min<size_t>(config.http.max_locations, config.max_batch_updates));
     if (!parsed.error.empty()) return ElevationError(400, parsed.error);
 
     v1::QueryHeightsRequest query;

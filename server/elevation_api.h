@@ -20,7 +20,8 @@ struct ElevationRequest {
     std::string datasets;       // the path's part after /v1/: "srtm90m" or "srtm30m,srtm90m"
     std::string locations;      // "lat,lng|lat,lng|..." or "enc:" and a Google polyline
     std::string interpolation;  // "" (the triangle surface), triangle, nearest, bilinear, cubic
-    std::optional<std::string> nodata_value;  // what no data answers: null (default), nan, an integer
+    std::optional<std::string>
+        nodata_value;  // what no data answers: null (default), nan, an integer
 };
 
 // What the endpoint sends back: an HTTP status and an OpenTopoData-style JSON body.

@@ -17,11 +17,11 @@
 #include <mutex>
 #include <string>
 
+#include "catalogue.h"
 #include "client_accounts.h"
 #include "follow_stream.h"
 #include "housekeeper.h"
 #include "metrics.h"
-#include "catalogue.h"
 #include "server_config.h"
 #include "terrain/v1/terrain.pb.h"
 

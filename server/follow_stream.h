@@ -65,7 +65,7 @@ class FollowStream {
     // For the close log line.
     struct Totals {
         uint64_t messages = 0, updates = 0, tests = 0, released = 0, expired = 0;
-        uint64_t terrain_switches = 0;  // a reload replaced the stream's terrain
+        uint64_t terrain_switches = 0;        // a reload replaced the stream's terrain
         std::array<uint64_t, 4> by_status{};  // LocateStatus order
         size_t peak_entities = 0;
     };

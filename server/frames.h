@@ -16,7 +16,6 @@ namespace terrain::server {
 // INVALID_ARGUMENT naming `field` and why (PROJ cannot read the frame, no conversion, the
 // terrain's CRS unknown). `transform` is valid until the thread's next ResolveFrame.
 [[nodiscard]] grpc::Status ResolveFrame(const ServedTerrain& served, const geo::FrameSpec& frame,
-                                        const char* field,
-                                        const geo::FrameTransform*& transform);
+                                        const char* field, const geo::FrameTransform*& transform);
 
 }  // namespace terrain::server

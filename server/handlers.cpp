@@ -176,8 +176,8 @@ grpc::Status AnswerSamplePath(const Catalogue& catalogue, const ServerConfig& co
                               const v1::SamplePathRequest& request,
                               v1::SamplePathResponse& response) {
     std::shared_ptr<const ServedTerrain> served;
-    if (grpc::Status status = catalogue.Lookup(request.dataset(), "SamplePathRequest.dataset",
-                                               served);
+    if (grpc::Status status =
+            catalogue.Lookup(request.dataset(), "SamplePathRequest.dataset", served);
         !status.ok()) {
         return status;
     }
@@ -195,8 +195,8 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
     const double spacing = request.spacing();
     if (!std::isfinite(spacing) || spacing <= 0) return BadPath("spacing must be finite and > 0");
     const geo::FrameTransform* frame = nullptr;
-    if (grpc::Status status = ResolveFrame(served, ToFrameSpec(request.frame()),
-                                           "SamplePathRequest.frame", frame);
+    if (grpc::Status status =
+            ResolveFrame(served, ToFrameSpec(request.frame()), "SamplePathRequest.frame", frame);
         !status.ok()) {
         return status;
     }

@@ -34,12 +34,10 @@ inline constexpr int kMaxQueryDatasets = 16;
                                               const v1::QueryHeightsRequest& request,
                                               v1::QueryHeightsResponse& response);
 
-[[nodiscard]] grpc::Status AnswerSamplePath(const Catalogue& catalogue,
-                                            const ServerConfig& config,
+[[nodiscard]] grpc::Status AnswerSamplePath(const Catalogue& catalogue, const ServerConfig& config,
                                             const v1::SamplePathRequest& request,
                                             v1::SamplePathResponse& response);
-[[nodiscard]] grpc::Status AnswerSamplePath(const ServedTerrain& served,
-                                            const ServerConfig& config,
+[[nodiscard]] grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& config,
                                             const v1::SamplePathRequest& request,
                                             v1::SamplePathResponse& response);
 

@@ -118,8 +118,9 @@ HttpApi::HttpApi(const ServerConfig& config, const LiveCatalogue& catalogue,
             config.tls.cert_file.c_str(), config.tls.key_file.c_str(),
             config.tls.client_ca_file.empty() ? nullptr : config.tls.client_ca_file.c_str());
         if (!tls->is_valid()) {
-            throw std::runtime_error("HTTP API: the TLS certificate, key or client CA does not "
-                                     "load (--tls-cert, --tls-key, --tls-client-ca)");
+            throw std::runtime_error(
+                "HTTP API: the TLS certificate, key or client CA does not "
+                "load (--tls-cert, --tls-key, --tls-client-ca)");
         }
         server_ = std::move(tls);
     } else {
@@ -169,7 +170,8 @@ HttpApi::HttpApi(const ServerConfig& config, const LiveCatalogue& catalogue,
                                         : "Bad request.";
         SendJson(response, ElevationError(response.status, message));
     });
-    port_ = port == 0 ? server_->bind_to_any_port(host) : (server_->bind_to_port(host, port) ? port : -1);
+    port_ = port == 0 ? server_->bind_to_any_port(host)
+                      : (server_->bind_to_port(host, port) ? port : -1);
     if (port_ <= 0) {
         throw std::runtime_error("cannot serve the HTTP API on " + EscapeForMessage(http.listen) +
                                  " (is another server on that port?)");
@@ -191,8 +193,8 @@ void HttpApi::Elevation(const httplib::Request& request, httplib::Response& resp
     const std::string header = has_token ? request.get_header_value("Authorization") : "";
     Caller caller;
     const grpc::Status auth = authenticator_.Authenticate(
-        has_token ? std::optional<std::string_view>(header) : std::nullopt, fallback,
-        Scope::kQuery, caller);
+        has_token ? std::optional<std::string_view>(header) : std::nullopt, fallback, Scope::kQuery,
+        caller);
     if (!auth.ok()) {
         const int status = auth.error_code() == grpc::StatusCode::PERMISSION_DENIED ? 403 : 401;
         if (status == 401) response.set_header("WWW-Authenticate", "Bearer");

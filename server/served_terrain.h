@@ -26,7 +26,7 @@ struct ServedTerrain {
     uint64_t pack_id = 0;
     uint32_t pack_format_version = 0;  // 0: not from a pack
     std::string source_path;           // the pack folder or input it was loaded from
-    PackMetadata metadata;  // set by SetMetadata
+    PackMetadata metadata;             // set by SetMetadata
     // What frames convert to (pack id, WKT, geographic) and, on a geographic terrain, the
     // ellipsoid that makes its normals metric. Derived from `metadata` by SetMetadata.
     geo::SourceCrs source_crs;
@@ -76,8 +76,7 @@ void FillGround(const ServedTerrain& served, const LocateResult& located, Result
                 const Session* session = nullptr, double height_offset = 0) {
     out.set_status(ToProto(located.status));
     out.set_tests(located.cost.triangle_tests);
-    out.set_height(located.triangle == kNoTriangle ? std::nan("")
-                                                   : located.height - height_offset);
+    out.set_height(located.triangle == kNoTriangle ? std::nan("") : located.height - height_offset);
     if (located.triangle == kNoTriangle) return;
     v1::TriangleRef& ref = *out.mutable_triangle();
     ref.set_pack_id(served.pack_id);

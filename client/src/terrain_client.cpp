@@ -62,7 +62,8 @@ v1::QueryHeightsResponse TerrainClient::QueryHeights(std::span<const Point> poin
     v1::QueryHeightsRequest request;
     request.mutable_points()->Reserve(static_cast<int>(points.size()));
     for (const Point& p : points) Fill(*request.add_points(), p);
-    if (options.frame.kind_case() != v1::Frame::KIND_NOT_SET) *request.mutable_frame() = options.frame;
+    if (options.frame.kind_case() != v1::Frame::KIND_NOT_SET)
+        *request.mutable_frame() = options.frame;
     for (const std::string& name : options.datasets) request.add_datasets(name);
     grpc::ClientContext context;
     Prepare(context, options);
@@ -76,7 +77,8 @@ v1::SamplePathResponse TerrainClient::SamplePath(std::span<const Point> polyline
     v1::SamplePathRequest request;
     for (const Point& p : polyline) Fill(*request.add_vertices(), p);
     request.set_spacing(spacing);
-    if (options.frame.kind_case() != v1::Frame::KIND_NOT_SET) *request.mutable_frame() = options.frame;
+    if (options.frame.kind_case() != v1::Frame::KIND_NOT_SET)
+        *request.mutable_frame() = options.frame;
     if (!options.datasets.empty()) request.set_dataset(options.datasets.front());
     grpc::ClientContext context;
     Prepare(context, options);

@@ -60,7 +60,8 @@ int Info(const Global& global) {
     Table t({"field", "value"});
     std::string datasets;
     for (const v1::DatasetSummary& d : info.datasets()) {
-        datasets += (datasets.empty() ? "" : ", ") + d.name() + (d.is_default() ? " (default)" : "");
+        datasets +=
+            (datasets.empty() ? "" : ", ") + d.name() + (d.is_default() ? " (default)" : "");
     }
     t.Add({"dataset", info.dataset().empty() ? "-" : info.dataset()});
     t.Add({"datasets", datasets.empty() ? "-" : datasets});
@@ -113,8 +114,8 @@ int Reload(const Global& global) {
     }
     std::printf("generation %llu in %.2f s: added %s, removed %s, replaced %s, unchanged %s\n",
                 static_cast<unsigned long long>(r.generation()), r.seconds(),
-                names(r.added()).c_str(), names(r.removed()).c_str(),
-                names(r.replaced()).c_str(), names(r.unchanged()).c_str());
+                names(r.added()).c_str(), names(r.removed()).c_str(), names(r.replaced()).c_str(),
+                names(r.unchanged()).c_str());
     return kOk;
 }
 
@@ -143,7 +144,8 @@ int Query(const Global& global, const std::vector<std::string>& coordinates,
     // Batches within the server's limit.
     const size_t batch = std::max<uint32_t>(1, client.Info(global.Call()).max_batch_updates());
     const bool fallback = global.datasets.size() > 1;  // then each result names its dataset
-    std::vector<std::string> columns{"x", "y", "status", "height", "triangle", "slope_deg", "tests"};
+    std::vector<std::string> columns{"x",        "y",         "status", "height",
+                                     "triangle", "slope_deg", "tests"};
     if (fallback) columns.emplace_back("dataset");
     Table table(columns);
     for (size_t start = 0; start < points.size(); start += batch) {
@@ -162,10 +164,13 @@ int Query(const Global& global, const std::vector<std::string>& coordinates,
                 if (fallback) o.Add("dataset", r.dataset());
                 std::printf("%s\n", o.Render().c_str());
             } else {
-                std::vector<std::string> row{Number(p.x), Number(p.y), StatusName(r.status()),
+                std::vector<std::string> row{Number(p.x),
+                                             Number(p.y),
+                                             StatusName(r.status()),
                                              Fixed(r.height(), 3),
                                              Triangle(r.triangle(), r.has_triangle()),
-                                             Fixed(r.slope_degrees(), 2), std::to_string(r.tests())};
+                                             Fixed(r.slope_degrees(), 2),
+                                             std::to_string(r.tests())};
                 if (fallback) row.push_back(r.dataset());
                 table.Add(row);
             }

@@ -58,7 +58,8 @@ int main(int argc, char** argv) {
     std::string csv;
     CLI::App* query =
         app.add_subcommand("query", "Heights at points: X Y [X Y ...], --csv FILE or - (stdin)");
-    query->add_option("coordinates", coordinates, "X Y pairs (--frame's, else the source CRS); - reads stdin");
+    query->add_option("coordinates", coordinates,
+                      "X Y pairs (--frame's, else the source CRS); - reads stdin");
     query->add_option("--csv", csv, "Points from a file of \"x,y\" or \"x y\" lines (-: stdin)");
 
     double spacing = 0;
@@ -66,8 +67,9 @@ int main(int argc, char** argv) {
         app.add_subcommand("sample", "A height profile along a polyline: X1 Y1 X2 Y2 ...");
     sample->add_option("coordinates", coordinates, "The polyline's vertices, X Y pairs")
         ->required();
-    sample->add_option("--spacing", spacing,
-                       "Distance between samples: metres in a geographic frame, else plan units")
+    sample
+        ->add_option("--spacing", spacing,
+                     "Distance between samples: metres in a geographic frame, else plan units")
         ->required();
 
     FollowArgs follow_args;

@@ -28,7 +28,8 @@ CrsIdentity IdentifyCrs(const std::string& wkt) {
     if (identity.epsg == 0) {
         // As GDAL's FindMatches is used by the loader: one match at least 90% sure, no tie.
         int* confidence = nullptr;
-        PJ_OBJ_LIST* matches = proj_identify(context.get(), crs.get(), "EPSG", nullptr, &confidence);
+        PJ_OBJ_LIST* matches =
+            proj_identify(context.get(), crs.get(), "EPSG", nullptr, &confidence);
         const int count = matches != nullptr ? proj_list_get_count(matches) : 0;
         if (count > 0 && confidence[0] >= 90 && (count == 1 || confidence[1] < confidence[0])) {
             const ProjObject best{proj_list_get(context.get(), matches, 0)};

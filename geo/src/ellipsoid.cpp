@@ -13,8 +13,8 @@ Vec2 Ellipsoid::MetresPerDegree(double latitude) const {
     const double phi = latitude * (M_PI / 180.0);
     const double s = std::sin(phi);
     const double w = std::sqrt(1 - e2 * s * s);
-    const double prime_vertical = semi_major / w;                     // N
-    const double meridian = semi_major * (1 - e2) / (w * w * w);      // M
+    const double prime_vertical = semi_major / w;                 // N
+    const double meridian = semi_major * (1 - e2) / (w * w * w);  // M
     return {prime_vertical * std::cos(phi) * (M_PI / 180.0), meridian * (M_PI / 180.0)};
 }
 

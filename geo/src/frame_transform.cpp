@@ -81,8 +81,9 @@ FrameTransform::FrameTransform(const SourceCrs& source, const FrameSpec& frame) 
         return;
     }
     if (source.wkt.empty()) {
-        throw FrameError("the terrain's CRS is unknown, so positions can be given in its own "
-                         "coordinates only (no frame)");
+        throw FrameError(
+            "the terrain's CRS is unknown, so positions can be given in its own "
+            "coordinates only (no frame)");
     }
     ProjContext& context = ThisThreadContext();
     ProjObject source_crs = context.CreateCrs(source.wkt);
@@ -102,8 +103,8 @@ FrameTransform::FrameTransform(const SourceCrs& source, const FrameSpec& frame) 
     if (proj_is_equivalent_to(frame_crs.get(), source_crs.get(), PJ_COMP_EQUIVALENT) != 0) {
         return;  // identity
     }
-    ProjObject raw{proj_create_crs_to_crs_from_pj(context.get(), frame_crs.get(),
-                                                  source_crs.get(), nullptr, nullptr)};
+    ProjObject raw{proj_create_crs_to_crs_from_pj(context.get(), frame_crs.get(), source_crs.get(),
+                                                  nullptr, nullptr)};
     if (!raw) {
         throw FrameError("PROJ has no conversion from frame '" +
                          EscapeForMessage(frame.Key().substr(0, 200)) +
@@ -113,8 +114,8 @@ FrameTransform::FrameTransform(const SourceCrs& source, const FrameSpec& frame) 
     ProjObject normalized{proj_normalize_for_visualization(context.get(), raw.get())};
     if (!normalized) {
         throw FrameError("PROJ cannot order the axes of frame '" +
-                         EscapeForMessage(frame.Key().substr(0, 200)) + "': " +
-                         context.LastError());
+                         EscapeForMessage(frame.Key().substr(0, 200)) +
+                         "': " + context.LastError());
     }
     operation_ = std::make_unique<Operation>(Operation{std::move(normalized)});
 }

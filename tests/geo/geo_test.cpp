@@ -47,7 +47,8 @@ TEST(EllipsoidTest, MetresPerDegreeMatchWgs84sPublishedValues) {
     EXPECT_NEAR(wgs84.MetresPerDegree(0).x, 111319.4908, 1e-4);
     // Elsewhere: a millidegree's geodesic (GeographicLib, PROJ's geodesic.h), per degree.
     for (const double latitude : {0.0, 30.0, 45.0, 60.0, 89.0}) {
-        const double north = PathDistance({10, latitude - 5e-4}, {10, latitude + 5e-4}, true, wgs84);
+        const double north =
+            PathDistance({10, latitude - 5e-4}, {10, latitude + 5e-4}, true, wgs84);
         const double east = PathDistance({10, latitude}, {10.001, latitude}, true, wgs84);
         EXPECT_NEAR(wgs84.MetresPerDegree(latitude).y, north * 1000, 1e-3) << latitude;
         EXPECT_NEAR(wgs84.MetresPerDegree(latitude).x, east * 1000, 1e-3) << latitude;

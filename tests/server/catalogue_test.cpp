@@ -2,6 +2,8 @@
 // OpenTopoData-style fallback across datasets (each point by the first with ground), a Follow
 // stream's dataset, hints of another dataset refused, and a reload under load (every answer
 // checked against the pack it names, none lost), SIGHUP and TerrainAdmin.Reload alike.
+#include "catalogue.h"
+
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <ogr_spatialref.h>
@@ -19,7 +21,6 @@
 #include <thread>
 #include <vector>
 
-#include "catalogue.h"
 #include "follow_stream.h"
 #include "gdal_grid.h"
 #include "handlers.h"
@@ -39,10 +40,9 @@ namespace fs = std::filesystem;
 
 struct TempFolder {
     std::string path;
-    explicit TempFolder(const std::string& name =
-                            ::testing::UnitTest::GetInstance()->current_test_info()->name()) {
-        path = (fs::temp_directory_path() /
-                ("catalogue_" + name + "_" + std::to_string(getpid())))
+    explicit TempFolder(
+        const std::string& name = ::testing::UnitTest::GetInstance()->current_test_info()->name()) {
+        path = (fs::temp_directory_path() / ("catalogue_" + name + "_" + std::to_string(getpid())))
                    .string();
         fs::remove_all(path);
         fs::create_directories(path);
@@ -151,7 +151,8 @@ TEST_F(TwoDatasets, GetTerrainInfoListsThemAndDescribesTheOneAsked) {
 }
 
 TEST_F(TwoDatasets, AQueryFallsBackToTheFirstDatasetWithGroundAtEachPoint) {
-    const HeightGrid vermont = testing::ReadWithGdal(testing::SharedTerrain("dem/whiteboxR_DEM.tif"));
+    const HeightGrid vermont =
+        testing::ReadWithGdal(testing::SharedTerrain("dem/whiteboxR_DEM.tif"));
     const HeightGrid texas = testing::ReadWithGdal(testing::SharedTerrain("dem/pysheds_dem.tif"));
     OGRSpatialReference utm, wgs84;
     utm.importFromEPSG(26918);
@@ -304,12 +305,11 @@ TEST(ReloadTest, AReloadUnderLoadSwapsTheRebuiltPackAndLosesNoAnswer) {
         stream->WritesDone();
         stream_status = stream->Finish();
     });
-    ASSERT_TRUE(testkit::Eventually([&] { return answered.load() > 2000; },
-                                    std::chrono::seconds(20)));
+    ASSERT_TRUE(
+        testkit::Eventually([&] { return answered.load() > 2000; }, std::chrono::seconds(20)));
 
     // Rebuilt in place (each file renamed over the old one, the manifest last), 100 m higher.
-    const PackInfo new_pack =
-        BuildPack("dem/whiteboxR_DEM.tif", catalogue_dir + "/vermont", 100);
+    const PackInfo new_pack = BuildPack("dem/whiteboxR_DEM.tif", catalogue_dir + "/vermont", 100);
     ASSERT_NE(new_pack.pack_id, old_pack.pack_id);
     // A second dataset appears in the catalogue folder.
     BuildPack("dem/pysheds_dem.tif", catalogue_dir + "/texas");
@@ -361,13 +361,14 @@ TEST(ReloadTest, AReloadUnderLoadSwapsTheRebuiltPackAndLosesNoAnswer) {
     EXPECT_EQ(wrong.load(), 0u);
     EXPECT_GT(by_pack[old_pack.pack_id], 0u);
     EXPECT_GT(by_pack[new_pack.pack_id], 0u);
-    std::printf("reload under load: %llu sent, %llu answered, %llu wrong; %llu on the old pack, "
-                "%llu on the new\n",
-                static_cast<unsigned long long>(sent.load()),
-                static_cast<unsigned long long>(answered.load()),
-                static_cast<unsigned long long>(wrong.load()),
-                static_cast<unsigned long long>(by_pack[old_pack.pack_id]),
-                static_cast<unsigned long long>(by_pack[new_pack.pack_id]));
+    std::printf(
+        "reload under load: %llu sent, %llu answered, %llu wrong; %llu on the old pack, "
+        "%llu on the new\n",
+        static_cast<unsigned long long>(sent.load()),
+        static_cast<unsigned long long>(answered.load()),
+        static_cast<unsigned long long>(wrong.load()),
+        static_cast<unsigned long long>(by_pack[old_pack.pack_id]),
+        static_cast<unsigned long long>(by_pack[new_pack.pack_id]));
 }
 
 TEST(ReloadTest, AStreamOnARemovedDatasetEndsWithNotFound) {

@@ -10,12 +10,11 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <thread>
-
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 
 #include "catalogue.h"
 #include "elevation_api.h"
@@ -88,7 +87,8 @@ ServerConfig* ElevationTest::config_ = nullptr;
 std::shared_ptr<const Catalogue>* ElevationTest::catalogue_ = nullptr;
 
 TEST_F(ElevationTest, SamplesAnswerGdalsValuesAcrossAFallbackOfTwoDatasets) {
-    const HeightGrid vermont = testing::ReadWithGdal(testing::SharedTerrain("dem/whiteboxR_DEM.tif"));
+    const HeightGrid vermont =
+        testing::ReadWithGdal(testing::SharedTerrain("dem/whiteboxR_DEM.tif"));
     const HeightGrid texas = testing::ReadWithGdal(testing::SharedTerrain("dem/pysheds_dem.tif"));
     OGRSpatialReference utm, wgs84;
     utm.importFromEPSG(26918);
@@ -106,7 +106,8 @@ TEST_F(ElevationTest, SamplesAnswerGdalsValuesAcrossAFallbackOfTwoDatasets) {
         std::snprintf(pair, sizeof pair, "%.12f,%.12f|", y, x);
         locations += pair;
         expected.push_back(vermont.at(5 + 7 * i, 9 + 5 * i));
-        const double tx = texas.x0 + (3 + 11 * i) * texas.dx, ty = texas.y0 + (4 + 13 * i) * texas.dy;
+        const double tx = texas.x0 + (3 + 11 * i) * texas.dx,
+                     ty = texas.y0 + (4 + 13 * i) * texas.dy;
         std::snprintf(pair, sizeof pair, "%.12f,%.12f|", ty, tx);
         locations += pair;
         expected.push_back(texas.at(3 + 11 * i, 4 + 13 * i));
@@ -189,10 +190,11 @@ TEST(HttpApiTest, TheEndpointTakesTokensBodiesAndKeepsItsLimits) {
 
     auto post = [&](const std::string& type, const std::string& body) {
         return testkit::HttpExchange(
-            port, "POST /v1/default HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer "
-                  "0123456789abcdef0123\r\nContent-Type: " +
-                      type + "\r\nContent-Length: " + std::to_string(body.size()) +
-                      "\r\nConnection: close\r\n\r\n" + body);
+            port,
+            "POST /v1/default HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer "
+            "0123456789abcdef0123\r\nContent-Type: " +
+                type + "\r\nContent-Length: " + std::to_string(body.size()) +
+                "\r\nConnection: close\r\n\r\n" + body);
     };
     const std::string json_post = post("application/json", R"({"locations": "1,2|3"})");
     EXPECT_TRUE(json_post.starts_with("HTTP/1.1 400")) << json_post;
@@ -203,8 +205,9 @@ TEST(HttpApiTest, TheEndpointTakesTokensBodiesAndKeepsItsLimits) {
     const std::string big = post("application/json", std::string(5000, ' '));
     EXPECT_TRUE(big.starts_with("HTTP/1.1 413")) << big;
     const std::string put = testkit::HttpExchange(
-        port, "PUT /v1/default HTTP/1.1\r\nHost: x\r\nContent-Length: 0\r\nConnection: "
-              "close\r\n\r\n");
+        port,
+        "PUT /v1/default HTTP/1.1\r\nHost: x\r\nContent-Length: 0\r\nConnection: "
+        "close\r\n\r\n");
     EXPECT_TRUE(put.starts_with("HTTP/1.1 405")) << put;
     EXPECT_NE(put.find("Allow: GET, POST"), std::string::npos) << put;
     const std::string elsewhere = get("0123456789abcdef0123", "/v2/default");
@@ -252,9 +255,9 @@ TEST(HttpApiTest, IdleConnectionsAreBoundedAndClosedAfterTheTimeout) {
     EXPECT_EQ(::recv(clients.front(), &byte, 1, 0), 0);  // closed by the server
     for (const int fd : clients) ::close(fd);
     // And the API still answers.
-    EXPECT_TRUE(testkit::Eventually([&] {
-        return testkit::HttpGet(running->http_port, "/health").starts_with("HTTP/1.1 200");
-    }, std::chrono::seconds(30)));
+    EXPECT_TRUE(testkit::Eventually(
+        [&] { return testkit::HttpGet(running->http_port, "/health").starts_with("HTTP/1.1 200"); },
+        std::chrono::seconds(30)));
     std::printf("60 idle connections: the server held %zu descriptors for them\n", held);
 }
 

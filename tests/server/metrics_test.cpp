@@ -14,8 +14,8 @@
 #include <thread>
 
 #include "server.h"
-#include "terrain/v1/terrain.grpc.pb.h"
 #include "server_test_support.h"
+#include "terrain/v1/terrain.grpc.pb.h"
 
 namespace terrain::server {
 namespace {

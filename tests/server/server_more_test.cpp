@@ -30,11 +30,11 @@
 
 #include "gdal_grid.h"
 #include "server.h"
+#include "server_test_support.h"
 #include "terrain/locators.h"
 #include "terrain/pack.h"
 #include "terrain/prepare.h"
 #include "terrain/v1/terrain.grpc.pb.h"
-#include "server_test_support.h"
 #include "test_meshes.h"
 
 extern char** environ;

@@ -9,7 +9,7 @@
 namespace terrain::geo {
 
 struct Ellipsoid {
-    double semi_major = 6378137.0;                // metres (WGS 84 by default)
+    double semi_major = 6378137.0;              // metres (WGS 84 by default)
     double inverse_flattening = 298.257223563;  // 0: a sphere
 
     [[nodiscard]] double flattening() const {

@@ -35,7 +35,7 @@ class FrameError : public std::invalid_argument {
 struct FrameSpec {
     enum class Kind { kSource, kCrs, kLocal };
     Kind kind = Kind::kSource;
-    std::string crs;                            // kCrs
+    std::string crs;                                 // kCrs
     double longitude = 0, latitude = 0, height = 0;  // kLocal: the origin, WGS 84
 
     [[nodiscard]] static FrameSpec Source() { return {}; }
@@ -54,8 +54,8 @@ inline constexpr size_t kMaxFrameCrsBytes = 16384;
 
 // The source CRS of a terrain, as the conversions need it.
 struct SourceCrs {
-    uint64_t id = 0;       // names the terrain build (its pack id): part of the cache's key
-    std::string wkt;       // empty: unknown, then only FrameSpec::Source() can be served
+    uint64_t id = 0;  // names the terrain build (its pack id): part of the cache's key
+    std::string wkt;  // empty: unknown, then only FrameSpec::Source() can be served
     bool geographic = false;
 };
 

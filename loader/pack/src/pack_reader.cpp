@@ -184,7 +184,7 @@ uint64_t FileChecksum(const std::string& path) {
     struct stat st {};
     const File f = OpenRegular(path, "cannot open", st);
     std::unique_ptr<XXH3_state_t, decltype(&XXH3_freeState)> state(XXH3_createState(),
-                                                                    &XXH3_freeState);
+                                                                   &XXH3_freeState);
     if (!state) throw std::bad_alloc();
     XXH3_64bits_reset(state.get());
     std::vector<char> buffer(size_t{1} << 20);
