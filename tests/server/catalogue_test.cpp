@@ -154,16 +154,10 @@ TEST_F(TwoDatasets, AQueryFallsBackToTheFirstDatasetWithGroundAtEachPoint) {
     const HeightGrid vermont =
         testing::ReadWithGdal(testing::SharedTerrain("dem/whiteboxR_DEM.tif"));
     const HeightGrid texas = testing::ReadWithGdal(testing::SharedTerrain("dem/pysheds_dem.tif"));
-    OGRSpatialReference utm, wgs84;
-    utm.importFromEPSG(26918);
-    wgs84.importFromEPSG(4326);
-    wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-    utm.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-    std::unique_ptr<OGRCoordinateTransformation> to_lonlat(
-        OGRCreateCoordinateTransformation(&utm, &wgs84));
     // Vermont's sample (10, 20), Texas's sample (30, 40), and the Atlantic.
-    double vx = vermont.x0 + 10 * vermont.dx, vy = vermont.y0 + 20 * vermont.dy;
-    ASSERT_TRUE(to_lonlat->Transform(1, &vx, &vy));
+    const Vec2 v = testing::GdalTransform(
+        "EPSG:26918", "EPSG:4326")({vermont.x0 + 10 * vermont.dx, vermont.y0 + 20 * vermont.dy});
+    const double vx = v.x, vy = v.y;
     v1::QueryHeightsRequest request;
     request.mutable_frame()->set_crs("EPSG:4326");
     *request.add_points() = Point(vx, vy);

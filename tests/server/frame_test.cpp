@@ -38,26 +38,7 @@ std::shared_ptr<ServedTerrain> Serve(const std::string& path) {
     return served;
 }
 
-// GDAL's transformation between two CRSs (x = longitude for geographic ones).
-class GdalTransform {
-  public:
-    GdalTransform(const std::string& from, const std::string& to) {
-        a_.SetFromUserInput(from.c_str());
-        b_.SetFromUserInput(to.c_str());
-        a_.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-        b_.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-        t_.reset(OGRCreateCoordinateTransformation(&a_, &b_));
-        EXPECT_TRUE(t_);
-    }
-    Vec2 operator()(Vec2 p) const {
-        EXPECT_TRUE(t_->Transform(1, &p.x, &p.y));
-        return p;
-    }
-
-  private:
-    OGRSpatialReference a_, b_;
-    std::unique_ptr<OGRCoordinateTransformation> t_;
-};
+using testing::GdalTransform;
 
 struct Sample {
     Vec2 at;  // source CRS

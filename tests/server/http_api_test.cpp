@@ -90,18 +90,13 @@ TEST_F(ElevationTest, SamplesAnswerGdalsValuesAcrossAFallbackOfTwoDatasets) {
     const HeightGrid vermont =
         testing::ReadWithGdal(testing::SharedTerrain("dem/whiteboxR_DEM.tif"));
     const HeightGrid texas = testing::ReadWithGdal(testing::SharedTerrain("dem/pysheds_dem.tif"));
-    OGRSpatialReference utm, wgs84;
-    utm.importFromEPSG(26918);
-    wgs84.importFromEPSG(4326);
-    utm.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-    wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-    std::unique_ptr<OGRCoordinateTransformation> to_lonlat(
-        OGRCreateCoordinateTransformation(&utm, &wgs84));
+    const testing::GdalTransform to_lonlat("EPSG:26918", "EPSG:4326");
     std::string locations;
     std::vector<double> expected;
     for (uint32_t i = 0; i < 20; ++i) {
-        double x = vermont.x0 + (5 + 7 * i) * vermont.dx, y = vermont.y0 + (9 + 5 * i) * vermont.dy;
-        ASSERT_TRUE(to_lonlat->Transform(1, &x, &y));
+        const Vec2 v = to_lonlat(
+            {vermont.x0 + (5 + 7 * i) * vermont.dx, vermont.y0 + (9 + 5 * i) * vermont.dy});
+        const double x = v.x, y = v.y;
         char pair[80];
         std::snprintf(pair, sizeof pair, "%.12f,%.12f|", y, x);
         locations += pair;

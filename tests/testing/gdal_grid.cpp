@@ -2,6 +2,7 @@
 
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
+#include <ogr_spatialref.h>
 
 #include <cmath>
 
@@ -43,6 +44,23 @@ HeightGrid ReadWithGdal(const std::string& path, int col0, int row0, int columns
         for (float& h : grid.heights)
             if (h == static_cast<float>(nodata)) h = NAN;
     return grid;
+}
+
+GdalTransform::GdalTransform(const std::string& from, const std::string& to)
+    : a_(std::make_unique<OGRSpatialReference>()), b_(std::make_unique<OGRSpatialReference>()) {
+    EXPECT_EQ(a_->SetFromUserInput(from.c_str()), OGRERR_NONE) << from;
+    EXPECT_EQ(b_->SetFromUserInput(to.c_str()), OGRERR_NONE) << to;
+    a_->SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+    b_->SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+    t_.reset(OGRCreateCoordinateTransformation(a_.get(), b_.get()));
+    EXPECT_TRUE(t_) << from << " to " << to;
+}
+
+GdalTransform::~GdalTransform() = default;
+
+Vec2 GdalTransform::operator()(Vec2 p) const {
+    EXPECT_TRUE(t_ && t_->Transform(1, &p.x, &p.y));
+    return p;
 }
 
 }  // namespace terrain::testing
