@@ -15,7 +15,8 @@ namespace {
 double Micros(std::chrono::nanoseconds t) { return static_cast<double>(t.count()) * 1e-3; }
 
 double TestsPerUpdate(const LoadReport& r) {
-    const uint64_t answers = r.by_status[1] + r.by_status[2] + r.by_status[3] + r.by_status[4];
+    uint64_t answers = 0;
+    for (size_t s = 1; s < kLocateStatuses; ++s) answers += r.by_status[s];  // all but UNSPECIFIED
     return answers == 0 ? 0.0 : static_cast<double>(r.tests) / static_cast<double>(answers);
 }
 
@@ -66,7 +67,8 @@ nlohmann::json ReportJson(const LoadReport& r) {
          {{"ok", r.by_status[1]},
           {"outside", r.by_status[2]},
           {"blocked", r.by_status[3]},
-          {"invalid_position", r.by_status[4]}}},
+          {"invalid_position", r.by_status[4]},
+          {"nodata", r.by_status[5]}}},
         {"tests_per_update", Rounded(TestsPerUpdate(r), 1e-3)},
         {"checked", r.checked},
         {"mismatches", r.mismatches},

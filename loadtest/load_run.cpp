@@ -21,6 +21,8 @@
 #include "terrain/v1/terrain.grpc.pb.h"
 
 namespace terrain::load {
+
+static_assert(kLocateStatuses == v1::LocateStatus_ARRAYSIZE);
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -96,8 +98,9 @@ class HeightChecker {
         if (result.status() == v1::LOCATE_STATUS_BLOCKED) return {};  // depends on the path
         const LocateResult local = locator_->Locate({x, y});
         const bool ok = local.status == LocateStatus::kOk;
-        if ((result.status() == v1::LOCATE_STATUS_OK) != ok ||
-            (!ok && result.status() != v1::LOCATE_STATUS_OUTSIDE)) {
+        const bool no_ground = result.status() == v1::LOCATE_STATUS_OUTSIDE ||
+                               result.status() == v1::LOCATE_STATUS_NODATA;
+        if ((result.status() == v1::LOCATE_STATUS_OK) != ok || (!ok && !no_ground)) {
             return "status " + std::to_string(result.status()) + " where the pack says " +
                    std::to_string(static_cast<int>(local.status));
         }
@@ -236,7 +239,9 @@ class Stream {
         report.duplicates += duplicates_;
         report.out_of_order += out_of_order_;
         report.unknown_entities += unknown_;
-        for (size_t i = 0; i < 5; ++i) report.by_status[i] += by_status_[i];
+        for (size_t i = 0; i < kLocateStatuses; ++i) {
+            report.by_status[i] += by_status_[i];
+        }
         report.tests += tests_;
         if (report.timeline.size() < timeline_.size()) report.timeline.resize(timeline_.size());
         for (size_t i = 0; i < timeline_.size(); ++i) {
@@ -323,7 +328,7 @@ class Stream {
             if (sequence != e.last_sequence + 1) ++out_of_order_;
             e.last_sequence = sequence;
             const auto status = static_cast<size_t>(result.status());
-            if (status < 5) ++by_status_[status];
+            if (status < kLocateStatuses) ++by_status_[status];
             tests_ += result.tests();
             const Clock::time_point began = Began(sequence);
             if (began >= window_from_) latency_.Record(now - began);
@@ -397,7 +402,7 @@ class Stream {
                       window_to_ = Clock::time_point::max();
     uint64_t answered_ = 0, answered_in_window_ = 0, duplicates_ = 0, out_of_order_ = 0,
              unknown_ = 0, tests_ = 0, checked_ = 0, mismatches_ = 0, errors_ = 0;
-    uint64_t by_status_[5] = {};
+    uint64_t by_status_[kLocateStatuses] = {};
     uint64_t ticks_answered_ = 0;
     size_t answered_of_tick_ = 0;
     LatencyHistogram latency_;

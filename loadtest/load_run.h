@@ -14,6 +14,9 @@
 
 namespace terrain::load {
 
+// v1::LocateStatus's values, UNSPECIFIED to NODATA (load_run.cpp checks it against the proto).
+inline constexpr size_t kLocateStatuses = 6;
+
 struct LoadSpec {
     uint32_t entities = 64;
     uint32_t streams = 64;
@@ -62,10 +65,10 @@ struct LoadReport {
     LatencyHistogram latency;         // each measured update: scheduled send to its answer
     uint64_t lost = 0;                // sent and never answered (after the flush)
     uint64_t duplicates = 0, out_of_order = 0, unknown_entities = 0;
-    uint64_t by_status[5] = {};  // v1::LocateStatus order
+    uint64_t by_status[kLocateStatuses] = {};              // v1::LocateStatus order
     uint64_t streams_reopened = 0, entities_replaced = 0;  // churn
-    uint64_t stalls = 0;  // streams cancelled for answer_timeout_s
-    uint64_t tests = 0;          // point-in-triangle tests reported by the answers
+    uint64_t stalls = 0;                                   // streams cancelled for answer_timeout_s
+    uint64_t tests = 0;  // point-in-triangle tests reported by the answers
     uint64_t checked = 0, mismatches = 0;
     std::vector<std::string> mismatch_examples;
     uint64_t errors = 0;  // streams failed (follower gave up) and invalid positions

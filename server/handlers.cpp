@@ -252,7 +252,7 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
                                         : distance);
             sample.mutable_position()->set_x(at.x);
             sample.mutable_position()->set_y(at.y);
-            sample.set_status(ToProto(located.status));
+            sample.set_status(served.StatusOf(located));
             const bool ground = located.triangle != kNoTriangle;
             sample.set_height(ground ? located.height - height_offset : std::nan(""));
             if (ground) {

@@ -87,6 +87,8 @@ uint64_t MeshChecksum(const TriangleMesh& mesh) {
 void ServedTerrain::SetMetadata(PackMetadata m) {
     metadata = std::move(m);
     source_crs = {pack_id, metadata.crs_wkt, metadata.geographic};
+    footprint.reset();
+    if (metadata.has_footprint) footprint = metadata.footprint;
     ellipsoid.reset();
     if (!metadata.geographic) return;
     ellipsoid = geo::Ellipsoid{};  // WGS 84 unless the CRS says otherwise

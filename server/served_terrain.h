@@ -31,6 +31,7 @@ struct ServedTerrain {
     // ellipsoid that makes its normals metric. Derived from `metadata` by SetMetadata.
     geo::SourceCrs source_crs;
     std::optional<geo::Ellipsoid> ellipsoid;
+    std::optional<Bounds> footprint;  // a raster's extent: no ground inside it is NODATA
     std::unique_ptr<Locator> locator;  // over `terrain`, so a ServedTerrain never moves
     // --locator null: Follow and QueryHeights answer without terrain work (see kNullLocator);
     // `locator` is then nas, for SamplePath.
@@ -41,6 +42,18 @@ struct ServedTerrain {
     }
     // Records `metadata` and what follows from it (after pack_id is final).
     void SetMetadata(PackMetadata metadata);
+
+    // The status a result carries: NODATA for a point without ground inside the footprint.
+    [[nodiscard]] v1::LocateStatus StatusOf(const LocateResult& located) const {
+        if (located.status == LocateStatus::kOutside && footprint) {
+            const Vec2 p = located.position;
+            if (p.x >= footprint->min_x && p.x <= footprint->max_x && p.y >= footprint->min_y &&
+                p.y <= footprint->max_y) {
+                return v1::LOCATE_STATUS_NODATA;
+            }
+        }
+        return ToProto(located.status);
+    }
 
     // The answer to an entity at p: the locator's, or the null service's fixed one.
     [[nodiscard]] LocateResult Follow(Session& session, Vec2 p) const {
@@ -74,7 +87,7 @@ struct DatasetSource;
 template <typename Result>
 void FillGround(const ServedTerrain& served, const LocateResult& located, Result& out,
                 const Session* session = nullptr, double height_offset = 0) {
-    out.set_status(ToProto(located.status));
+    out.set_status(served.StatusOf(located));
     out.set_tests(located.cost.triangle_tests);
     out.set_height(located.triangle == kNoTriangle ? std::nan("") : located.height - height_offset);
     if (located.triangle == kNoTriangle) return;

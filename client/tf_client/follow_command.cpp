@@ -63,7 +63,7 @@ class Walkers {
 };
 
 struct Summary {
-    std::array<uint64_t, 5> by_status{};  // v1::LocateStatus order
+    std::array<uint64_t, v1::LocateStatus_ARRAYSIZE> by_status{};  // v1::LocateStatus order
     uint64_t results = 0, tests = 0;
 
     void Add(const v1::EntityResult& r) {
@@ -191,6 +191,7 @@ int Follow(const Global& global, const FollowArgs& args) {
                 .Add("outside", summary.by_status[v1::LOCATE_STATUS_OUTSIDE])
                 .Add("blocked", summary.by_status[v1::LOCATE_STATUS_BLOCKED])
                 .Add("invalid_position", summary.by_status[v1::LOCATE_STATUS_INVALID_POSITION])
+                .Add("nodata", summary.by_status[v1::LOCATE_STATUS_NODATA])
                 .Add("tests_per_update", per_update)
                 .Add("reconnects", stats.reconnects)
                 .Add("resent_updates", stats.resent_updates)
@@ -208,6 +209,7 @@ int Follow(const Global& global, const FollowArgs& args) {
             t.Add({"blocked", std::to_string(summary.by_status[v1::LOCATE_STATUS_BLOCKED])});
             t.Add({"invalid_position",
                    std::to_string(summary.by_status[v1::LOCATE_STATUS_INVALID_POSITION])});
+            t.Add({"nodata", std::to_string(summary.by_status[v1::LOCATE_STATUS_NODATA])});
             t.Add({"tests_per_update", Fixed(per_update, 3)});
             t.Add({"reconnects", std::to_string(stats.reconnects)});
             t.Add({"resent_updates", std::to_string(stats.resent_updates)});

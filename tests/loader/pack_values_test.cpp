@@ -429,20 +429,27 @@ TEST(PackVersions, TheVerticalDatumRoundTripsAndAVersionOnePackStillOpens) {
     const Terrain terrain = Terrain::Make(std::move(built.mesh));
     PackMetadata meta;
     meta.vertical_datum = "EGM2008 height";
+    meta.has_footprint = true;
+    meta.footprint = {1, 2, 30, 40};
     (void)WritePack(dir, terrain, meta);
-    EXPECT_EQ(ReadPackInfo(dir).format_version, kPackFormatVersion);
-    EXPECT_EQ(ReadPackInfo(dir).metadata.vertical_datum, "EGM2008 height");
+    const PackInfo written = ReadPackInfo(dir);
+    EXPECT_EQ(written.format_version, kPackFormatVersion);
+    EXPECT_EQ(written.metadata.vertical_datum, "EGM2008 height");
+    EXPECT_TRUE(written.metadata.has_footprint);
+    EXPECT_EQ(written.metadata.footprint.max_y, 40);
 
-    // Version 1: the same manifest without the datum's string (a u32 length and its bytes).
-    const size_t datum = sizeof(uint32_t) + meta.vertical_datum.size();
+    // Version 1: the same manifest without version 2's fields (the datum's u32 length and
+    // bytes, the footprint's u8 and four f64).
     testing::RewriteManifestBytes(dir, [&](std::string& payload) {
-        ASSERT_TRUE(payload.ends_with(meta.vertical_datum));
-        payload.resize(payload.size() - datum);
+        payload.resize(payload.size() - 1 - 4 * sizeof(double));  // the footprint
+        ASSERT_TRUE(payload.ends_with(meta.vertical_datum)) << "not version 2's layout";
+        payload.resize(payload.size() - meta.vertical_datum.size() - sizeof(uint32_t));
     });
     RelabelVersion(dir, 1);
     const OpenedPack opened = OpenPack(dir);
     EXPECT_EQ(opened.info.format_version, 1u);
     EXPECT_EQ(opened.info.metadata.vertical_datum, "");
+    EXPECT_FALSE(opened.info.metadata.has_footprint);
     EXPECT_EQ(opened.terrain.mesh.triangle_count(), terrain.mesh.triangle_count());
 
     RelabelVersion(dir, 3);

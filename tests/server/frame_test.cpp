@@ -414,3 +414,59 @@ TEST(FrameServingTest, APathOnGeographicTerrainIsSpacedInMetresAlongTheGeodesic)
 
 }  // namespace
 }  // namespace terrain::server
+
+namespace terrain::server {
+namespace {
+
+TEST(NoDataTest, VoidsInsideARastersExtentAreNoDataAndBeyondItOutside) {
+    // N22W160: Kauai and Niihau with 4,279 real SRTM voids.
+    const std::string path = testing::SharedTerrain("dem/N22W160.hgt");
+    const auto served = Serve(path);
+    ASSERT_TRUE(served->footprint.has_value());
+    const HeightGrid grid = testing::ReadWithGdal(path);
+    std::vector<Vec2> voids, valid;
+    std::vector<double> heights;
+    for (uint32_t r = 0; r < grid.rows && voids.size() < 500; ++r) {
+        for (uint32_t c = 0; c < grid.columns; ++c) {
+            const Vec2 at{grid.x0 + c * grid.dx, grid.y0 + r * grid.dy};
+            if (std::isnan(grid.at(c, r))) {
+                voids.push_back(at);
+            } else if ((r * 7919 + c) % 4001 == 0) {
+                valid.push_back(at);
+                heights.push_back(grid.at(c, r));
+            }
+        }
+    }
+    ASSERT_GT(voids.size(), 100u);
+    const v1::QueryHeightsResponse at_voids = Query(*served, voids, v1::Frame{});
+    for (int i = 0; i < at_voids.results_size(); ++i) {
+        EXPECT_EQ(at_voids.results(i).status(), v1::LOCATE_STATUS_NODATA) << i;
+        EXPECT_TRUE(std::isnan(at_voids.results(i).height()));
+    }
+    const v1::QueryHeightsResponse at_valid = Query(*served, valid, v1::Frame{});
+    for (int i = 0; i < at_valid.results_size(); ++i) {
+        const v1::HeightResult& r = at_valid.results(i);
+        // A valid sample next to a void may have no triangle left: then NODATA, never OUTSIDE.
+        ASSERT_NE(r.status(), v1::LOCATE_STATUS_OUTSIDE) << i;
+        if (r.status() == v1::LOCATE_STATUS_OK) {
+            EXPECT_EQ(r.height(), heights[static_cast<size_t>(i)]) << i;
+        }
+    }
+    // Beyond the tile's samples: OUTSIDE, in its own CRS and in a frame alike.
+    const v1::QueryHeightsResponse beyond =
+        Query(*served, {{-160.5, 23.5}, {-161.2, 22.5}}, CrsFrame("EPSG:4326"));
+    EXPECT_EQ(beyond.results(0).status(), v1::LOCATE_STATUS_OUTSIDE);
+    EXPECT_EQ(beyond.results(1).status(), v1::LOCATE_STATUS_OUTSIDE);
+
+    // A TIN has no footprint: where it has no triangle is OUTSIDE.
+    const auto tin =
+        Serve(testing::SharedTerrain("tin/qgis-landxml_3D_modell_underlag_skyfall_20230915.xml"));
+    EXPECT_FALSE(tin->footprint.has_value());
+    const Bounds box = tin->terrain.mesh.bounds();
+    const v1::QueryHeightsResponse corner =
+        Query(*tin, {{box.min_x + 0.001, box.min_y + 0.001}}, v1::Frame{});
+    EXPECT_NE(corner.results(0).status(), v1::LOCATE_STATUS_NODATA);
+}
+
+}  // namespace
+}  // namespace terrain::server

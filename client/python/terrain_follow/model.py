@@ -24,6 +24,7 @@ class LocateStatus(enum.IntEnum):
     OUTSIDE = terrain_pb2.LOCATE_STATUS_OUTSIDE  # not over the terrain
     BLOCKED = terrain_pb2.LOCATE_STATUS_BLOCKED  # the move enters or crosses a blocked triangle
     INVALID_POSITION = terrain_pb2.LOCATE_STATUS_INVALID_POSITION  # NaN or infinite coordinate
+    NODATA = terrain_pb2.LOCATE_STATUS_NODATA  # inside the dataset's extent, no data there
 
 
 class HealthStatus(enum.IntEnum):

@@ -115,6 +115,12 @@ void CheckManifestValues(const PackInfo& info, const std::string& path) {
     RequireUtf8(path, "horizontal unit", m.horizontal_unit);
     RequireUtf8(path, "vertical unit", m.vertical_unit);
     RequireUtf8(path, "vertical datum", m.vertical_datum);
+    const Bounds& fp = m.footprint;
+    if (m.has_footprint && !(std::isfinite(fp.min_x) && std::isfinite(fp.min_y) &&
+                             std::isfinite(fp.max_x) && std::isfinite(fp.max_y) &&
+                             fp.min_x <= fp.max_x && fp.min_y <= fp.max_y)) {
+        throw PackError(path + ": the footprint is not a finite rectangle");
+    }
     for (const PackShardEntry& e : info.shards) RequirePlainName(path, "shard file name", e.file);
     RequirePlainName(path, "index file name", info.index_file);
 }

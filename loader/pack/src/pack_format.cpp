@@ -59,6 +59,11 @@ std::string SerializeManifest(const PackInfo& info) {
     w.Put(m.vertical_scale);
     w.Put(m.vertical_offset);
     w.PutString(m.vertical_datum);
+    w.Put(static_cast<uint8_t>(m.has_footprint));
+    w.Put(m.footprint.min_x);
+    w.Put(m.footprint.min_y);
+    w.Put(m.footprint.max_x);
+    w.Put(m.footprint.max_y);
     return w.bytes();
 }
 
@@ -111,7 +116,14 @@ PackInfo ParseManifest(std::string_view payload, const std::string& file, uint32
     m.vertical_unit = r.GetString();
     m.vertical_scale = r.Get<double>();
     m.vertical_offset = r.Get<double>();
-    if (version >= 2) m.vertical_datum = r.GetString();
+    if (version >= 2) {
+        m.vertical_datum = r.GetString();
+        m.has_footprint = r.Get<uint8_t>() != 0;
+        m.footprint.min_x = r.Get<double>();
+        m.footprint.min_y = r.Get<double>();
+        m.footprint.max_x = r.Get<double>();
+        m.footprint.max_y = r.Get<double>();
+    }
     if (!r.done()) r.Fail("unexpected bytes after the manifest's last field");
     return info;
 }

@@ -30,6 +30,10 @@ struct PackMetadata {
     // The heights' datum as the source states it ("EGM96 height", "EGM2008 height",
     // "ellipsoidal (WGS 84)"), or "" when it does not (format version 2).
     std::string vertical_datum;
+    // Where the source has samples (a raster's extent, pixel centres); none for a TIN. Inside
+    // it, a point without ground is a void (NODATA), beyond it OUTSIDE (format version 2).
+    bool has_footprint = false;
+    Bounds footprint;
     double vertical_scale = 1, vertical_offset = 0;  // already applied to the heights
 };
 
