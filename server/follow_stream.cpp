@@ -13,18 +13,22 @@ FollowStream::FollowStream(const LiveCatalogue& catalogue, const ServerConfig& c
 
 grpc::Status FollowStream::ResolveTerrain(const v1::FollowRequest& request) {
     const std::shared_ptr<const Catalogue> catalogue = catalogue_.Get();
-    if (!served_) {
-        dataset_ = request.dataset().empty() ? catalogue->default_name : request.dataset();
-    } else if (!request.dataset().empty() && request.dataset() != dataset_) {
+    if (served_ && !request.dataset().empty() && request.dataset() != dataset_) {
         return {grpc::StatusCode::INVALID_ARGUMENT,
                 "FollowRequest.dataset: this stream's dataset is '" + dataset_ +
                     "' (set by its first request); open another stream for another dataset"};
     }
+    // The first request names the stream's dataset; kept only once it is one (a log line
+    // prints it).
+    const std::string& wanted = served_ ? dataset_
+                                : request.dataset().empty() ? catalogue->default_name
+                                                            : request.dataset();
     std::shared_ptr<const ServedTerrain> current;
-    if (grpc::Status status = catalogue->Lookup(dataset_, "FollowRequest.dataset", current);
+    if (grpc::Status status = catalogue->Lookup(wanted, "FollowRequest.dataset", current);
         !status.ok()) {
         return status;
     }
+    if (!served_) dataset_ = wanted;
     if (served_ && current != served_) {
         // A reload replaced the terrain: the sessions' triangles belong to the old mesh, so each
         // entity is located afresh on the new one at its next update.

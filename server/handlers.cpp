@@ -85,6 +85,7 @@ grpc::Status QueryDatasets(const std::vector<NamedTerrain>& datasets, const Serv
     std::vector<Vec2> points;
     points.reserve(count);
     for (size_t d = 0; d < datasets.size(); ++d) {
+        if (d > 0 && std::find(answered.begin(), answered.end(), false) == answered.end()) break;
         const ServedTerrain& served = *datasets[d].served;
         const geo::FrameTransform* frame = nullptr;
         if (grpc::Status status = ResolveFrame(served, spec, "QueryHeightsRequest.frame", frame);
