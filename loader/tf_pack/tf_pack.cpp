@@ -14,12 +14,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include "terrain/load_error.h"
 #include "terrain/pack.h"
+#include "terrain/mosaic.h"
 #include "terrain/prepare.h"
 #include "terrain/raster_reader.h"
 #include "terrain/text_safety.h"
@@ -198,15 +200,17 @@ int main(int argc, char** argv) {
     app.fallthrough(false);
 
     terrain::PrepareOptions o;
+    std::vector<std::string> inputs;
     std::string output;
     CLI::App* build = app.add_subcommand("build", "Preprocess terrain into a pack");
     build->footer(
         "Grids become two triangles a cell, split from sample (c, r) to (c+1, r+1); nodata\n"
         "samples become holes.");
-    build->add_option("INPUT", o.input,
-                      "A raster GDAL opens (GeoTIFF, SRTM .hgt, ESRI ASCII grid, ...), LandXML "
-                      "(.xml), Wavefront OBJ (.obj), PLY (.ply) or an OGR vector TIN (e.g. "
-                      "GeoPackage)")
+    build->add_option("INPUT", inputs,
+                      "A raster GDAL opens (GeoTIFF, SRTM .hgt, ESRI ASCII grid, a VRT, ...), "
+                      "LandXML (.xml), Wavefront OBJ (.obj), PLY (.ply) or an OGR vector TIN "
+                      "(e.g. GeoPackage). Several rasters, a folder of them or a glob ('tiles/"
+                      "*.hgt') make one seamless mosaic (OUTPUT.vrt, kept beside the pack)")
         ->required();
     build->add_option("-o,--output", output, "The pack's folder (created)")->required();
     build->add_option("--band", o.band, "Raster band")
@@ -264,7 +268,27 @@ int main(int argc, char** argv) {
                      terrain::EscapeForMessage(e.what()).c_str(), command.c_str());
         return kUsageError;
     }
-    if (build->parsed()) return Build(o, output);
+    if (build->parsed()) {
+        // One input as it is; several, a folder or a pattern: their mosaic.
+        const bool one = inputs.size() == 1 && !std::filesystem::is_directory(inputs.front()) &&
+                         (std::filesystem::exists(inputs.front()) ||
+                          inputs.front().find_first_of("*?[") == std::string::npos);
+        if (one) {
+            o.input = inputs.front();
+        } else {
+            try {
+                const std::string vrt =
+                    std::filesystem::path(output).lexically_normal().string() + ".vrt";
+                const terrain::MosaicResult mosaic =
+                    terrain::BuildMosaic(terrain::ExpandRasterInputs(inputs), vrt);
+                std::printf("mosaic of %zu rasters: %s\n", mosaic.tiles.size(), Safe(vrt).c_str());
+                o.input = mosaic.vrt_path;
+            } catch (const terrain::LoadError& e) {
+                return Fail(e.what());
+            }
+        }
+        return Build(o, output);
+    }
     try {
         return info->parsed() ? Info(pack) : Verify(pack);
     } catch (const terrain::PackError& e) {

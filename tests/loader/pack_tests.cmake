@@ -30,3 +30,11 @@ target_link_libraries(tf_pack_tests PRIVATE terrain_testing GTest::gtest_main te
 target_compile_definitions(tf_pack_tests PRIVATE TF_PACK="$<TARGET_FILE:tf-pack>")
 add_dependencies(tf_pack_tests tf-pack)
 gtest_discover_tests(tf_pack_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# Mosaics of real DEM tiles cut by GDAL, against the uncut DEM's terrain.
+add_executable(mosaic_tests ${CMAKE_CURRENT_SOURCE_DIR}/mosaic_test.cpp)
+target_link_libraries(mosaic_tests PRIVATE terrain_testing terrain::prepare terrain::loader terrain::baseline
+                      GDAL::GDAL GTest::gtest_main terrain::warnings)
+target_compile_definitions(mosaic_tests PRIVATE TF_PACK="$<TARGET_FILE:tf-pack>")
+add_dependencies(mosaic_tests tf-pack)
+gtest_discover_tests(mosaic_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
