@@ -27,7 +27,8 @@ namespace terrain::server {
 class HttpApi {
   public:
     // Listens on config.http.listen. Throws std::runtime_error when it cannot (naming the
-    // address) or the TLS files do not load. Everything passed outlives the API.
+    // address) or the TLS files do not load. Everything passed outlives the API (`config`
+    // too: the service's own copy).
     HttpApi(const ServerConfig& config, const LiveCatalogue& catalogue,
             const Authenticator& authenticator, ClientAccounts& accounts);
     ~HttpApi();  // stops: waits for the requests being served

@@ -20,9 +20,9 @@
 
 #include "accept_guard.h"
 #include "auth.h"
-#include "terrain/text_safety.h"
 #include "cpu_pinning.h"
 #include "follow_stream.h"
+#include "terrain/text_safety.h"
 #include "transport.h"
 
 namespace terrain::server {
@@ -146,9 +146,10 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
         running->metrics_port = running->metrics->port();
     }
     if (!MetricsDisabled(config.http.listen)) {
-        running->http = std::make_unique<HttpApi>(config, running->service->catalogue(),
-                                                  running->service->authenticator(),
-                                                  running->service->accounts());
+        // The service's copy of the config: `config` may be the caller's temporary.
+        running->http = std::make_unique<HttpApi>(
+            running->service->config(), running->service->catalogue(),
+            running->service->authenticator(), running->service->accounts());
         running->http_port = running->http->port();
     }
     running->server->GetHealthCheckService()->SetServingStatus(kServiceName, true);
@@ -181,8 +182,8 @@ int RunServer(const ServerConfig& config) {
                 RunningServer* running = serving.load();
                 if (running == nullptr) {
                     spdlog::warn("SIGHUP received while loading the datasets: ignored");
-                } else if (!running->reloader->Start([](const grpc::Status&,
-                                                        const v1::ReloadResponse&) {})) {
+                } else if (!running->reloader->Start(
+                               [](const grpc::Status&, const v1::ReloadResponse&) {})) {
                     spdlog::warn("SIGHUP received while a reload runs: ignored");
                 } else {
                     spdlog::info("SIGHUP received: reloading the datasets");
@@ -199,9 +200,9 @@ int RunServer(const ServerConfig& config) {
             } else {
                 const bool drain = signal != SIGQUIT;
                 spdlog::info("{} received: {}", strsignal(signal),
-                             drain ? fmt::format("draining for up to {} s",
-                                                 kShutdownDeadline.count())
-                                   : std::string("stopping at once"));
+                             drain
+                                 ? fmt::format("draining for up to {} s", kShutdownDeadline.count())
+                                 : std::string("stopping at once"));
                 stop.Request(drain);
                 return;
             }
