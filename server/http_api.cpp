@@ -5,6 +5,7 @@
 #include <openssl/x509.h>
 #include <spdlog/spdlog.h>
 
+#include <charconv>
 #include <condition_variable>
 #include <deque>
 #include <functional>
@@ -103,7 +104,14 @@ std::pair<std::string, int> HostPort(const std::string& address) {
     if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
         host = host.substr(1, host.size() - 2);
     }
-    return {host, std::stoi(address.substr(colon + 1))};
+    int port = -1;
+    const std::string digits = address.substr(colon + 1);
+    const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), port);
+    if (error != std::errc() || end != digits.data() + digits.size() || port < 0 || port > 65535) {
+        throw std::runtime_error("--http-listen '" + EscapeForMessage(address) +
+                                 "': the port is not a number in [0, 65535]");
+    }
+    return {host, port};
 }
 
 }  // namespace

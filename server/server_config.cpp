@@ -107,6 +107,10 @@ std::vector<std::string> Validate(const ServerConfig& config) {
         problems.push_back(
             fmt::format("--metrics-listen '{}' is not host:port (or off)", config.metrics_listen));
     }
+    if (!MetricsDisabled(config.http.listen) && config.http.listen.find(':') == std::string::npos) {
+        problems.push_back(
+            fmt::format("--http-listen '{}' is not host:port (or off)", config.http.listen));
+    }
     if (config.max_batch_updates == 0) problems.emplace_back("--max-batch must be at least 1");
     if (config.max_entities_per_stream == 0) {
         problems.emplace_back("--max-entities must be at least 1");

@@ -16,6 +16,8 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 add_test(NAME server.help_runs COMMAND tf-server --help)
 add_test(NAME server.rejects_unknown_arguments
          COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=argument was not expected: --bogus" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-server> --bogus)
+add_test(NAME server.rejects_an_http_address_without_a_port
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=--http-listen .localhost. is not host:port" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-server> --http-listen localhost)
 add_test(NAME server.rejects_an_unknown_locator
          COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=unknown locator .nope." -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-server> --locator nope)
 add_test(NAME server.sigterm_shuts_down_cleanly
