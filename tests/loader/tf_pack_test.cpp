@@ -57,6 +57,14 @@ bool Contains(const std::string& text, const std::string& part) {
     return text.find(part) != std::string::npos;
 }
 
+TEST(TfPack, AMosaicOfTilesThatDoNotExistFailsNamingTheFirst) {
+    // Several inputs are one mosaic (tests/loader/mosaic_test.cpp builds real ones).
+    const Outcome run = TfPack({"build", "a.tif", "b.tif", "-o", "x.pack"});
+    EXPECT_EQ(run.code, 1) << run.err;
+    EXPECT_TRUE(Contains(run.err, "a.tif: no such file (a mosaic tile)"))
+        << run.err;
+}
+
 TEST(TfPack, UsageErrorsExit2WithAMessage) {
     const std::vector<std::vector<std::string>> cases = {
         {},
@@ -67,7 +75,6 @@ TEST(TfPack, UsageErrorsExit2WithAMessage) {
         {"build", "dem.tif", "-o", "x.pack", "--shard-size", "-1"},
         {"build", "dem.tif", "-o", "x.pack", "--max-memory", "12X"},
         {"build", "dem.tif", "-o", "x.pack", "--bogus"},
-        {"build", "a.tif", "b.tif", "-o", "x.pack"},
         {"info"},
         {"verify", "a.pack", "b.pack"},
     };

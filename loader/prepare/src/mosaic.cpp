@@ -66,7 +66,12 @@ MosaicResult BuildMosaic(const std::vector<std::string>& tiles, const std::strin
     const OGRSpatialReference* first_crs = nullptr;
     for (const std::string& tile : tiles) {
         GDALDatasetUniquePtr ds(GDALDataset::Open(tile.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
-        if (!ds) throw LoadError(tile + ": GDAL cannot open it as a raster (a mosaic tile)");
+        if (!ds) {
+            std::error_code error;
+            throw LoadError(tile + (std::filesystem::exists(tile, error)
+                                        ? ": GDAL cannot open it as a raster (a mosaic tile)"
+                                        : ": no such file (a mosaic tile)"));
+        }
         const OGRSpatialReference* crs = ds->GetSpatialRef();
         if (first_crs == nullptr) {
             first_crs = crs;
