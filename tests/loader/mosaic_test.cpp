@@ -5,7 +5,6 @@
 #include "terrain/mosaic.h"
 
 #include <gdal_priv.h>
-#include <gdal_utils.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -51,22 +50,9 @@ class TempFolder {
 // The window of `columns` x `rows` samples at (col0, row0) of `source`, as a GeoTIFF (GDAL).
 void CutTile(const std::string& source, const std::string& out, int col0, int row0, int columns,
              int rows) {
-    GDALAllRegister();
-    GDALDatasetH in = GDALOpen(source.c_str(), GA_ReadOnly);
-    ASSERT_NE(in, nullptr);
-    char** argv = nullptr;
-    for (const std::string& a : {std::string("-srcwin"), std::to_string(col0), std::to_string(row0),
-                                 std::to_string(columns), std::to_string(rows), std::string("-of"),
-                                 std::string("GTiff")}) {
-        argv = CSLAddString(argv, a.c_str());
-    }
-    GDALTranslateOptions* options = GDALTranslateOptionsNew(argv, nullptr);
-    CSLDestroy(argv);
-    int failed = 0;
-    GDALClose(GDALTranslate(out.c_str(), in, options, &failed));
-    GDALTranslateOptionsFree(options);
-    GDALClose(in);
-    ASSERT_EQ(failed, 0);
+    testing::TranslateWithGdal(source, out,
+                               {"-srcwin", std::to_string(col0), std::to_string(row0),
+                                std::to_string(columns), std::to_string(rows), "-of", "GTiff"});
 }
 
 PreparedTerrain Prepare(const std::string& input) {

@@ -1,7 +1,6 @@
 // The loader's raster reader on the shared real DEMs and on small GeoTIFFs written here, and
 // the format dispatch (ReadTerrain).
 #include <gdal_priv.h>
-#include <gdal_utils.h>
 #include <gtest/gtest.h>
 #include <ogr_spatialref.h>
 
@@ -28,6 +27,7 @@ namespace terrain {
 namespace {
 
 using testing::SharedTerrain;
+using testing::TranslateWithGdal;
 
 // A GeoTIFF in the temp folder: `bands` bands of `values` (row-major, the same for every
 // band), `setup` called on each band before writing. `gt` null: no geotransform.
@@ -166,17 +166,7 @@ TEST(ReadRaster, AGeoTiffsVerticalCrsGivesTheDatumAndUnit) {
     const std::string source = SharedTerrain("dem/pysheds_dem.tif");
     const std::string tagged =
         (std::filesystem::path(::testing::TempDir()) / "egm2008_tagged.tif").string();
-    GDALDatasetH in = GDALOpen(source.c_str(), GA_ReadOnly);
-    ASSERT_NE(in, nullptr);
-    char** argv = nullptr;
-    for (const char* a : {"-a_srs", "EPSG:4326+3855", "-of", "GTiff"}) argv = CSLAddString(argv, a);
-    GDALTranslateOptions* options = GDALTranslateOptionsNew(argv, nullptr);
-    CSLDestroy(argv);
-    int failed = 0;
-    GDALClose(GDALTranslate(tagged.c_str(), in, options, &failed));
-    GDALTranslateOptionsFree(options);
-    GDALClose(in);
-    ASSERT_EQ(failed, 0);
+    TranslateWithGdal(source, tagged, {"-a_srs", "EPSG:4326+3855", "-of", "GTiff"});
     const RasterTerrain r = ReadRaster(tagged);
     EXPECT_EQ(r.crs.vertical_datum, "EGM2008 height");
     EXPECT_EQ(r.crs.vertical_unit, "metre");

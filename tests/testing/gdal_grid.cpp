@@ -1,6 +1,7 @@
 #include "gdal_grid.h"
 
 #include <gdal_priv.h>
+#include <gdal_utils.h>
 #include <gtest/gtest.h>
 #include <ogr_spatialref.h>
 
@@ -44,6 +45,22 @@ HeightGrid ReadWithGdal(const std::string& path, int col0, int row0, int columns
         for (float& h : grid.heights)
             if (h == static_cast<float>(nodata)) h = NAN;
     return grid;
+}
+
+void TranslateWithGdal(const std::string& in, const std::string& out,
+                       const std::vector<std::string>& args) {
+    GDALAllRegister();
+    GDALDatasetH source = GDALOpen(in.c_str(), GA_ReadOnly);
+    ASSERT_NE(source, nullptr) << in;
+    char** argv = nullptr;
+    for (const std::string& a : args) argv = CSLAddString(argv, a.c_str());
+    GDALTranslateOptions* options = GDALTranslateOptionsNew(argv, nullptr);
+    CSLDestroy(argv);
+    int failed = 0;
+    GDALClose(GDALTranslate(out.c_str(), source, options, &failed));
+    GDALTranslateOptionsFree(options);
+    GDALClose(source);
+    ASSERT_EQ(failed, 0) << in << " to " << out;
 }
 
 GdalTransform::GdalTransform(const std::string& from, const std::string& to)

@@ -3,6 +3,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "terrain/height_grid.h"
 #include "terrain/types.h"
@@ -19,6 +20,10 @@ std::string SharedTerrain(const std::string& relative);
 // is non-zero. Nodata samples become NaN. Samples stand at pixel centres.
 HeightGrid ReadWithGdal(const std::string& path, int col0 = 0, int row0 = 0, int columns = 0,
                         int rows = 0);
+
+// gdal_translate `args` (GDALTranslate) from `in` to the file `out`; fails the test on an error.
+void TranslateWithGdal(const std::string& in, const std::string& out,
+                       const std::vector<std::string>& args);
 
 // GDAL's own transformation between two CRSs ("EPSG:n", a PROJ string, WKT), x = longitude for
 // geographic ones: the reference the service's frames are checked against.
