@@ -72,9 +72,10 @@ class SecureServerTest(unittest.TestCase):
         context = ssl.create_default_context(cafile=str(self.certs / "ca.crt"))
         context.load_cert_chain(str(self.certs / "client.crt"), str(self.certs / "client.key"))
         path = "/v1/default?locations=44.1,-72.9"
+        # By address: a fresh machine may not resolve "localhost"; the certificate names both.
 
         def get(token: Optional[str]) -> Tuple[int, dict]:
-            connection = http.client.HTTPSConnection("localhost", self.http_port,
+            connection = http.client.HTTPSConnection("127.0.0.1", self.http_port,
                                                      context=context, timeout=5)
             headers = {"Authorization": f"Bearer {token}"} if token else {}
             connection.request("GET", path, headers=headers)
@@ -94,7 +95,7 @@ class SecureServerTest(unittest.TestCase):
         self.assertIn("token", body["error"])
         # Without a client certificate the TLS handshake itself fails.
         bare = ssl.create_default_context(cafile=str(self.certs / "ca.crt"))
-        connection = http.client.HTTPSConnection("localhost", self.http_port, context=bare,
+        connection = http.client.HTTPSConnection("127.0.0.1", self.http_port, context=bare,
                                                  timeout=5)
         with self.assertRaises((ssl.SSLError, ConnectionError, OSError)):
             connection.request("GET", path)
