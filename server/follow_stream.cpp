@@ -20,7 +20,7 @@ grpc::Status FollowStream::ResolveTerrain(const v1::FollowRequest& request) {
     }
     // The first request names the stream's dataset; kept only once it is one (a log line
     // prints it).
-    const std::string& wanted = served_ ? dataset_
+    const std::string& wanted = served_                     ? dataset_
                                 : request.dataset().empty() ? catalogue->default_name
                                                             : request.dataset();
     std::shared_ptr<const ServedTerrain> current;
@@ -54,15 +54,10 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
     // The terrain and the frame before any update: if either cannot be served, no update is.
     if (grpc::Status status = ResolveTerrain(request); !status.ok()) return status;
     const ServedTerrain& served = *served_;
+    // A frame that cannot be served ends the stream, so the stream may take it at once.
+    if (request.has_frame()) frame_ = ToFrameSpec(request.frame());
     const geo::FrameTransform* frame = nullptr;
-    if (request.has_frame()) {
-        geo::FrameSpec spec = ToFrameSpec(request.frame());
-        if (grpc::Status status = ResolveFrame(served, spec, "FollowRequest.frame", frame);
-            !status.ok()) {
-            return status;
-        }
-        frame_ = std::move(spec);
-    } else if (!frame_.is_source()) {
+    if (!frame_.is_source()) {
         if (grpc::Status status = ResolveFrame(served, frame_, "FollowRequest.frame", frame);
             !status.ok()) {
             return status;
@@ -74,9 +69,14 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
     }
     ExpireIdle(now_s);
 
-    positions_.clear();
-    for (const v1::EntityUpdate& update : updates) positions_.push_back({update.x(), update.y()});
-    if (frame != nullptr) frame->ToSource(positions_);
+    // The message's positions in the source CRS, converted in one PROJ call; in the source
+    // frame (or one equivalent to it) they are the updates' own.
+    const bool convert = frame != nullptr && !frame->identity();
+    if (convert) {
+        positions_.clear();
+        for (const v1::EntityUpdate& u : updates) positions_.push_back({u.x(), u.y()});
+        frame->ToSource(positions_);
+    }
     const double height_offset = frame != nullptr ? frame->height_offset() : 0;
 
     response.mutable_results()->Reserve(updates.size());
@@ -95,8 +95,8 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
             totals_.peak_entities = std::max(totals_.peak_entities, entities_.size());
         }
         it->second.last_update_s = now_s;
-        const LocateResult located =
-            served.Follow(it->second.session, positions_[static_cast<size_t>(i)]);
+        const Vec2 p = convert ? positions_[static_cast<size_t>(i)] : Vec2{update.x(), update.y()};
+        const LocateResult located = served.Follow(it->second.session, p);
 
         v1::EntityResult& result = *response.add_results();
         result.set_entity_id(update.entity_id());

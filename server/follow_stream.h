@@ -88,7 +88,7 @@ class FollowStream {
     const std::shared_ptr<ClientAccount> account_;
     std::unordered_map<uint64_t, Entity> entities_;
     geo::FrameSpec frame_;         // the stream's frame: the last one a request set
-    std::vector<Vec2> positions_;  // one request's positions in the source CRS (kept for reuse)
+    std::vector<Vec2> positions_;  // a converted request's positions, source CRS (kept for reuse)
     uint32_t last_sweep_s_ = 0;
     Totals totals_;
 };
