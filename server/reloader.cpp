@@ -21,7 +21,7 @@ Reloader::Reloader(ServerConfig config, LiveCatalogue& live)
     : config_(std::move(config)), live_(live) {}
 
 Reloader::~Reloader() {
-    std::lock_guard lock(mutex_);
+    // Not under mutex_: a running reload takes it as it ends. No Start runs any more.
     if (thread_.joinable()) thread_.join();
 }
 
