@@ -190,9 +190,9 @@ ElevationAnswer AnswerElevation(const Catalogue& catalogue, const ServerConfig& 
         const std::string& dataset = r.dataset().empty() ? names.front() : r.dataset();
         const Vec2 p = parsed.points[static_cast<size_t>(i)];
         json elevation = nodata;
-        if (r.has_triangle()) {
+        if (!std::isnan(r.height())) {
             double height = r.height();
-            if (nearest) {
+            if (nearest && r.has_triangle()) {  // a lone sample is its own nearest
                 const std::shared_ptr<const ServedTerrain> served = catalogue.Find(dataset);
                 Vec2 source = p;
                 geo::TransformFor(served->source_crs, geo::FrameSpec::Crs("EPSG:4326"))

@@ -102,7 +102,7 @@ grpc::Status QueryDatasets(const std::vector<NamedTerrain>& datasets, const Serv
             const LocateResult located = served.Follow(fresh, points[i]);
             // Ground answers; where no dataset has any, the first dataset's answer stands (its
             // OUTSIDE or INVALID_POSITION).
-            const bool ground = located.triangle != kNoTriangle;
+            const bool ground = HasGround(located);
             if (!ground && d > 0) continue;
             v1::HeightResult& r = *response.mutable_results(static_cast<int>(i));
             r.Clear();
@@ -243,7 +243,7 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
     auto visit = [&](Vec2 p, double distance, bool report) {
         Vec2 source = p;
         frame->ToSource({&source, 1});
-        const LocateResult located = locator.Follow(walker, source);
+        const LocateResult located = served.WithLoneSample(locator.Follow(walker, source));
         const bool blocked = located.status == LocateStatus::kBlocked;
         if (report || blocked) {
             v1::PathSample& sample = *response.add_samples();
@@ -254,9 +254,8 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
             sample.mutable_position()->set_x(at.x);
             sample.mutable_position()->set_y(at.y);
             sample.set_status(served.StatusOf(located));
-            const bool ground = located.triangle != kNoTriangle;
-            sample.set_height(ground ? located.height - height_offset : std::nan(""));
-            if (ground) {
+            sample.set_height(HasGround(located) ? located.height - height_offset : std::nan(""));
+            if (located.triangle != kNoTriangle) {
                 sample.mutable_triangle()->set_pack_id(served.pack_id);
                 sample.mutable_triangle()->set_triangle(located.triangle);
             }

@@ -46,6 +46,9 @@ std::unique_ptr<ServedTerrain> LoadAsciiGrid(const std::string& path, const std:
     auto served = MakeServedTerrain(Terrain::Make(std::move(built.mesh)), locator);
     PackMetadata metadata;
     metadata.source_name = EscapeForMessage(std::filesystem::path(path).filename().string());
+    metadata.has_footprint = true;
+    metadata.footprint = SampleFootprint(grid.grid);
+    metadata.lone_samples = FindLoneSamples(grid.grid);
     std::string prj = path.substr(0, path.size() - 4) + ".prj";
     std::ifstream file(prj);
     std::stringstream wkt;

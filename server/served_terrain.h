@@ -58,9 +58,28 @@ struct ServedTerrain {
     // The answer to an entity at p: the locator's, or the null service's fixed one.
     [[nodiscard]] LocateResult Follow(Session& session, Vec2 p) const {
         if (null_answers) return {LocateStatus::kOk, 0, p, 0.0, {}};
-        return locator->Follow(session, p);
+        return WithLoneSample(locator->Follow(session, p));
+    }
+
+    // A point without ground that is a lone sample (a valid raster sample no triangle touches)
+    // answers the sample's height: kOk with no triangle. Only off the ground, so the hot path
+    // pays nothing.
+    [[nodiscard]] LocateResult WithLoneSample(LocateResult located) const {
+        if (located.status != LocateStatus::kOutside || metadata.lone_samples.samples.empty()) {
+            return located;
+        }
+        if (const std::optional<float> h = metadata.lone_samples.HeightAt(located.position)) {
+            located.status = LocateStatus::kOk;
+            located.height = *h;
+        }
+        return located;
     }
 };
+
+// Whether a result has a height: on a triangle (a BLOCKED stop too) or on a lone sample.
+[[nodiscard]] inline bool HasGround(const LocateResult& located) {
+    return located.triangle != kNoTriangle || located.status == LocateStatus::kOk;
+}
 
 // XXH3-64 of the mesh's vertex, triangle and attribute tables (in memory, in id order).
 [[nodiscard]] uint64_t MeshChecksum(const TriangleMesh& mesh);
@@ -80,6 +99,7 @@ struct DatasetSource;
 [[nodiscard]] std::unique_ptr<ServedTerrain> LoadServedTerrain(const ServerConfig& config);
 
 // The ground part of a result, shared by HeightResult and EntityResult (same field names).
+// A lone sample has no triangle: no normal, and a NaN slope.
 // `session`: the one the answer came from, when there is one; while it stands on the answer's
 // triangle its copy of the corners gives the normal, sparing the mesh reads (cache misses on a
 // large terrain with many entities). The same doubles either way. `height_offset`: the request
@@ -89,8 +109,12 @@ void FillGround(const ServedTerrain& served, const LocateResult& located, Result
                 const Session* session = nullptr, double height_offset = 0) {
     out.set_status(served.StatusOf(located));
     out.set_tests(located.cost.triangle_tests);
-    out.set_height(located.triangle == kNoTriangle ? std::nan("") : located.height - height_offset);
-    if (located.triangle == kNoTriangle) return;
+    out.set_height(HasGround(located) ? located.height - height_offset : std::nan(""));
+    if (located.triangle == kNoTriangle) {
+        // No surface: OUTSIDE or NODATA (slope 0), or a lone sample (a height, slope unknown).
+        if (located.status == LocateStatus::kOk) out.set_slope_degrees(std::nan(""));
+        return;
+    }
     v1::TriangleRef& ref = *out.mutable_triangle();
     ref.set_pack_id(served.pack_id);
     ref.set_triangle(located.triangle);

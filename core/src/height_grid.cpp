@@ -1,6 +1,8 @@
 #include "terrain/height_grid.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -9,6 +11,22 @@
 #include "terrain/text_safety.h"
 
 namespace terrain {
+
+namespace {
+
+// The corners of cell (c, r): a, b along row r, d, e along row r + 1 (d below a).
+struct Cell {
+    uint32_t a, b, d, e;
+};
+
+Cell CellAt(const HeightGrid& grid, uint32_t c, uint32_t r) {
+    const uint32_t a = r * grid.columns + c;
+    return {a, a + 1, a + grid.columns, a + grid.columns + 1};
+}
+
+bool Valid(const HeightGrid& grid, uint32_t i) { return !std::isnan(grid.heights[i]); }
+
+}  // namespace
 
 MeshInput TriangulateGrid(const HeightGrid& grid) {
     MeshInput input;
@@ -19,23 +37,89 @@ MeshInput TriangulateGrid(const HeightGrid& grid) {
                                                           grid.y0 + r * grid.dy, grid.at(c, r)};
     if (grid.columns < 2 || grid.rows < 2) return input;
     input.triangles.reserve(size_t{grid.columns - 1} * (grid.rows - 1) * 2);
-    auto valid = [&](uint32_t i) { return !std::isnan(input.points[i].z); };
+    // Counter-clockwise in plan for either sign of dx * dy (rows run south for north-up
+    // rasters), so the builder has nothing to turn: (p, q, s) as given, or (p, s, q).
     const bool ccw = grid.dx * grid.dy > 0;
+    auto add = [&](uint32_t p, uint32_t q, uint32_t s) {
+        input.triangles.push_back(ccw ? std::array<uint32_t, 3>{p, q, s}
+                                      : std::array<uint32_t, 3>{p, s, q});
+    };
     for (uint32_t r = 0; r + 1 < grid.rows; ++r) {
         for (uint32_t c = 0; c + 1 < grid.columns; ++c) {
-            const uint32_t a = r * grid.columns + c, b = a + 1;
-            const uint32_t d = a + grid.columns, e = d + 1;  // d below a, e below b
-            // The diagonal is a-e; counter-clockwise in plan for either sign of dx * dy (rows
-            // run south for north-up rasters), so the builder has nothing to turn.
-            if (valid(a) && valid(b) && valid(e))
-                input.triangles.push_back(ccw ? std::array<uint32_t, 3>{a, b, e}
-                                              : std::array<uint32_t, 3>{a, e, b});
-            if (valid(a) && valid(e) && valid(d))
-                input.triangles.push_back(ccw ? std::array<uint32_t, 3>{a, e, d}
-                                              : std::array<uint32_t, 3>{a, d, e});
+            const auto [a, b, d, e] = CellAt(grid, c, r);
+            const bool va = Valid(grid, a), vb = Valid(grid, b), vd = Valid(grid, d),
+                       ve = Valid(grid, e);
+            if (va && ve) {  // the diagonal a-e
+                if (vb) add(a, b, e);
+                if (vd) add(a, e, d);
+            } else if (vb && vd) {  // a or e is void: the other diagonal, b-d
+                if (va) add(a, b, d);
+                if (ve) add(b, e, d);
+            }
         }
     }
     return input;
+}
+
+Bounds SampleFootprint(const HeightGrid& g) {
+    const double x1 = g.x0 + (g.columns - 1.0) * g.dx, y1 = g.y0 + (g.rows - 1.0) * g.dy;
+    return {std::min(g.x0, x1), std::min(g.y0, y1), std::max(g.x0, x1), std::max(g.y0, y1)};
+}
+
+LoneSamples FindLoneSamples(const HeightGrid& grid) {
+    LoneSamples lone{grid.x0, grid.y0, grid.dx, grid.dy, {}};
+    // A sample is on a triangle when one of its (up to four) cells has three valid corners.
+    auto cell_has_triangle = [&](int64_t c, int64_t r) {
+        if (c < 0 || r < 0 || c + 1 >= grid.columns || r + 1 >= grid.rows) return false;
+        const auto [a, b, d, e] = CellAt(grid, uint32_t(c), uint32_t(r));
+        const int valid =
+            int(Valid(grid, a)) + int(Valid(grid, b)) + int(Valid(grid, d)) + int(Valid(grid, e));
+        return valid >= 3;
+    };
+    for (uint32_t r = 0; r < grid.rows; ++r) {
+        for (uint32_t c = 0; c < grid.columns; ++c) {
+            if (std::isnan(grid.at(c, r))) continue;
+            const int64_t ci = c, ri = r;
+            if (cell_has_triangle(ci - 1, ri - 1) || cell_has_triangle(ci, ri - 1) ||
+                cell_has_triangle(ci - 1, ri) || cell_has_triangle(ci, ri)) {
+                continue;
+            }
+            lone.samples.push_back({c, r, grid.at(c, r)});
+        }
+    }
+    return lone;
+}
+
+std::optional<float> LoneSamples::HeightAt(Vec2 p) const {
+    if (samples.empty()) return std::nullopt;
+    const double fc = (p.x - x0) / dx, fr = (p.y - y0) / dy;
+    const double c = std::round(fc), r = std::round(fr);
+    constexpr double kTolerance = 1e-6;  // of a cell: a client's x0 + c * dx, rounded
+    if (!(std::fabs(fc - c) <= kTolerance && std::fabs(fr - r) <= kTolerance)) return std::nullopt;
+    if (c < 0 || r < 0 || c > UINT32_MAX || r > UINT32_MAX) return std::nullopt;
+    const Sample key{uint32_t(c), uint32_t(r), 0};
+    auto before = [](const Sample& s, const Sample& t) {
+        return s.row != t.row ? s.row < t.row : s.column < t.column;
+    };
+    const auto it = std::lower_bound(samples.begin(), samples.end(), key, before);
+    if (it == samples.end() || it->row != key.row || it->column != key.column) return std::nullopt;
+    return it->height;
+}
+
+bool LoneSamples::WellFormed() const {
+    if (samples.empty()) return true;
+    if (!(std::isfinite(x0) && std::isfinite(y0) && std::isfinite(dx) && std::isfinite(dy) &&
+          dx != 0 && dy != 0)) {
+        return false;
+    }
+    for (size_t i = 0; i < samples.size(); ++i) {
+        if (!std::isfinite(samples[i].height)) return false;
+        if (i == 0) continue;
+        const Sample& s = samples[i - 1];
+        const Sample& t = samples[i];
+        if (!(s.row < t.row || (s.row == t.row && s.column < t.column))) return false;
+    }
+    return true;
 }
 
 namespace {

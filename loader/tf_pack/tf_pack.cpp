@@ -171,6 +171,12 @@ int Info(const std::string& dir) {
     std::printf("counts      %u triangles (%u ids with padding), %u vertex slots, mean edge %.3f\n",
                 i.surface_triangle_count, i.triangle_count, i.vertex_count, i.mean_edge_length);
     std::printf("blocked     %s\n", i.has_blocked ? "some triangles" : "none");
+    if (m.has_footprint)
+        std::printf(
+            "footprint   x %.3f .. %.3f, y %.3f .. %.3f (voids inside are NODATA), "
+            "%zu lone samples\n",
+            m.footprint.min_x, m.footprint.max_x, m.footprint.min_y, m.footprint.max_y,
+            m.lone_samples.samples.size());
     std::printf("shards      %zu of side %g from (%.3f, %.3f)\n", i.shards.size(), i.shard_size,
                 i.shard_origin.x, i.shard_origin.y);
     std::printf("memory      %.1f bytes per triangle (mesh %.1f, index %.1f)\n",

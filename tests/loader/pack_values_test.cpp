@@ -421,7 +421,7 @@ void RelabelVersion(const std::string& dir, uint32_t version) {
     }
 }
 
-TEST(PackVersions, TheVerticalDatumRoundTripsAndAVersionOnePackStillOpens) {
+TEST(PackVersions, DatumFootprintAndLoneSamplesRoundTripAndOlderPacksStillOpen) {
     const std::string dir = Fresh("versions.pack");
     BuildResult built = BuildMesh(testing::IrregularInput(20, 20, 10, 0, 0, 0.25, 3),
                                   {.reorder = true, .shard_size = 1e9});
@@ -431,15 +431,44 @@ TEST(PackVersions, TheVerticalDatumRoundTripsAndAVersionOnePackStillOpens) {
     meta.vertical_datum = "EGM2008 height";
     meta.has_footprint = true;
     meta.footprint = {1, 2, 30, 40};
+    meta.lone_samples = {1, 40, 0.5, -0.25, {{3, 1, 12.5f}, {7, 1, -4}, {2, 9, 100}}};
     (void)WritePack(dir, terrain, meta);
     const PackInfo written = ReadPackInfo(dir);
     EXPECT_EQ(written.format_version, kPackFormatVersion);
     EXPECT_EQ(written.metadata.vertical_datum, "EGM2008 height");
     EXPECT_TRUE(written.metadata.has_footprint);
     EXPECT_EQ(written.metadata.footprint.max_y, 40);
+    const LoneSamples& lone = written.metadata.lone_samples;
+    ASSERT_EQ(lone.samples.size(), 3u);
+    EXPECT_EQ(lone.dy, -0.25);
+    EXPECT_EQ(lone.HeightAt({1 + 7 * 0.5, 40 - 0.25}), -4.0f);
+    EXPECT_EQ(lone.HeightAt({1 + 2 * 0.5, 40 - 9 * 0.25}), 100.0f);
+    EXPECT_FALSE(lone.HeightAt({1 + 2 * 0.5 + 1e-3, 40 - 9 * 0.25}).has_value());
+    EXPECT_FALSE(lone.HeightAt({1 + 4 * 0.5, 40 - 0.25}).has_value());
 
-    // Version 1: the same manifest without version 2's fields (the datum's u32 length and
-    // bytes, the footprint's u8 and four f64).
+    // Out of order: a reader refuses it.
+    const size_t lone_bytes = 4 * sizeof(double) + sizeof(uint64_t) + 3 * 12;
+    testing::RewriteManifestBytes(dir, [&](std::string& payload) {
+        const float h = 1;
+        std::memcpy(payload.data() + payload.size() - 12, "\0\0\0\0\0\0\0\0", 8);
+        std::memcpy(payload.data() + payload.size() - 4, &h, 4);
+    });
+    try {
+        (void)ReadPackInfo(dir);
+        ADD_FAILURE() << "lone samples out of order opened";
+    } catch (const PackError& e) {
+        EXPECT_TRUE(Contains(e.what(), "lone samples are not sorted")) << e.what();
+    }
+
+    // Version 2: the manifest without the lone samples.
+    testing::RewriteManifestBytes(
+        dir, [&](std::string& payload) { payload.resize(payload.size() - lone_bytes); });
+    RelabelVersion(dir, 2);
+    EXPECT_EQ(ReadPackInfo(dir).metadata.vertical_datum, "EGM2008 height");
+    EXPECT_TRUE(ReadPackInfo(dir).metadata.lone_samples.samples.empty());
+
+    // Version 1: without version 2's fields either (the datum's u32 length and bytes, the
+    // footprint's u8 and four f64).
     testing::RewriteManifestBytes(dir, [&](std::string& payload) {
         payload.resize(payload.size() - 1 - 4 * sizeof(double));  // the footprint
         ASSERT_TRUE(payload.ends_with(meta.vertical_datum)) << "not version 2's layout";
@@ -452,12 +481,12 @@ TEST(PackVersions, TheVerticalDatumRoundTripsAndAVersionOnePackStillOpens) {
     EXPECT_FALSE(opened.info.metadata.has_footprint);
     EXPECT_EQ(opened.terrain.mesh.triangle_count(), terrain.mesh.triangle_count());
 
-    RelabelVersion(dir, 3);
+    RelabelVersion(dir, kPackFormatVersion + 1);
     try {
         (void)ReadPackInfo(dir);
-        ADD_FAILURE() << "a version 3 pack opened";
+        ADD_FAILURE() << "a version " << kPackFormatVersion + 1 << " pack opened";
     } catch (const PackError& e) {
-        EXPECT_TRUE(Contains(e.what(), "reads versions 1 to 2")) << e.what();
+        EXPECT_TRUE(Contains(e.what(), "reads versions 1 to 3")) << e.what();
     }
 }
 

@@ -424,34 +424,66 @@ TEST(NoDataTest, VoidsInsideARastersExtentAreNoDataAndBeyondItOutside) {
     const auto served = Serve(path);
     ASSERT_TRUE(served->footprint.has_value());
     const HeightGrid grid = testing::ReadWithGdal(path);
+    // Every void, every valid sample beside one (8 neighbours), and a spread of the others.
+    auto void_at = [&](int64_t c, int64_t r) {
+        return c >= 0 && r >= 0 && c < grid.columns && r < grid.rows &&
+               std::isnan(grid.at(uint32_t(c), uint32_t(r)));
+    };
     std::vector<Vec2> voids, valid;
     std::vector<double> heights;
-    for (uint32_t r = 0; r < grid.rows && voids.size() < 500; ++r) {
+    size_t beside_voids = 0;
+    for (uint32_t r = 0; r < grid.rows; ++r) {
         for (uint32_t c = 0; c < grid.columns; ++c) {
             const Vec2 at{grid.x0 + c * grid.dx, grid.y0 + r * grid.dy};
             if (std::isnan(grid.at(c, r))) {
                 voids.push_back(at);
-            } else if ((r * 7919 + c) % 4001 == 0) {
+                continue;
+            }
+            bool beside = false;
+            for (int dr = -1; dr <= 1; ++dr)
+                for (int dc = -1; dc <= 1; ++dc)
+                    beside = beside || void_at(int64_t{c} + dc, int64_t{r} + dr);
+            if (beside || (r * 7919 + c) % 4001 == 0) {
                 valid.push_back(at);
                 heights.push_back(grid.at(c, r));
+                beside_voids += beside;
             }
         }
     }
-    ASSERT_GT(voids.size(), 100u);
+    ASSERT_EQ(voids.size(), 4279u);
+    ASSERT_EQ(beside_voids, 4420u);
+    ASSERT_FALSE(served->metadata.lone_samples.samples.empty()) << "no lone sample to test";
     const v1::QueryHeightsResponse at_voids = Query(*served, voids, v1::Frame{});
     for (int i = 0; i < at_voids.results_size(); ++i) {
         EXPECT_EQ(at_voids.results(i).status(), v1::LOCATE_STATUS_NODATA) << i;
         EXPECT_TRUE(std::isnan(at_voids.results(i).height()));
     }
-    const v1::QueryHeightsResponse at_valid = Query(*served, valid, v1::Frame{});
-    for (int i = 0; i < at_valid.results_size(); ++i) {
-        const v1::HeightResult& r = at_valid.results(i);
-        // A valid sample next to a void may have no triangle left: then NODATA, never OUTSIDE.
-        ASSERT_NE(r.status(), v1::LOCATE_STATUS_OUTSIDE) << i;
-        if (r.status() == v1::LOCATE_STATUS_OK) {
-            EXPECT_EQ(r.height(), heights[static_cast<size_t>(i)]) << i;
+    // Every valid sample answers its own value, on a triangle or as a lone sample.
+    size_t lone = 0;
+    for (size_t first = 0; first < valid.size(); first += 1000) {
+        const size_t n = std::min<size_t>(1000, valid.size() - first);
+        const v1::QueryHeightsResponse at_valid = Query(
+            *served, {valid.begin() + long(first), valid.begin() + long(first + n)}, v1::Frame{});
+        for (int i = 0; i < at_valid.results_size(); ++i) {
+            const v1::HeightResult& r = at_valid.results(i);
+            ASSERT_EQ(r.status(), v1::LOCATE_STATUS_OK) << first + size_t(i);
+            EXPECT_EQ(r.height(), heights[first + size_t(i)]) << first + size_t(i);
+            if (!r.has_triangle()) {
+                ++lone;
+                EXPECT_FALSE(r.has_normal());
+                EXPECT_TRUE(std::isnan(r.slope_degrees()));
+            }
         }
     }
+    EXPECT_EQ(lone, served->metadata.lone_samples.samples.size());
+    // A lone sample's height is at its own position only: a tenth of a cell away is NODATA.
+    const LoneSamples::Sample& s = served->metadata.lone_samples.samples.front();
+    const Vec2 lone_at{grid.x0 + s.column * grid.dx, grid.y0 + s.row * grid.dy};
+    const v1::QueryHeightsResponse near =
+        Query(*served, {lone_at, {lone_at.x + 0.1 * grid.dx, lone_at.y}}, v1::Frame{});
+    EXPECT_EQ(near.results(0).status(), v1::LOCATE_STATUS_OK);
+    EXPECT_EQ(near.results(0).height(), s.height);
+    EXPECT_EQ(near.results(1).status(), v1::LOCATE_STATUS_NODATA);
     // Beyond the tile's samples: OUTSIDE, in its own CRS and in a frame alike.
     const v1::QueryHeightsResponse beyond =
         Query(*served, {{-160.5, 23.5}, {-161.2, 22.5}}, CrsFrame("EPSG:4326"));

@@ -2,10 +2,12 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "terrain/mesh_builder.h"
+#include "terrain/types.h"
 
 namespace terrain {
 
@@ -26,10 +28,33 @@ struct HeightGrid {
 };
 
 // The grid as an indexed triangle list. Diagonal rule: every cell (c, r)..(c+1, r+1) is split
-// along the diagonal from sample (c, r) to sample (c+1, r+1). Nodata samples become holes: a
-// triangle is made only where all three of its samples have data, so none touches a nodata
-// sample. Point index = r * columns + c (nodata samples are unused points).
+// along the diagonal from sample (c, r) to sample (c+1, r+1). Nodata samples become holes: no
+// triangle touches one. A cell with one nodata corner keeps the triangle of its other three
+// (across the other diagonal when the void is on this one), so that the hole is no larger than
+// the void allows. Point index = r * columns + c (nodata samples are unused points).
 [[nodiscard]] MeshInput TriangulateGrid(const HeightGrid& grid);
+
+// The rectangle the samples stand in (from the first sample to the last, pixel centres).
+[[nodiscard]] Bounds SampleFootprint(const HeightGrid& grid);
+
+// Valid samples that TriangulateGrid leaves on no triangle: every cell around them has two or
+// more nodata corners. They answer their own height at their own position and nowhere else.
+struct LoneSamples {
+    struct Sample {
+        uint32_t column = 0, row = 0;
+        float height = 0;
+    };
+    // The grid's placement (HeightGrid's x0, y0, dx, dy), to find a sample from a position.
+    double x0 = 0, y0 = 0, dx = 1, dy = -1;
+    std::vector<Sample> samples;  // by row, then column
+
+    // The height of the sample at p, when p is one (within a millionth of a cell each way).
+    [[nodiscard]] std::optional<float> HeightAt(Vec2 p) const;
+    // Empty, or sorted by (row, column) with no repeat and finite heights: what a reader checks.
+    [[nodiscard]] bool WellFormed() const;
+};
+
+[[nodiscard]] LoneSamples FindLoneSamples(const HeightGrid& grid);
 
 struct GridReadResult {
     HeightGrid grid;

@@ -121,6 +121,8 @@ void CheckManifestValues(const PackInfo& info, const std::string& path) {
                              fp.min_x <= fp.max_x && fp.min_y <= fp.max_y)) {
         throw PackError(path + ": the footprint is not a finite rectangle");
     }
+    if (!m.lone_samples.WellFormed())
+        throw PackError(path + ": the lone samples are not sorted, unique and finite");
     for (const PackShardEntry& e : info.shards) RequirePlainName(path, "shard file name", e.file);
     RequirePlainName(path, "index file name", info.index_file);
 }

@@ -64,6 +64,17 @@ std::string SerializeManifest(const PackInfo& info) {
     w.Put(m.footprint.min_y);
     w.Put(m.footprint.max_x);
     w.Put(m.footprint.max_y);
+    const LoneSamples& lone = m.lone_samples;
+    w.Put(lone.x0);
+    w.Put(lone.y0);
+    w.Put(lone.dx);
+    w.Put(lone.dy);
+    w.Put(static_cast<uint64_t>(lone.samples.size()));
+    for (const LoneSamples::Sample& sample : lone.samples) {
+        w.Put(sample.column);
+        w.Put(sample.row);
+        w.Put(sample.height);
+    }
     return w.bytes();
 }
 
@@ -123,6 +134,22 @@ PackInfo ParseManifest(std::string_view payload, const std::string& file, uint32
         m.footprint.min_y = r.Get<double>();
         m.footprint.max_x = r.Get<double>();
         m.footprint.max_y = r.Get<double>();
+    }
+    if (version >= 3) {
+        LoneSamples& lone = m.lone_samples;
+        lone.x0 = r.Get<double>();
+        lone.y0 = r.Get<double>();
+        lone.dx = r.Get<double>();
+        lone.dy = r.Get<double>();
+        const auto count = r.Get<uint64_t>();
+        // Each takes 12 bytes: a count the payload cannot hold is a corrupted one.
+        if (count > payload.size() / 12) r.Fail(std::to_string(count) + " lone samples");
+        lone.samples.resize(count);
+        for (LoneSamples::Sample& sample : lone.samples) {
+            sample.column = r.Get<uint32_t>();
+            sample.row = r.Get<uint32_t>();
+            sample.height = r.Get<float>();
+        }
     }
     if (!r.done()) r.Fail("unexpected bytes after the manifest's last field");
     return info;

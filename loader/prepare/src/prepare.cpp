@@ -84,11 +84,8 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
         crs = raster.crs;
         options << " band=" << o.band;
         // The samples' rectangle: a point inside it without ground is a void.
-        const HeightGrid& g = raster.grid;
-        const double x1 = g.x0 + (g.columns - 1.0) * g.dx, y1 = g.y0 + (g.rows - 1.0) * g.dy;
         meta.has_footprint = true;
-        meta.footprint = {std::min(g.x0, x1), std::min(g.y0, y1), std::max(g.x0, x1),
-                          std::max(g.y0, y1)};
+        meta.footprint = SampleFootprint(raster.grid);
         if (o.tin_max_error > 0 || o.tin_triangles > 0) {
             Stage(o, "simplifying into a TIN");
             SimplifyResult tin = SimplifyGrid(raster.grid, {.max_vertical_error = o.tin_max_error,
@@ -101,6 +98,7 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
         } else {
             Stage(o, "triangulating the grid");
             input = TriangulateGrid(raster.grid);
+            meta.lone_samples = FindLoneSamples(raster.grid);
             options << " diagonal=(c,r)-(c+1,r+1)";
         }
     } else {

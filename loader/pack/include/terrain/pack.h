@@ -8,13 +8,15 @@
 #include <string>
 #include <vector>
 
+#include "terrain/height_grid.h"
 #include "terrain/locator.h"
 #include "terrain/text_safety.h"
 
 namespace terrain {
 
-// Version 2 added the vertical datum to the manifest; version 1 packs still open (no datum).
-inline constexpr uint32_t kPackFormatVersion = 2;
+// Version 2 added the vertical datum and footprint to the manifest, version 3 the lone samples;
+// older packs still open (without them).
+inline constexpr uint32_t kPackFormatVersion = 3;
 inline constexpr uint32_t kOldestPackFormatVersion = 1;
 
 // What a pack records of its source, besides the mesh.
@@ -35,6 +37,8 @@ struct PackMetadata {
     bool has_footprint = false;
     Bounds footprint;
     double vertical_scale = 1, vertical_offset = 0;  // already applied to the heights
+    // A raster's valid samples that no triangle touches (format version 3).
+    LoneSamples lone_samples;
 };
 
 struct PackShardEntry {
