@@ -1,6 +1,6 @@
 # ctest smoke test of tf-bench: `tf-bench --quick --json` must print one parseable JSON object
-# per line with every field the report reads, and no mismatch against the oracle. Timings are
-# not checked. Usage: cmake -DTF_BENCH=path -P check_quick_run.cmake
+# per line with every field the report reads, and no mismatch against the oracle (the ray
+# casters' float-tolerated answers, counted apart, aside). Timings are not checked. Usage: cmake -DTF_BENCH=path -P check_quick_run.cmake
 cmake_minimum_required(VERSION 3.25)
 execute_process(COMMAND "${TF_BENCH}" --quick --json RESULT_VARIABLE rc OUTPUT_VARIABLE out
                 ERROR_VARIABLE err)
@@ -30,7 +30,7 @@ foreach(line IN LISTS lines)
   math(EXPR count "${count} + 1")
 endforeach()
 list(REMOVE_DUPLICATES locators)
-foreach(expected nas nas-zones qota qota-local embree grid-index brute)
+foreach(expected nas nas-zones qota qota-local embree bullet-mesh bullet-heightfield grid-index brute)
   if(NOT expected IN_LIST locators)
     message(FATAL_ERROR "no rows for locator ${expected}")
   endif()

@@ -209,18 +209,35 @@ std::vector<terrain::TriangleId> OracleAnswers(const terrain::TriangleMesh& mesh
     return answers;
 }
 
+// Whether a locator casts float32 rays (Embree, Bullet): on a shared edge it may answer the
+// neighbouring triangle, a float rounding away (the tolerance tests/baseline states).
+bool IsRayCaster(std::string_view name) { return name == "embree" || name.starts_with("bullet-"); }
+
+bool ShareVertex(const terrain::TriangleMesh& mesh, terrain::TriangleId a, terrain::TriangleId b) {
+    for (uint32_t va : mesh.triangle(a))
+        for (uint32_t vb : mesh.triangle(b))
+            if (va == vb) return true;
+    return false;
+}
+
+struct Agreement {
+    uint64_t mismatches = 0;
+    uint64_t tolerated = 0;  // ray casters: a neighbour sharing a vertex, height within 1 mm
+};
+
 // Disagreements with the oracle on the sampled queries, run with the walk's own sessions.
-uint64_t Mismatches(const Locator& locator, const Walk& walk,
-                    const std::vector<terrain::TriangleId>& answers, size_t walkers) {
+Agreement Mismatches(const Locator& locator, const Walk& walk,
+                     const std::vector<terrain::TriangleId>& answers, size_t walkers) {
     const terrain::TriangleMesh& mesh = locator.terrain().mesh;
+    const bool caster = IsRayCaster(locator.name());
     std::vector<Session> sessions(walkers);
     for (size_t w = 0; w < walkers; ++w) (void)locator.Follow(sessions[w], walk.starts[w]);
-    uint64_t bad = 0;
+    Agreement agreement;
     for (size_t i = 0; i < answers.size(); ++i) {
         const LocateResult r = locator.Follow(sessions[i % walkers], walk.queries[i]);
         const terrain::TriangleId truth = answers[i];
         if (truth == terrain::kNoTriangle) {
-            bad += r.status != terrain::LocateStatus::kOutside;
+            agreement.mismatches += r.status != terrain::LocateStatus::kOutside;
             continue;
         }
         const terrain::LatticePoint q = mesh.frame().Snap(walk.queries[i]);
@@ -229,9 +246,15 @@ uint64_t Mismatches(const Locator& locator, const Walk& walk,
         const bool ok = r.status == terrain::LocateStatus::kOk &&
                         (r.triangle == truth || mesh.Contains(r.triangle, q)) &&
                         std::abs(r.height - z) <= 1e-9 * (1 + std::abs(z));
-        bad += !ok;
+        if (ok) continue;
+        if (caster && r.status == terrain::LocateStatus::kOk && std::abs(r.height - z) <= 1e-3 &&
+            ShareVertex(mesh, r.triangle, truth)) {
+            ++agreement.tolerated;
+        } else {
+            ++agreement.mismatches;
+        }
     }
-    return bad;
+    return agreement;
 }
 
 struct Spec {
@@ -457,7 +480,7 @@ int main(int argc, char** argv) {
 
     if (!o.json) {
         std::printf("walk model: %s\n", WalkModel(o).c_str());
-        std::printf("%-28s %-4s %10s %-11s %6s %9s %8s %8s %8s %9s %5s %7s %7s %9s\n", "terrain",
+        std::printf("%-28s %-4s %10s %-18s %6s %9s %8s %8s %8s %9s %5s %7s %7s %9s\n", "terrain",
                     "kind", "triangles", "locator", "R", "queries", "tests/q", "nodes/q", "floor/q",
                     "ns/q", "bad", "B/tri", "own B/t", "build ms");
     }
@@ -527,6 +550,13 @@ int main(int argc, char** argv) {
                 try {
                     locator = terrain::MakeLocator(loc_name, world);
                 } catch (const std::exception& e) {
+                    // Bullet's heightfield holds complete grids only: not TINs (a stated
+                    // limit of that baseline, not a failure of the run).
+                    if (loc_name == "bullet-heightfield") {
+                        std::fprintf(stderr, "tf-bench: %s skipped on %s: %s\n", loc_name.c_str(),
+                                     name.c_str(), e.what());
+                        continue;
+                    }
                     std::fprintf(stderr, "tf-bench: %s: %s\n", loc_name.c_str(), e.what());
                     return 1;
                 }
@@ -559,7 +589,9 @@ int main(int argc, char** argv) {
                     const Walk& used = e.name == "brute" ? short_walk : walk;
                     std::sort(e.ns.begin(), e.ns.end());
                     const double median = e.ns[e.ns.size() / 2];
-                    const uint64_t bad = Mismatches(*e.locator, used, answers, sessions.size());
+                    const Agreement agreement =
+                        Mismatches(*e.locator, used, answers, sessions.size());
+                    const uint64_t bad = agreement.mismatches;
                     const double structure =
                         double(e.locator->MemoryBytes()) / mesh.triangle_count();
                     const double bytes =
@@ -584,9 +616,11 @@ int main(int argc, char** argv) {
                                 "\"tests_per_query\":%.4f,\"node_tests_per_query\":%.4f,"
                                 "\"crossings_per_query\":%.4f,\"floor_tests_per_query\":%.4f,"
                                 "\"ns_per_query\":%.2f,\"mismatches\":%llu,"
+                                "\"float_tolerated\":%llu,"
                                 "\"mismatch_sample\":%zu,\"not_ok\":%llu,",
                                 run.tests, run.nodes, floor - 1, floor, median,
                                 static_cast<unsigned long long>(bad),
+                                static_cast<unsigned long long>(agreement.tolerated),
                                 std::min(answers.size(), used.queries.size()),
                                 static_cast<unsigned long long>(run.not_ok)) +
                             Format(
@@ -602,7 +636,7 @@ int main(int argc, char** argv) {
                         std::printf("%s\n", line.c_str());
                     } else {
                         std::printf(
-                            "%-28s %-4s %10u %-11s %6g %9zu %8.3f %8.3f %8.3f %9.1f %5llu %7.1f "
+                            "%-28s %-4s %10u %-18s %6g %9zu %8.3f %8.3f %8.3f %9.1f %5llu %7.1f "
                             "%7.1f %9.0f\n",
                             name.c_str(), kind.c_str(), mesh.triangle_count(), e.name.c_str(),
                             ratio, used.queries.size(), run.tests, run.nodes, floor, median,

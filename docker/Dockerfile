@@ -59,7 +59,7 @@ LABEL org.opencontainers.image.title="terrain-follow" \
 # fails below if one is missing.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libabsl20220623 libembree3-3 libfmt9 libgmp10 libgrpc++1.51 libgrpc29 \
+      libabsl20220623 libbullet3.24 libembree3-3 libfmt9 libgmp10 libgrpc++1.51 libgrpc29 \
       libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libprotobuf32 libspdlog1.10 \
       libcpp-httplib0.11 libproj25 libssl3 libstdc++6 libxxhash0 \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /var/log/*

@@ -40,13 +40,18 @@ SECOND_DEM = (os.path.join(DEM_DIR, "topotoolbox_srtm_bigtujunga30m_utm11.tif"),
 PAPER_SIZES = [972, 3996, 13346]
 FULL_SIZES = PAPER_SIZES + [1_000_000, 16_000_000]
 QUICK_SIZES = PAPER_SIZES + [250_000]
-LOCATOR_ORDER = ["nas", "nas-zones", "qota", "qota-local", "embree", "grid-index", "brute"]
+LOCATOR_ORDER = ["nas", "nas-zones", "qota", "qota-local", "embree", "bullet-mesh",
+                 "bullet-heightfield", "grid-index", "brute"]
+# Ray casters count no triangle tests: left out of the tests-per-query tables and plots.
+RAY_CASTERS = ("embree", "bullet-mesh", "bullet-heightfield")
 LOCATOR_ROLE = {
     "nas": "ours: the last triangle, then a directed walk; the grid index for long jumps",
     "nas-zones": "the paper's neighbouring area search (zones 1-3, then the path)",
     "qota": "QOTA: a quadtree from the root every query",
     "qota-local": "the paper's improved QOTA: the last triangle first",
     "embree": "Embree 3 vertical ray cast (collision detection)",
+    "bullet-mesh": "Bullet 3 btBvhTriangleMeshShape, a vertical ray test (a physics engine's mesh)",
+    "bullet-heightfield": "Bullet 3 btHeightfieldTerrainShape, a vertical ray test (DEMs only)",
     "grid-index": "a uniform grid of buckets, every query from scratch",
     "brute": "every triangle in index order (collision detection without a structure)",
 }
@@ -149,7 +154,8 @@ def machine(build_dir):
         pass
     info["compiler"] = first_line([compiler, "--version"])
     libraries = {}
-    for package in ("libembree-dev", "libgdal-dev", "libcgal-dev", "libgrpc++-dev"):
+    for package in ("libembree-dev", "libbullet-dev", "libgdal-dev", "libcgal-dev",
+                    "libgrpc++-dev"):
         version = first_line(["dpkg-query", "-W", "-f=${Version}", package])
         libraries[package.removesuffix("-dev")] = version
     info["libraries"] = libraries
@@ -506,6 +512,7 @@ def section_terrains(data):
     rows = []
     mismatches = 0
     checked = 0
+    tolerated = 0
     for t in data.terrains():
         made = ("greedy-insertion TIN" if t["kind"] == "tin" else "window")
         if t["resample"] > 1.0001:
@@ -520,13 +527,17 @@ def section_terrains(data):
                      and r["dem_label"] == t["dem_label"])
         mismatches += bad
         checked += sample
+        tolerated += sum(r.get("float_tolerated", 0) for r in data.rows
+                         if r["terrain"] == t["terrain"] and r["dem_label"] == t["dem_label"])
         rows.append([f"`{t['terrain']}`", t["kind"].upper(), t["source"], made,
                      f"{t['triangles']:,}", fmt(t["mean_edge_length"]), error, prepare,
                      f"{bad} / {sample:,}"])
     lines += table(["terrain", "kind", "source", "made as", "triangles", "mean edge, m",
                     "TIN error max / RMS, m", "made + tables", "mismatches / checked"], rows)
     lines += ["", f"Mismatches against the oracle over the whole run: {mismatches} in "
-              f"{checked:,} checked answers."]
+              f"{checked:,} checked answers (besides {tolerated:,} answers of the float32 ray "
+              "casters, Embree and Bullet, on the neighbouring triangle at a shared edge, "
+              "their height within 1 mm: the tolerance `tests/baseline` states)."]
     resampled = [t for t in data.terrains() if t["resample"] > 1.0001]
     if resampled:
         lines += ["", "Resampled terrains: " + "; ".join(
@@ -553,7 +564,7 @@ def section_table3(data, notes):
     header = ["locator", "role", "paper (Table 3)"] + [f"R = {r:g}" for r in data.ratios]
     rows = []
     for loc in data.locators:
-        if loc == "embree":
+        if loc in RAY_CASTERS:
             continue
         cells = []
         for r in data.ratios:
@@ -841,7 +852,7 @@ def plot_tests(data, path):
     figure, axes = plt.subplots(rows, columns, figsize=(12, 4.6 * rows), squeeze=False)
     for axis, (kind, size) in zip(axes.flat, panels):
         for loc in data.locators:
-            if loc == "embree":
+            if loc in RAY_CASTERS:
                 continue
             points = [(r, data.value(kind, size, loc, r, "tests_per_query")) for r in data.ratios]
             points = [(r, v) for r, v in points if v]

@@ -1,5 +1,6 @@
 #include "terrain/locators.h"
 
+#include "terrain/bullet_locators.h"
 #include "terrain/embree_locator.h"
 #include "terrain/qota_locators.h"
 
@@ -9,11 +10,14 @@ std::unique_ptr<Locator> MakeLocator(std::string_view name, const Terrain& terra
     if (name == "qota") return std::make_unique<QotaLocator>(terrain);
     if (name == "qota-local") return std::make_unique<QotaLocalLocator>(terrain);
     if (name == "embree") return std::make_unique<EmbreeLocator>(terrain);
+    if (name == "bullet-heightfield") return std::make_unique<BulletHeightfieldLocator>(terrain);
+    if (name == "bullet-mesh") return std::make_unique<BulletMeshLocator>(terrain);
     return MakeCoreLocator(name, terrain);
 }
 
 std::vector<std::string> AllLocatorNames() {
-    return {"nas", "nas-zones", "qota", "qota-local", "embree", "grid-index", "brute"};
+    return {"nas",         "nas-zones",          "qota",       "qota-local", "embree",
+            "bullet-mesh", "bullet-heightfield", "grid-index", "brute"};
 }
 
 }  // namespace terrain

@@ -12,7 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "terrain/bullet_locators.h"
 #include "terrain/embree_locator.h"
+#include "terrain/height_grid.h"
 #include "terrain/locators.h"
 #include "terrain/predicates.h"
 #include "terrain/qota_locators.h"
@@ -175,19 +177,21 @@ TEST(QotaCost, LocalityTestsFewerTrianglesOnSmallSteps) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Embree against the oracle, with a tolerance for float32.
+// The ray casters (Embree, Bullet's heightfield and BVH mesh) against the oracle, with a
+// tolerance for float32.
 //
-// Embree intersects float32 rays with float32 triangles, so it cannot apply the lattice's exact
-// tie-break: exactly on a shared edge or vertex it may return the neighbouring triangle, and on
-// (or a rounding error off) the footprint's border it may miss or hit. The coordinates are
+// They intersect float32 rays with float32 triangles, so they cannot apply the lattice's exact
+// tie-break: exactly on a shared edge or vertex they may return the neighbouring triangle, and on
+// (or a rounding error off) the footprint's border they may miss or hit. The coordinates are
 // local metres of magnitude up to half the extent, so rounding moves them by about 2^-24 (6e-8)
 // of the extent, and the intersection arithmetic adds a few such steps. The rule, with
 // tol = 1e-5 * extent (over 100 times the rounding, still far below an edge length):
-//   - exact: Embree's triangle E is one of the oracle's (AllContaining);
-//   - tolerated: the oracle has T, Embree returns E != T sharing a vertex with T, q lies within
-//     tol of E, and their planes agree at q within 1e-3 m;
-//   - tolerated: the oracle has T, Embree misses, and q lies within tol of a border edge of T;
-//   - tolerated: the oracle has none, Embree returns E, and q lies within tol of E;
+//   - exact: the caster's triangle E is one of the oracle's (AllContaining);
+//   - tolerated: the oracle has T, the caster returns E != T sharing a vertex with T, q lies
+//     within tol of E, and their planes agree at q within 1e-3 m;
+//   - tolerated: the oracle has T, the caster misses, and q lies within tol of a border edge of
+//     T;
+//   - tolerated: the oracle has none, the caster returns E, and q lies within tol of E;
 //   - anything else is a disagreement beyond tolerance.
 // Distances are in local metres, from the lattice point q (what both answered for).
 
@@ -226,7 +230,7 @@ bool ShareVertex(const TriangleMesh& mesh, TriangleId a, TriangleId b) {
     return false;
 }
 
-struct EmbreeTally {
+struct FloatTally {
     int exact = 0;
     int tolerated_neighbour = 0;  // another triangle at a shared edge or vertex
     int tolerated_miss = 0;       // a miss on the footprint's border
@@ -241,15 +245,15 @@ struct EmbreeTally {
     }
 };
 
-void CheckEmbree(const EmbreeLocator& embree, const std::vector<Vec2>& points,
-                 const std::string& label, EmbreeTally& tally) {
-    const TriangleMesh& mesh = embree.terrain().mesh;
+void CheckFloatCaster(const Locator& caster, const std::vector<Vec2>& points,
+                      const std::string& label, FloatTally& tally) {
+    const TriangleMesh& mesh = caster.terrain().mesh;
     const LatticeFrame& f = mesh.frame();
     const Bounds& b = mesh.bounds();
     const double tol = 1e-5 * std::max(b.width(), b.height());
     Session session;
     for (const Vec2 p : points) {
-        const LocateResult r = embree.Follow(session, p);
+        const LocateResult r = caster.Follow(session, p);
         const bool in_range = p.x >= b.min_x - f.quantum && p.x <= b.max_x + f.quantum &&
                               p.y >= b.min_y - f.quantum && p.y <= b.max_y + f.quantum;
         const LatticePoint q = in_range ? f.Snap(p) : LatticePoint{};
@@ -302,48 +306,103 @@ void CheckEmbree(const EmbreeLocator& embree, const std::vector<Vec2>& points,
     }
 }
 
-class EmbreeOracle : public ::testing::TestWithParam<MeshCase> {};
+struct CasterCase {
+    std::string locator;
+    MeshCase mesh;
+};
 
-TEST_P(EmbreeOracle, AgreesWithBruteForceWithinFloatTolerance) {
-    const MeshCase& c = GetParam();
+class FloatCasterOracle : public ::testing::TestWithParam<CasterCase> {};
+
+TEST_P(FloatCasterOracle, AgreesWithBruteForceWithinFloatTolerance) {
+    const MeshCase& c = GetParam().mesh;
     const Terrain terrain = Terrain::Make(testing::MustBuild(c.make()));
     const TriangleMesh& mesh = terrain.mesh;
-    const EmbreeLocator embree(terrain);
+    const auto caster = MakeLocator(GetParam().locator, terrain);
+    ASSERT_NE(caster, nullptr);
     std::mt19937_64 rng(43);
 
-    EmbreeTally walks;
+    FloatTally walks;
     for (double ratio : kStepRatios) {
         for (int w = 0; w < 4; ++w) {
             const auto walk = testing::RandomWaypointWalk(
                 mesh.bounds(), ratio * mesh.mean_edge_length(), 250, rng);
-            CheckEmbree(embree, walk, c.name + " R=" + std::to_string(ratio), walks);
+            CheckFloatCaster(*caster, walk, c.name + " R=" + std::to_string(ratio), walks);
         }
     }
     EXPECT_EQ(walks.beyond, 0);
     EXPECT_GE(walks.exact, 0.999 * walks.total()) << "exact answers on random walks";
 
     // Vertices and edges, exactly: where the tolerance is for.
-    EmbreeTally special;
-    CheckEmbree(embree, testing::SpecialPoints(mesh, 2000, rng), c.name + " special", special);
+    FloatTally special;
+    CheckFloatCaster(*caster, testing::SpecialPoints(mesh, 2000, rng), c.name + " special",
+                     special);
     EXPECT_EQ(special.beyond, 0);
     std::printf(
-        "%s (tol %.3g m): walks %d exact of %d, %d tolerated (%d neighbour, %d miss, %d "
+        "%s on %s (tol %.3g m): walks %d exact of %d, %d tolerated (%d neighbour, %d miss, %d "
         "hit); special points %d exact of %d, %d tolerated (%d neighbour, %d miss, %d "
         "hit), farthest tolerated %.3g m\n",
-        c.name.c_str(), 1e-5 * std::max(mesh.bounds().width(), mesh.bounds().height()), walks.exact,
-        walks.total(), walks.tolerated(), walks.tolerated_neighbour, walks.tolerated_miss,
-        walks.tolerated_hit, special.exact, special.total(), special.tolerated(),
-        special.tolerated_neighbour, special.tolerated_miss, special.tolerated_hit,
+        GetParam().locator.c_str(), c.name.c_str(),
+        1e-5 * std::max(mesh.bounds().width(), mesh.bounds().height()), walks.exact, walks.total(),
+        walks.tolerated(), walks.tolerated_neighbour, walks.tolerated_miss, walks.tolerated_hit,
+        special.exact, special.total(), special.tolerated(), special.tolerated_neighbour,
+        special.tolerated_miss, special.tolerated_hit,
         std::max(walks.max_tolerated_distance, special.max_tolerated_distance));
 }
 
-// Embree has no blocked rule of its own to compare exactly (a neighbouring triangle on a shared
-// edge can change the outcome), so only the meshes without blocked triangles.
-INSTANTIATE_TEST_SUITE_P(Meshes, EmbreeOracle,
-                         ::testing::Values(OracleMeshCase("grid"), OracleMeshCase("irregular"),
-                                           OracleMeshCase("irregular_far_east"),
-                                           OracleMeshCase("grid_holes")),
-                         [](const auto& param_info) { return param_info.param.name; });
+// The casters have no blocked rule of their own to compare exactly (a neighbouring triangle on
+// a shared edge can change the outcome), so only the meshes without blocked triangles; Bullet's
+// heightfield holds complete grids only.
+std::vector<CasterCase> CasterCases() {
+    std::vector<CasterCase> cases;
+    for (const char* locator : {"embree", "bullet-mesh"}) {
+        for (const char* mesh : {"grid", "irregular", "irregular_far_east", "grid_holes"})
+            cases.push_back({locator, OracleMeshCase(mesh)});
+    }
+    cases.push_back({"bullet-heightfield", OracleMeshCase("grid")});
+    return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, FloatCasterOracle, ::testing::ValuesIn(CasterCases()),
+                         [](const auto& param_info) {
+                             std::string name =
+                                 param_info.param.locator + "_" + param_info.param.mesh.name;
+                             std::replace(name.begin(), name.end(), '-', '_');
+                             return name;
+                         });
+
+TEST(BulletLocatorTest, TheHeightfieldTakesBothRowOrdersAndRefusesWhatIsNotACompleteGrid) {
+    // Rows north to south (a raster's order) and south to north: either diagonal in Bullet's
+    // terms, both answered as the oracle does.
+    for (const double dy : {-10.0, 10.0}) {
+        HeightGrid grid{12, 9, 500000, 4e6, 10, dy, {}};
+        for (uint32_t i = 0; i < grid.columns * grid.rows; ++i)
+            grid.heights.push_back(float(100 + (i * 37) % 23));
+        const Terrain terrain = Terrain::Make(testing::MustBuild(TriangulateGrid(grid)));
+        const BulletHeightfieldLocator bullet(terrain);
+        EXPECT_GT(bullet.MemoryBytes(), 0u);
+        std::mt19937_64 rng(7);
+        FloatTally special, walk;
+        CheckFloatCaster(bullet, testing::SpecialPoints(terrain.mesh, 500, rng), "special",
+                         special);
+        CheckFloatCaster(bullet, testing::RandomWaypointWalk(terrain.mesh.bounds(), 3, 500, rng),
+                         "walk", walk);
+        EXPECT_EQ(special.beyond + walk.beyond, 0) << dy;
+        EXPECT_GE(walk.exact, 0.998 * walk.total()) << dy;
+    }
+    const Terrain tin =
+        Terrain::Make(testing::MustBuild(testing::IrregularInput(20, 20, 10, 0, 0, 0.25, 3)));
+    try {
+        (void)BulletHeightfieldLocator(tin);
+        ADD_FAILURE() << "a TIN became a heightfield";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("complete regular grid only"), std::string::npos)
+            << e.what();
+    }
+    const Terrain holes = Terrain::Make(testing::MustBuild(OracleMeshCase("grid_holes").make()));
+    EXPECT_THROW((void)BulletHeightfieldLocator(holes), std::runtime_error);
+    const Terrain empty{};
+    EXPECT_THROW((void)BulletMeshLocator(empty), std::runtime_error);
+}
 
 TEST(EmbreeLocatorTest, ReportsMemoryAndCosts) {
     const Terrain terrain =
@@ -371,7 +430,8 @@ TEST(Locators, FactoryKnowsEveryName) {
         Terrain::Make(testing::MustBuild(testing::GridInput(10, 10, 10, 0, 0, testing::Hills)));
     const std::vector<std::string> names = AllLocatorNames();
     EXPECT_EQ(names, (std::vector<std::string>{"nas", "nas-zones", "qota", "qota-local", "embree",
-                                               "grid-index", "brute"}));
+                                               "bullet-mesh", "bullet-heightfield", "grid-index",
+                                               "brute"}));
     for (const std::string& name : names) {
         const auto locator = MakeLocator(name, terrain);
         ASSERT_NE(locator, nullptr) << name;
@@ -390,8 +450,15 @@ TEST(Locators, MemoryPerTriangleOnA13kTriangleGrid) {
     const double n = terrain.mesh.triangle_count();
     const QotaLocator qota(terrain);
     const EmbreeLocator embree(terrain);
+    const BulletHeightfieldLocator heightfield(terrain);
+    const BulletMeshLocator bullet_mesh(terrain);
     EXPECT_GT(qota.MemoryBytes(), 0u);
     EXPECT_GT(embree.MemoryBytes(), 0u);
+    // Bullet's heights are a float per sample (2 bytes a triangle), our id table 4 more.
+    EXPECT_NEAR(double(heightfield.MemoryBytes()) / n, 6.0, 0.5);
+    EXPECT_GT(bullet_mesh.MemoryBytes(), 24 * size_t(n));  // its arrays, then the BVH
+    std::printf("bullet-heightfield %.1f, bullet-mesh %.1f bytes per triangle\n",
+                double(heightfield.MemoryBytes()) / n, double(bullet_mesh.MemoryBytes()) / n);
     std::printf(
         "%u triangles; bytes per triangle: mesh %.1f, grid index %.1f, qota %.1f "
         "(%u nodes, %u leaf entries, depth %u), embree committed %.1f, embree peak %.1f "
