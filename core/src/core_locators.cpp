@@ -90,14 +90,16 @@ bool NasLocator::LongJump(LatticePoint from, LatticePoint q) const {
 
 Locator::Found NasLocator::Find(const Session& session, LatticePoint q, LocateCost& cost) const {
     if (session.triangle == kNoTriangle) return FromIndex(terrain_, q, cost);
-    // Zone 1 first, on the session's copy of its triangle: most queries end here without
-    // reading the mesh.
+    // A long move goes straight to the index: testing the last triangle first would only add a
+    // test (and a mispredicted branch) to what the index does anyway.
+    if (LongJump(session.lattice, q)) return FromIndex(terrain_, q, cost);
+    // Zone 1, on the session's copy of its triangle: most queries end here without reading the
+    // mesh.
     ++cost.triangle_tests;
     if (session.TriangleContains(q)) {
         cost.zone = Zone::kLastTriangle;
         return {session.triangle, true};
     }
-    if (LongJump(session.lattice, q)) return FromIndex(terrain_, q, cost);
     // The walk's first step is the test just made, on the same triangle: not counted again.
     --cost.triangle_tests;
     return Walk(session, q, session.triangle, -1, cost);

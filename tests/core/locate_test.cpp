@@ -204,6 +204,10 @@ TEST(Locate, LongJumpsCanGoToTheIndex) {
     EXPECT_EQ(rb.cost.zone, Zone::kIndex);
     EXPECT_GT(ra.cost.triangle_tests, 50u);
     EXPECT_LT(rb.cost.triangle_tests, 10u);
+    // A long move costs what the index alone does: the last triangle is not tested first.
+    const GridIndexLocator index(terrain);
+    EXPECT_EQ(rb.cost.triangle_tests, index.Locate({40, 40}).cost.triangle_tests);
+    EXPECT_EQ(rb.cost.node_tests, index.Locate({40, 40}).cost.node_tests);
     // A short move still walks.
     EXPECT_EQ(jumper.Follow(b, {40.5, 40.2}).cost.zone, Zone::kLastTriangle);
 }

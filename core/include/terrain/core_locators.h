@@ -47,14 +47,15 @@ class NasZonesLocator final : public Locator {
 };
 
 struct NasOptions {
-    // A move longer than this many mean edge lengths goes to the grid index instead of walking,
-    // when the terrain has no blocked triangles (with them, the path must be walked). 0: never.
+    // A move longer than this many mean edge lengths goes to the grid index instead of walking
+    // (without testing the last triangle first), when the terrain has no blocked triangles
+    // (with them, the path must be walked). 0: never.
     double index_jump_edges = 0.75;
 };
 
 // Ours: the last triangle, then straight on along the path across the edge the point lies
-// beyond (one test per triangle entered), the grid index for a first query and for a path
-// that leaves the footprint. Applies the blocked rule along the path as it walks.
+// beyond (one test per triangle entered), the grid index for a first query, a long move and a
+// path that leaves the footprint. Applies the blocked rule along the path as it walks.
 class NasLocator final : public Locator {
   public:
     explicit NasLocator(const Terrain& terrain, NasOptions options = {});
