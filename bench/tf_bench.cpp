@@ -13,6 +13,7 @@
 #include <random>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "dem_terrain.h"
@@ -24,6 +25,7 @@
 #include "terrain/locators.h"
 #include "terrain/surface.h"
 #include "terrain/tin_simplifier.h"
+#include "terrain/topology.h"
 
 namespace {
 
@@ -213,13 +215,6 @@ std::vector<terrain::TriangleId> OracleAnswers(const terrain::TriangleMesh& mesh
 // neighbouring triangle, a float rounding away (the tolerance tests/baseline states).
 bool IsRayCaster(std::string_view name) { return name == "embree" || name.starts_with("bullet-"); }
 
-bool ShareVertex(const terrain::TriangleMesh& mesh, terrain::TriangleId a, terrain::TriangleId b) {
-    for (uint32_t va : mesh.triangle(a))
-        for (uint32_t vb : mesh.triangle(b))
-            if (va == vb) return true;
-    return false;
-}
-
 struct Agreement {
     uint64_t mismatches = 0;
     uint64_t tolerated = 0;  // ray casters: a neighbour sharing a vertex, height within 1 mm
@@ -248,7 +243,7 @@ Agreement Mismatches(const Locator& locator, const Walk& walk,
                         std::abs(r.height - z) <= 1e-9 * (1 + std::abs(z));
         if (ok) continue;
         if (caster && r.status == terrain::LocateStatus::kOk && std::abs(r.height - z) <= 1e-3 &&
-            ShareVertex(mesh, r.triangle, truth)) {
+            terrain::ShareVertex(mesh, r.triangle, truth)) {
             ++agreement.tolerated;
         } else {
             ++agreement.mismatches;

@@ -19,6 +19,7 @@
 #include "terrain/predicates.h"
 #include "terrain/qota_locators.h"
 #include "terrain/surface.h"
+#include "terrain/topology.h"
 #include "test_meshes.h"
 
 namespace terrain {
@@ -221,13 +222,6 @@ double TriangleDistance(const TriangleMesh& mesh, TriangleId t, LatticePoint q) 
     for (int k = 0; k < 3; ++k)
         inside = inside && Orient(mesh.corner(t, k), mesh.corner(t, (k + 1) % 3), q) >= 0;
     return inside ? 0 : BoundaryDistance(mesh, t, q);
-}
-
-bool ShareVertex(const TriangleMesh& mesh, TriangleId a, TriangleId b) {
-    for (uint32_t va : mesh.triangle(a))
-        for (uint32_t vb : mesh.triangle(b))
-            if (va == vb) return true;
-    return false;
 }
 
 struct FloatTally {

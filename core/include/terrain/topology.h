@@ -14,6 +14,14 @@ namespace terrain {
     return tri[0] == v ? 0 : tri[1] == v ? 1 : tri[2] == v ? 2 : -1;
 }
 
+// Whether triangles a and b have a corner vertex in common (a ray caster's answer on a shared
+// edge or vertex is such a neighbour of the exact one).
+[[nodiscard]] inline bool ShareVertex(const TriangleMesh& mesh, TriangleId a, TriangleId b) {
+    for (uint32_t v : mesh.triangle(a))
+        if (CornerOf(mesh, b, v) >= 0) return true;
+    return false;
+}
+
 // Calls fn(triangle, corner) for every triangle of the fan around corner `k` of triangle `t`,
 // `t` included, in counter-clockwise order. An open fan (a border vertex) starts at its most
 // clockwise triangle; a closed one at `t`. Returns true if the fan is closed.
