@@ -14,6 +14,10 @@ endforeach()
 if(NOT command)
   message(FATAL_ERROR "expect_failure: no command after --")
 endif()
+# Both required: without them any exit, or any output, would pass.
+if("${EXIT_CODE}" STREQUAL "" OR "${MESSAGE}" STREQUAL "")
+  message(FATAL_ERROR "expect_failure: give -DEXIT_CODE and a non-empty -DMESSAGE")
+endif()
 execute_process(COMMAND ${command} RESULT_VARIABLE code OUTPUT_VARIABLE out ERROR_VARIABLE err
                 TIMEOUT 60)
 if(NOT "${code}" STREQUAL "${EXIT_CODE}")

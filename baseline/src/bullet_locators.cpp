@@ -46,13 +46,16 @@ BulletLocator::BulletLocator(const Terrain& terrain)
         highest = std::max(highest, double(mesh.vertex(v).z));
     }
     z_origin_ = (lowest + highest) / 2;
+    low_ = static_cast<float>(lowest - z_origin_);
+    high_ = static_cast<float>(highest - z_origin_);
+    ray_top_ = high_ + 1;
+    ray_bottom_ = low_ - 1;
 }
 
 BulletLocator::~BulletLocator() = default;
 
 void BulletLocator::Place(std::unique_ptr<btCollisionShape> shape, double origin_x, double origin_y,
-                          double origin_z, float lowest, float highest) {
-    // lowest and highest are local heights (less z_origin_), as the shape's.
+                          double origin_z) {
     shape_ = std::move(shape);
     object_ = std::make_unique<btCollisionObject>();
     object_->setCollisionShape(shape_.get());
@@ -60,8 +63,6 @@ void BulletLocator::Place(std::unique_ptr<btCollisionShape> shape, double origin
     placed.setIdentity();
     placed.setOrigin(btVector3(btScalar(origin_x), btScalar(origin_y), btScalar(origin_z)));
     object_->setWorldTransform(placed);
-    ray_top_ = highest + 1;
-    ray_bottom_ = lowest - 1;
 }
 
 bool BulletLocator::Cast(LatticePoint q, int& part, int& triangle_index) const {
@@ -89,15 +90,12 @@ BulletHeightfieldLocator::BulletHeightfieldLocator(const Terrain& terrain)
     // extent from the bounds; every corner must then sit on a grid node.
     double min_x = std::numeric_limits<double>::infinity(), min_y = min_x;
     double max_x = -min_x, max_y = -min_x;
-    float lowest = std::numeric_limits<float>::infinity(), highest = -lowest;
     for (uint32_t v = 0; v < mesh.vertex_count(); ++v) {
         const MeshVertex& mv = mesh.vertex(v);
         min_x = std::min(min_x, double(mv.xy.x));
         max_x = std::max(max_x, double(mv.xy.x));
         min_y = std::min(min_y, double(mv.xy.y));
         max_y = std::max(max_y, double(mv.xy.y));
-        lowest = std::min(lowest, mv.z);
-        highest = std::max(highest, mv.z);
     }
     auto area2 = [&](TriangleId t) {
         const LatticePoint a = mesh.corner(t, 0), b = mesh.corner(t, 1), c = mesh.corner(t, 2);
@@ -168,14 +166,12 @@ BulletHeightfieldLocator::BulletHeightfieldLocator(const Terrain& terrain)
     dy_ = dy;
     flipped_ = flipped == 1;
     // Bullet centres the shape on its bounding box: place it at the grid's centre.
-    const auto low = static_cast<float>(lowest - z_origin_);
-    const auto high = static_cast<float>(highest - z_origin_);
     auto shape = std::make_unique<btHeightfieldTerrainShape>(
-        int(width), int(length), heights_.data(), low, high, 2, flipped == 1);
+        int(width), int(length), heights_.data(), low_, high_, 2, flipped == 1);
     shape->setLocalScaling(
         btVector3(btScalar(dx * quantum_), btScalar(dy * quantum_), btScalar(1)));
     Place(std::move(shape), (min_x + max_x) / 2 * quantum_, (min_y + max_y) / 2 * quantum_,
-          (double(low) + high) / 2, low, high);
+          (double(low_) + high_) / 2);
 }
 
 BulletHeightfieldLocator::~BulletHeightfieldLocator() = default;
@@ -202,14 +198,11 @@ Locator::Found BulletHeightfieldLocator::Find(const Session&, LatticePoint q,
 BulletMeshLocator::BulletMeshLocator(const Terrain& terrain) : BulletLocator(terrain) {
     const TriangleMesh& mesh = terrain.mesh;
     vertices_.resize(size_t{mesh.vertex_count()} * 3);
-    float lowest = std::numeric_limits<float>::infinity(), highest = -lowest;
     for (uint32_t v = 0; v < mesh.vertex_count(); ++v) {
         const MeshVertex& mv = mesh.vertex(v);
         vertices_[3 * size_t{v}] = static_cast<float>(mv.xy.x * quantum_);
         vertices_[3 * size_t{v} + 1] = static_cast<float>(mv.xy.y * quantum_);
         vertices_[3 * size_t{v} + 2] = static_cast<float>(mv.z - z_origin_);
-        lowest = std::min(lowest, vertices_[3 * size_t{v} + 2]);
-        highest = std::max(highest, vertices_[3 * size_t{v} + 2]);
     }
     // In the mesh's order, so that Bullet's triangle index is our TriangleId (padding included:
     // a padding triangle has no area, so no ray hits it).
@@ -226,7 +219,7 @@ BulletMeshLocator::BulletMeshLocator(const Terrain& terrain) : BulletLocator(ter
                  size_t(bvh->getQuantizedNodeArray().capacity()) * sizeof(btQuantizedBvhNode) +
                  size_t(bvh->getSubtreeInfoArray().capacity()) * sizeof(btBvhSubtreeInfo) +
                  size_t(bvh->getLeafNodeArray().capacity()) * sizeof(btOptimizedBvhNode);
-    Place(std::move(shape), 0, 0, 0, lowest, highest);
+    Place(std::move(shape), 0, 0, 0);
 }
 
 BulletMeshLocator::~BulletMeshLocator() = default;

@@ -31,15 +31,16 @@ class BulletLocator : public Locator {
 
   protected:
     explicit BulletLocator(const Terrain& terrain);
-    // Takes the shape, placed at `origin` (local metres), and the terrain's local height range.
+    // Takes the shape, placed at `origin` (local metres).
     void Place(std::unique_ptr<btCollisionShape> shape, double origin_x, double origin_y,
-               double origin_z, float lowest, float highest);
+               double origin_z);
     // The hit of the vertical ray at q: Bullet's shape part and triangle index, false if none.
     [[nodiscard]] bool Cast(LatticePoint q, int& part, int& triangle_index) const;
 
     double quantum_ = 1;
     // Heights are local too: less the middle of the terrain's range (float precision again).
     double z_origin_ = 0;
+    float low_ = 0, high_ = 0;  // the terrain's lowest and highest local heights
 
   private:
     std::unique_ptr<btCollisionShape> shape_;
