@@ -41,9 +41,10 @@ PAPER_SIZES = [972, 3996, 13346]
 FULL_SIZES = PAPER_SIZES + [1_000_000, 16_000_000]
 QUICK_SIZES = PAPER_SIZES + [250_000]
 LOCATOR_ORDER = ["nas", "nas-zones", "qota", "qota-local", "embree", "bullet-mesh",
-                 "bullet-heightfield", "grid-index", "brute"]
-# Ray casters count no triangle tests: left out of the tests-per-query tables and plots.
-RAY_CASTERS = ("embree", "bullet-mesh", "bullet-heightfield")
+                 "bullet-heightfield", "cgal", "grid-index", "brute"]
+# Libraries that expose no triangle-test count (the ray casters, CGAL): left out of the
+# tests-per-query tables and plots.
+UNCOUNTED = ("embree", "bullet-mesh", "bullet-heightfield", "cgal")
 LOCATOR_ROLE = {
     "nas": "ours: the last triangle, then a directed walk; the grid index for long jumps",
     "nas-zones": "the paper's neighbouring area search (zones 1-3, then the path)",
@@ -52,6 +53,7 @@ LOCATOR_ROLE = {
     "embree": "Embree 3 vertical ray cast (collision detection)",
     "bullet-mesh": "Bullet 3 btBvhTriangleMeshShape, a vertical ray test (a physics engine's mesh)",
     "bullet-heightfield": "Bullet 3 btHeightfieldTerrainShape, a vertical ray test (DEMs only)",
+    "cgal": "CGAL's constrained triangulation, locate() hinted with the last face",
     "grid-index": "a uniform grid of buckets, every query from scratch",
     "brute": "every triangle in index order (collision detection without a structure)",
 }
@@ -564,7 +566,7 @@ def section_table3(data, notes):
     header = ["locator", "role", "paper (Table 3)"] + [f"R = {r:g}" for r in data.ratios]
     rows = []
     for loc in data.locators:
-        if loc in RAY_CASTERS:
+        if loc in UNCOUNTED:
             continue
         cells = []
         for r in data.ratios:
@@ -852,7 +854,7 @@ def plot_tests(data, path):
     figure, axes = plt.subplots(rows, columns, figsize=(12, 4.6 * rows), squeeze=False)
     for axis, (kind, size) in zip(axes.flat, panels):
         for loc in data.locators:
-            if loc in RAY_CASTERS:
+            if loc in UNCOUNTED:
                 continue
             points = [(r, data.value(kind, size, loc, r, "tests_per_query")) for r in data.ratios]
             points = [(r, v) for r, v in points if v]

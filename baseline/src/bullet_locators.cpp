@@ -195,7 +195,9 @@ Locator::Found BulletHeightfieldLocator::Find(const Session&, LatticePoint q,
     return {triangles_[slot]};
 }
 
-BulletMeshLocator::BulletMeshLocator(const Terrain& terrain) : BulletLocator(terrain) {
+BulletMeshLocator::BulletMeshLocator(const Terrain& terrain, uint32_t part_triangles)
+    : BulletLocator(terrain),
+      part_triangles_(std::clamp<uint32_t>(part_triangles, 1, kPartTriangles)) {
     const TriangleMesh& mesh = terrain.mesh;
     vertices_.resize(size_t{mesh.vertex_count()} * 3);
     for (uint32_t v = 0; v < mesh.vertex_count(); ++v) {
@@ -204,15 +206,26 @@ BulletMeshLocator::BulletMeshLocator(const Terrain& terrain) : BulletLocator(ter
         vertices_[3 * size_t{v} + 1] = static_cast<float>(mv.xy.y * quantum_);
         vertices_[3 * size_t{v} + 2] = static_cast<float>(mv.z - z_origin_);
     }
-    // In the mesh's order, so that Bullet's triangle index is our TriangleId (padding included:
-    // a padding triangle has no area, so no ray hits it).
+    // In the mesh's order (padding included: a padding triangle has no area, so no ray hits
+    // it), in parts: Bullet's quantized BVH packs the triangle index into 21 bits (a mesh of
+    // over 2M triangles in one part crashed it) and the part number beside it in 10.
     indices_.resize(size_t{mesh.triangle_count()} * 3);
     for (TriangleId t = 0; t < mesh.triangle_count(); ++t)
         for (int k = 0; k < 3; ++k)
             indices_[3 * size_t{t} + size_t(k)] = static_cast<int>(mesh.triangle(t)[size_t(k)]);
-    arrays_ = std::make_unique<btTriangleIndexVertexArray>(
-        int(mesh.triangle_count()), indices_.data(), int(3 * sizeof(int)), int(mesh.vertex_count()),
-        vertices_.data(), int(3 * sizeof(float)));
+    arrays_ = std::make_unique<btTriangleIndexVertexArray>();
+    for (uint32_t first = 0; first < mesh.triangle_count(); first += part_triangles_) {
+        btIndexedMesh part;
+        part.m_numTriangles = int(std::min(part_triangles_, mesh.triangle_count() - first));
+        part.m_triangleIndexBase =
+            reinterpret_cast<const unsigned char*>(indices_.data() + 3 * size_t{first});
+        part.m_triangleIndexStride = int(3 * sizeof(int));
+        part.m_numVertices = int(mesh.vertex_count());
+        part.m_vertexBase = reinterpret_cast<const unsigned char*>(vertices_.data());
+        part.m_vertexStride = int(3 * sizeof(float));
+        part.m_vertexType = PHY_FLOAT;
+        arrays_->addIndexedMesh(part, PHY_INTEGER);
+    }
     auto shape = std::make_unique<btBvhTriangleMeshShape>(arrays_.get(), true, true);
     btOptimizedBvh* bvh = shape->getOptimizedBvh();
     bvh_bytes_ = sizeof(btBvhTriangleMeshShape) + sizeof(btOptimizedBvh) +
@@ -231,11 +244,10 @@ size_t BulletMeshLocator::MemoryBytes() const {
 Locator::Found BulletMeshLocator::Find(const Session&, LatticePoint q, LocateCost& cost) const {
     cost.zone = Zone::kIndex;  // Bullet's node and triangle tests are not exposed: left 0
     int part = -1, index = -1;
-    if (!Cast(q, part, index) || index < 0 ||
-        static_cast<uint32_t>(index) >= terrain_.mesh.triangle_count()) {
-        return {};
-    }
-    return {static_cast<TriangleId>(index)};
+    if (!Cast(q, part, index) || part < 0 || index < 0) return {};
+    const uint64_t t = uint64_t(part) * part_triangles_ + uint64_t(index);
+    if (t >= terrain_.mesh.triangle_count()) return {};
+    return {static_cast<TriangleId>(t)};
 }
 
 }  // namespace terrain

@@ -1,6 +1,7 @@
 #include "terrain/locators.h"
 
 #include "terrain/bullet_locators.h"
+#include "terrain/cgal_locator.h"
 #include "terrain/embree_locator.h"
 #include "terrain/qota_locators.h"
 
@@ -12,12 +13,13 @@ std::unique_ptr<Locator> MakeLocator(std::string_view name, const Terrain& terra
     if (name == "embree") return std::make_unique<EmbreeLocator>(terrain);
     if (name == "bullet-heightfield") return std::make_unique<BulletHeightfieldLocator>(terrain);
     if (name == "bullet-mesh") return std::make_unique<BulletMeshLocator>(terrain);
+    if (name == "cgal") return std::make_unique<CgalLocator>(terrain);
     return MakeCoreLocator(name, terrain);
 }
 
 std::vector<std::string> AllLocatorNames() {
-    return {"nas",         "nas-zones",          "qota",       "qota-local", "embree",
-            "bullet-mesh", "bullet-heightfield", "grid-index", "brute"};
+    return {"nas",         "nas-zones",          "qota", "qota-local", "embree",
+            "bullet-mesh", "bullet-heightfield", "cgal", "grid-index", "brute"};
 }
 
 }  // namespace terrain

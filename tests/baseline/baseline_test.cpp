@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "terrain/bullet_locators.h"
+#include "terrain/cgal_locator.h"
 #include "terrain/embree_locator.h"
 #include "terrain/height_grid.h"
 #include "terrain/locators.h"
@@ -33,16 +34,16 @@ using testing::MeshCase;
 using testing::OracleMeshCase;
 
 // ---------------------------------------------------------------------------------------------
-// QOTA and QOTA with locality: exact, like every core locator.
+// QOTA, QOTA with locality and CGAL's hinted locate: exact, like every core locator.
 
-class QotaOracle : public ::testing::TestWithParam<MeshCase> {};
+class ExactBaselineOracle : public ::testing::TestWithParam<MeshCase> {};
 
-TEST_P(QotaOracle, AgreesWithBruteForceAtEveryStepLength) {
+TEST_P(ExactBaselineOracle, AgreesWithBruteForceAtEveryStepLength) {
     const MeshCase& c = GetParam();
     const Terrain terrain = Terrain::Make(testing::MustBuild(c.make()));
     const TriangleMesh& mesh = terrain.mesh;
     std::mt19937_64 rng(42);
-    for (const char* name : {"qota", "qota-local"}) {
+    for (const char* name : {"qota", "qota-local", "cgal"}) {
         const auto locator = MakeLocator(name, terrain);
         ASSERT_NE(locator, nullptr);
         int mismatches = 0;
@@ -60,7 +61,8 @@ TEST_P(QotaOracle, AgreesWithBruteForceAtEveryStepLength) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Meshes, QotaOracle, ::testing::ValuesIn(testing::OracleMeshCases()),
+INSTANTIATE_TEST_SUITE_P(Meshes, ExactBaselineOracle,
+                         ::testing::ValuesIn(testing::OracleMeshCases()),
                          [](const auto& param_info) { return param_info.param.name; });
 
 // A 3 x 3 grid of unit cells from (0, 0), kept in input order (cell (r, c) holds triangles
@@ -394,8 +396,19 @@ TEST(BulletLocatorTest, TheHeightfieldTakesBothRowOrdersAndRefusesWhatIsNotAComp
     }
     const Terrain holes = Terrain::Make(testing::MustBuild(OracleMeshCase("grid_holes").make()));
     EXPECT_THROW((void)BulletHeightfieldLocator(holes), std::runtime_error);
+    // The mesh BVH in parts (Bullet's index holds 2^21 triangles a part; 16M needs 16 of 2^20):
+    // here parts of 100 triangles, answers as exact as in one part.
+    const BulletMeshLocator parts(tin, 100);
+    std::mt19937_64 rng(9);
+    FloatTally walk;
+    CheckFloatCaster(parts, testing::RandomWaypointWalk(tin.mesh.bounds(), 5, 2000, rng), "parts",
+                     walk);
+    EXPECT_EQ(walk.beyond, 0);
+    EXPECT_GE(walk.exact, 0.998 * walk.total());
+    EXPECT_GT(tin.mesh.triangle_count(), 300u);
     const Terrain empty{};
     EXPECT_THROW((void)BulletMeshLocator(empty), std::runtime_error);
+    EXPECT_THROW((void)CgalLocator(empty), std::runtime_error);
 }
 
 TEST(EmbreeLocatorTest, ReportsMemoryAndCosts) {
@@ -424,8 +437,8 @@ TEST(Locators, FactoryKnowsEveryName) {
         Terrain::Make(testing::MustBuild(testing::GridInput(10, 10, 10, 0, 0, testing::Hills)));
     const std::vector<std::string> names = AllLocatorNames();
     EXPECT_EQ(names, (std::vector<std::string>{"nas", "nas-zones", "qota", "qota-local", "embree",
-                                               "bullet-mesh", "bullet-heightfield", "grid-index",
-                                               "brute"}));
+                                               "bullet-mesh", "bullet-heightfield", "cgal",
+                                               "grid-index", "brute"}));
     for (const std::string& name : names) {
         const auto locator = MakeLocator(name, terrain);
         ASSERT_NE(locator, nullptr) << name;
@@ -446,13 +459,16 @@ TEST(Locators, MemoryPerTriangleOnA13kTriangleGrid) {
     const EmbreeLocator embree(terrain);
     const BulletHeightfieldLocator heightfield(terrain);
     const BulletMeshLocator bullet_mesh(terrain);
+    const CgalLocator cgal(terrain);
+    EXPECT_GT(cgal.MemoryBytes(), 50 * size_t(n));  // CGAL's vertex and face records
     EXPECT_GT(qota.MemoryBytes(), 0u);
     EXPECT_GT(embree.MemoryBytes(), 0u);
     // Bullet's heights are a float per sample (2 bytes a triangle), our id table 4 more.
     EXPECT_NEAR(double(heightfield.MemoryBytes()) / n, 6.0, 0.5);
     EXPECT_GT(bullet_mesh.MemoryBytes(), 24 * size_t(n));  // its arrays, then the BVH
-    std::printf("bullet-heightfield %.1f, bullet-mesh %.1f bytes per triangle\n",
-                double(heightfield.MemoryBytes()) / n, double(bullet_mesh.MemoryBytes()) / n);
+    std::printf("bullet-heightfield %.1f, bullet-mesh %.1f, cgal %.1f bytes per triangle\n",
+                double(heightfield.MemoryBytes()) / n, double(bullet_mesh.MemoryBytes()) / n,
+                double(cgal.MemoryBytes()) / n);
     std::printf(
         "%u triangles; bytes per triangle: mesh %.1f, grid index %.1f, qota %.1f "
         "(%u nodes, %u leaf entries, depth %u), embree committed %.1f, embree peak %.1f "

@@ -74,20 +74,25 @@ class BulletHeightfieldLocator final : public BulletLocator {
 };
 
 // btBvhTriangleMeshShape over the mesh (quantized AABB compression on, as Bullet recommends for
-// large static meshes); Bullet's triangle index is our TriangleId.
+// large static meshes), in parts of up to kPartTriangles (its 21-bit triangle index): our
+// TriangleId is part * part size + Bullet's triangle index.
 class BulletMeshLocator final : public BulletLocator {
   public:
-    explicit BulletMeshLocator(const Terrain& terrain);
+    // `part_triangles`: fewer than kPartTriangles (tests) gives more parts.
+    explicit BulletMeshLocator(const Terrain& terrain, uint32_t part_triangles = kPartTriangles);
     ~BulletMeshLocator() override;
     [[nodiscard]] std::string_view name() const override { return "bullet-mesh"; }
     // The vertex and index arrays Bullet reads and its BVH's nodes.
     [[nodiscard]] size_t MemoryBytes() const override;
+
+    static constexpr uint32_t kPartTriangles = 1u << 20;
 
   protected:
     [[nodiscard]] Found Find(const Session& session, LatticePoint q,
                              LocateCost& cost) const override;
 
   private:
+    uint32_t part_triangles_;
     std::vector<float> vertices_;
     std::vector<int> indices_;
     std::unique_ptr<btTriangleIndexVertexArray> arrays_;

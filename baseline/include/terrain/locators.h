@@ -10,14 +10,14 @@
 
 namespace terrain {
 
-// "qota", "qota-local", "embree", "bullet-mesh", "bullet-heightfield" from the baselines, the
-// rest from MakeCoreLocator. Returns null for an unknown name. Throws std::runtime_error if
+// "qota", "qota-local", "embree", "bullet-mesh", "bullet-heightfield", "cgal" from the baselines,
+// the rest from MakeCoreLocator. Returns null for an unknown name. Throws std::runtime_error if
 // Embree cannot build its scene, or for bullet-heightfield on a terrain that is not a complete
 // grid.
 [[nodiscard]] std::unique_ptr<Locator> MakeLocator(std::string_view name, const Terrain& terrain);
 
 // Every name MakeLocator knows, ours first: nas, nas-zones, qota, qota-local, embree,
-// bullet-mesh, bullet-heightfield, grid-index, brute.
+// bullet-mesh, bullet-heightfield, cgal, grid-index, brute.
 [[nodiscard]] std::vector<std::string> AllLocatorNames();
 
 }  // namespace terrain
