@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <ostream>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -305,6 +306,10 @@ void CheckFloatCaster(const Locator& caster, const std::vector<Vec2>& points,
 struct CasterCase {
     std::string locator;
     MeshCase mesh;
+    // What gtest prints for the parameter (its bytes otherwise).
+    friend void PrintTo(const CasterCase& c, std::ostream* out) {
+        *out << c.locator << " on " << c.mesh.name;
+    }
 };
 
 class FloatCasterOracle : public ::testing::TestWithParam<CasterCase> {};
