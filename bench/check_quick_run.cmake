@@ -30,8 +30,8 @@ foreach(line IN LISTS lines)
   math(EXPR count "${count} + 1")
 endforeach()
 list(REMOVE_DUPLICATES locators)
-foreach(expected nas nas-zones qota qota-local embree bullet-mesh bullet-heightfield cgal grid-index
-                 brute)
+foreach(expected nas nas-grid nas-zones qota qota-local embree bullet-mesh bullet-heightfield cgal
+                 grid-index brute)
   if(NOT expected IN_LIST locators)
     message(FATAL_ERROR "no rows for locator ${expected}")
   endif()

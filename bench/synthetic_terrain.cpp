@@ -65,10 +65,9 @@ MeshInput Jittered(uint32_t nx, uint32_t ny, uint64_t seed) {
 
 }  // namespace
 
-MeshInput GridTerrain(uint64_t triangles) {
+HeightGrid SyntheticDem(uint64_t triangles) {
     uint32_t nx = 0, ny = 0;
     GridShape(triangles, nx, ny);
-    // A DEM: samples on the grid, triangulated by the core's own diagonal rule.
     HeightGrid grid;
     grid.columns = nx + 1;
     grid.rows = ny + 1;
@@ -81,7 +80,7 @@ MeshInput GridTerrain(uint64_t triangles) {
         for (uint32_t c = 0; c < grid.columns; ++c)
             grid.heights[size_t{r} * grid.columns + c] =
                 static_cast<float>(Hills(grid.x0 + c * grid.dx, grid.y0 + r * grid.dy));
-    return TriangulateGrid(grid);
+    return grid;
 }
 
 MeshInput IrregularTerrain(uint64_t triangles, uint64_t seed) {

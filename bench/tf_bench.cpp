@@ -3,6 +3,7 @@
 // ns per query (median of repetitions), mismatches against the brute-force oracle and bytes
 // per triangle, as a table or as JSON lines.
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +21,7 @@
 #include "synthetic_terrain.h"
 #include "terrain/core_locators.h"
 #include "terrain/embree_locator.h"
+#include "terrain/grid_locator.h"
 #include "terrain/height_grid.h"
 #include "terrain/load_error.h"
 #include "terrain/locators.h"
@@ -220,11 +222,32 @@ struct Agreement {
     uint64_t tolerated = 0;  // ray casters: a neighbour sharing a vertex, height within 1 mm
 };
 
+// nas-grid's triangle ids are the grid layout's: its answer agrees when its triangle has the
+// oracle's corners (or, at a border vertex that two triangles hold, has q as a corner) and its
+// height is the mesh's bit for bit.
+bool GridAgrees(const terrain::GridSurface& grid, const LocateResult& r,
+                const terrain::TriangleMesh& mesh, terrain::TriangleId truth,
+                terrain::LatticePoint q, double z) {
+    if (r.status != terrain::LocateStatus::kOk ||
+        std::bit_cast<uint64_t>(r.height) != std::bit_cast<uint64_t>(z)) {
+        return false;
+    }
+    const terrain::GridSurface::Triangle t = grid.Get(r.triangle);
+    bool same = true, at_corner = false;
+    for (int i = 0; i < 3; ++i) {
+        same = same && t.corner[i] == mesh.corner(truth, i);
+        at_corner = at_corner || t.corner[i] == q;
+    }
+    return same || at_corner;
+}
+
 // Disagreements with the oracle on the sampled queries, run with the walk's own sessions.
 Agreement Mismatches(const Locator& locator, const Walk& walk,
                      const std::vector<terrain::TriangleId>& answers, size_t walkers) {
     const terrain::TriangleMesh& mesh = locator.terrain().mesh;
     const bool caster = IsRayCaster(locator.name());
+    const auto* on_grid = dynamic_cast<const terrain::NasGridLocator*>(&locator);
+    const terrain::GridSurface* grid = on_grid ? &on_grid->grid() : nullptr;
     std::vector<Session> sessions(walkers);
     for (size_t w = 0; w < walkers; ++w) (void)locator.Follow(sessions[w], walk.starts[w]);
     Agreement agreement;
@@ -237,6 +260,10 @@ Agreement Mismatches(const Locator& locator, const Walk& walk,
         }
         const terrain::LatticePoint q = mesh.frame().Snap(walk.queries[i]);
         const double z = terrain::HeightAt(mesh, truth, q);
+        if (grid != nullptr) {
+            agreement.mismatches += !GridAgrees(*grid, r, mesh, truth, q, z);
+            continue;
+        }
         // Ties: a border vertex may lie in two triangles, both with the same height there.
         const bool ok = r.status == terrain::LocateStatus::kOk &&
                         (r.triangle == truth || mesh.Contains(r.triangle, q)) &&
@@ -260,6 +287,7 @@ struct Spec {
 // A terrain's input before its tables, and where it came from.
 struct Prepared {
     terrain::MeshInput input;
+    std::optional<terrain::HeightGrid> grid;  // DEMs: the raster, for its grid layout
     bool skip = false;
     std::string name;                  // without the triangle count
     std::string source = "synthetic";  // "synthetic", else the DEM's file name
@@ -309,11 +337,16 @@ Prepared Prepare(const Spec& spec, const Options& o, const terrain::bench::DemSo
         const terrain::GridReadResult grid = terrain::ReadAsciiGrid(o.real);
         if (!grid.ok()) throw terrain::LoadError(grid.error);
         p.input = terrain::TriangulateGrid(grid.grid);
+        p.grid = grid.grid;
         p.name = "real";
         p.source = std::filesystem::path(o.real).filename().string();
     } else if (dem == nullptr) {
-        p.input = spec.kind == "dem" ? tb::GridTerrain(spec.size)
-                                     : tb::IrregularTerrain(spec.size, o.seed);
+        if (spec.kind == "dem") {
+            p.grid = tb::SyntheticDem(spec.size);
+            p.input = terrain::TriangulateGrid(*p.grid);
+        } else {
+            p.input = tb::IrregularTerrain(spec.size, o.seed);
+        }
         p.name = spec.kind;
     } else {
         bool resampled = false;
@@ -335,6 +368,7 @@ Prepared Prepare(const Spec& spec, const Options& o, const terrain::bench::DemSo
         const terrain::HeightGrid metric = tb::InMetres(*dem, grid.grid);
         if (spec.kind == "dem") {
             p.input = terrain::TriangulateGrid(metric);
+            p.grid = metric;
         } else {
             terrain::SimplifyResult tin =
                 terrain::SimplifyGrid(metric, {.target_triangles = spec.size});
@@ -521,8 +555,16 @@ int main(int argc, char** argv) {
                 std::fprintf(stderr, "tf-bench: %s\n", built.message.c_str());
                 return 1;
             }
-            const terrain::Terrain world = terrain::Terrain::Make(std::move(built.mesh));
+            terrain::Terrain world = terrain::Terrain::Make(std::move(built.mesh));
             const double mesh_ms = Millis(t0);
+            double grid_ms = 0;
+            if (prepared.grid) {
+                t0 = Clock::now();
+                world.grid = std::make_shared<const terrain::GridSurface>(
+                    terrain::GridSurface::Build(*prepared.grid));
+                prepared.grid.reset();
+                grid_ms = Millis(t0);
+            }
             const terrain::TriangleMesh& mesh = world.mesh;
             const std::string name = prepared.name + "-" + std::to_string(mesh.triangle_count());
 
@@ -545,9 +587,9 @@ int main(int argc, char** argv) {
                 try {
                     locator = terrain::MakeLocator(loc_name, world);
                 } catch (const std::exception& e) {
-                    // Bullet's heightfield holds complete grids only: not TINs (a stated
-                    // limit of that baseline, not a failure of the run).
-                    if (loc_name == "bullet-heightfield") {
+                    // Bullet's heightfield holds complete grids only, and nas-grid rasters
+                    // only: not TINs (stated limits of these layouts, not failures of the run).
+                    if (loc_name == "bullet-heightfield" || loc_name == "nas-grid") {
                         std::fprintf(stderr, "tf-bench: %s skipped on %s: %s\n", loc_name.c_str(),
                                      name.c_str(), e.what());
                         continue;
@@ -559,7 +601,9 @@ int main(int argc, char** argv) {
                     std::fprintf(stderr, "tf-bench: unknown locator '%s'\n", loc_name.c_str());
                     return 2;
                 }
-                entries.push_back({loc_name, std::move(locator), Millis(t0), {}, {}});
+                // The grid layout's build is the raster's copy, made with the terrain.
+                const double build_ms = loc_name == "nas-grid" ? grid_ms : Millis(t0);
+                entries.push_back({loc_name, std::move(locator), build_ms, {}, {}});
             }
             terrain::NasLocator pure_walk(world, {.index_jump_edges = 0});  // floor: 1 + crossings
 
@@ -589,8 +633,11 @@ int main(int argc, char** argv) {
                     const uint64_t bad = agreement.mismatches;
                     const double structure =
                         double(e.locator->MemoryBytes()) / mesh.triangle_count();
+                    // nas-grid reads the grid layout only: its bytes are the layout's.
+                    const bool own_layout = e.name == "nas-grid";
                     const double bytes =
-                        double(mesh.MemoryBytes()) / mesh.triangle_count() + structure;
+                        (own_layout ? 0 : double(mesh.MemoryBytes()) / mesh.triangle_count()) +
+                        structure;
                     const auto* embree =
                         dynamic_cast<const terrain::EmbreeLocator*>(e.locator.get());
                     const double peak =
@@ -636,7 +683,7 @@ int main(int argc, char** argv) {
                             name.c_str(), kind.c_str(), mesh.triangle_count(), e.name.c_str(),
                             ratio, used.queries.size(), run.tests, run.nodes, floor, median,
                             static_cast<unsigned long long>(bad), bytes, structure,
-                            e.build_ms + mesh_ms);
+                            e.build_ms + (own_layout ? 0 : mesh_ms));
                     }
                     std::fflush(stdout);
                 }

@@ -3,6 +3,8 @@
 add_library(terrain_core
   src/core_locators.cpp
   src/grid_index.cpp
+  src/grid_locator.cpp
+  src/grid_surface.cpp
   src/height_grid.cpp
   src/locator.cpp
   src/mesh_builder.cpp

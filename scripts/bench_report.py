@@ -40,13 +40,15 @@ SECOND_DEM = (os.path.join(DEM_DIR, "topotoolbox_srtm_bigtujunga30m_utm11.tif"),
 PAPER_SIZES = [972, 3996, 13346]
 FULL_SIZES = PAPER_SIZES + [1_000_000, 16_000_000]
 QUICK_SIZES = PAPER_SIZES + [250_000]
-LOCATOR_ORDER = ["nas", "nas-zones", "qota", "qota-local", "embree", "bullet-mesh",
+LOCATOR_ORDER = ["nas", "nas-grid", "nas-zones", "qota", "qota-local", "embree", "bullet-mesh",
                  "bullet-heightfield", "cgal", "grid-index", "brute"]
 # Libraries that expose no triangle-test count (the ray casters, CGAL): left out of the
 # tests-per-query tables and plots.
 UNCOUNTED = ("embree", "bullet-mesh", "bullet-heightfield", "cgal")
 LOCATOR_ROLE = {
     "nas": "ours: the last triangle, then a directed walk; the grid index for long jumps",
+    "nas-grid": "ours on a raster's grid layout: the last triangle, then the cell by arithmetic "
+                "(DEMs only)",
     "nas-zones": "the paper's neighbouring area search (zones 1-3, then the path)",
     "qota": "QOTA: a quadtree from the root every query",
     "qota-local": "the paper's improved QOTA: the last triangle first",

@@ -12,6 +12,9 @@ namespace terrain::server {
 
 std::vector<std::string> ServedLocatorNames() {
     std::vector<std::string> names = AllLocatorNames();
+    // nas-grid answers in the grid layout's triangle ids, and the server reads normals, hints
+    // and paths from the mesh layout: not served until packs keep the grid layout.
+    std::erase(names, "nas-grid");
     names.emplace_back(kNullLocator);
     return names;
 }

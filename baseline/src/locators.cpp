@@ -18,8 +18,8 @@ std::unique_ptr<Locator> MakeLocator(std::string_view name, const Terrain& terra
 }
 
 std::vector<std::string> AllLocatorNames() {
-    return {"nas",         "nas-zones",          "qota", "qota-local", "embree",
-            "bullet-mesh", "bullet-heightfield", "cgal", "grid-index", "brute"};
+    return {"nas",         "nas-grid",           "nas-zones", "qota",       "qota-local", "embree",
+            "bullet-mesh", "bullet-heightfield", "cgal",      "grid-index", "brute"};
 }
 
 }  // namespace terrain

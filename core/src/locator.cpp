@@ -42,7 +42,7 @@ const char* ToString(LocateStatus status) {
 }
 
 Terrain Terrain::Make(TriangleMesh mesh, double triangles_per_cell) {
-    Terrain terrain{std::move(mesh), {}};
+    Terrain terrain{std::move(mesh), {}, nullptr};
     terrain.index = GridIndex::Build(terrain.mesh, triangles_per_cell);
     return terrain;
 }

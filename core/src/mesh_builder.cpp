@@ -98,6 +98,15 @@ std::string PointText(const Vec3& p) {
 
 }  // namespace
 
+LatticeFrame LatticeFrameFor(const Bounds& bounds) {
+    LatticeFrame frame;
+    frame.origin_x = (bounds.min_x + bounds.max_x) / 2;
+    frame.origin_y = (bounds.min_y + bounds.max_y) / 2;
+    frame.quantum = ChooseQuantum(bounds);
+    frame.inverse_quantum = 1 / frame.quantum;
+    return frame;
+}
+
 // Fills a TriangleMesh's private tables; the only writer of TriangleMesh.
 class MeshAssembler {
   public:
@@ -179,10 +188,7 @@ BuildResult MeshAssembler::Build(const MeshInput& input, const BuildOptions& opt
     MeshTables& tables = mesh.t_;
     tables.bounds = bounds;
     LatticeFrame& frame = tables.frame;
-    frame.origin_x = (bounds.min_x + bounds.max_x) / 2;
-    frame.origin_y = (bounds.min_y + bounds.max_y) / 2;
-    frame.quantum = ChooseQuantum(bounds);
-    frame.inverse_quantum = 1 / frame.quantum;
+    frame = LatticeFrameFor(bounds);
     auto storage = std::make_shared<Storage>();
     auto& vertices = storage->vertices;
 

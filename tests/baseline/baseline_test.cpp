@@ -16,6 +16,7 @@
 #include "terrain/bullet_locators.h"
 #include "terrain/cgal_locator.h"
 #include "terrain/embree_locator.h"
+#include "terrain/grid_surface.h"
 #include "terrain/height_grid.h"
 #include "terrain/locators.h"
 #include "terrain/predicates.h"
@@ -438,19 +439,29 @@ TEST(EmbreeLocatorTest, RejectsAnEmptyMesh) {
 // The factory, and the memory table.
 
 TEST(Locators, FactoryKnowsEveryName) {
-    const Terrain terrain =
-        Terrain::Make(testing::MustBuild(testing::GridInput(10, 10, 10, 0, 0, testing::Hills)));
+    // A raster (11 x 11 samples, 10 m apart) in both layouts, so that nas-grid is made too.
+    HeightGrid grid{11, 11, 0, 0, 10, 10, {}};
+    for (uint32_t r = 0; r < grid.rows; ++r)
+        for (uint32_t c = 0; c < grid.columns; ++c)
+            grid.heights.push_back(static_cast<float>(testing::Hills(c * 10.0, r * 10.0)));
+    Terrain terrain = Terrain::Make(testing::MustBuild(TriangulateGrid(grid)));
+    terrain.grid = std::make_shared<const GridSurface>(GridSurface::Build(grid));
     const std::vector<std::string> names = AllLocatorNames();
-    EXPECT_EQ(names, (std::vector<std::string>{"nas", "nas-zones", "qota", "qota-local", "embree",
-                                               "bullet-mesh", "bullet-heightfield", "cgal",
-                                               "grid-index", "brute"}));
+    EXPECT_EQ(names, (std::vector<std::string>{"nas", "nas-grid", "nas-zones", "qota", "qota-local",
+                                               "embree", "bullet-mesh", "bullet-heightfield",
+                                               "cgal", "grid-index", "brute"}));
+    const double expected = MakeLocator("brute", terrain)->Locate({42, 57}).height;
     for (const std::string& name : names) {
         const auto locator = MakeLocator(name, terrain);
         ASSERT_NE(locator, nullptr) << name;
         EXPECT_EQ(locator->name(), name);
         const LocateResult r = locator->Locate({42, 57});
         EXPECT_EQ(r.status, LocateStatus::kOk) << name;
-        EXPECT_NEAR(r.height, HeightAt(terrain.mesh, r.triangle, Vec2{42, 57}), 1e-9) << name;
+        // Mesh locators answer a mesh triangle; nas-grid the grid layout's, with the same height.
+        if (name != "nas-grid") {
+            EXPECT_NEAR(r.height, HeightAt(terrain.mesh, r.triangle, Vec2{42, 57}), 1e-9) << name;
+        }
+        EXPECT_NEAR(r.height, expected, 1e-4) << name;  // ray casters cast in float
     }
     EXPECT_EQ(MakeLocator("nope", terrain), nullptr);
 }

@@ -10,6 +10,7 @@
 
 #include "gdal_grid.h"
 #include "terrain/core_locators.h"
+#include "terrain/grid_locator.h"
 #include "terrain/height_grid.h"
 #include "terrain/predicates.h"
 #include "test_meshes.h"
@@ -99,13 +100,12 @@ TEST(WalkProperty, VisitsExactlyTheTrianglesTheSegmentCrosses) {
     }
 }
 
-// FollowBatch answers exactly as Follow does, entity by entity, for every core locator.
-void ExpectBatchEqualsFollow(const Terrain& terrain, const std::string& label) {
-    const TriangleMesh& mesh = terrain.mesh;
+// FollowBatch answers exactly as Follow does, entity by entity.
+void ExpectBatchEqualsFollow(const Locator* locator, const std::string& label) {
+    const TriangleMesh& mesh = locator->terrain().mesh;
+    const std::string name(locator->name());
     constexpr size_t kWalkers = 150;  // more than one of the batch's chunks
-    for (const std::string& name : CoreLocatorNames()) {
-        if (name == "brute") continue;
-        const auto locator = MakeCoreLocator(name, terrain);
+    {
         for (double ratio : kStepRatios) {
             std::mt19937_64 rng(77);
             std::vector<std::vector<Vec2>> walks;
@@ -145,10 +145,35 @@ void ExpectBatchEqualsFollow(const Terrain& terrain, const std::string& label) {
 }
 
 TEST(FollowBatch, AnswersExactlyAsFollow) {
-    for (const char* name : {"irregular", "irregular_holes", "grid_blocked"}) {
-        ExpectBatchEqualsFollow(
-            Terrain::Make(testing::MustBuild(testing::OracleMeshCase(name).make())), name);
+    for (const char* mesh : {"irregular", "irregular_holes", "grid_blocked"}) {
+        const Terrain terrain =
+            Terrain::Make(testing::MustBuild(testing::OracleMeshCase(mesh).make()));
+        for (const std::string& name : CoreLocatorNames()) {
+            if (name != "brute")
+                ExpectBatchEqualsFollow(MakeCoreLocator(name, terrain).get(), mesh);
+        }
+        // nas's batch of three passes runs on large meshes only: here on a small one too.
+        const NasLocator passes(terrain, {.batch_prefetch_above_bytes = 0});
+        ExpectBatchEqualsFollow(&passes, std::string(mesh) + ", three passes");
     }
+}
+
+TEST(FollowBatch, GridLayoutAnswersExactlyAsFollow) {
+    // A raster with voids, in both layouts; nas-grid with and without its prefetching pass.
+    HeightGrid grid{60, 50, 500000, 4000500, 10, -10, {}};
+    std::mt19937_64 rng(3);
+    for (uint32_t r = 0; r < grid.rows; ++r)
+        for (uint32_t c = 0; c < grid.columns; ++c)
+            grid.heights.push_back(
+                rng() % 20 == 0 ? NAN
+                                : float(testing::Hills(500000 + c * 10.0, 4000500 - r * 10.0)));
+    Terrain terrain = Terrain::Make(testing::MustBuild(TriangulateGrid(grid)));
+    terrain.grid = std::make_shared<const GridSurface>(GridSurface::Build(grid));
+    ExpectBatchEqualsFollow(MakeCoreLocator("nas", terrain).get(), "voids");
+    const NasGridLocator prefetching(terrain, {.prefetch_above_bytes = 0});
+    const NasGridLocator plain(terrain, {.prefetch_above_bytes = -1});
+    ExpectBatchEqualsFollow(&prefetching, "voids, prefetching");
+    ExpectBatchEqualsFollow(&plain, "voids");
 }
 
 TEST(OracleRealDem, WhiteboxVermontUtm) {

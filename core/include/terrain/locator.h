@@ -17,10 +17,15 @@
 
 namespace terrain {
 
-// A mesh with its global index: what a locator needs, built once and shared read-only.
+class GridSurface;  // terrain/grid_surface.h
+
+// A mesh with its global index: what a locator needs, built once and shared read-only. A
+// terrain triangulated from a raster may also carry the raster's grid layout, which "nas-grid"
+// answers from instead of the mesh.
 struct Terrain {
     TriangleMesh mesh;
     GridIndex index;
+    std::shared_ptr<const GridSurface> grid;  // or null
 
     [[nodiscard]] static Terrain Make(TriangleMesh mesh, double triangles_per_cell = 4);
     // Bytes per triangle of the mesh's tables and the index, everything included.
@@ -84,7 +89,8 @@ class Locator {
     // One query of an entity at world position p: finds the ground, applies the blocked rule
     // along the path from the session's last position, and updates the session (unchanged when
     // the answer is outside or invalid). Thread-safe for distinct sessions.
-    [[nodiscard]] LocateResult Follow(Session& session, Vec2 p) const;
+    // Mesh locators answer through Find; a locator of another layout answers here.
+    [[nodiscard]] virtual LocateResult Follow(Session& session, Vec2 p) const;
     // A query with no history.
     [[nodiscard]] LocateResult Locate(Vec2 p) const {
         Session fresh;
@@ -92,9 +98,8 @@ class Locator {
     }
     // Queries of many entities at once (one message of a simulation host): results[i] is
     // Follow(*sessions[i], points[i]), the same answers bit for bit. A locator may override it
-    // to overlap the entities' memory accesses; none does yet: a prefetching pipeline for nas
-    // measured no faster at 16M triangles and slower on small meshes. The sessions must be
-    // distinct.
+    // to overlap the entities' memory accesses (nas and nas-grid do, on terrains larger than
+    // the caches). The sessions must be distinct.
     virtual void FollowBatch(std::span<Session* const> sessions, std::span<const Vec2> points,
                              std::span<LocateResult> results) const;
 
@@ -124,8 +129,9 @@ class Locator {
     const Terrain& terrain_;
 };
 
-// The locators of the core: "brute", "grid-index", "nas-zones", "nas". Returns null for any
-// other name (baselines with other dependencies live outside the core).
+// The locators of the core: "brute", "grid-index", "nas-zones", "nas" (CoreLocatorNames: the
+// mesh locators) and "nas-grid" (a raster's grid layout, for terrains that carry one). Returns
+// null for any other name (baselines with other dependencies live outside the core).
 [[nodiscard]] std::unique_ptr<Locator> MakeCoreLocator(std::string_view name,
                                                        const Terrain& terrain);
 [[nodiscard]] std::vector<std::string> CoreLocatorNames();

@@ -73,6 +73,10 @@ struct BuildResult {
 // names the fault. Degenerate triangles, duplicate points and clockwise triangles are repaired
 // and counted; everything else that is not a terrain (a single-valued surface over the plan)
 // is an error.
+// The lattice BuildMesh puts a mesh on, from the bounds of its triangles' points: the origin at
+// their centre and the smallest power-of-two quantum that keeps them within the lattice's range.
+[[nodiscard]] LatticeFrame LatticeFrameFor(const Bounds& bounds);
+
 [[nodiscard]] BuildResult BuildMesh(const MeshInput& input, const BuildOptions& options = {});
 
 }  // namespace terrain

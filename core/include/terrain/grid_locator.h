@@ -1,0 +1,53 @@
+// "nas-grid": the neighbouring area search on the grid layout of a raster (GridSurface): the
+// session's own triangle first, as "nas" does, then the cell under the point by arithmetic.
+#pragma once
+
+#include "terrain/grid_surface.h"
+#include "terrain/locator.h"
+
+namespace terrain {
+
+// Answers from terrain.grid alone (the mesh is not read), with the same sessions as the mesh
+// locators and answers equal to theirs bit for bit; its triangle ids are the grid layout's.
+// Refuses (std::invalid_argument) a terrain without a grid layout, and one with blocked
+// triangles: the grid layout has no blocked bits yet.
+struct NasGridOptions {
+    // On a grid of more than this many bytes, FollowBatch first starts loading the cells of all
+    // the entities that left their triangle, then answers them: their cache misses overlap
+    // (2.1x faster at R = 1 on 16M triangles). On a grid in L2 the extra pass measured up to
+    // 6% slower at R >= 0.25. Negative: never.
+    double prefetch_above_bytes = 256 << 10;
+};
+
+class NasGridLocator final : public Locator {
+  public:
+    explicit NasGridLocator(const Terrain& terrain, NasGridOptions options = {});
+    [[nodiscard]] std::string_view name() const override { return "nas-grid"; }
+    [[nodiscard]] size_t MemoryBytes() const override { return grid_.MemoryBytes(); }
+
+    [[nodiscard]] LocateResult Follow(Session& session, Vec2 p) const override;
+    void FollowBatch(std::span<Session* const> sessions, std::span<const Vec2> points,
+                     std::span<LocateResult> results) const override;
+
+    [[nodiscard]] const GridSurface& grid() const { return grid_; }
+
+  protected:
+    // Unused: Follow is this locator's own.
+    [[nodiscard]] Found Find(const Session& session, LatticePoint q,
+                             LocateCost& cost) const override;
+
+  private:
+    // Follow's checks before the search: false (with the status set) for an invalid position
+    // or one beyond the bounds, else q is p snapped.
+    [[nodiscard]] bool Admit(Vec2 p, LatticePoint& q, LocateResult& result) const;
+    // Answers from the session's copy of its triangle when q lies in it.
+    [[nodiscard]] bool OnSessionTriangle(Session& session, LatticePoint q,
+                                         LocateResult& result) const;
+    // Answers from the cell under q, and stands the session there.
+    void FromCell(Session& session, LatticePoint q, LocateResult& result) const;
+
+    const GridSurface& grid_;
+    bool prefetch_;
+};
+
+}  // namespace terrain

@@ -1,0 +1,106 @@
+// The grid layout of a raster terrain: the samples themselves, with no vertex, triangle or
+// neighbour tables. Its triangles are TriangulateGrid's, found from the cell a point falls in.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "terrain/height_grid.h"
+#include "terrain/huge_page_allocator.h"
+#include "terrain/mesh.h"
+#include "terrain/types.h"
+
+namespace terrain {
+
+// The samples sit on the lattice of the mesh that BuildMesh makes of TriangulateGrid(grid), so
+// both layouts snap a position alike and a triangle has the same corners, in the same order,
+// with the same heights: answers equal the mesh layout's bit for bit.
+//
+// Triangle ids come from cells: id = 2 * (r * (columns - 1) + c) + slot for cell (c, r), whose
+// corners are a = (c, r), b = (c + 1, r), d = (c, r + 1), e = (c + 1, r + 1). Slot 0 is the
+// triangle with edge a-b ((a, b, e), or (a, b, d) when the cell is split on b-d), slot 1 the one
+// with edge d-e ((a, e, d) or (b, e, d)). An id whose triangle a void removed names none
+// (Exists). Immutable after Build: any number of threads may query it.
+class GridSurface {
+  public:
+    // A triangle as a session copies it: corners counter-clockwise, their heights, and the
+    // triangle across each edge (corner i to corner i + 1), kNoTriangle at a border or a void.
+    struct Triangle {
+        LatticePoint corner[3];
+        float z[3];
+        TriangleId neighbor[3];
+    };
+
+    // Throws std::invalid_argument when the grid makes no triangle, has more than 2^31 cells,
+    // or is too fine for the lattice (two columns or rows snap to one lattice line).
+    [[nodiscard]] static GridSurface Build(const HeightGrid& grid);
+
+    [[nodiscard]] uint32_t columns() const { return columns_; }
+    [[nodiscard]] uint32_t rows() const { return rows_; }
+    // Ids run from 0 to triangle_count() - 1; those a void removed are not triangles.
+    [[nodiscard]] uint32_t triangle_count() const { return 2 * cells_x_ * (rows_ - 1); }
+    [[nodiscard]] uint32_t surface_triangle_count() const { return surface_triangles_; }
+    [[nodiscard]] const LatticeFrame& frame() const { return frame_; }
+    // Bounds of the samples on triangles (the mesh layout's vertex bounds).
+    [[nodiscard]] const Bounds& bounds() const { return bounds_; }
+    // No nodata sample: every cell holds both its triangles.
+    [[nodiscard]] bool complete() const { return complete_; }
+
+    [[nodiscard]] bool Exists(TriangleId t) const;
+    // t must exist.
+    [[nodiscard]] Triangle Get(TriangleId t) const;
+    // The triangle containing q under EdgeAdmits' tie-break (the footprint's border and the
+    // edges along voids closed), or kNoTriangle; `out` is set to it (Get) when found. Adds the
+    // triangles it tested to `tests`: one inside a cell of a complete grid (the side of the
+    // cell's diagonal), else one or two, up to eight for a point on a cell corner.
+    [[nodiscard]] TriangleId Find(LatticePoint q, uint32_t& tests, Triangle& out) const;
+
+    // Starts loading the samples of the cell under q, so that a batch overlaps the cache misses
+    // of its entities instead of waiting for each in turn. No effect beyond the grid.
+    void Prefetch(LatticePoint q) const;
+
+    // Bytes of the samples and the lattice lines.
+    [[nodiscard]] size_t MemoryBytes() const;
+
+  private:
+    // A corner of a cell: (column, row) offsets 0 or 1 from its cell's (c, r).
+    struct Offset {
+        uint8_t dc, dr;
+    };
+
+    [[nodiscard]] bool Valid(uint32_t c, uint32_t r) const;
+    // Whether cell (c, r) is split on a-e (else on b-d).
+    [[nodiscard]] bool SplitAE(uint32_t c, uint32_t r) const;
+    // The corners of cell (c, r)'s triangle `slot` in the mesh's order; false when none.
+    [[nodiscard]] bool Corners(uint32_t c, uint32_t r, uint32_t slot, Offset out[3]) const;
+    [[nodiscard]] TriangleId Id(uint32_t c, uint32_t r, uint32_t slot) const {
+        return 2 * (r * cells_x_ + c) + slot;
+    }
+    // The triangle across the edge u-v of cell (c, r)'s triangle `slot`, or kNoTriangle.
+    [[nodiscard]] TriangleId Across(uint32_t c, uint32_t r, uint32_t slot, Offset u,
+                                    Offset v) const;
+    [[nodiscard]] TriangleId IfExists(int64_t c, int64_t r, uint32_t slot) const;
+    [[nodiscard]] LatticePoint At(uint32_t c, uint32_t r) const {
+        return {column_x_[c], row_y_[r]};
+    }
+    void Fill(uint32_t c, uint32_t r, uint32_t slot, Triangle& out) const;
+    void FillComplete(uint32_t c, uint32_t r, uint32_t slot, Triangle& out) const;
+    [[nodiscard]] bool Contains(uint32_t c, uint32_t r, uint32_t slot, const Offset corner[3],
+                                LatticePoint q) const;
+
+    uint32_t columns_ = 0, rows_ = 0, cells_x_ = 0;
+    uint32_t surface_triangles_ = 0;
+    bool complete_ = true;
+    bool ccw_ = true;  // (p, q, s) as listed; else (p, s, q), as TriangulateGrid turns them
+    LatticeFrame frame_;
+    Bounds bounds_;
+    std::vector<int32_t> column_x_, row_y_;  // lattice line of each column and row
+    // The lines as increasing keys (the lattice value times the direction), for the search.
+    std::vector<int32_t> column_key_, row_key_;
+    int32_t column_sign_ = 1, row_sign_ = 1;
+    double columns_per_unit_ = 0, rows_per_unit_ = 0;  // first guess of the search
+    HugeVector<float> heights_;                        // row-major, NaN for nodata
+};
+
+}  // namespace terrain
