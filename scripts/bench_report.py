@@ -387,6 +387,10 @@ class Data:
         self.primary = primary[0]["label"] if primary else None
         self.ratios = sorted({r["step_ratio"] for r in self.rows})
         self.locators = [l for l in LOCATOR_ORDER if any(r["locator"] == l for r in self.rows)]
+        # Per kind: nas-grid and bullet-heightfield answer on DEMs only.
+        self.kind_locators = {k: [l for l in self.locators
+                                  if any(r["locator"] == l and r["kind"] == k for r in self.rows)]
+                              for k in ("tin", "dem")}
         self.loadtest = None
         lt = self.run.get("loadtest", {})
         if lt.get("file") and os.path.exists(os.path.join(out, lt["file"])):
@@ -538,10 +542,20 @@ def section_terrains(data):
                      f"{bad} / {sample:,}"])
     lines += table(["terrain", "kind", "source", "made as", "triangles", "mean edge, m",
                     "TIN error max / RMS, m", "made + tables", "mismatches / checked"], rows)
+    by_locator = {}
+    for r in data.rows:
+        if r["mismatches"]:
+            by_locator[r["locator"]] = by_locator.get(r["locator"], 0) + r["mismatches"]
+    whose = ("" if not by_locator else " (" + ", ".join(
+        f"`{loc}` {n:,}" for loc, n in sorted(by_locator.items())) + ")")
+    bullet = (" Bullet accepts a ray's hit up to 10^-4 of the triangle's size outside its edges "
+              "(`btTriangleRaycastCallback`'s edge tolerance), so near an edge it may answer the "
+              "neighbour's plane, centimetres off on a steep TIN sliver." if "bullet-mesh" in
+              by_locator else "")
     lines += ["", f"Mismatches against the oracle over the whole run: {mismatches} in "
-              f"{checked:,} checked answers (besides {tolerated:,} answers of the float32 ray "
-              "casters, Embree and Bullet, on the neighbouring triangle at a shared edge, "
-              "their height within 1 mm: the tolerance `tests/baseline` states)."]
+              f"{checked:,} checked answers{whose} (besides {tolerated:,} answers of the float32 "
+              "ray casters, Embree and Bullet, on the neighbouring triangle at a shared edge, "
+              f"their height within 1 mm: the tolerance `tests/baseline` states).{bullet}"]
     resampled = [t for t in data.terrains() if t["resample"] > 1.0001]
     if resampled:
         lines += ["", "Resampled terrains: " + "; ".join(
@@ -567,7 +581,7 @@ def section_table3(data, notes):
               ""]
     header = ["locator", "role", "paper (Table 3)"] + [f"R = {r:g}" for r in data.ratios]
     rows = []
-    for loc in data.locators:
+    for loc in data.kind_locators["tin"]:
         if loc in UNCOUNTED:
             continue
         cells = []
@@ -589,7 +603,7 @@ def section_table3(data, notes):
     lines += ["", "In time (ns per query, median of the repetitions), Embree's ray cast beside "
               "them:", ""]
     rows = []
-    for loc in data.locators:
+    for loc in data.kind_locators["tin"]:
         rows.append([f"`{loc}`"] + [fmt(data.value("tin", size, loc, r, "ns_per_query"))
                                     for r in data.ratios])
     best = [fastest(data, "tin", size, r) for r in data.ratios]
@@ -690,13 +704,16 @@ def section_table4(data, notes):
     rows = []
     primary_sizes = data.sizes()
     for kind in ("tin", "dem"):
-        for loc in data.locators:
+        for loc in data.kind_locators[kind]:
             rows.append([kind.upper(), f"`{loc}`"] +
                         [fmt(data.value(kind, s, loc, r0, "ns_per_query")) for s in primary_sizes])
-        rows.append([kind.upper(), "embree / nas"] +
-                    [ratio_text(data.value(kind, s, "embree", r0, "ns_per_query"),
-                                data.value(kind, s, "nas", r0, "ns_per_query"))
-                     for s in primary_sizes])
+        for ours in ("nas", "nas-grid"):
+            if ours not in data.kind_locators[kind]:
+                continue
+            rows.append([kind.upper(), f"embree / {ours}"] +
+                        [ratio_text(data.value(kind, s, "embree", r0, "ns_per_query"),
+                                    data.value(kind, s, ours, r0, "ns_per_query"))
+                         for s in primary_sizes])
     lines += table(["kind", "locator"] + [size_label(s) for s in primary_sizes], rows)
 
     text = []

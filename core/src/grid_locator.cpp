@@ -30,25 +30,6 @@ NasGridLocator::NasGridLocator(const Terrain& terrain, NasGridOptions options)
       prefetch_(options.prefetch_above_bytes >= 0 &&
                 double(grid_.MemoryBytes()) > options.prefetch_above_bytes) {}
 
-bool NasGridLocator::Admit(Vec2 p, LatticePoint& q, LocateResult& result) const {
-    result.position = p;
-    result.height = NAN;
-    if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
-        result.status = LocateStatus::kInvalidPosition;
-        return false;
-    }
-    // As Locator::Admit: beyond the bounds (with a lattice unit of slack), outside unsnapped.
-    const Bounds& b = grid_.bounds();
-    const double slack = grid_.frame().quantum;
-    if (p.x < b.min_x - slack || p.x > b.max_x + slack || p.y < b.min_y - slack ||
-        p.y > b.max_y + slack) {
-        result.status = LocateStatus::kOutside;
-        return false;
-    }
-    q = grid_.frame().Snap(p);
-    return true;
-}
-
 bool NasGridLocator::OnSessionTriangle(Session& session, LatticePoint q,
                                        LocateResult& result) const {
     if (session.triangle == kNoTriangle) return false;
@@ -89,7 +70,8 @@ void NasGridLocator::FromCell(Session& session, LatticePoint q, LocateResult& re
 LocateResult NasGridLocator::Follow(Session& session, Vec2 p) const {
     LocateResult result;
     LatticePoint q;
-    if (Admit(p, q, result) && !OnSessionTriangle(session, q, result)) {
+    if (AdmitWithin(grid_.bounds(), grid_.frame(), p, q, result) &&
+        !OnSessionTriangle(session, q, result)) {
         FromCell(session, q, result);
     }
     return result;
@@ -115,7 +97,8 @@ void NasGridLocator::FollowBatch(std::span<Session* const> sessions, std::span<c
             LocateResult& result = results[i];
             result = {};
             LatticePoint q;
-            if (!Admit(points[i], q, result) || OnSessionTriangle(*sessions[i], q, result)) {
+            if (!AdmitWithin(grid_.bounds(), grid_.frame(), points[i], q, result) ||
+                OnSessionTriangle(*sessions[i], q, result)) {
                 continue;
             }
             grid_.Prefetch(q);

@@ -73,7 +73,11 @@ void StandOn(const TriangleMesh& mesh, Session& session, TriangleId t, LatticePo
 }  // namespace
 
 bool Locator::Admit(Vec2 p, LatticePoint& q, LocateResult& result) const {
-    const TriangleMesh& mesh = terrain_.mesh;
+    return AdmitWithin(terrain_.mesh.bounds(), terrain_.mesh.frame(), p, q, result);
+}
+
+bool Locator::AdmitWithin(const Bounds& b, const LatticeFrame& frame, Vec2 p, LatticePoint& q,
+                          LocateResult& result) {
     result.position = p;
     result.height = NAN;
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
@@ -82,14 +86,13 @@ bool Locator::Admit(Vec2 p, LatticePoint& q, LocateResult& result) const {
     }
     // Beyond the vertices' bounds (with a lattice unit of slack for snapping): outside, and
     // never snapped, so any finite coordinate is safe.
-    const Bounds& b = mesh.bounds();
-    const double slack = mesh.frame().quantum;
+    const double slack = frame.quantum;
     if (p.x < b.min_x - slack || p.x > b.max_x + slack || p.y < b.min_y - slack ||
         p.y > b.max_y + slack) {
         result.status = LocateStatus::kOutside;
         return false;
     }
-    q = mesh.frame().Snap(p);
+    q = frame.Snap(p);
     return true;
 }
 

@@ -37,9 +37,6 @@ class NasGridLocator final : public Locator {
                              LocateCost& cost) const override;
 
   private:
-    // Follow's checks before the search: false (with the status set) for an invalid position
-    // or one beyond the bounds, else q is p snapped.
-    [[nodiscard]] bool Admit(Vec2 p, LatticePoint& q, LocateResult& result) const;
     // Answers from the session's copy of its triangle when q lies in it.
     [[nodiscard]] bool OnSessionTriangle(Session& session, LatticePoint q,
                                          LocateResult& result) const;

@@ -125,6 +125,9 @@ class Locator {
     // Follow's checks before Find: sets result.status and returns false for an invalid or
     // out-of-bounds position, else snaps p into q.
     [[nodiscard]] bool Admit(Vec2 p, LatticePoint& q, LocateResult& result) const;
+    // Admit's rule for any layout: its bounds and its lattice.
+    [[nodiscard]] static bool AdmitWithin(const Bounds& bounds, const LatticeFrame& frame, Vec2 p,
+                                          LatticePoint& q, LocateResult& result);
 
     const Terrain& terrain_;
 };
