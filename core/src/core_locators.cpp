@@ -132,22 +132,40 @@ Locator::Found NasLocator::StepOff(const Session& session, LatticePoint q, int e
 
 void NasLocator::FollowBatch(std::span<Session* const> sessions, std::span<const Vec2> points,
                              std::span<LocateResult> results) const {
-    // Three passes over each chunk of entities, so that their cache misses overlap instead of
-    // following one another: answer those still on their triangle (no mesh read) and start
-    // loading the triangle the others step into; then start loading its corners; then walk.
+    // The entities of each chunk are located side by side, one memory read each per round, so
+    // that their cache misses overlap instead of following one another. First those still on
+    // their triangle are answered (no mesh read) while what each other one needs next is
+    // fetched: the triangle its walk steps into, or its cell of the grid index. Then, round
+    // after round, every walker's triangle has its corners fetched, is tested, and the next one
+    // is fetched. The walks are WalkToward's and the index's, step for step, costs included.
     if (!batch_prefetch_) {
         Locator::FollowBatch(sessions, points, results);
         return;
     }
     const TriangleMesh& mesh = terrain_.mesh;
+    const GridIndex& index = terrain_.index;
+    const bool blocked_rule = mesh.has_blocked();
     constexpr size_t kChunk = 64;
-    struct Pending {
-        uint32_t index;
-        int exit;  // the edge the walk leaves the session's triangle by; -2: the grid index
-        LatticePoint q;
-        LocateCost cost;
+    enum class State : uint8_t {
+        kIndex,      // waiting for its index cell (fetched)
+        kWalking,    // `triangle` (fetched) is the next to test
+        kFound,      // `triangle` is the answer (kNoTriangle: outside)
+        kBlocked,    // the path meets blocked triangle `from` across edge `exit` of `triangle`
+        kAfterWalk,  // an index walk that did not end: GridIndex::AfterWalk
     };
-    Pending pending[kChunk];
+    struct Walker {
+        uint32_t entity;
+        State state;
+        bool from_index;  // the answer comes from the index (its path not yet checked)
+        LatticePoint q;
+        LatticePoint origin;  // where the walk's path starts
+        LocateCost cost;
+        TriangleId triangle;
+        TriangleId from;  // kWalking: the triangle it came from (none: entry -1)
+        int exit;
+        uint32_t steps;
+    };
+    Walker walkers[kChunk];
     for (size_t begin = 0; begin < points.size(); begin += kChunk) {
         const size_t end = std::min(points.size(), begin + kChunk);
         size_t count = 0;
@@ -155,43 +173,151 @@ void NasLocator::FollowBatch(std::span<Session* const> sessions, std::span<const
             Session& session = *sessions[i];
             LatticePoint q;
             if (!Admit(points[i], q, results[i])) continue;
+            Walker& w = walkers[count];
+            w = {static_cast<uint32_t>(i),
+                 State::kIndex,
+                 true,
+                 q,
+                 session.lattice,
+                 {},
+                 kNoTriangle,
+                 kNoTriangle,
+                 -1,
+                 0};
             if (session.triangle == kNoTriangle || LongJump(session.lattice, q)) {
-                pending[count++] = {static_cast<uint32_t>(i), -2, q, {}};
+                index.Prefetch(q);
+                ++count;
                 continue;
             }
-            LocateCost cost;
-            ++cost.triangle_tests;
+            ++w.cost.triangle_tests;
             if (session.TriangleContains(q)) {
                 // What Complete does for a query on the session's triangle, inline.
-                cost.zone = Zone::kLastTriangle;
+                w.cost.zone = Zone::kLastTriangle;
                 LocateResult& r = results[i];
                 r.status = LocateStatus::kOk;
                 r.triangle = session.triangle;
                 r.position = points[i];
                 r.height = PlaneHeight(session.corner, session.z, q);
-                r.cost = cost;
+                r.cost = w.cost;
                 session.lattice = q;
                 continue;
             }
-            const int exit = ExitFromSession(session, q, cost);
-            if (exit >= 0 && session.neighbor[exit] != kNoTriangle) {
-                __builtin_prefetch(&mesh.record(session.neighbor[exit]));
+            ++count;
+            // StepOff, with the next triangle fetched instead of entered.
+            w.from_index = false;
+            const int exit = ExitFromSession(session, q, w.cost);
+            if (exit < 0) {
+                w.cost.zone = Zone::kLastTriangle;
+                w.state = State::kFound;
+                w.triangle = session.triangle;
+                continue;
             }
-            pending[count++] = {static_cast<uint32_t>(i), exit, q, cost};
+            const TriangleId next = session.neighbor[exit];
+            if (next == kNoTriangle) {  // the path leaves the mesh: the index
+                w.from_index = true;
+                index.Prefetch(q);
+                continue;
+            }
+            w.cost.zone = Zone::kPath;
+            if (blocked_rule && mesh.blocked(next)) {
+                w.state = State::kBlocked;
+                w.triangle = session.triangle;
+                w.from = next;
+                w.exit = exit;
+                continue;
+            }
+            ++w.cost.walk_triangles;
+            w.state = State::kWalking;
+            w.triangle = next;
+            w.from = session.triangle;
+            __builtin_prefetch(&mesh.record(next));
+        }
+        for (bool busy = true; busy;) {
+            busy = false;
+            for (size_t k = 0; k < count; ++k) {
+                Walker& w = walkers[k];
+                if (w.state != State::kIndex) continue;
+                // FromIndex, its cell read.
+                w.cost.zone = Zone::kIndex;
+                w.from_index = true;
+                const GridIndex::Start start = index.Begin(mesh, w.q, w.cost);
+                w.triangle = start.triangle;
+                if (!start.walk) {
+                    w.state = State::kFound;
+                    continue;
+                }
+                w = {w.entity, State::kWalking, true,        w.q, start.from,
+                     w.cost,   start.triangle,  kNoTriangle, -1,  0};
+                __builtin_prefetch(&mesh.record(start.triangle));
+            }
+            for (size_t k = 0; k < count; ++k) {
+                if (walkers[k].state != State::kWalking) continue;
+                for (const uint32_t v : mesh.triangle(walkers[k].triangle)) {
+                    __builtin_prefetch(&mesh.vertex(v));
+                }
+            }
+            for (size_t k = 0; k < count; ++k) {
+                Walker& w = walkers[k];
+                if (w.state != State::kWalking) continue;
+                // One iteration of WalkToward's loop (an index walk ignores blocked triangles).
+                const TriangleId t = w.triangle;
+                ++w.cost.triangle_tests;
+                const auto& tri = mesh.triangle(t);
+                const auto& nb = mesh.neighbors(t);
+                const LatticePoint v[3] = {mesh.vertex(tri[0]).xy, mesh.vertex(tri[1]).xy,
+                                           mesh.vertex(tri[2]).xy};
+                const int entry = w.from == kNoTriangle ? -1 : mesh.EdgeTowards(t, w.from);
+                const int exit = ExitEdge(v, nb.data(), entry, w.origin, w.q, w.cost);
+                if (exit < 0) {
+                    w.state = State::kFound;
+                    continue;
+                }
+                const TriangleId next = nb[static_cast<size_t>(exit)];
+                const bool stop = next == kNoTriangle || w.steps >= mesh.triangle_count();
+                if (next != kNoTriangle && !w.from_index && blocked_rule && mesh.blocked(next)) {
+                    w.state = State::kBlocked;
+                    w.from = next;
+                    w.exit = exit;
+                    continue;
+                }
+                if (stop) {  // left the mesh, or the step limit
+                    if (w.from_index) {
+                        w.state = State::kAfterWalk;
+                    } else {
+                        w.state = State::kIndex;
+                        index.Prefetch(w.q);
+                        busy = true;
+                    }
+                    continue;
+                }
+                ++w.steps;
+                ++w.cost.walk_triangles;
+                w.from = t;
+                w.triangle = next;
+                __builtin_prefetch(&mesh.record(next));
+                busy = true;
+            }
         }
         for (size_t k = 0; k < count; ++k) {
-            const Pending& p = pending[k];
-            if (p.exit < 0) continue;
-            const TriangleId next = sessions[p.index]->neighbor[p.exit];
-            if (next == kNoTriangle) continue;
-            for (const uint32_t v : mesh.triangle(next)) __builtin_prefetch(&mesh.vertex(v));
-        }
-        for (size_t k = 0; k < count; ++k) {
-            Pending& p = pending[k];
-            Session& session = *sessions[p.index];
-            const Found found = p.exit == -2 ? FromIndex(terrain_, p.q, p.cost)
-                                             : StepOff(session, p.q, p.exit, p.cost);
-            results[p.index] = Complete(session, points[p.index], p.q, found, p.cost);
+            Walker& w = walkers[k];
+            Session& session = *sessions[w.entity];
+            Found found;
+            switch (w.state) {
+                case State::kFound:
+                    found = w.from_index ? Found{w.triangle} : Found{w.triangle, true};
+                    break;
+                case State::kBlocked:
+                    found = {w.from, true, true, w.triangle, w.exit};
+                    break;
+                case State::kAfterWalk:
+                    found = {GridIndex::AfterWalk(mesh, w.q, w.cost)};
+                    break;
+                case State::kIndex:
+                case State::kWalking:  // not left by the rounds
+                    found = FromIndex(terrain_, w.q, w.cost);
+                    break;
+            }
+            results[w.entity] = Complete(session, points[w.entity], w.q, found, w.cost);
         }
     }
 }

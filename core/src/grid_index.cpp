@@ -61,7 +61,7 @@ GridIndex GridIndex::Build(const TriangleMesh& mesh, double triangles_per_cell) 
     return index;
 }
 
-TriangleId GridIndex::Find(const TriangleMesh& mesh, LatticePoint q, LocateCost& cost) const {
+size_t GridIndex::CellIndex(LatticePoint q) const {
     // A multiplication instead of two 64-bit divisions. Rounding can only move a point that lies
     // exactly on a cell boundary into the neighbouring cell, whose closed box holds it too, and
     // both cells list (or are wholly inside) every triangle that contains it.
@@ -69,27 +69,46 @@ TriangleId GridIndex::Find(const TriangleMesh& mesh, LatticePoint q, LocateCost&
         static_cast<int64_t>(double(q.x - min_x_) * inverse_cell_), 0, int64_t{nx_} - 1));
     const auto cy = static_cast<uint32_t>(std::clamp<int64_t>(
         static_cast<int64_t>(double(q.y - min_y_) * inverse_cell_), 0, int64_t{ny_} - 1));
-    const uint32_t value = cells_[size_t{cy} * nx_ + cx];
+    return size_t{cy} * nx_ + cx;
+}
+
+void GridIndex::Prefetch(LatticePoint q) const { __builtin_prefetch(&cells_[CellIndex(q)]); }
+
+GridIndex::Start GridIndex::Begin(const TriangleMesh& mesh, LatticePoint q,
+                                  LocateCost& cost) const {
+    const size_t c = CellIndex(q);
+    const uint32_t value = cells_[c];
     ++cost.node_tests;
-    if (value == kEmpty) return kNoTriangle;
+    if (value == kEmpty) return {kNoTriangle, {}, false};
     if (value & kBorderBit) {
         const uint32_t list = value & ~kBorderBit;
         for (uint32_t i = border_offsets_[list]; i < border_offsets_[list + 1]; ++i) {
             ++cost.triangle_tests;
-            if (mesh.Contains(border_items_[i], q)) return border_items_[i];
+            if (mesh.Contains(border_items_[i], q)) return {border_items_[i], {}, false};
         }
-        return kNoTriangle;
+        return {kNoTriangle, {}, false};
     }
     // The segment from the centre to q stays in the cell, which the border does not touch.
-    const WalkOutcome walk =
-        WalkToward(mesh, value, CellCentre(cx, cy), q, false, mesh.triangle_count(), cost);
-    if (walk.end == WalkEnd::kFound) return walk.triangle;
+    return {value, CellCentre(static_cast<uint32_t>(c % nx_), static_cast<uint32_t>(c / nx_)),
+            true};
+}
+
+TriangleId GridIndex::AfterWalk(const TriangleMesh& mesh, LatticePoint q, LocateCost& cost) {
     // Unreachable on a mesh that passed BuildMesh's checks; answer correctly all the same.
     for (TriangleId t = 0; t < mesh.triangle_count(); ++t) {
         ++cost.triangle_tests;
         if (mesh.Contains(t, q)) return t;
     }
     return kNoTriangle;
+}
+
+TriangleId GridIndex::Find(const TriangleMesh& mesh, LatticePoint q, LocateCost& cost) const {
+    const Start start = Begin(mesh, q, cost);
+    if (!start.walk) return start.triangle;
+    const WalkOutcome walk =
+        WalkToward(mesh, start.triangle, start.from, q, false, mesh.triangle_count(), cost);
+    if (walk.end == WalkEnd::kFound) return walk.triangle;
+    return AfterWalk(mesh, q, cost);
 }
 
 GridIndexTables GridIndex::Tables() const {

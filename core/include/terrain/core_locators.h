@@ -51,10 +51,9 @@ struct NasOptions {
     // (without testing the last triangle first), when the terrain has no blocked triangles
     // (with them, the path must be walked). 0: never.
     double index_jump_edges = 0.75;
-    // On a mesh of more than this many bytes, FollowBatch answers in three passes that overlap
-    // the entities' cache misses (it measured 1.35-1.7x faster at R = 0.1-0.25 on 16M
-    // triangles); on a mesh in cache the passes only cost (4-8 ns a query at 13k-250k
-    // triangles). Negative: never.
+    // On a mesh of more than this many bytes, FollowBatch walks its entities side by side, one
+    // memory read each per round, so that their cache misses overlap; on a mesh in cache that
+    // only costs (4-8 ns a query at 13k-250k triangles). Negative: never.
     double batch_prefetch_above_bytes = 16 << 20;
 };
 
@@ -66,7 +65,8 @@ class NasLocator final : public Locator {
     explicit NasLocator(const Terrain& terrain, NasOptions options = {});
     [[nodiscard]] std::string_view name() const override { return "nas"; }
     [[nodiscard]] size_t MemoryBytes() const override { return terrain_.index.MemoryBytes(); }
-    // Follow for each entity, the same answers, with the entities' memory reads overlapped.
+    // Follow for each entity, the same answers and costs, with the entities' memory reads
+    // overlapped on large meshes.
     void FollowBatch(std::span<Session* const> sessions, std::span<const Vec2> points,
                      std::span<LocateResult> results) const override;
 

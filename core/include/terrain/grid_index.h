@@ -39,6 +39,21 @@ class GridIndex {
     // The triangle that contains lattice point q (by TriangleMesh::Contains), or kNoTriangle.
     [[nodiscard]] TriangleId Find(const TriangleMesh& mesh, LatticePoint q, LocateCost& cost) const;
 
+    // Find in steps, for a caller that interleaves many queries' memory reads: Prefetch starts
+    // loading q's cell; Begin reads it and says where the walk starts (or, when `walk` is false,
+    // gives the answer itself); the caller walks WalkToward(mesh, triangle, from, q, false,
+    // mesh.triangle_count(), cost) and, if that does not find q, asks AfterWalk. The same
+    // answer and cost as Find.
+    struct Start {
+        TriangleId triangle = kNoTriangle;
+        LatticePoint from;
+        bool walk = false;
+    };
+    void Prefetch(LatticePoint q) const;
+    [[nodiscard]] Start Begin(const TriangleMesh& mesh, LatticePoint q, LocateCost& cost) const;
+    [[nodiscard]] static TriangleId AfterWalk(const TriangleMesh& mesh, LatticePoint q,
+                                              LocateCost& cost);
+
     [[nodiscard]] size_t MemoryBytes() const;
     [[nodiscard]] uint32_t cell_count() const { return nx_ * ny_; }
     [[nodiscard]] uint32_t border_cell_count() const {
@@ -50,6 +65,7 @@ class GridIndex {
     static constexpr uint32_t kEmpty = 0x7fffffffu;
 
     [[nodiscard]] LatticePoint CellCentre(uint32_t cx, uint32_t cy) const;
+    [[nodiscard]] size_t CellIndex(LatticePoint q) const;
 
     int64_t min_x_ = 0, min_y_ = 0, cell_ = 1;
     double inverse_cell_ = 1;
