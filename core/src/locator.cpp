@@ -76,26 +76,6 @@ bool Locator::Admit(Vec2 p, LatticePoint& q, LocateResult& result) const {
     return AdmitWithin(terrain_.mesh.bounds(), terrain_.mesh.frame(), p, q, result);
 }
 
-bool Locator::AdmitWithin(const Bounds& b, const LatticeFrame& frame, Vec2 p, LatticePoint& q,
-                          LocateResult& result) {
-    result.position = p;
-    result.height = NAN;
-    if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
-        result.status = LocateStatus::kInvalidPosition;
-        return false;
-    }
-    // Beyond the vertices' bounds (with a lattice unit of slack for snapping): outside, and
-    // never snapped, so any finite coordinate is safe.
-    const double slack = frame.quantum;
-    if (p.x < b.min_x - slack || p.x > b.max_x + slack || p.y < b.min_y - slack ||
-        p.y > b.max_y + slack) {
-        result.status = LocateStatus::kOutside;
-        return false;
-    }
-    q = frame.Snap(p);
-    return true;
-}
-
 LocateResult Locator::Follow(Session& session, Vec2 p) const {
     LocateResult result;
     LatticePoint q;

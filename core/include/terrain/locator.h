@@ -2,6 +2,7 @@
 // search, its baselines, the oracle) answers through it, so they are compared on identical work.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <memory>
 #include <span>
@@ -125,9 +126,26 @@ class Locator {
     // Follow's checks before Find: sets result.status and returns false for an invalid or
     // out-of-bounds position, else snaps p into q.
     [[nodiscard]] bool Admit(Vec2 p, LatticePoint& q, LocateResult& result) const;
-    // Admit's rule for any layout: its bounds and its lattice.
-    [[nodiscard]] static bool AdmitWithin(const Bounds& bounds, const LatticeFrame& frame, Vec2 p,
-                                          LatticePoint& q, LocateResult& result);
+    // Admit's rule for any layout: its bounds and its lattice. Inline: every query starts here.
+    [[nodiscard]] static bool AdmitWithin(const Bounds& b, const LatticeFrame& frame, Vec2 p,
+                                          LatticePoint& q, LocateResult& result) {
+        result.position = p;
+        result.height = NAN;
+        if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
+            result.status = LocateStatus::kInvalidPosition;
+            return false;
+        }
+        // Beyond the vertices' bounds (with a lattice unit of slack for snapping): outside, and
+        // never snapped, so any finite coordinate is safe.
+        const double slack = frame.quantum;
+        if (p.x < b.min_x - slack || p.x > b.max_x + slack || p.y < b.min_y - slack ||
+            p.y > b.max_y + slack) {
+            result.status = LocateStatus::kOutside;
+            return false;
+        }
+        q = frame.Snap(p);
+        return true;
+    }
 
     const Terrain& terrain_;
 };
