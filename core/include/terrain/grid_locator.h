@@ -7,10 +7,6 @@
 
 namespace terrain {
 
-// Answers from terrain.grid alone (the mesh is not read), with the same sessions as the mesh
-// locators and answers equal to theirs bit for bit; its triangle ids are the grid layout's.
-// Refuses (std::invalid_argument) a terrain without a grid layout, and one with blocked
-// triangles: the grid layout has no blocked bits yet.
 struct NasGridOptions {
     // On a grid of more than this many bytes, FollowBatch first starts loading the cells of all
     // the entities that left their triangle, then answers them: their cache misses overlap
@@ -19,6 +15,10 @@ struct NasGridOptions {
     double prefetch_above_bytes = 256 << 10;
 };
 
+// Answers from terrain.grid alone (the mesh is not read), with the same sessions as the mesh
+// locators and answers equal to theirs bit for bit; its triangle ids are the grid layout's.
+// Refuses (std::invalid_argument) a terrain without a grid layout, and one with blocked
+// triangles: the grid layout has no blocked bits yet.
 class NasGridLocator final : public Locator {
   public:
     explicit NasGridLocator(const Terrain& terrain, NasGridOptions options = {});
