@@ -191,15 +191,9 @@ void NasLocator::FollowBatch(std::span<Session* const> sessions, std::span<const
             }
             ++w.cost.triangle_tests;
             if (session.TriangleContains(q)) {
-                // What Complete does for a query on the session's triangle, inline.
                 w.cost.zone = Zone::kLastTriangle;
-                LocateResult& r = results[i];
-                r.status = LocateStatus::kOk;
-                r.triangle = session.triangle;
-                r.position = points[i];
-                r.height = PlaneHeight(session.corner, session.z, q);
-                r.cost = w.cost;
-                session.lattice = q;
+                results[i].cost = w.cost;
+                AnswerOnSessionTriangle(session, points[i], q, results[i]);
                 continue;
             }
             ++count;

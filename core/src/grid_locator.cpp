@@ -36,10 +36,7 @@ bool NasGridLocator::OnSessionTriangle(Session& session, LatticePoint q,
     ++result.cost.triangle_tests;
     if (!session.TriangleContains(q)) return false;
     result.cost.zone = Zone::kLastTriangle;
-    result.status = LocateStatus::kOk;
-    result.triangle = session.triangle;
-    result.height = PlaneHeight(session.corner, session.z, q);
-    session.lattice = q;
+    AnswerOnSessionTriangle(session, result.position, q, result);
     return true;
 }
 

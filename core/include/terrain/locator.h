@@ -14,6 +14,7 @@
 #include "terrain/locate_cost.h"
 #include "terrain/mesh.h"
 #include "terrain/predicates.h"
+#include "terrain/surface.h"
 #include "terrain/types.h"
 
 namespace terrain {
@@ -126,6 +127,16 @@ class Locator {
     // Follow's checks before Find: sets result.status and returns false for an invalid or
     // out-of-bounds position, else snaps p into q.
     [[nodiscard]] bool Admit(Vec2 p, LatticePoint& q, LocateResult& result) const;
+    // The answer for q on the session's own triangle, from its copy (what Complete gives in
+    // that case), for locators that answer it before Find; the caller sets the cost.
+    static void AnswerOnSessionTriangle(Session& session, Vec2 p, LatticePoint q,
+                                        LocateResult& result) {
+        result.status = LocateStatus::kOk;
+        result.triangle = session.triangle;
+        result.position = p;
+        result.height = PlaneHeight(session.corner, session.z, q);
+        session.lattice = q;
+    }
     // Admit's rule for any layout: its bounds and its lattice. Inline: every query starts here.
     [[nodiscard]] static bool AdmitWithin(const Bounds& b, const LatticeFrame& frame, Vec2 p,
                                           LatticePoint& q, LocateResult& result) {
