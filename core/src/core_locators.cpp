@@ -171,6 +171,7 @@ void NasLocator::FollowBatch(std::span<Session* const> sessions, std::span<const
         size_t count = 0;
         for (size_t i = begin; i < end; ++i) {
             Session& session = *sessions[i];
+            results[i] = {};  // the caller may reuse its results: Follow starts from none
             LatticePoint q;
             if (!Admit(points[i], q, results[i])) continue;
             Walker& w = walkers[count];

@@ -117,10 +117,11 @@ void ExpectBatchEqualsFollow(const Locator* locator, const std::string& label) {
             std::vector<Session> one(kWalkers), many(kWalkers);
             std::vector<Session*> pointers;
             for (Session& s : many) pointers.push_back(&s);
+            // Reused from step to step, as the server reuses its answers.
+            std::vector<LocateResult> batch(kWalkers);
             for (size_t step = 0; step < 40; ++step) {
                 std::vector<Vec2> points;
                 for (size_t w = 0; w < kWalkers; ++w) points.push_back(walks[w][step]);
-                std::vector<LocateResult> batch(kWalkers);
                 locator->FollowBatch(pointers, points, batch);
                 for (size_t w = 0; w < kWalkers; ++w) {
                     const LocateResult a = locator->Follow(one[w], points[w]);
