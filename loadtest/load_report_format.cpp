@@ -105,11 +105,12 @@ void TableRow(std::string& out, const char* what, const LoadReport& r) {
 std::string FormatTable(const std::string& label, const LoadSpec& spec, const LoadReport& service,
                         const std::optional<LoadReport>& ceiling) {
     std::string out = fmt::format(
-        "{}: {} entities over {} streams, {} Hz, {} updates per message, {} loop, {:.1f} s "
+        "{}: {} entities over {} streams, {} Hz, {} updates per message as {}, {} loop, {:.1f} s "
         "measured after {:.1f} s warm-up\n",
         label, spec.entities, spec.streams, spec.rate_hz,
         spec.batch == 0 ? std::string("a tick") : std::to_string(spec.batch),
-        spec.closed_loop ? "closed" : "open", service.seconds, spec.warmup_s);
+        spec.columns ? "columns" : "rows", spec.closed_loop ? "closed" : "open", service.seconds,
+        spec.warmup_s);
     out += fmt::format(
         "{:<8} {:>12} {:>12} {:>9} {:>9} {:>9} {:>10} {:>6} {:>6} {:>6} {:>6} {:>15} {:>7}\n", "",
         "offered/s", "answered/s", "p50 us", "p99 us", "p99.9 us", "max us", "errors", "lost",
@@ -144,6 +145,7 @@ std::string FormatJson(const std::string& label, const LoadSpec& spec, const Loa
           {"rate_hz", spec.rate_hz},
           {"speed", spec.speed},
           {"batch", spec.batch},
+          {"wire", spec.columns ? "columns" : "rows"},
           {"duration_s", spec.duration_s},
           {"warmup_s", spec.warmup_s},
           {"mode", spec.closed_loop ? "closed" : "open"},

@@ -11,11 +11,13 @@
 #include <mutex>
 #include <optional>
 #include <queue>
+#include <span>
 #include <stdexcept>
 #include <thread>
 
 #include "random_waypoint.h"
 #include "terrain/client/follower.h"
+#include "terrain/client/terrain_client.h"
 #include "terrain/core_locators.h"
 #include "terrain/pack.h"
 #include "terrain/v1/terrain.grpc.pb.h"
@@ -82,6 +84,24 @@ struct CheckedPosition {
     double x = 0, y = 0;
 };
 
+// One update's answer, from a result row or from a row of columns.
+struct Answer {
+    uint64_t entity_id = 0, sequence = 0;
+    v1::LocateStatus status = v1::LOCATE_STATUS_UNSPECIFIED;
+    double height = 0;
+    uint32_t triangle = client::kNoTriangleColumn;
+    uint32_t tests = 0;
+
+    static Answer Of(const v1::EntityResult& r) {
+        return {r.entity_id(),
+                r.sequence(),
+                r.status(),
+                r.height(),
+                r.has_triangle() ? r.triangle().triangle() : client::kNoTriangleColumn,
+                r.tests()};
+    }
+};
+
 // Everything the local copy of the pack says about a point, to compare with an answer.
 class HeightChecker {
   public:
@@ -94,20 +114,19 @@ class HeightChecker {
         locator_ = MakeCoreLocator("nas", pack_.terrain);
     }
     // An empty string when the answer agrees with the local terrain, else what differs.
-    [[nodiscard]] std::string Compare(const v1::EntityResult& result, double x, double y) const {
-        if (result.status() == v1::LOCATE_STATUS_BLOCKED) return {};  // depends on the path
+    [[nodiscard]] std::string Compare(const Answer& answer, double x, double y) const {
+        if (answer.status == v1::LOCATE_STATUS_BLOCKED) return {};  // depends on the path
         const LocateResult local = locator_->Locate({x, y});
         const bool ok = local.status == LocateStatus::kOk;
-        const bool no_ground = result.status() == v1::LOCATE_STATUS_OUTSIDE ||
-                               result.status() == v1::LOCATE_STATUS_NODATA;
-        if ((result.status() == v1::LOCATE_STATUS_OK) != ok || (!ok && !no_ground)) {
-            return "status " + std::to_string(result.status()) + " where the pack says " +
+        const bool no_ground =
+            answer.status == v1::LOCATE_STATUS_OUTSIDE || answer.status == v1::LOCATE_STATUS_NODATA;
+        if ((answer.status == v1::LOCATE_STATUS_OK) != ok || (!ok && !no_ground)) {
+            return "status " + std::to_string(answer.status) + " where the pack says " +
                    std::to_string(static_cast<int>(local.status));
         }
-        if (ok &&
-            (result.height() != local.height || result.triangle().triangle() != local.triangle)) {
-            return "height " + std::to_string(result.height()) + " on triangle " +
-                   std::to_string(result.triangle().triangle()) + " where the pack says " +
+        if (ok && (answer.height != local.height || answer.triangle != local.triangle)) {
+            return "height " + std::to_string(answer.height) + " on triangle " +
+                   std::to_string(answer.triangle) + " where the pack says " +
                    std::to_string(local.height) + " on " + std::to_string(local.triangle);
         }
         return {};
@@ -137,14 +156,25 @@ class Stream {
     void Open(const std::string& target, std::function<void(Stream&)> on_tick_answered) {
         target_ = target;
         on_tick_answered_ = std::move(on_tick_answered);
-        follower_ = std::make_unique<client::Follower>(
-            OwnConnection(target, spec_.security), [this](const v1::EntityResult& r) { OnResult(r); },
-            FollowerOptionsOf(spec_),
-            [this](const grpc::Status& status) {
-                std::lock_guard lock(mutex_);
-                ++errors_;
-                error_messages_.push_back(status.error_message());
-            });
+        auto on_error = [this](const grpc::Status& status) {
+            std::lock_guard lock(mutex_);
+            ++errors_;
+            error_messages_.push_back(status.error_message());
+        };
+        if (spec_.columns) {
+            follower_ = std::make_unique<client::Follower>(
+                OwnConnection(target, spec_.security),
+                [this](const client::ColumnAnswer& a) { OnColumns(a); }, FollowerOptionsOf(spec_),
+                on_error);
+        } else {
+            follower_ = std::make_unique<client::Follower>(
+                OwnConnection(target, spec_.security),
+                [this](const v1::EntityResult& r) {
+                    const Answer answer = Answer::Of(r);
+                    OnAnswers(std::span(&answer, 1));
+                },
+                FollowerOptionsOf(spec_), on_error);
+        }
         if (spec_.stream_lifetime_s > 0) {
             std::exponential_distribution<double> lifetime(1.0 / spec_.stream_lifetime_s);
             reopen_at_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
@@ -194,6 +224,11 @@ class Stream {
             Entity& e = entities_[i];
             e.walker.Step(step);
             updates_.push_back({Id(i, e), e.walker.x(), e.walker.y()});
+            if (spec_.columns) {
+                ids_.push_back(Id(i, e));
+                xs_.push_back(e.walker.x());
+                ys_.push_back(e.walker.y());
+            }
             if (e.check_slot >= 0) {
                 std::lock_guard lock(mutex_);
                 checked_positions_[static_cast<size_t>(e.check_slot)][sequence % kCheckRing] = {
@@ -203,8 +238,17 @@ class Stream {
         const size_t per_message = batch == 0 ? updates_.size() : batch;
         for (size_t at = 0; at < updates_.size(); at += per_message) {
             const size_t n = std::min(per_message, updates_.size() - at);
-            follower_->Send(std::span(updates_).subspan(at, n));
+            if (spec_.columns) {
+                follower_->SendColumns(std::span(ids_).subspan(at, n),
+                                       std::span(xs_).subspan(at, n),
+                                       std::span(ys_).subspan(at, n));
+            } else {
+                follower_->Send(std::span(updates_).subspan(at, n));
+            }
         }
+        ids_.clear();
+        xs_.clear();
+        ys_.clear();
         sent_ += updates_.size();
         return updates_.size();
     }
@@ -296,80 +340,107 @@ class Stream {
         Open(target_, on_tick_answered_);
     }
 
-    void OnResult(const v1::EntityResult& result) {
+    // A columnar answer's rows.
+    void OnColumns(const client::ColumnAnswer& a) {
+        const v1::GroundColumns& g = a.columns.ground();
+        answers_.clear();
+        size_t stale = 0;
+        for (size_t i = 0; i < a.entity_ids.size(); ++i) {
+            if (stale < a.stale_rows.size() && a.stale_rows[stale] == i) {
+                ++stale;
+                continue;
+            }
+            const auto row = static_cast<int>(i);
+            answers_.push_back({a.entity_ids[i], a.sequences[i], g.status(row), g.height(row),
+                                g.triangle(row), g.tests(row)});
+        }
+        OnAnswers(answers_);
+    }
+
+    void OnAnswers(std::span<const Answer> answers) {
         const Clock::time_point now = Clock::now();
-        std::optional<CheckedPosition> to_check;
-        bool tick_done = false;
+        to_check_.clear();
+        size_t ticks_done = 0;
         {
             std::lock_guard lock(mutex_);
-            ++answered_;
-            if (now >= window_from_ && now < window_to_) ++answered_in_window_;
-            const uint64_t id = result.entity_id() & kIdMask;
-            if (id < first_id_ || id - first_id_ >= entities_.size()) {
-                ++unknown_;
-                return;
-            }
-            const size_t index = id - first_id_;
-            Entity& e = entities_[index];
-            const uint64_t incarnation = result.entity_id() >> kIdBits;
-            // The id before the entity's present one may still be answered (in order, before
-            // the new id's first answer); an older one may not.
-            if (incarnation != e.incarnation && incarnation + 1 != e.incarnation) {
-                ++unknown_;
-                return;
-            }
-            const uint64_t sequence =  // the tick
-                result.sequence() +
-                (incarnation == e.incarnation ? e.sequence_base : e.previous_base);
-            if (sequence <= e.last_sequence) {
-                ++duplicates_;
-                return;
-            }
-            if (sequence != e.last_sequence + 1) ++out_of_order_;
-            e.last_sequence = sequence;
-            const auto status = static_cast<size_t>(result.status());
-            if (status < kLocateStatuses) ++by_status_[status];
-            tests_ += result.tests();
-            const Clock::time_point began = Began(sequence);
-            if (began >= window_from_) latency_.Record(now - began);
-            if (now >= timeline_origin_) {
-                const auto bin = static_cast<size_t>(
-                    std::chrono::duration<double>(now - timeline_origin_).count() /
-                    kTimelineBinSeconds);
-                if (bin < kMaxTimelineBins) {
-                    if (timeline_.size() <= bin) timeline_.resize(bin + 1);
-                    ++timeline_[bin].answers;
-                    timeline_[bin].max_latency_ns =
-                        std::max(timeline_[bin].max_latency_ns, (now - began).count());
-                }
-            }
-            if (e.check_slot >= 0 && checker_) {
-                const CheckedPosition& p =
-                    checked_positions_[static_cast<size_t>(e.check_slot)][sequence % kCheckRing];
-                if (p.sequence == sequence) to_check = p;
-            }
-            // Closed loop: the tick is answered once every entity answered its sequence.
-            if (sequence == ticks_answered_ + 1 && ++answered_of_tick_ == entities_.size()) {
-                ++ticks_answered_;
-                answered_of_tick_ = 0;
-                tick_done = true;
+            for (const Answer& answer : answers) {
+                if (const auto p = Record(answer, now, ticks_done))
+                    to_check_.push_back({answer, *p});
             }
         }
-        if (to_check) {
-            const std::string problem = checker_->Compare(result, to_check->x, to_check->y);
+        for (const auto& [answer, at] : to_check_) {
+            const std::string problem = checker_->Compare(answer, at.x, at.y);
             std::lock_guard lock(mutex_);
             ++checked_;
             if (!problem.empty()) {
                 ++mismatches_;
                 if (mismatch_examples_.size() < 5) {
-                    mismatch_examples_.push_back("entity " + std::to_string(result.entity_id()) +
-                                                 " #" + std::to_string(result.sequence()) +
-                                                 " at (" + std::to_string(to_check->x) + ", " +
-                                                 std::to_string(to_check->y) + "): " + problem);
+                    mismatch_examples_.push_back("entity " + std::to_string(answer.entity_id) +
+                                                 " #" + std::to_string(answer.sequence) + " at (" +
+                                                 std::to_string(at.x) + ", " +
+                                                 std::to_string(at.y) + "): " + problem);
                 }
             }
         }
-        if (tick_done && on_tick_answered_) on_tick_answered_(*this);
+        if (on_tick_answered_) {
+            for (size_t i = 0; i < ticks_done; ++i) on_tick_answered_(*this);
+        }
+    }
+
+    // One answer's bookkeeping (under mutex_); returns its position when it is to be checked.
+    std::optional<CheckedPosition> Record(const Answer& answer, Clock::time_point now,
+                                          size_t& ticks_done) {
+        ++answered_;
+        if (now >= window_from_ && now < window_to_) ++answered_in_window_;
+        const uint64_t id = answer.entity_id & kIdMask;
+        if (id < first_id_ || id - first_id_ >= entities_.size()) {
+            ++unknown_;
+            return std::nullopt;
+        }
+        const size_t index = id - first_id_;
+        Entity& e = entities_[index];
+        const uint64_t incarnation = answer.entity_id >> kIdBits;
+        // The id before the entity's present one may still be answered (in order, before the
+        // new id's first answer); an older one may not.
+        if (incarnation != e.incarnation && incarnation + 1 != e.incarnation) {
+            ++unknown_;
+            return std::nullopt;
+        }
+        const uint64_t sequence =  // the tick
+            answer.sequence + (incarnation == e.incarnation ? e.sequence_base : e.previous_base);
+        if (sequence <= e.last_sequence) {
+            ++duplicates_;
+            return std::nullopt;
+        }
+        if (sequence != e.last_sequence + 1) ++out_of_order_;
+        e.last_sequence = sequence;
+        const auto status = static_cast<size_t>(answer.status);
+        if (status < kLocateStatuses) ++by_status_[status];
+        tests_ += answer.tests;
+        const Clock::time_point began = Began(sequence);
+        if (began >= window_from_) latency_.Record(now - began);
+        if (now >= timeline_origin_) {
+            const auto bin =
+                static_cast<size_t>(std::chrono::duration<double>(now - timeline_origin_).count() /
+                                    kTimelineBinSeconds);
+            if (bin < kMaxTimelineBins) {
+                if (timeline_.size() <= bin) timeline_.resize(bin + 1);
+                ++timeline_[bin].answers;
+                timeline_[bin].max_latency_ns =
+                    std::max(timeline_[bin].max_latency_ns, (now - began).count());
+            }
+        }
+        // Closed loop: the tick is answered once every entity answered its sequence.
+        if (sequence == ticks_answered_ + 1 && ++answered_of_tick_ == entities_.size()) {
+            ++ticks_answered_;
+            answered_of_tick_ = 0;
+            ++ticks_done;
+        }
+        if (e.check_slot < 0 || checker_ == nullptr) return std::nullopt;
+        const CheckedPosition& p =
+            checked_positions_[static_cast<size_t>(e.check_slot)][sequence % kCheckRing];
+        if (p.sequence != sequence) return std::nullopt;
+        return p;
     }
 
     // Where an update's round trip starts. Open loop: its tick's planned time, so that a
@@ -385,6 +456,11 @@ class Stream {
     std::vector<Entity> entities_;
     std::vector<std::array<CheckedPosition, kCheckRing>> checked_positions_;
     std::vector<client::EntityUpdate> updates_;
+    std::vector<uint64_t> ids_;  // a columnar tick's columns
+    std::vector<double> xs_, ys_;
+    // The callback's (one at a time per follower): answers of a message and those to check.
+    std::vector<Answer> answers_;
+    std::vector<std::pair<Answer, CheckedPosition>> to_check_;
     std::unique_ptr<client::Follower> follower_;
     client::FollowerStats stats_{};  // of the followers closed so far
     std::string target_;

@@ -27,6 +27,9 @@ struct LoadSpec {
     // Updates per FollowRequest: a tick's updates go in messages of at most this many.
     // 0: one message per tick.
     uint32_t batch = 0;
+    // The wire shape of Follow messages: EntityColumns (packed columns) instead of EntityUpdate
+    // rows.
+    bool columns = false;
     double duration_s = 10;    // sending time, warm-up included ...
     uint64_t max_updates = 0;  // ... or stop after this many updates sent (0: no count)
     double warmup_s = 1;       // ticks scheduled in the first seconds count for correctness only

@@ -39,6 +39,10 @@ int main(int argc, char** argv) {
     app.add_option("--batch", spec.batch,
                    "Updates per message (0: a stream's whole tick in one message)")
         ->capture_default_str();
+    std::string wire = "rows";
+    app.add_option("--wire", wire, "Follow messages as rows (EntityUpdate) or packed columns")
+        ->check(CLI::IsMember({"rows", "columns"}))
+        ->capture_default_str();
     app.add_option("--duration", spec.duration_s, "Seconds of sending, warm-up included")
         ->capture_default_str();
     app.add_option("--count", count, "Stop after this many updates sent (instead of --duration)");
@@ -70,6 +74,7 @@ int main(int argc, char** argv) {
     terrain::tools::AddConnectionOptions(app, connection);
     CLI11_PARSE(app, argc, argv);
     spec.closed_loop = mode == "closed";
+    spec.columns = wire == "columns";
     if (count > 0) {
         spec.max_updates = static_cast<uint64_t>(count);
         if (app.count("--duration") == 0) spec.duration_s = 1e6;  // the count decides

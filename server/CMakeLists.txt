@@ -22,6 +22,7 @@ add_library(terrain_server
   follow_reactor.cpp
   follow_stream.cpp
   frames.cpp
+  ground_columns.cpp
   handlers.cpp
   housekeeper.cpp
   http_api.cpp

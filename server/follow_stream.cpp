@@ -1,8 +1,11 @@
 #include "follow_stream.h"
 
 #include <algorithm>
+#include <span>
+#include <string>
 
 #include "frames.h"
+#include "ground_columns.h"
 #include "status_mapping.h"
 
 namespace terrain::server {
@@ -41,16 +44,81 @@ grpc::Status FollowStream::ResolveTerrain(const v1::FollowRequest& request) {
 
 FollowStream::~FollowStream() { account_->ReleaseSessions(entities_.size()); }
 
+namespace {
+
+// A request's updates, whichever shape they came in: rows (EntityUpdate) or columns.
+class UpdateRows {
+  public:
+    explicit UpdateRows(const v1::FollowRequest& request)
+        : request_(request), columns_(request.columns()), columnar_(request.has_columns()) {}
+
+    [[nodiscard]] bool columnar() const { return columnar_; }
+    [[nodiscard]] size_t size() const {
+        return static_cast<size_t>(columnar_ ? columns_.entity_id_size() : request_.updates_size());
+    }
+    [[nodiscard]] uint64_t entity_id(int i) const {
+        return columnar_ ? columns_.entity_id(i) : request_.updates(i).entity_id();
+    }
+    [[nodiscard]] Vec2 position(int i) const {
+        if (columnar_) return {columns_.x(i), columns_.y(i)};
+        const v1::EntityUpdate& u = request_.updates(i);
+        return {u.x(), u.y()};
+    }
+    // Row i's hint, if it has one: {pack id, triangle}.
+    [[nodiscard]] std::optional<std::pair<uint64_t, uint32_t>> hint(int i) const {
+        if (columnar_) {
+            if (columns_.hint_triangle_size() == 0) return std::nullopt;
+            const uint32_t triangle = columns_.hint_triangle(i);
+            if (triangle == kNoTriangleColumn) return std::nullopt;
+            return std::pair{columns_.hint_pack_id(), triangle};
+        }
+        const v1::EntityUpdate& u = request_.updates(i);
+        if (!u.has_hint()) return std::nullopt;
+        return std::pair{u.hint().pack_id(), u.hint().triangle()};
+    }
+
+    // INVALID_ARGUMENT for both shapes at once, or columns of different lengths.
+    [[nodiscard]] grpc::Status CheckShape() const {
+        if (!columnar_) return grpc::Status::OK;
+        if (request_.updates_size() != 0) {
+            return {grpc::StatusCode::INVALID_ARGUMENT,
+                    "FollowRequest: both updates and columns are set; send one shape"};
+        }
+        const int rows = columns_.entity_id_size();
+        auto mismatch = [&](const char* field, int n) {
+            return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                                std::string("FollowRequest.columns.") + field + ": " +
+                                    std::to_string(n) + " values for " + std::to_string(rows) +
+                                    " entity ids");
+        };
+        if (columns_.x_size() != rows) return mismatch("x", columns_.x_size());
+        if (columns_.y_size() != rows) return mismatch("y", columns_.y_size());
+        if (columns_.hint_triangle_size() != 0 && columns_.hint_triangle_size() != rows) {
+            return mismatch("hint_triangle (none, or one per row)", columns_.hint_triangle_size());
+        }
+        return grpc::Status::OK;
+    }
+
+  private:
+    const v1::FollowRequest& request_;
+    const v1::EntityColumns& columns_;
+    const bool columnar_;
+};
+
+}  // namespace
+
 grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowResponse& response,
                                    uint32_t now_s, MessageCounts& counts,
                                    std::optional<Refusal>& refusal) {
     ++totals_.messages;
     response.Clear();
-    const auto& updates = request.updates();
-    const auto count = static_cast<size_t>(updates.size());
+    const UpdateRows rows(request);
+    const size_t count = rows.size();
     if (count > config_.max_batch_updates) {
-        return BatchTooLarge("FollowRequest.updates", count, config_.max_batch_updates);
+        return BatchTooLarge(rows.columnar() ? "FollowRequest.columns" : "FollowRequest.updates",
+                             count, config_.max_batch_updates);
     }
+    if (grpc::Status status = rows.CheckShape(); !status.ok()) return status;
     // The terrain and the frame before any update: if either cannot be served, no update is.
     if (grpc::Status status = ResolveTerrain(request); !status.ok()) return status;
     const ServedTerrain& served = *served_;
@@ -69,49 +137,87 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
     }
     ExpireIdle(now_s);
 
-    // The message's positions in the source CRS, converted in one PROJ call; in the source
-    // frame (or one equivalent to it) they are the updates' own.
-    const bool convert = frame != nullptr && !frame->identity();
-    if (convert) {
-        positions_.clear();
-        for (const v1::EntityUpdate& u : updates) positions_.push_back({u.x(), u.y()});
-        frame->ToSource(positions_);
-    }
+    // The message's positions in the source CRS, converted in one PROJ call.
+    positions_.resize(count);
+    for (size_t i = 0; i < count; ++i) positions_[i] = rows.position(static_cast<int>(i));
+    if (frame != nullptr && !frame->identity()) frame->ToSource(positions_);
     const double height_offset = frame != nullptr ? frame->height_offset() : 0;
 
-    response.mutable_results()->Reserve(updates.size());
-    // In order: an entity updated twice in one message is answered twice, in that order.
-    for (int i = 0; i < updates.size(); ++i) {
-        const v1::EntityUpdate& update = updates[i];
-        auto it = entities_.find(update.entity_id());
+    // Every update's session, new entities' made (and seeded from their hints) first. The
+    // locator answers runs of distinct entities at once; an entity updated twice in one message
+    // starts a new run, so that it is answered twice, in order.
+    sessions_.resize(count);
+    run_starts_.clear();
+    run_starts_.push_back(0);
+    ++run_mark_;
+    for (size_t i = 0; i < count; ++i) {
+        const int row = static_cast<int>(i);
+        const uint64_t id = rows.entity_id(row);
+        auto it = entities_.find(id);
         if (it == entities_.end()) {
             if (entities_.size() >= config_.max_entities_per_stream) {
                 return TooManyEntities(config_.max_entities_per_stream);
             }
             refusal = account_->TryAddSessions(1);
             if (refusal) return Refused(*refusal, account_->identity());
-            it = entities_.emplace(update.entity_id(), Entity{}).first;
-            SeedFromHint(update, it->second.session);
+            it = entities_.emplace(id, Entity{}).first;
+            if (const auto hint = rows.hint(row)) {
+                SeedFromHint(hint->first, hint->second, it->second.session);
+            }
             totals_.peak_entities = std::max(totals_.peak_entities, entities_.size());
+        } else if (it->second.run_mark == run_mark_) {
+            run_starts_.push_back(i);
+            ++run_mark_;
         }
+        it->second.run_mark = run_mark_;
         it->second.last_update_s = now_s;
-        const Vec2 p = convert ? positions_[static_cast<size_t>(i)] : Vec2{update.x(), update.y()};
-        const LocateResult located = served.Follow(it->second.session, p);
+        sessions_[i] = &it->second.session;  // node-based map: stays valid through rehashes
+    }
+    run_starts_.push_back(count);
+    located_.resize(count);
+    for (size_t r = 0; r + 1 < run_starts_.size(); ++r) {
+        const size_t begin = run_starts_[r], n = run_starts_[r + 1] - begin;
+        served.FollowBatch(std::span(sessions_).subspan(begin, n),
+                           std::span<const Vec2>(positions_).subspan(begin, n),
+                           std::span(located_).subspan(begin, n));
+    }
 
-        v1::EntityResult& result = *response.add_results();
-        result.set_entity_id(update.entity_id());
-        result.set_sequence(update.sequence());
-        FillGround(served, located, result, &it->second.session, height_offset);
-        // The queried position as the client gave it, or where a blocked move stopped (in the
-        // stream's frame).
-        Vec2 at{update.x(), update.y()};
-        if (located.status == LocateStatus::kBlocked) {
-            at = frame != nullptr ? frame->FromSource(located.position) : located.position;
+    // Where a blocked move stopped, in the stream's frame.
+    auto stopped_at = [&](const LocateResult& located) {
+        return frame != nullptr ? frame->FromSource(located.position) : located.position;
+    };
+    if (rows.columnar()) {
+        v1::EntityResultColumns& out = *response.mutable_columns();
+        out.mutable_ground()->set_pack_id(served.pack_id);
+        GroundColumnsWriter writer(*out.mutable_ground(), count, request.columns().with_normals());
+        for (size_t i = 0; i < count; ++i) {
+            const LocateResult& located = located_[i];
+            writer.Set(i, served, located, sessions_[i], height_offset);
+            if (located.status == LocateStatus::kBlocked) {
+                const Vec2 at = stopped_at(located);
+                out.add_stopped_row(static_cast<uint32_t>(i));
+                out.add_stopped_x(at.x);
+                out.add_stopped_y(at.y);
+            }
         }
-        v1::Point2& position = *result.mutable_position();
-        position.set_x(at.x);
-        position.set_y(at.y);
-
+    } else {
+        response.mutable_results()->Reserve(static_cast<int>(count));
+        for (size_t i = 0; i < count; ++i) {
+            const v1::EntityUpdate& update = request.updates(static_cast<int>(i));
+            const LocateResult& located = located_[i];
+            v1::EntityResult& result = *response.add_results();
+            result.set_entity_id(update.entity_id());
+            result.set_sequence(update.sequence());
+            FillGround(served, located, result, sessions_[i], height_offset);
+            // The queried position as the client gave it, or where a blocked move stopped.
+            const Vec2 at = located.status == LocateStatus::kBlocked ? stopped_at(located)
+                                                                     : Vec2{update.x(), update.y()};
+            v1::Point2& position = *result.mutable_position();
+            position.set_x(at.x);
+            position.set_y(at.y);
+        }
+    }
+    for (const LocateResult& located : std::span(located_).first(count)) {
         ++counts.by_status[static_cast<size_t>(located.status)];
         counts.tests += located.cost.triangle_tests;
     }
@@ -151,23 +257,21 @@ size_t FollowStream::ExpireIdle(uint32_t now_s) {
     return expired;
 }
 
-void FollowStream::SeedFromHint(const v1::EntityUpdate& update, Session& session) const {
-    if (!update.has_hint()) return;
-    const v1::TriangleRef& hint = update.hint();
+void FollowStream::SeedFromHint(uint64_t pack_id, uint32_t triangle, Session& session) const {
     const TriangleMesh& mesh = served_->terrain.mesh;
-    if (hint.pack_id() != served_->pack_id || hint.triangle() >= mesh.triangle_count()) return;
+    if (pack_id != served_->pack_id || triangle >= mesh.triangle_count()) return;
     // A session on the triangle through the public API: locate its centroid from scratch. The
     // check that the centroid landed on the hinted triangle also rejects padding triangles.
     int64_t sx = 0, sy = 0;
     for (int i = 0; i < 3; ++i) {
-        sx += mesh.corner(hint.triangle(), i).x;
-        sy += mesh.corner(hint.triangle(), i).y;
+        sx += mesh.corner(triangle, i).x;
+        sy += mesh.corner(triangle, i).y;
     }
     const Vec2 centroid =
         mesh.frame().ToWorld(static_cast<double>(sx) / 3.0, static_cast<double>(sy) / 3.0);
     Session seed;
     const LocateResult located = served_->locator->Follow(seed, centroid);
-    if (located.status == LocateStatus::kOk && located.triangle == hint.triangle()) {
+    if (located.status == LocateStatus::kOk && located.triangle == triangle) {
         session = seed;
     }
 }

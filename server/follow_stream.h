@@ -29,6 +29,7 @@ class FollowStream {
     struct Entity {
         Session session;
         uint32_t last_update_s = 0;
+        uint32_t run_mark = 0;  // the run of a message that last updated it (Process)
     };
 
   public:
@@ -75,8 +76,8 @@ class FollowStream {
     // The terrain of the stream's dataset now, into served_ (sessions start afresh when a reload
     // replaced it), or why not (the dataset changed or was removed).
     [[nodiscard]] grpc::Status ResolveTerrain(const v1::FollowRequest& request);
-    // Starts a new entity's session on its hint's triangle, when the hint names one of ours.
-    void SeedFromHint(const v1::EntityUpdate& update, Session& session) const;
+    // Starts a new entity's session on the hint's triangle, when the hint names one of ours.
+    void SeedFromHint(uint64_t pack_id, uint32_t triangle, Session& session) const;
     // Erases entities for which `drop` holds, returning their sessions to the account.
     template <typename Predicate>
     size_t EraseIf(Predicate drop);
@@ -88,7 +89,12 @@ class FollowStream {
     const std::shared_ptr<ClientAccount> account_;
     std::unordered_map<uint64_t, Entity> entities_;
     geo::FrameSpec frame_;         // the stream's frame: the last one a request set
-    std::vector<Vec2> positions_;  // a converted request's positions, source CRS (kept for reuse)
+    // A request's positions (source CRS), sessions and answers, kept for reuse.
+    std::vector<Vec2> positions_;
+    std::vector<Session*> sessions_;
+    std::vector<LocateResult> located_;
+    std::vector<size_t> run_starts_;  // rows where a run of distinct entities starts
+    uint32_t run_mark_ = 0;           // numbers runs; wraps harmlessly (a spare split at most)
     uint32_t last_sweep_s_ = 0;
     Totals totals_;
 };

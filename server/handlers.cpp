@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "follow_stream.h"
 #include "frames.h"
+#include "ground_columns.h"
 #include "status_mapping.h"
 #include "terrain/geodesic_path.h"
 #include "terrain/text_safety.h"
@@ -70,22 +73,78 @@ struct NamedTerrain {
     const std::string* name;  // null: do not name it in the results
 };
 
+// A request's points, whichever shape they came in: rows (Point2) or columns.
+class PointRows {
+  public:
+    explicit PointRows(const v1::QueryHeightsRequest& request)
+        : request_(request), columnar_(request.has_columns()) {}
+    [[nodiscard]] bool columnar() const { return columnar_; }
+    [[nodiscard]] size_t size() const {
+        return static_cast<size_t>(columnar_ ? request_.columns().x_size()
+                                             : request_.points_size());
+    }
+    [[nodiscard]] Vec2 at(int i) const {
+        if (columnar_) return {request_.columns().x(i), request_.columns().y(i)};
+        return {request_.points(i).x(), request_.points(i).y()};
+    }
+    // INVALID_ARGUMENT for both shapes at once, or columns of different lengths.
+    [[nodiscard]] grpc::Status CheckShape() const {
+        if (!columnar_) return grpc::Status::OK;
+        if (request_.points_size() != 0) {
+            return {grpc::StatusCode::INVALID_ARGUMENT,
+                    "QueryHeightsRequest: both points and columns are set; send one shape"};
+        }
+        const v1::PointColumns& columns = request_.columns();
+        if (columns.y_size() != columns.x_size()) {
+            return {grpc::StatusCode::INVALID_ARGUMENT,
+                    "QueryHeightsRequest.columns: " + std::to_string(columns.x_size()) +
+                        " x values and " + std::to_string(columns.y_size()) + " y values"};
+        }
+        return grpc::Status::OK;
+    }
+
+  private:
+    const v1::QueryHeightsRequest& request_;
+    const bool columnar_;
+};
+
 // Each point by the first dataset with ground there, else by the first dataset's answer.
 grpc::Status QueryDatasets(const std::vector<NamedTerrain>& datasets, const ServerConfig& config,
                            const v1::QueryHeightsRequest& request,
                            v1::QueryHeightsResponse& response) {
-    const auto count = static_cast<size_t>(request.points_size());
+    const PointRows rows(request);
+    const size_t count = rows.size();
     if (count > config.max_batch_updates) {
-        return BatchTooLarge("QueryHeightsRequest.points", count, config.max_batch_updates);
+        return BatchTooLarge(
+            rows.columnar() ? "QueryHeightsRequest.columns" : "QueryHeightsRequest.points", count,
+            config.max_batch_updates);
     }
+    if (grpc::Status status = rows.CheckShape(); !status.ok()) return status;
     const geo::FrameSpec spec = ToFrameSpec(request.frame());
-    response.mutable_results()->Reserve(request.points_size());
-    for (int i = 0; i < request.points_size(); ++i) response.add_results();
-    std::vector<bool> answered(count, false);
+    std::optional<GroundColumnsWriter> columns;
+    const bool named = datasets.front().name != nullptr;  // the answers name their dataset
+    if (rows.columnar()) {
+        v1::GroundColumns& out = *response.mutable_columns();
+        columns.emplace(out, count, request.with_normals());
+        if (named) {
+            out.mutable_dataset_index()->Resize(static_cast<int>(count), 0);
+            for (const NamedTerrain& d : datasets) out.add_dataset_pack_id(d.served->pack_id);
+        } else {
+            out.set_pack_id(datasets.front().served->pack_id);
+        }
+    } else {
+        response.mutable_results()->Reserve(static_cast<int>(count));
+        for (size_t i = 0; i < count; ++i) response.add_results();
+    }
+    // The points each dataset is asked (those no earlier one had ground at), their fresh
+    // sessions and answers: located together, so that their memory reads overlap.
+    std::vector<size_t> asked(count);
+    for (size_t i = 0; i < count; ++i) asked[i] = i;
     std::vector<Vec2> points;
-    points.reserve(count);
-    for (size_t d = 0; d < datasets.size(); ++d) {
-        if (d > 0 && std::find(answered.begin(), answered.end(), false) == answered.end()) break;
+    std::vector<Session> sessions;
+    std::vector<Session*> session_of;
+    std::vector<LocateResult> located;
+    for (size_t d = 0; d < datasets.size() && !asked.empty(); ++d) {
         const ServedTerrain& served = *datasets[d].served;
         const geo::FrameTransform* frame = nullptr;
         if (grpc::Status status = ResolveFrame(served, spec, "QueryHeightsRequest.frame", frame);
@@ -94,22 +153,34 @@ grpc::Status QueryDatasets(const std::vector<NamedTerrain>& datasets, const Serv
         }
         // This dataset's CRS may differ from the previous one's: convert the points afresh.
         points.clear();
-        for (const v1::Point2& p : request.points()) points.push_back({p.x(), p.y()});
+        for (const size_t i : asked) points.push_back(rows.at(static_cast<int>(i)));
         frame->ToSource(points);
-        for (size_t i = 0; i < count; ++i) {
-            if (answered[i]) continue;
-            Session fresh;
-            const LocateResult located = served.Follow(fresh, points[i]);
+        sessions.assign(asked.size(), Session{});
+        session_of.resize(asked.size());
+        for (size_t k = 0; k < asked.size(); ++k) session_of[k] = &sessions[k];
+        located.resize(asked.size());
+        served.FollowBatch(session_of, points, located);
+        size_t still = 0;  // asked points without ground yet, compacted to the front
+        for (size_t k = 0; k < asked.size(); ++k) {
+            const size_t i = asked[k];
             // Ground answers; where no dataset has any, the first dataset's answer stands (its
             // OUTSIDE or INVALID_POSITION).
-            const bool ground = HasGround(located);
+            const bool ground = HasGround(located[k]);
+            if (!ground) asked[still++] = i;
             if (!ground && d > 0) continue;
+            if (columns) {
+                columns->Set(i, served, located[k], &sessions[k], frame->height_offset());
+                if (named)
+                    response.mutable_columns()->set_dataset_index(static_cast<int>(i),
+                                                                  static_cast<uint32_t>(d));
+                continue;
+            }
             v1::HeightResult& r = *response.mutable_results(static_cast<int>(i));
             r.Clear();
-            FillGround(served, located, r, &fresh, frame->height_offset());
-            if (datasets[d].name != nullptr) r.set_dataset(*datasets[d].name);
-            answered[i] = ground;
+            FillGround(served, located[k], r, &sessions[k], frame->height_offset());
+            if (named) r.set_dataset(*datasets[d].name);
         }
+        asked.resize(still);
     }
     return grpc::Status::OK;
 }

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -61,6 +62,20 @@ struct ServedTerrain {
         return WithLoneSample(locator->Follow(session, p));
     }
 
+    // Follow of many entities at once (the locator's FollowBatch: the same answers, their memory
+    // reads overlapped). The sessions must be distinct.
+    void FollowBatch(std::span<Session* const> sessions, std::span<const Vec2> points,
+                     std::span<LocateResult> results) const {
+        if (null_answers) {
+            for (size_t i = 0; i < points.size(); ++i) {
+                results[i] = {LocateStatus::kOk, 0, points[i], 0.0, {}};
+            }
+            return;
+        }
+        locator->FollowBatch(sessions, points, results);
+        for (LocateResult& result : results) result = WithLoneSample(result);
+    }
+
     // A point without ground that is a lone sample (a valid raster sample no triangle touches)
     // answers the sample's height: kOk with no triangle. Only off the ground, so the hot path
     // pays nothing.
@@ -104,6 +119,19 @@ struct DatasetSource;
 // triangle its copy of the corners gives the normal, sparing the mesh reads (cache misses on a
 // large terrain with many entities). The same doubles either way. `height_offset`: the request
 // frame's (subtracted from the height).
+// The upward unit normal of `located.triangle` (which must be one), metric on a geographic
+// terrain; from the session's copy of the corners while it stands there (see FillGround).
+[[nodiscard]] inline Vec3 GroundNormal(const ServedTerrain& served, const LocateResult& located,
+                                       const Session* session) {
+    const TriangleMesh& mesh = served.terrain.mesh;
+    Vec3 n = session != nullptr && session->triangle == located.triangle
+                 ? PlaneNormal(session->corner, session->z, mesh.frame().quantum)
+                 : SurfaceNormal(mesh, located.triangle);
+    // Degrees in plan against metres in height: the same plane in metres east, north and up.
+    if (served.ellipsoid) n = geo::MetricNormal(n, *served.ellipsoid, located.position.y);
+    return n;
+}
+
 template <typename Result>
 void FillGround(const ServedTerrain& served, const LocateResult& located, Result& out,
                 const Session* session = nullptr, double height_offset = 0) {
@@ -118,12 +146,7 @@ void FillGround(const ServedTerrain& served, const LocateResult& located, Result
     v1::TriangleRef& ref = *out.mutable_triangle();
     ref.set_pack_id(served.pack_id);
     ref.set_triangle(located.triangle);
-    const TriangleMesh& mesh = served.terrain.mesh;
-    Vec3 n = session != nullptr && session->triangle == located.triangle
-                 ? PlaneNormal(session->corner, session->z, mesh.frame().quantum)
-                 : SurfaceNormal(mesh, located.triangle);
-    // Degrees in plan against metres in height: the same plane in metres east, north and up.
-    if (served.ellipsoid) n = geo::MetricNormal(n, *served.ellipsoid, located.position.y);
+    const Vec3 n = GroundNormal(served, located, session);
     v1::Vector3& normal = *out.mutable_normal();
     normal.set_x(n.x);
     normal.set_y(n.y);

@@ -3,11 +3,13 @@
 #include <grpcpp/client_context.h>
 
 #include <algorithm>
+#include <stdexcept>
 #include <string>
 #include <utility>
 
 #include "follower_impl.h"
 #include "terrain/client/retry_policy.h"
+#include "terrain/client/terrain_client.h"
 
 namespace terrain::client {
 namespace {
@@ -26,10 +28,11 @@ bool IsPermanentStreamError(const grpc::Status& status) {
 }
 
 Follower::Impl::Impl(std::shared_ptr<grpc::Channel> channel, ResultCallback on_result,
-                     FollowerOptions options, ErrorCallback on_error)
+                     ColumnCallback on_columns, FollowerOptions options, ErrorCallback on_error)
     : channel_(std::move(channel)),
       stub_(v1::TerrainService::NewStub(channel_)),
       on_result_(std::move(on_result)),
+      on_columns_(std::move(on_columns)),
       on_error_(std::move(on_error)),
       options_(options) {
     supervisor_ = std::thread([this] { Supervise(); });
@@ -60,31 +63,68 @@ Follower::Impl::~Impl() {
     changed_.wait(lock, [this] { return open_.empty(); });
 }
 
-std::shared_ptr<v1::FollowRequest> Follower::Impl::NewMessage() const {
-    auto message = std::make_shared<v1::FollowRequest>();
+Follower::Impl::Message Follower::Impl::NewMessage() const {
+    auto message = std::make_shared<Outgoing>();
     if (options_.frame.kind_case() != v1::Frame::KIND_NOT_SET) {
-        *message->mutable_frame() = options_.frame;
+        *message->request.mutable_frame() = options_.frame;
     }
-    message->set_dataset(options_.dataset);
+    message->request.set_dataset(options_.dataset);
     return message;
 }
 
 void Follower::Impl::Send(std::span<const EntityUpdate> updates) {
     if (updates.empty()) return;
     auto message = NewMessage();
-    message->mutable_updates()->Reserve(static_cast<int>(updates.size()));
+    auto& rows = *message->request.mutable_updates();
+    rows.Reserve(static_cast<int>(updates.size()));
+    for (const EntityUpdate& u : updates) {
+        v1::EntityUpdate& out = *rows.Add();
+        out.set_entity_id(u.entity_id);
+        out.set_x(u.x);
+        out.set_y(u.y);
+    }
+    Enqueue(std::move(message), updates.size());
+}
+
+void Follower::Impl::SendColumns(std::span<const uint64_t> entity_ids, std::span<const double> x,
+                                 std::span<const double> y, bool with_normals) {
+    if (!on_columns_) {
+        throw std::invalid_argument(
+            "Follower::SendColumns: the follower takes rows (make it with "
+            "a ColumnCallback)");
+    }
+    if (x.size() != entity_ids.size() || y.size() != entity_ids.size()) {
+        throw std::invalid_argument("Follower::SendColumns: " + std::to_string(entity_ids.size()) +
+                                    " ids, " + std::to_string(x.size()) + " x and " +
+                                    std::to_string(y.size()) + " y values");
+    }
+    if (entity_ids.empty()) return;
+    auto message = NewMessage();
+    v1::EntityColumns& columns = *message->request.mutable_columns();
+    columns.mutable_entity_id()->Add(entity_ids.begin(), entity_ids.end());
+    columns.mutable_x()->Add(x.begin(), x.end());
+    columns.mutable_y()->Add(y.begin(), y.end());
+    columns.set_with_normals(with_normals);
+    Enqueue(std::move(message), entity_ids.size());
+}
+
+void Follower::Impl::Enqueue(Message message, size_t updates) {
     WriteOp op;
     {
         std::lock_guard lock(mu_);
-        for (const EntityUpdate& u : updates) {
-            v1::EntityUpdate& out = *message->add_updates();
-            out.set_entity_id(u.entity_id);
-            out.set_sequence(entities_[u.entity_id].next_sequence++);
-            out.set_x(u.x);
-            out.set_y(u.y);
+        v1::FollowRequest& request = message->request;
+        if (request.has_columns()) {
+            message->sequences.reserve(updates);
+            for (const uint64_t id : request.columns().entity_id()) {
+                message->sequences.push_back(entities_[id].next_sequence++);
+            }
+        } else {
+            for (v1::EntityUpdate& u : *request.mutable_updates()) {
+                u.set_sequence(entities_[u.entity_id()].next_sequence++);
+            }
         }
-        stats_.sent_updates += updates.size();
-        pending_ += updates.size();
+        stats_.sent_updates += updates;
+        pending_ += updates;
         queue_.push_back(std::move(message));
         if (stream_ != nullptr) op = NextWriteLocked(*stream_);
     }
@@ -98,7 +138,7 @@ void Follower::Impl::Release(std::span<const uint64_t> entity_ids) {
         std::lock_guard lock(mu_);
         // The newest unwritten message, so the release follows every update sent before it.
         if (queue_.empty()) queue_.push_back(NewMessage());
-        v1::FollowRequest& message = *queue_.back();
+        v1::FollowRequest& message = queue_.back()->request;
         for (const uint64_t id : entity_ids) {
             message.add_released_entity_ids(id);
             if (auto it = entities_.find(id); it != entities_.end()) {
@@ -136,12 +176,16 @@ Follower::Impl::WriteOp Follower::Impl::NextWriteLocked(Stream& stream) {
     if (!queue_.empty()) {
         Message message = std::move(queue_.front());
         queue_.pop_front();
-        PrepareHintsLocked(*message, stream.id);
+        if (message->request.has_columns()) {
+            PrepareColumnHintsLocked(*message->request.mutable_columns(), stream.id);
+        } else {
+            PrepareHintsLocked(message->request, stream.id);
+        }
         if (in_flight_.empty()) progress_at_ = Clock::now();  // the answer clock starts here
         in_flight_.push_back(message);
         stream.write_busy = true;
         stream.writing = std::move(message);
-        return {&stream, stream.writing.get(), false};
+        return {&stream, &stream.writing->request, false};
     }
     if (stopping_) {
         stream.write_busy = true;
@@ -166,6 +210,27 @@ void Follower::Impl::PrepareHintsLocked(v1::FollowRequest& message, uint64_t str
     }
 }
 
+// As PrepareHintsLocked; one pack id per message, so a hint of another terrain than the first
+// hint's (a reload between two answers) is left out: the server would refuse it anyway.
+void Follower::Impl::PrepareColumnHintsLocked(v1::EntityColumns& columns, uint64_t stream_id) {
+    columns.clear_hint_triangle();
+    columns.clear_hint_pack_id();
+    const int rows = columns.entity_id_size();
+    for (int i = 0; i < rows; ++i) {
+        Entity& entity = entities_[columns.entity_id(i)];
+        if (entity.stream != stream_id && entity.hint) {
+            if (columns.hint_triangle_size() == 0) {
+                columns.mutable_hint_triangle()->Resize(rows, kNoTriangleColumn);
+                columns.set_hint_pack_id(entity.hint->pack_id());
+            }
+            if (entity.hint->pack_id() == columns.hint_pack_id()) {
+                columns.set_hint_triangle(i, entity.hint->triangle());
+            }
+        }
+        entity.stream = stream_id;
+    }
+}
+
 bool Follower::Impl::ReleaseHoldLocked(Stream& stream) {
     if (stream.hold_removed || stream.write_busy || !stream.closed) return false;
     stream.hold_removed = true;
@@ -177,13 +242,22 @@ void Follower::Impl::Issue(const WriteOp& op) {
 }
 
 void Follower::Impl::OnResponse(const v1::FollowResponse& response) {
+    bool columnar = response.has_columns();
+    {
+        std::lock_guard lock(mu_);
+        columnar = columnar || (!in_flight_.empty() && in_flight_.front()->request.has_columns());
+    }
+    if (columnar) {
+        OnColumnResponse(response);
+        return;
+    }
     uint64_t answered_updates = 0;
     std::vector<int> deliver;
     deliver.reserve(static_cast<size_t>(response.results_size()));
     {
         std::lock_guard lock(mu_);
         if (!in_flight_.empty()) {
-            answered_updates = static_cast<uint64_t>(in_flight_.front()->updates_size());
+            answered_updates = in_flight_.front()->updates();
             in_flight_.pop_front();
         }
         for (int i = 0; i < response.results_size(); ++i) {
@@ -210,6 +284,81 @@ void Follower::Impl::OnResponse(const v1::FollowResponse& response) {
         std::lock_guard lock(mu_);
         pending_ -= std::min(pending_, answered_updates);
         stats_.answered += deliver.size();
+    }
+    changed_.notify_all();
+}
+
+// A columnar answer: its rows are the message's at in_flight_.front(), whose ids and sequence
+// numbers the follower kept.
+void Follower::Impl::OnColumnResponse(const v1::FollowResponse& response) {
+    const v1::EntityResultColumns& columns = response.columns();
+    const v1::GroundColumns& ground = columns.ground();
+    Message message;
+    std::vector<uint32_t> stale;
+    uint64_t delivered = 0;
+    grpc::Status mismatch;
+    {
+        std::lock_guard lock(mu_);
+        if (!in_flight_.empty()) {
+            message = std::move(in_flight_.front());
+            in_flight_.pop_front();
+        }
+        const int rows = message ? message->request.columns().entity_id_size() : 0;
+        // An answer that is not the message's shape cannot be matched to its rows (a server
+        // without columns answers a columnar message with no rows): the follower fails, never
+        // answering wrongly or dropping the rows silently.
+        const bool matches = message != nullptr && message->request.has_columns() &&
+                             ground.status_size() == rows && ground.height_size() == rows &&
+                             ground.triangle_size() == rows && ground.tests_size() == rows;
+        if (matches) {
+            for (int i = 0; i < rows; ++i) {
+                auto it = entities_.find(message->request.columns().entity_id(i));
+                const uint64_t sequence = message->sequences[static_cast<size_t>(i)];
+                if (it == entities_.end() || sequence <= it->second.last_delivered) {
+                    stale.push_back(static_cast<uint32_t>(i));
+                    continue;
+                }
+                it->second.last_delivered = sequence;
+                if (ground.triangle(i) != kNoTriangleColumn) {
+                    v1::TriangleRef hint;
+                    hint.set_pack_id(ground.pack_id());
+                    hint.set_triangle(ground.triangle(i));
+                    it->second.hint = hint;
+                }
+            }
+            delivered = static_cast<uint64_t>(rows) - stale.size();
+        }
+        stats_.duplicates_dropped += stale.size();
+        outage_since_.reset();
+        answered_since_open_ = true;
+        progress_at_ = Clock::now();
+        if (!matches && !failed_) {
+            failed_ = true;
+            mismatch = grpc::Status(
+                grpc::StatusCode::FAILED_PRECONDITION,
+                "terrain follower: an answer with " + std::to_string(ground.status_size()) +
+                    " result rows for a message of " + std::to_string(rows) +
+                    (message && message->request.has_columns() ? " column" : "") +
+                    " rows (a server without columnar Follow?)");
+        }
+        if (!matches) message.reset();
+    }
+    if (!mismatch.ok()) {
+        changed_.notify_all();
+        if (on_error_) on_error_(mismatch);
+        return;
+    }
+    if (message && delivered > 0 && on_columns_) {
+        const v1::EntityColumns& sent = message->request.columns();
+        const auto rows = static_cast<size_t>(sent.entity_id_size());
+        on_columns_(ColumnAnswer{std::span(sent.entity_id().data(), rows), message->sequences,
+                                 std::span(sent.x().data(), rows), std::span(sent.y().data(), rows),
+                                 columns, stale});
+    }
+    {
+        std::lock_guard lock(mu_);
+        if (message) pending_ -= std::min(pending_, message->updates());
+        stats_.answered += delivered;
     }
     changed_.notify_all();
 }
@@ -259,7 +408,7 @@ void Follower::Impl::OnDone(Stream* stream, const grpc::Status& status) {
                 // Unanswered messages go back to the front of the queue, in their order, for the
                 // next stream.
                 for (auto it = in_flight_.rbegin(); it != in_flight_.rend(); ++it) {
-                    stats_.resent_updates += static_cast<uint64_t>((*it)->updates_size());
+                    stats_.resent_updates += (*it)->updates();
                     queue_.push_front(std::move(*it));
                 }
                 in_flight_.clear();
@@ -369,12 +518,22 @@ bool Follower::Impl::OpenStream(std::unique_lock<std::mutex>& lock) {
 
 Follower::Follower(std::shared_ptr<grpc::Channel> channel, ResultCallback on_result,
                    FollowerOptions options, ErrorCallback on_error)
-    : impl_(std::make_unique<Impl>(std::move(channel), std::move(on_result), options,
-                                   std::move(on_error))) {}
+    : impl_(std::make_unique<Impl>(std::move(channel), std::move(on_result), ColumnCallback{},
+                                   options, std::move(on_error))) {}
+
+Follower::Follower(std::shared_ptr<grpc::Channel> channel, ColumnCallback on_columns,
+                   FollowerOptions options, ErrorCallback on_error)
+    : impl_(std::make_unique<Impl>(std::move(channel), ResultCallback{}, std::move(on_columns),
+                                   options, std::move(on_error))) {}
 
 Follower::~Follower() = default;
 
 void Follower::Send(std::span<const EntityUpdate> updates) { impl_->Send(updates); }
+
+void Follower::SendColumns(std::span<const uint64_t> entity_ids, std::span<const double> x,
+                           std::span<const double> y, bool with_normals) {
+    impl_->SendColumns(entity_ids, x, y, with_normals);
+}
 
 void Follower::Release(std::span<const uint64_t> entity_ids) { impl_->Release(entity_ids); }
 

@@ -27,13 +27,13 @@ class Follower::Impl {
   public:
     using Clock = std::chrono::steady_clock;
 
-    Impl(std::shared_ptr<grpc::Channel> channel, ResultCallback on_result, FollowerOptions options,
-         ErrorCallback on_error);
+    Impl(std::shared_ptr<grpc::Channel> channel, ResultCallback on_result,
+         ColumnCallback on_columns, FollowerOptions options, ErrorCallback on_error);
     ~Impl();
 
     void Send(std::span<const EntityUpdate> updates);
-    // An empty message carrying the options' frame and dataset.
-    [[nodiscard]] std::shared_ptr<v1::FollowRequest> NewMessage() const;
+    void SendColumns(std::span<const uint64_t> entity_ids, std::span<const double> x,
+                     std::span<const double> y, bool with_normals);
     void Release(std::span<const uint64_t> entity_ids);
     bool Flush(Clock::time_point deadline);
     // How often the supervisor looks for a stalled stream, and the look itself.
@@ -44,8 +44,21 @@ class Follower::Impl {
 
   private:
     class Stream;
-    using Message = std::shared_ptr<v1::FollowRequest>;
-
+    // A request and, for a columnar one, its rows' sequence numbers (the wire does not carry
+    // them: the answer's rows are the request's).
+    struct Outgoing {
+        v1::FollowRequest request;
+        std::vector<uint64_t> sequences;
+        [[nodiscard]] uint64_t updates() const {
+            return static_cast<uint64_t>(request.has_columns() ? request.columns().entity_id_size()
+                                                               : request.updates_size());
+        }
+    };
+    using Message = std::shared_ptr<Outgoing>;
+    // An empty message carrying the options' frame and dataset.
+    [[nodiscard]] Message NewMessage() const;
+    // Queues `message` (its updates numbered) and starts writing it if it can.
+    void Enqueue(Message message, size_t updates);
     struct Entity {
         uint64_t next_sequence = 1;
         uint64_t last_delivered = 0;  // sequence of the last result delivered; 0: none yet
@@ -61,12 +74,14 @@ class Follower::Impl {
 
     // Reactions of a Stream.
     void OnResponse(const v1::FollowResponse& response);
+    void OnColumnResponse(const v1::FollowResponse& response);
     void OnReadFailed(Stream& stream);
     void OnWriteDone(Stream& stream, bool ok);
     void OnDone(Stream* stream, const grpc::Status& status);
 
     [[nodiscard]] WriteOp NextWriteLocked(Stream& stream);
     void PrepareHintsLocked(v1::FollowRequest& message, uint64_t stream_id);
+    void PrepareColumnHintsLocked(v1::EntityColumns& columns, uint64_t stream_id);
     [[nodiscard]] bool ReleaseHoldLocked(Stream& stream);
     void Issue(const WriteOp& op);
     void Supervise();
@@ -77,6 +92,7 @@ class Follower::Impl {
     const std::shared_ptr<grpc::Channel> channel_;
     const std::unique_ptr<v1::TerrainService::Stub> stub_;
     const ResultCallback on_result_;
+    const ColumnCallback on_columns_;
     const ErrorCallback on_error_;
     const FollowerOptions options_;
 

@@ -72,6 +72,25 @@ v1::QueryHeightsResponse TerrainClient::QueryHeights(std::span<const Point> poin
     return response;
 }
 
+v1::GroundColumns TerrainClient::QueryHeightColumns(std::span<const double> x,
+                                                    std::span<const double> y,
+                                                    const CallOptions& options,
+                                                    bool with_normals) const {
+    v1::QueryHeightsRequest request;
+    v1::PointColumns& columns = *request.mutable_columns();
+    columns.mutable_x()->Add(x.begin(), x.end());
+    columns.mutable_y()->Add(y.begin(), y.end());
+    request.set_with_normals(with_normals);
+    if (options.frame.kind_case() != v1::Frame::KIND_NOT_SET)
+        *request.mutable_frame() = options.frame;
+    for (const std::string& name : options.datasets) request.add_datasets(name);
+    grpc::ClientContext context;
+    Prepare(context, options);
+    v1::QueryHeightsResponse response;
+    Check("QueryHeights", stub_->QueryHeights(&context, request, &response));
+    return std::move(*response.mutable_columns());
+}
+
 v1::SamplePathResponse TerrainClient::SamplePath(std::span<const Point> polyline, double spacing,
                                                  const CallOptions& options) const {
     v1::SamplePathRequest request;

@@ -8,6 +8,8 @@
 #include <atomic>
 #include <chrono>
 #include <future>
+#include <map>
+#include <mutex>
 #include <random>
 #include <thread>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "client_test_support.h"
 #include "terrain/client/channel.h"
 #include "terrain/client/result_queue.h"
+#include "terrain/client/terrain_client.h"
 #include "test_meshes.h"
 
 namespace terrain::client {
@@ -423,6 +426,169 @@ TEST_F(FollowerTest, ResultsArriveThroughAResultQueue) {
     for (size_t e = 0; e < walks.size(); ++e) {
         EXPECT_EQ(testing::ExpectWalkAnswered(results[EntityId(e)], walks[e], "queued"), 0);
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Columnar messages (SendColumns): the same guarantees as rows.
+
+// Rows of columnar answers as EntityResults, by entity (what Collector keeps for rows).
+class ColumnCollector {
+  public:
+    Follower::ColumnCallback Callback() {
+        return [this](const ColumnAnswer& answer) {
+            const v1::GroundColumns& ground = answer.columns.ground();
+            std::lock_guard lock(mu_);
+            size_t stale = 0;
+            for (size_t i = 0; i < answer.entity_ids.size(); ++i) {
+                if (stale < answer.stale_rows.size() && answer.stale_rows[stale] == i) {
+                    ++stale;
+                    continue;
+                }
+                const auto row = static_cast<int>(i);
+                v1::EntityResult r;
+                r.set_entity_id(answer.entity_ids[i]);
+                r.set_sequence(answer.sequences[i]);
+                r.set_status(ground.status(row));
+                r.set_height(ground.height(row));
+                r.set_tests(ground.tests(row));
+                if (ground.triangle(row) != kNoTriangleColumn) {
+                    r.mutable_triangle()->set_pack_id(ground.pack_id());
+                    r.mutable_triangle()->set_triangle(ground.triangle(row));
+                }
+                r.mutable_position()->set_x(answer.x[i]);
+                r.mutable_position()->set_y(answer.y[i]);
+                results_[r.entity_id()].push_back(r);
+            }
+        };
+    }
+    [[nodiscard]] std::map<uint64_t, std::vector<v1::EntityResult>> Results() const {
+        std::lock_guard lock(mu_);
+        return results_;
+    }
+
+  private:
+    mutable std::mutex mu_;
+    std::map<uint64_t, std::vector<v1::EntityResult>> results_;
+};
+
+// Steps [from, to) of every walk as one columnar message.
+void SendColumnSteps(Follower& follower, const std::vector<std::vector<Vec2>>& walks, size_t from,
+                     size_t to) {
+    std::vector<uint64_t> ids;
+    std::vector<double> x, y;
+    for (size_t s = from; s < to; ++s) {
+        for (size_t e = 0; e < walks.size(); ++e) {
+            ids.push_back(EntityId(e));
+            x.push_back(walks[e][s].x);
+            y.push_back(walks[e][s].y);
+        }
+    }
+    follower.SendColumns(ids, x, y);
+}
+
+int ExpectAllAnswered(const ColumnCollector& collector,
+                      const std::vector<std::vector<Vec2>>& walks) {
+    const auto results = collector.Results();
+    EXPECT_EQ(results.size(), walks.size());
+    int failures = 0;
+    for (size_t e = 0; e < walks.size(); ++e) {
+        const auto it = results.find(EntityId(e));
+        if (it == results.end()) {
+            ADD_FAILURE() << "entity " << EntityId(e) << " has no results";
+            ++failures;
+            continue;
+        }
+        failures += testing::ExpectWalkAnswered(it->second, walks[e],
+                                                "entity " + std::to_string(EntityId(e)));
+    }
+    return failures;
+}
+
+TEST(FollowerColumns, EveryUpdateIsAnsweredOnceInOrderAcrossAServerRestart) {
+    constexpr size_t kSteps = 1200, kPerMessage = 25;  // 20 entities x 25 steps = kMaxBatch
+    const int port = testing::FreePort();
+    const auto walks = Walks(20, kSteps, 23);
+    ColumnCollector collector;
+    Follower follower(MakeChannel(testing::Target(port)), collector.Callback(), FastOptions());
+    auto server = testing::StartServer(port);
+    size_t s = 0;
+    auto send = [&](size_t messages) {
+        for (size_t m = 0; m < messages; ++m, s += kPerMessage) {
+            SendColumnSteps(follower, walks, s, s + kPerMessage);
+        }
+    };
+    send(2);
+    for (int round = 0; round < 5 && follower.stats().resent_updates == 0; ++round) {
+        ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+        send(8);
+        server->Shutdown(0ms);
+        server.reset();
+        send(1);
+        std::this_thread::sleep_for(100ms);
+        server = testing::StartServer(port);
+    }
+    while (s < kSteps) send(1);
+    ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+
+    const FollowerStats stats = follower.stats();
+    EXPECT_EQ(stats.sent_updates, 20 * kSteps);
+    EXPECT_EQ(stats.answered, 20 * kSteps);
+    EXPECT_GE(stats.resent_updates, 1u);
+    EXPECT_EQ(stats.duplicates_dropped, 0u);
+    EXPECT_EQ(ExpectAllAnswered(collector, walks), 0);
+}
+
+TEST(FollowerColumns, HintsResumeEachEntityOnTheNewServerAtOneTest) {
+    const int port = testing::FreePort();
+    auto server_a = testing::StartServer(port);
+    ColumnCollector collector;
+    Follower follower(MakeChannel(testing::Target(port)), collector.Callback(), FastOptions());
+    std::mt19937_64 rng(24);
+    const Bounds b = testing::Inner(5);
+    std::uniform_real_distribution<double> ux(b.min_x, b.max_x), uy(b.min_y, b.max_y);
+    std::vector<uint64_t> ids;
+    std::vector<double> x1, y1, x2, y2;
+    for (uint64_t e = 1; e <= 30; ++e) {
+        ids.push_back(e);
+        x1.push_back(ux(rng));
+        y1.push_back(uy(rng));
+        x2.push_back(x1.back() + 0.001);
+        y2.push_back(y1.back() + 0.001);
+    }
+    follower.SendColumns(ids, x1, y1);
+    ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+    server_a->Shutdown(0ms);
+    server_a.reset();
+    auto server_b = testing::StartServer(port);
+    follower.SendColumns(ids, x2, y2);
+    ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+    EXPECT_GE(follower.stats().reconnects, 1u);
+
+    int same_triangle = 0;
+    const auto results = collector.Results();
+    for (size_t i = 0; i < ids.size(); ++i) {
+        const std::vector<v1::EntityResult>& r = results.at(ids[i]);
+        ASSERT_EQ(r.size(), 2u);
+        const LocateResult now = testing::Oracle().Locate({x2[i], y2[i]});
+        ASSERT_EQ(r[1].triangle().triangle(), now.triangle);
+        if (testing::Oracle().Locate({x1[i], y1[i]}).triangle == now.triangle) {
+            ++same_triangle;
+            EXPECT_EQ(r[1].tests(), 1u) << "entity " << ids[i] << " did not resume";
+        }
+    }
+    EXPECT_GT(same_triangle, 20);
+}
+
+TEST_F(FollowerTest, SendColumnsRefusesARowFollowerAndColumnsOfDifferentLengths) {
+    Collector rows;
+    Follower row_follower(Channel(), rows.Callback());
+    const std::vector<uint64_t> ids{1, 2};
+    const std::vector<double> x{100, 110}, y{100};
+    EXPECT_THROW(row_follower.SendColumns(ids, x, x), std::invalid_argument);
+    ColumnCollector columns;
+    Follower column_follower(Channel(), columns.Callback());
+    EXPECT_THROW(column_follower.SendColumns(ids, x, y), std::invalid_argument);
+    EXPECT_EQ(column_follower.stats().sent_updates, 0u);
 }
 
 }  // namespace

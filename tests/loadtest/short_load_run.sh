@@ -2,7 +2,7 @@
 # The short load test of the suite, correctness only (no timings): tf-server on a pack of the
 # bundled DEM and the null service beside it; tf-load against both, open loop and closed loop,
 # must find every update answered once, in order, and the sampled heights equal to the pack's.
-# Then tf-load's own errors: an unreachable server and a check pack that is not the served one.
+# The same with columnar messages (--wire columns). Then tf-load's own errors: an unreachable server and a check pack that is not the served one.
 set -u
 tf_server=$1 tf_pack=$2 tf_load=$3 terrain=$4
 work=$(mktemp -d)
@@ -43,6 +43,18 @@ json() {  # json EXPRESSION: evaluates it over the open-loop report (d), prints 
 [ "$(json 'd["service"]["checked"] > 0')" = True ] || fail "no heights checked"
 "$tf_load" --server 127.0.0.1:"$service" --entities 2000 --streams 2 --batch 500 --mode closed \
   --rate 0 --count 40000 --warmup 0 --check-pack "$work/pack" || fail "closed loop"
+# Columnar messages, open and closed loop, heights checked as for rows.
+"$tf_load" --server 127.0.0.1:"$service" --null-server 127.0.0.1:"$ceiling" --wire columns \
+  --entities 3000 --streams 3 --rate 20 --batch 250 --count 30000 --warmup 0 \
+  --check-pack "$work/pack" --check-every 7 --json >"$work/columns.json" ||
+  fail "columns: $(cat "$work/columns.json")"
+/usr/bin/python3 -c 'import json, sys; d = json.load(open(sys.argv[1]))
+sys.exit(not (d["spec"]["wire"] == "columns" and d["service"]["correct"] and
+              d["ceiling"]["correct"] and d["service"]["checked"] > 0))' "$work/columns.json" ||
+  fail "columns: not columnar, not correct or no heights checked: $(cat "$work/columns.json")"
+"$tf_load" --server 127.0.0.1:"$service" --wire columns --entities 2000 --streams 2 --batch 500 \
+  --mode closed --rate 0 --count 40000 --warmup 0 --check-pack "$work/pack" ||
+  fail "columns, closed loop"
 
 out=$("$tf_load" --server 127.0.0.1:1 --entities 4 --streams 1 --count 4 2>&1) &&
   fail "an unreachable server passed"

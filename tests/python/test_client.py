@@ -227,6 +227,38 @@ class FrameTest(ClientTestCase):
         with self.assertRaises(ValueError):
             self.client.query_heights_array(np.zeros((3, 3)))
 
+    def test_numpy_columns_are_the_rows_answers(self) -> None:
+        # Inside, outside and NaN points, in several batches: the columns' values are the rows'.
+        import numpy as np
+        rng = np.random.default_rng(5)
+        xy = np.column_stack([rng.uniform(GRID.xll - 200, GRID.xll + GRID.ncols * GRID.cellsize + 200, 3 * MAX_BATCH + 7),
+                              rng.uniform(GRID.yll - 200, GRID.yll + GRID.nrows * GRID.cellsize + 200, 3 * MAX_BATCH + 7)])
+        xy[5, 0] = np.nan
+        columns = self.client.query_heights_array(xy)
+        rows = self.client.query_heights([tuple(p) for p in xy])
+        statuses = set()
+        for i, r in enumerate(rows):
+            statuses.add(r.status)
+            self.assertEqual(columns["status"][i], int(r.status))
+            self.assertEqual(columns["tests"][i], r.tests)
+            if r.triangle is None:
+                self.assertEqual(columns["triangle"][i], -1)
+                self.assertTrue(np.isnan(columns["slope_degrees"][i]))
+            else:
+                self.assertEqual(columns["triangle"][i], r.triangle.triangle)
+                self.assertEqual(tuple(columns["normal"][i]), r.normal)
+                self.assertAlmostEqual(columns["slope_degrees"][i], r.slope_degrees, places=9)
+            if np.isnan(r.height):
+                self.assertTrue(np.isnan(columns["height"][i]))
+            else:
+                self.assertEqual(columns["height"][i], r.height)
+        self.assertIn(LocateStatus.OK, statuses)
+        self.assertIn(LocateStatus.OUTSIDE, statuses)
+        self.assertIn(LocateStatus.INVALID_POSITION, statuses)
+        bare = self.client.query_heights_array(xy[:10], normals=False)
+        self.assertNotIn("normal", bare)
+        self.assertEqual(list(bare["height"][:5]), list(columns["height"][:5]))
+
     def test_a_bad_frame_and_an_unknown_dataset_raise(self) -> None:
         with self.assertRaises(TerrainError) as caught:
             self.client.query_heights([self.LONLAT], frame="EPSG:0")

@@ -8,7 +8,7 @@ target_compile_definitions(terrain_server_testing PRIVATE
 
 # The server in-process on a loopback port, called through the generated stubs on a real channel.
 add_executable(server_tests server_test.cpp metrics_test.cpp security_test.cpp limits_test.cpp
-               protocol_test.cpp)
+               protocol_test.cpp columns_test.cpp)
 target_link_libraries(server_tests PRIVATE terrain_server_testing terrain_proto
                       terrain::baseline GTest::gtest_main terrain::warnings)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

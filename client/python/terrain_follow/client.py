@@ -17,6 +17,8 @@ from .model import (Frame, HealthStatus, HeightResult, Point, SampledPath, Terra
 
 DEFAULT_TARGET = "127.0.0.1:50051"
 SERVICE_NAME = "terrain.v1.TerrainService"
+# GroundColumns.triangle for "no triangle".
+NO_TRIANGLE = 2**32 - 1
 
 # Reconnect quickly after a server restart (gRPC's backoff starts at 1 s and grows to 120 s; the
 # connect timeout, grpc.min_reconnect_backoff_ms, stays gRPC's 20 s) and accept large answers (a
@@ -141,29 +143,55 @@ class TerrainClient:
                 for r in self._query(list(points), frame, datasets)]
 
     def query_heights_array(self, xy: Any, *, frame: Frame = None,
-                            datasets: Sequence[str] = ()) -> Dict[str, Any]:
-        """QueryHeights for an (n, 2) array of positions, answered as numpy columns: "height"
-        (NaN where there is no ground), "status" (LocateStatus values), "slope_degrees",
-        "normal" (n, 3), "triangle" (-1 where none) and "tests"; "dataset" (strings) when
-        several datasets were given. Needs numpy."""
+                            datasets: Sequence[str] = (), normals: bool = True) -> Dict[str, Any]:
+        """QueryHeights for an (n, 2) array of positions, sent and answered as packed columns
+        (QueryHeightsRequest.columns): numpy arrays "height" (NaN where there is no ground),
+        "status" (LocateStatus values), "triangle" (-1 where none) and "tests"; with
+        ``normals``, "normal" (n, 3; zeros where there is no triangle) and "slope_degrees"
+        (NaN where there is no triangle); "dataset" (strings) when several datasets were given.
+        Any number of points, in batches of max_batch_updates. Needs numpy."""
         import numpy as np  # only this method needs it
 
         points = np.asarray(xy, dtype=np.float64)
         if points.ndim != 2 or points.shape[1] != 2:
             raise ValueError(f"xy must have shape (n, 2), not {points.shape}")
-        results = self._query([(float(x), float(y)) for x, y in points], frame, datasets)
+        frame_message = frame_proto(frame)
+        limit = self._batch_limit()
+        parts: List["terrain_pb2.GroundColumns"] = []
+        for start in range(0, len(points), limit):
+            chunk = points[start:start + limit]
+            request = terrain_pb2.QueryHeightsRequest(datasets=list(datasets),
+                                                      with_normals=normals)
+            request.columns.x.extend(chunk[:, 0].tolist())
+            request.columns.y.extend(chunk[:, 1].tolist())
+            if frame_message is not None:
+                request.frame.CopyFrom(frame_message)
+            parts.append(self._call("QueryHeights", self._stub.QueryHeights, request).columns)
+
+        def column(name: str, dtype: Any) -> Any:
+            if not parts:
+                return np.zeros(0, dtype=dtype)
+            return np.concatenate([np.array(getattr(p, name), dtype=dtype) for p in parts])
+
+        triangle = column("triangle", np.int64)
+        triangle[triangle == NO_TRIANGLE] = -1
         columns: Dict[str, Any] = {
-            "height": np.array([r.height for r in results], dtype=np.float64),
-            "status": np.array([r.status for r in results], dtype=np.int32),
-            "slope_degrees": np.array([r.slope_degrees for r in results], dtype=np.float64),
-            "normal": np.array([(r.normal.x, r.normal.y, r.normal.z) for r in results],
-                               dtype=np.float64).reshape(len(results), 3),
-            "triangle": np.array([r.triangle.triangle if r.HasField("triangle") else -1
-                                  for r in results], dtype=np.int64),
-            "tests": np.array([r.tests for r in results], dtype=np.int32),
+            "height": column("height", np.float64),
+            "status": column("status", np.int32),
+            "triangle": triangle,
+            "tests": column("tests", np.int32),
         }
+        if normals:
+            normal = np.stack([column("normal_x", np.float64), column("normal_y", np.float64),
+                               column("normal_z", np.float64)], axis=1)
+            columns["normal"] = normal
+            with np.errstate(invalid="ignore"):
+                slope = np.degrees(np.arccos(np.clip(normal[:, 2], -1.0, 1.0)))
+            slope[triangle < 0] = np.nan
+            columns["slope_degrees"] = slope
         if len(datasets) > 1:
-            columns["dataset"] = np.array([r.dataset for r in results], dtype=object)
+            names = np.array(list(datasets), dtype=object)
+            columns["dataset"] = names[column("dataset_index", np.int64)]
         return columns
 
     def sample_path(self, points: Iterable[Point], spacing: float, *, frame: Frame = None,

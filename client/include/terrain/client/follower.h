@@ -26,6 +26,17 @@ struct EntityUpdate {
     double y = 0;
 };
 
+// One answered columnar message (Follower::SendColumns): row i answers entity_ids[i]'s update
+// to (x[i], y[i]), numbered sequences[i]. Rows in `stale_rows` (normally none) were answered
+// before and are not to be delivered again.
+struct ColumnAnswer {
+    std::span<const uint64_t> entity_ids;
+    std::span<const uint64_t> sequences;
+    std::span<const double> x, y;
+    const v1::EntityResultColumns& columns;
+    std::span<const uint32_t> stale_rows;
+};
+
 struct FollowerOptions {
     // Wait between reconnect attempts: initial_backoff, doubling up to max_backoff; back to
     // initial_backoff once a stream answers again.
@@ -60,6 +71,8 @@ class Follower {
     // result exactly once. Must not throw, block for long, or destroy the Follower; it may call
     // Send and Release.
     using ResultCallback = std::function<void(const v1::EntityResult&)>;
+    // Called for every answered SendColumns message, as ResultCallback is for rows.
+    using ColumnCallback = std::function<void(const ColumnAnswer&)>;
     // The follower gave up: a permanent error (retry_policy.h: the server refused what the client
     // sent, a limit of the request, credentials) or no stream for give_up_after (UNAVAILABLE).
     // Called at most once, on a gRPC thread or the follower's own; nothing is sent after it.
@@ -67,6 +80,9 @@ class Follower {
 
     // Opens the stream at once (on the follower's thread; the constructor never waits for it).
     Follower(std::shared_ptr<grpc::Channel> channel, ResultCallback on_result,
+             FollowerOptions options = {}, ErrorCallback on_error = {});
+    // A follower that sends columns (SendColumns) and takes their answers as columns.
+    Follower(std::shared_ptr<grpc::Channel> channel, ColumnCallback on_columns,
              FollowerOptions options = {}, ErrorCallback on_error = {});
     // Waits up to 2 s for outstanding answers, closes the stream (WritesDone; cancels it after
     // another 2 s), and joins: no callback runs after it returns.
@@ -79,6 +95,12 @@ class Follower {
     // for the network. Thread-safe. [Limit: updates.size() <= the server's max_batch_updates,
     // else the follower fails with INVALID_ARGUMENT; several messages are never merged]
     void Send(std::span<const EntityUpdate> updates);
+    // Queues one columnar FollowRequest (EntityColumns): entity entity_ids[i] moves to
+    // (x[i], y[i]), its answer going to the ColumnCallback.
+    // `with_normals` asks for the normal columns. As Send otherwise. [Limit: the three spans of
+    // one length, and a follower made with a ColumnCallback, else std::invalid_argument]
+    void SendColumns(std::span<const uint64_t> entity_ids, std::span<const double> x,
+                     std::span<const double> y, bool with_normals = false);
     // Frees the entities' sessions on the server after every update sent before (sent with the
     // next message) and forgets their hints; their numbering goes on (the follower keeps about
     // 100 bytes for every entity it has seen). Thread-safe.

@@ -5,6 +5,7 @@
 #include <grpcpp/channel.h>
 
 #include <chrono>
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
@@ -37,6 +38,9 @@ struct CallOptions {
     std::vector<std::string> datasets{};
 };
 
+// The value of GroundColumns.triangle (and EntityColumns.hint_triangle) for "no triangle".
+inline constexpr uint32_t kNoTriangleColumn = UINT32_MAX;
+
 // grpc.health.v1.HealthCheckResponse.ServingStatus.
 enum class HealthStatus { kUnknown = 0, kServing = 1, kNotServing = 2, kServiceUnknown = 3 };
 
@@ -58,6 +62,15 @@ class TerrainClient {
     // INVALID_ARGUMENT]
     [[nodiscard]] v1::QueryHeightsResponse QueryHeights(std::span<const Point> points,
                                                         const CallOptions& options = {}) const;
+    // QueryHeights with the points as columns: point i is (x[i], y[i]); row i of the answer's
+    // columns answers it (about 4x less to encode and parse than Point rows; see
+    // docs/wire-formats.md). `with_normals` adds the normal columns.
+    // [Limit: x.size() == y.size() <= GetTerrainInfoResponse.max_batch_updates, else
+    // INVALID_ARGUMENT]
+    [[nodiscard]] v1::GroundColumns QueryHeightColumns(std::span<const double> x,
+                                                       std::span<const double> y,
+                                                       const CallOptions& options = {},
+                                                       bool with_normals = false) const;
     // SamplePath: heights along `polyline` (at least one vertex) every `spacing` plan units
     // (> 0). [Limit: GetTerrainInfoResponse.max_path_samples samples, else INVALID_ARGUMENT]
     [[nodiscard]] v1::SamplePathResponse SamplePath(std::span<const Point> polyline, double spacing,
