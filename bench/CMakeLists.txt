@@ -18,3 +18,11 @@ target_link_libraries(server-bench PRIVATE terrain_server terrain_proto PkgConfi
 target_compile_definitions(server-bench PRIVATE
   TERRAIN_BUILD_TYPE="$<CONFIG>"
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")
+
+# tf-query-bench: QueryHeights throughput from the C++ client against running servers, rows
+# against packed columns, each beside the null service.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+add_executable(tf-query-bench query_throughput.cpp)
+target_link_libraries(tf-query-bench PRIVATE terrain::client CLI11::CLI11 nlohmann_json::nlohmann_json
+                      terrain::warnings)

@@ -223,11 +223,12 @@ class Stream {
         for (size_t i = 0; i < entities_.size(); ++i) {
             Entity& e = entities_[i];
             e.walker.Step(step);
-            updates_.push_back({Id(i, e), e.walker.x(), e.walker.y()});
             if (spec_.columns) {
                 ids_.push_back(Id(i, e));
                 xs_.push_back(e.walker.x());
                 ys_.push_back(e.walker.y());
+            } else {
+                updates_.push_back({Id(i, e), e.walker.x(), e.walker.y()});
             }
             if (e.check_slot >= 0) {
                 std::lock_guard lock(mutex_);
@@ -235,9 +236,10 @@ class Stream {
                     sequence, e.walker.x(), e.walker.y()};
             }
         }
-        const size_t per_message = batch == 0 ? updates_.size() : batch;
-        for (size_t at = 0; at < updates_.size(); at += per_message) {
-            const size_t n = std::min(per_message, updates_.size() - at);
+        const size_t count = entities_.size();
+        const size_t per_message = batch == 0 ? count : batch;
+        for (size_t at = 0; at < count; at += per_message) {
+            const size_t n = std::min(per_message, count - at);
             if (spec_.columns) {
                 follower_->SendColumns(std::span(ids_).subspan(at, n),
                                        std::span(xs_).subspan(at, n),
@@ -249,8 +251,8 @@ class Stream {
         ids_.clear();
         xs_.clear();
         ys_.clear();
-        sent_ += updates_.size();
-        return updates_.size();
+        sent_ += count;
+        return count;
     }
 
     [[nodiscard]] size_t index() const { return index_; }

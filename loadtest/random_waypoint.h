@@ -16,24 +16,26 @@ struct PlanBox {
 
 class RandomWaypointWalker {
   public:
-    RandomWaypointWalker(const PlanBox& box, uint64_t seed) : box_(box), random_(seed) {
+    RandomWaypointWalker(const PlanBox& box, uint64_t seed)
+        : box_(box), random_(static_cast<uint32_t>(seed ^ (seed >> 32))) {
         x_ = Draw(box_.min_x, box_.max_x);
         y_ = Draw(box_.min_y, box_.max_y);
         NewTarget();
     }
 
-    // Moves `step` towards the target (drawing a new one on arrival); returns the position.
+    // Moves `step` towards the target (drawing a new one on arrival). The direction and the
+    // distance left are kept from the draw: a step is two multiply-adds (a simulation host
+    // moves 100,000 of these per tick, and the generator shares the server's cores).
     void Step(double step) {
-        const double dx = target_x_ - x_, dy = target_y_ - y_;
-        const double distance = std::hypot(dx, dy);
-        if (distance <= step) {
+        if (left_ <= step) {
             x_ = target_x_;
             y_ = target_y_;
             NewTarget();
             return;
         }
-        x_ += dx * (step / distance);
-        y_ += dy * (step / distance);
+        x_ += unit_x_ * step;
+        y_ += unit_y_ * step;
+        left_ -= step;
     }
     [[nodiscard]] double x() const { return x_; }
     [[nodiscard]] double y() const { return y_; }
@@ -45,11 +47,16 @@ class RandomWaypointWalker {
     void NewTarget() {
         target_x_ = Draw(box_.min_x, box_.max_x);
         target_y_ = Draw(box_.min_y, box_.max_y);
+        left_ = std::hypot(target_x_ - x_, target_y_ - y_);
+        unit_x_ = left_ > 0 ? (target_x_ - x_) / left_ : 0;
+        unit_y_ = left_ > 0 ? (target_y_ - y_) / left_ : 0;
     }
 
     PlanBox box_;
-    std::mt19937_64 random_;
+    // 8 bytes of state, not mt19937_64's 2.5 KB: 100,000 walkers stay in the caches.
+    std::minstd_rand random_;
     double x_ = 0, y_ = 0, target_x_ = 0, target_y_ = 0;
+    double unit_x_ = 0, unit_y_ = 0, left_ = 0;
 };
 
 }  // namespace terrain::load

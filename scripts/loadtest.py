@@ -5,6 +5,8 @@ Scenarios (each run by tf-load against the null service first, then against the 
   vr-room     64 participants at 90 Hz, one per stream, one update per message
   crowd       10,000 entities at 30 Hz over 100 streams, a stream's tick per message
   sim-host    one stream, 100,000 entities at 10 Hz, messages of 1,000 updates
+  sim-host-columns
+              the same host at 40 Hz (4M updates/s) with its messages as packed columns
   crowd-mtls  the crowd against the same service over TLS with client certificates and a
               token (plaintext first, then secure, in one run: the price of security)
   saturation  the crowd's shape at rising rates: the highest rate with p99 under 10 ms, for
@@ -38,6 +40,9 @@ SCENARIOS = [
     ("sim-host", "Simulation host: 1 stream, 100,000 entities at 10 Hz in batches of 1,000",
      ["--entities", "100000", "--streams", "1", "--rate", "10", "--batch", "1000",
       "--speed", "15"]),
+    ("sim-host-columns", "Simulation host as packed columns (EntityColumns), at 40 Hz",
+     ["--entities", "100000", "--streams", "1", "--rate", "40", "--batch", "1000",
+      "--speed", "15", "--wire", "columns"]),
 ]
 RAMP_SHAPE = ["--entities", "10000", "--streams", "100", "--batch", "100", "--speed", "1.5"]
 SECURE_SHAPE = SCENARIOS[1][2]  # the crowd's
@@ -271,7 +276,7 @@ def main():
     parser.add_argument("--quick", action="store_true",
                         help="3 s runs and a short ramp (about 2 minutes)")
     parser.add_argument("--only", help="comma-separated scenario names (vr-room, crowd, "
-                                       "sim-host, crowd-mtls, saturation)")
+                                       "sim-host, sim-host-columns, crowd-mtls, saturation)")
     parser.add_argument("--time-limit", type=float, default=1800,
                         help="stop everything after this many seconds (default 1800)")
     options = parser.parse_args()

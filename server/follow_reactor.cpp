@@ -22,6 +22,7 @@ FollowReactor::FollowReactor(grpc::CallbackServerContext* context, const LiveCat
     spdlog::info("follow stream opened: peer={} client={}", context_->peer(),
                  EscapeForMessage(account_->identity()));
     housekeeper_.Add(this);
+    read_busy_ = true;
     StartRead(&read_buffer_);
 }
 
@@ -33,25 +34,50 @@ uint32_t FollowReactor::SecondsOpen(Clock::time_point now) const {
 void FollowReactor::OnReadDone(bool ok) {
     const Clock::time_point now = Clock::now();
     if (!ok) {  // the client finished writing (or the call was cancelled)
+        {
+            std::lock_guard lock(mu_);
+            read_busy_ = false;
+        }
         End(cancelled_ ? grpc::Status::CANCELLED : grpc::Status::OK);
         return;
     }
     grpc::Status status;
+    grpc::ByteBuffer* write = nullptr;
+    bool read_more = false;
     {
         std::lock_guard lock(mu_);
+        read_busy_ = false;
         if (ended_) return;
         last_message_at_ = now;
-        status = Answer();
-        if (status.ok()) write_started_at_ = Clock::now();
+        // Into the free buffer: the one to write now, or the one to wait behind the write in
+        // flight (then no read starts until that write is taken).
+        Outgoing& out = outgoing_[write_busy_ ? 1 - writing_ : writing_];
+        status = Answer(out);
+        if (status.ok()) {
+            out.read_at = now;
+            if (write_busy_) {
+                queued_ = true;
+            } else {
+                write = BeginWriteLocked(Clock::now());
+                read_busy_ = read_more = true;
+            }
+        }
     }
     if (!status.ok()) {
         End(status);
         return;
     }
-    StartWrite(&write_buffer_);
+    if (write != nullptr) StartWrite(write);
+    if (read_more) StartRead(&read_buffer_);
 }
 
-grpc::Status FollowReactor::Answer() {
+grpc::ByteBuffer* FollowReactor::BeginWriteLocked(Clock::time_point now) {
+    write_busy_ = true;
+    write_started_at_ = now;
+    return &outgoing_[writing_].bytes;
+}
+
+grpc::Status FollowReactor::Answer(Outgoing& out) {
     const size_t bytes = read_buffer_.Length();
     if (!grpc::SerializationTraits<v1::FollowRequest>::Deserialize(&read_buffer_, &request_).ok()) {
         metrics_.CountUnparsable();
@@ -65,16 +91,17 @@ grpc::Status FollowReactor::Answer() {
     if (!status.ok()) return status;
     metrics_.AddFollowMessage(counts);
     bool own_buffer = false;
-    write_buffer_.Clear();
-    if (!grpc::SerializationTraits<v1::FollowResponse>::Serialize(response_, &write_buffer_,
+    out.bytes.Clear();
+    if (!grpc::SerializationTraits<v1::FollowResponse>::Serialize(response_, &out.bytes,
                                                                   &own_buffer)
              .ok()) {
         return {grpc::StatusCode::INTERNAL, "terrain service: cannot serialize an answer"};
     }
-    held_bytes_ = write_buffer_.Length();
-    refusal = account_->TryHoldAnswer(held_bytes_);
+    out.results = counts.updates;
+    out.held_bytes = out.bytes.Length();
+    refusal = account_->TryHoldAnswer(out.held_bytes);
     if (refusal) {
-        held_bytes_ = 0;
+        out.held_bytes = 0;
         AddRetryHint(*context_, *refusal);
         return Refused(*refusal, account_->identity());
     }
@@ -83,22 +110,40 @@ grpc::Status FollowReactor::Answer() {
 
 void FollowReactor::OnWriteDone(bool ok) {
     const Clock::time_point now = Clock::now();
+    grpc::ByteBuffer* write = nullptr;
+    bool read_more = false, finish = false, lost = false;
     {
         std::lock_guard lock(mu_);
-        account_->ReleaseAnswer(held_bytes_);
-        held_bytes_ = 0;
+        Outgoing& done = outgoing_[writing_];
+        account_->ReleaseAnswer(done.held_bytes);
+        done.held_bytes = 0;
+        if (ok) metrics_.ObserveMessageLatency(now - done.read_at, done.results);
+        write_busy_ = false;
         write_started_at_ = {};
-        if (ok) {
-            metrics_.ObserveMessageLatency(now - last_message_at_,
-                                           static_cast<uint64_t>(response_.results_size()));
+        if (!ok) {
+            // The client is gone: nothing more can be delivered, the waiting answer neither.
+            if (queued_) {
+                account_->ReleaseAnswer(outgoing_[1 - writing_].held_bytes);
+                outgoing_[1 - writing_].held_bytes = 0;
+                queued_ = false;
+            }
+            lost = !ended_;
+        } else if (queued_) {
+            writing_ = 1 - writing_;
+            queued_ = false;
+            write = BeginWriteLocked(now);
+            if (!ended_ && !read_busy_) read_busy_ = read_more = true;
         }
-        if (ended_) return;
+        // An ended stream finishes once its last answer is written.
+        if (ended_ && !write_busy_ && !finished_) finish = finished_ = true;
     }
-    if (!ok) {  // the client is gone: nothing more can be delivered
+    if (lost) {
         End(grpc::Status::CANCELLED);
         return;
     }
-    StartRead(&read_buffer_);
+    if (write != nullptr) StartWrite(write);
+    if (read_more) StartRead(&read_buffer_);
+    if (finish) Finish(final_status_);
 }
 
 void FollowReactor::Sweep(Clock::time_point now) {
@@ -131,10 +176,15 @@ void FollowReactor::End(const grpc::Status& status) {
         std::lock_guard lock(mu_);
         if (ended_) return;
         ended_ = true;
+        final_status_ = status;
         if (!status.ok() && end_status_ == "OK") {
             end_status_ = std::to_string(static_cast<int>(status.error_code())) + " " +
                           status.error_message();
         }
+        // The answers already computed go out first (nothing accepted is lost): OnWriteDone
+        // finishes after the last one.
+        if (write_busy_ || finished_) return;
+        finished_ = true;
     }
     Finish(status);
 }
@@ -153,7 +203,9 @@ void FollowReactor::OnDone() {
         t.released, t.expired, stream_.entity_count(), t.peak_entities,
         stream_.dataset().empty() ? "-" : stream_.dataset(), t.terrain_switches,
         EscapeForMessage(end_status_));
-    if (held_bytes_ != 0) account_->ReleaseAnswer(held_bytes_);
+    for (const Outgoing& out : outgoing_) {
+        if (out.held_bytes != 0) account_->ReleaseAnswer(out.held_bytes);
+    }
     account_->CloseStream();
     metrics_.CloseStream();
     delete this;

@@ -2,9 +2,12 @@
 // message that does not parse ends the stream with INVALID_ARGUMENT (gRPC's own parsing would
 // end it as if the client had finished). The answers come from its FollowStream.
 //
-// Strictly read -> compute -> write -> read, as route_guide's chat: one message in flight, so a
-// peer that stops reading holds one answer at most (counted against its pending-answer budget)
-// and the stream is cancelled when that answer is not taken within write_timeout_seconds.
+// One message read ahead: while answer n is written, message n + 1 is read and answered, so a
+// simulation host's stream keeps the server busy instead of waiting for each write. Then reading
+// stops until answer n is taken, so a peer that stops reading holds two answers at most (both
+// counted against its pending-answer budget), and the stream is cancelled when the one being
+// written is not taken within write_timeout_seconds. The stream finishes only once its answers
+// are written.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -44,9 +47,21 @@ class FollowReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grp
     void Sweep(Clock::time_point now) override;
 
   private:
-    // Answers the message in read_buffer_ into write_buffer_; a non-OK status ends the stream.
-    [[nodiscard]] grpc::Status Answer();
-    // Finishes once, whoever asks first (a reaction or the housekeeper). Call without mu_.
+    // An answer to write: its bytes, its share of the pending-answer budget, and for the latency
+    // metric when its message was read and how many results it carries.
+    struct Outgoing {
+        grpc::ByteBuffer bytes;
+        uint64_t held_bytes = 0;
+        Clock::time_point read_at{};
+        uint64_t results = 0;
+    };
+    // Answers the message in read_buffer_ into `out`; a non-OK status ends the stream.
+    [[nodiscard]] grpc::Status Answer(Outgoing& out);
+    // Starts writing outgoing_[writing_] (under mu_; the write itself is started by the caller
+    // after unlocking, through the returned buffer).
+    [[nodiscard]] grpc::ByteBuffer* BeginWriteLocked(Clock::time_point now);
+    // Finishes once, whoever asks first (a reaction or the housekeeper), after the answers in
+    // flight are written. Call without mu_.
     void End(const grpc::Status& status);
     [[nodiscard]] uint32_t SecondsOpen(Clock::time_point now) const;
 
@@ -57,15 +72,21 @@ class FollowReactor final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grp
     const std::shared_ptr<ClientAccount> account_;
     const Clock::time_point opened_ = Clock::now();
 
-    std::mutex mu_;  // the reactions and the housekeeper's Sweep
+    std::mutex mu_;  // the reactions (a read's and a write's may run at once) and Sweep
     FollowStream stream_;
     v1::FollowRequest request_;
     v1::FollowResponse response_;
-    grpc::ByteBuffer read_buffer_, write_buffer_;
-    uint64_t held_bytes_ = 0;               // write_buffer_'s share of the pending-answer budget
+    grpc::ByteBuffer read_buffer_;
+    Outgoing outgoing_[2];                  // the answer being written and the one waiting
+    int writing_ = 0;                       // outgoing_[writing_] is in flight when write_busy_
+    bool write_busy_ = false;               // a write is in flight
+    bool queued_ = false;                   // outgoing_[1 - writing_] waits for it
+    bool read_busy_ = false;                // a read is in flight
     Clock::time_point last_message_at_;     // when the last message was read (or the open)
     Clock::time_point write_started_at_{};  // when the answer in flight was written; {} if none
-    bool ended_ = false;                    // End was called
+    bool ended_ = false;                    // End was called: no more reads or answers
+    bool finished_ = false;                 // Finish was called
+    grpc::Status final_status_;             // what End was given, sent once the writes are done
     std::atomic<bool> cancelled_{false};    // OnCancel may run beside the other reactions
     std::string end_status_ = "OK";
 };

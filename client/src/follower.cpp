@@ -115,8 +115,11 @@ void Follower::Impl::Enqueue(Message message, size_t updates) {
         v1::FollowRequest& request = message->request;
         if (request.has_columns()) {
             message->sequences.reserve(updates);
+            message->entities.reserve(updates);
             for (const uint64_t id : request.columns().entity_id()) {
-                message->sequences.push_back(entities_[id].next_sequence++);
+                Entity& entity = entities_[id];
+                message->sequences.push_back(entity.next_sequence++);
+                message->entities.push_back(&entity);
             }
         } else {
             for (v1::EntityUpdate& u : *request.mutable_updates()) {
@@ -177,7 +180,7 @@ Follower::Impl::WriteOp Follower::Impl::NextWriteLocked(Stream& stream) {
         Message message = std::move(queue_.front());
         queue_.pop_front();
         if (message->request.has_columns()) {
-            PrepareColumnHintsLocked(*message->request.mutable_columns(), stream.id);
+            PrepareColumnHintsLocked(*message, stream.id);
         } else {
             PrepareHintsLocked(message->request, stream.id);
         }
@@ -212,12 +215,13 @@ void Follower::Impl::PrepareHintsLocked(v1::FollowRequest& message, uint64_t str
 
 // As PrepareHintsLocked; one pack id per message, so a hint of another terrain than the first
 // hint's (a reload between two answers) is left out: the server would refuse it anyway.
-void Follower::Impl::PrepareColumnHintsLocked(v1::EntityColumns& columns, uint64_t stream_id) {
+void Follower::Impl::PrepareColumnHintsLocked(Outgoing& message, uint64_t stream_id) {
+    v1::EntityColumns& columns = *message.request.mutable_columns();
     columns.clear_hint_triangle();
     columns.clear_hint_pack_id();
     const int rows = columns.entity_id_size();
     for (int i = 0; i < rows; ++i) {
-        Entity& entity = entities_[columns.entity_id(i)];
+        Entity& entity = *message.entities[static_cast<size_t>(i)];
         if (entity.stream != stream_id && entity.hint) {
             if (columns.hint_triangle_size() == 0) {
                 columns.mutable_hint_triangle()->Resize(rows, kNoTriangleColumn);
@@ -312,18 +316,17 @@ void Follower::Impl::OnColumnResponse(const v1::FollowResponse& response) {
                              ground.triangle_size() == rows && ground.tests_size() == rows;
         if (matches) {
             for (int i = 0; i < rows; ++i) {
-                auto it = entities_.find(message->request.columns().entity_id(i));
+                Entity& entity = *message->entities[static_cast<size_t>(i)];
                 const uint64_t sequence = message->sequences[static_cast<size_t>(i)];
-                if (it == entities_.end() || sequence <= it->second.last_delivered) {
+                if (sequence <= entity.last_delivered) {
                     stale.push_back(static_cast<uint32_t>(i));
                     continue;
                 }
-                it->second.last_delivered = sequence;
+                entity.last_delivered = sequence;
                 if (ground.triangle(i) != kNoTriangleColumn) {
-                    v1::TriangleRef hint;
-                    hint.set_pack_id(ground.pack_id());
-                    hint.set_triangle(ground.triangle(i));
-                    it->second.hint = hint;
+                    if (!entity.hint) entity.hint.emplace();
+                    entity.hint->set_pack_id(ground.pack_id());
+                    entity.hint->set_triangle(ground.triangle(i));
                 }
             }
             delivered = static_cast<uint64_t>(rows) - stale.size();

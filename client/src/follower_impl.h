@@ -44,16 +44,7 @@ class Follower::Impl {
 
   private:
     class Stream;
-    // A request and, for a columnar one, its rows' sequence numbers (the wire does not carry
-    // them: the answer's rows are the request's).
-    struct Outgoing {
-        v1::FollowRequest request;
-        std::vector<uint64_t> sequences;
-        [[nodiscard]] uint64_t updates() const {
-            return static_cast<uint64_t>(request.has_columns() ? request.columns().entity_id_size()
-                                                               : request.updates_size());
-        }
-    };
+    struct Outgoing;
     using Message = std::shared_ptr<Outgoing>;
     // An empty message carrying the options' frame and dataset.
     [[nodiscard]] Message NewMessage() const;
@@ -64,6 +55,19 @@ class Follower::Impl {
         uint64_t last_delivered = 0;  // sequence of the last result delivered; 0: none yet
         std::optional<v1::TriangleRef> hint;
         uint64_t stream = 0;  // the stream this entity's last written update went on
+    };
+    // A request and, for a columnar one, its rows' sequence numbers (the wire does not carry
+    // them: the answer's rows are the request's).
+    struct Outgoing {
+        v1::FollowRequest request;
+        std::vector<uint64_t> sequences;
+        // A columnar one's entities, row by row (entities_ never erases one: the pointers stay
+        // valid), so that hints and answers find them without a lookup.
+        std::vector<Entity*> entities;
+        [[nodiscard]] uint64_t updates() const {
+            return static_cast<uint64_t>(request.has_columns() ? request.columns().entity_id_size()
+                                                               : request.updates_size());
+        }
     };
     // One write to start once the lock is released: a message, or WritesDone.
     struct WriteOp {
@@ -81,7 +85,7 @@ class Follower::Impl {
 
     [[nodiscard]] WriteOp NextWriteLocked(Stream& stream);
     void PrepareHintsLocked(v1::FollowRequest& message, uint64_t stream_id);
-    void PrepareColumnHintsLocked(v1::EntityColumns& columns, uint64_t stream_id);
+    void PrepareColumnHintsLocked(Outgoing& message, uint64_t stream_id);
     [[nodiscard]] bool ReleaseHoldLocked(Stream& stream);
     void Issue(const WriteOp& op);
     void Supervise();
