@@ -12,6 +12,7 @@ import sys
 import threading
 import time
 import unittest
+from types import SimpleNamespace
 from typing import Dict, List, Tuple
 
 import grpc
@@ -504,6 +505,84 @@ class FollowerRestartTest(unittest.TestCase):
         finally:
             first.close()
             second.close()
+
+
+class ColumnFollowerTest(unittest.TestCase):
+    """send_array: packed columns in and numpy columns out, with the rows' guarantees."""
+
+    @staticmethod
+    def rows_of(answer) -> List[SimpleNamespace]:
+        return [SimpleNamespace(entity_id=int(answer.entity_id[i]),
+                                sequence=int(answer.sequence[i]), status=int(answer.status[i]),
+                                height=float(answer.height[i]),
+                                position=(float(answer.position[i, 0]),
+                                          float(answer.position[i, 1])))
+                for i in range(len(answer.entity_id))]
+
+    def test_columns_resume_across_a_server_restart_with_their_hints(self) -> None:
+        import numpy as np
+        first = TfServer().start()
+        second = TfServer(port=first.port)
+        try:
+            with TerrainClient(first.address) as client:
+                info = client.info()
+                walk = Walk(info, list(range(1, 9)), seed=6)
+                answers = []
+                follower = client.follower(on_columns=answers.append, reconnect_timeout=20)
+
+                def send() -> None:
+                    batch = walk.next_batch()
+                    follower.send_array([e for e, _, _ in batch],
+                                        np.array([(x, y) for _, x, y in batch]), normals=True)
+
+                for _ in range(10):
+                    send()
+                follower.flush(timeout=10)
+                self.assertTrue(all(follower.hint(e) is not None for e in walk.pos))
+                first.pause()
+                for _ in range(3):
+                    send()
+                time.sleep(0.2)
+                self.assertEqual(follower.pending_updates, 3 * len(walk.pos))
+                first.kill()
+                second.start()
+                for _ in range(10):
+                    send()
+                follower.flush(timeout=30)
+                self.assertGreaterEqual(follower.reconnects, 1)
+                follower.close()
+                self.assertEqual(len(answers), 23)
+                self.assertEqual(answers[0].normal.shape, (len(walk.pos), 3))
+                check_walk_answers(self, walk, [r for a in answers for r in self.rows_of(a)],
+                                   client)
+        finally:
+            first.close()
+            second.close()
+
+    def test_column_results_queue_and_shape_errors(self) -> None:
+        import numpy as np
+        with TerrainClient(SERVER.address) as client:
+            follower = client.follower()
+            sequences = follower.send_array([7, 8, 7], np.array([[1.0, 2.0], [3.0, 4.0],
+                                                                 [5.0, 6.0]]))
+            self.assertEqual(sequences.tolist(), [1, 1, 2])
+            [answer] = list(follower.column_results(timeout=10))
+            self.assertEqual(answer.sequence.tolist(), [1, 1, 2])
+            self.assertIsNone(answer.normal)
+            with self.assertRaises(ValueError):
+                follower.send_array([1, 2], np.zeros((3, 2)))
+            # White box: an entity's first row on a stream carries its last triangle.
+            from terrain_follow.follower import NO_TRIANGLE, _Columns, _Stream
+            follower._hints[7] = TriangleRef(99, 5)
+            rows = _Columns(np.array([7, 9, 7], dtype=np.uint64), np.array([3, 1, 4]),
+                            np.zeros(3), np.zeros(3), False)
+            stream = _Stream()
+            message = follower._message(_Request([], [], rows), stream)
+            self.assertEqual(list(message.columns.hint_triangle), [5, NO_TRIANGLE, NO_TRIANGLE])
+            self.assertEqual(message.columns.hint_pack_id, 99)
+            again = follower._message(_Request([], [], rows), stream)
+            self.assertEqual(len(again.columns.hint_triangle), 0)
+            follower.close()
 
 
 class ExampleTest(unittest.TestCase):

@@ -21,8 +21,8 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
-from typing import (TYPE_CHECKING, Callable, Deque, Dict, FrozenSet, Iterable, Iterator, List,
-                    Optional, Set, Tuple)
+from typing import (TYPE_CHECKING, Any, Callable, Deque, Dict, FrozenSet, Iterable, Iterator,
+                    List, Optional, Set, Tuple)
 
 import grpc
 
@@ -30,6 +30,8 @@ from ._stubs import terrain_pb2
 from .errors import TerrainError
 from .model import EntityResult, Frame, TriangleRef, frame_proto
 from .retry import RETRIED_CODES, advise_retry, retry_pushback
+
+NO_TRIANGLE = 2**32 - 1  # EntityColumns.hint_triangle and GroundColumns.triangle for "none"
 
 if TYPE_CHECKING:
     from .client import TerrainClient
@@ -54,11 +56,46 @@ _END = object()  # ends a stream's request iterator (half-close)
 
 
 @dataclass
+class _Columns:
+    """A columnar request's rows (numpy arrays), as send_array made them."""
+
+    entity_id: Any  # uint64
+    sequence: Any  # uint64
+    x: Any  # float64
+    y: Any
+    with_normals: bool
+
+
+@dataclass
 class _Request:
     """One FollowRequest as the caller made it; resent as is on a new stream."""
 
     updates: List[Tuple[int, int, float, float]]  # (entity_id, sequence, x, y)
     released: List[int]
+    columns: Optional[_Columns] = None
+
+    @property
+    def count(self) -> int:
+        return len(self.columns.entity_id) if self.columns is not None else len(self.updates)
+
+
+@dataclass(frozen=True)
+class ColumnResults:
+    """The answer to one send_array() call as numpy columns: row i answers the i-th update
+    sent (rows already delivered, which only a misbehaving server can cause, are left out).
+    ``triangle`` is -1 where there is none; ``position`` is where each entity is: as sent, or
+    where a BLOCKED move stopped; ``normal`` is (n, 3) when the call asked for normals, else
+    None. Triangles belong to the terrain ``pack_id`` (their resume hints)."""
+
+    entity_id: Any
+    sequence: Any
+    status: Any
+    height: Any
+    triangle: Any
+    tests: Any
+    position: Any
+    normal: Optional[Any]
+    pack_id: int
 
 
 @dataclass
@@ -85,6 +122,8 @@ class Follower:
         on_result: called with each EntityResult, in order, on the follower's thread (keep it
             short; an exception from it ends the follower and is raised by the next call).
             None: results are queued for results() / iteration.
+        on_columns: the same for the answers of send_array(), each a ColumnResults. None: they
+            are queued for column_results().
         reconnect_timeout: give up (raise TerrainError with the last transient status) after
             this many seconds of a broken stream without an answer.
         initial_backoff, max_backoff: delay before the first reconnect attempt and its cap (it
@@ -111,13 +150,15 @@ class Follower:
                  max_backoff: float = 2.0,
                  retry_codes: Iterable[grpc.StatusCode] = DEFAULT_RETRY_CODES,
                  answer_timeout: Optional[float] = 10.0, frame: Frame = None,
-                 dataset: Optional[str] = None) -> None:
+                 dataset: Optional[str] = None,
+                 on_columns: Optional[Callable[["ColumnResults"], None]] = None) -> None:
         self._client = client
         # Every message carries the frame and the dataset, so a stream opened after a reconnect
         # has them from its first message.
         self._frame = frame_proto(frame)
         self._dataset = dataset or ""
         self._on_result = on_result
+        self._on_columns = on_columns
         self._reconnect_timeout = reconnect_timeout
         self._initial_backoff = initial_backoff
         self._max_backoff = max_backoff
@@ -128,6 +169,7 @@ class Follower:
         self._hints: Dict[int, TriangleRef] = {}  # entity -> last triangle reported
         self._pending: Deque[_Request] = deque()  # sent, not yet answered, in order
         self._results: Deque[EntityResult] = deque()  # delivered, for results()
+        self._column_results: Deque[ColumnResults] = deque()  # for column_results()
         self._stream: Optional[_Stream] = None
         self._error: Optional[BaseException] = None
         self._closing = False
@@ -167,6 +209,47 @@ class Follower:
                 batch.append((entity, sequence, float(x), float(y)))
             self._submit(_Request(batch, []))
             return [u[1] for u in batch]
+
+    def send_array(self, entity_ids: Any, xy: Any, *, normals: bool = False) -> Any:
+        """Sends one FollowRequest as packed columns (EntityColumns): entity entity_ids[i]
+        moves to xy[i] (an (n, 2) array), in order. Returns the sequence numbers assigned (a
+        numpy array). Its answer is one ColumnResults (on_columns, or column_results()), with
+        the normal columns when ``normals``. Otherwise as send(). Needs numpy."""
+        import numpy as np  # only the columnar calls need it
+
+        ids = np.asarray(entity_ids, dtype=np.uint64).reshape(-1)
+        points = np.asarray(xy, dtype=np.float64)
+        if points.ndim != 2 or points.shape[1] != 2 or len(points) != len(ids):
+            raise ValueError(f"xy must have shape ({len(ids)}, 2), not {points.shape}")
+        with self._cond:
+            self._check_usable()
+            sequences = np.empty(len(ids), dtype=np.uint64)
+            last = self._last_sent
+            for i, entity in enumerate(ids.tolist()):
+                sequence = last.get(entity, 0) + 1
+                last[entity] = sequence
+                sequences[i] = sequence
+            self._submit(_Request([], [], _Columns(ids, sequences, points[:, 0].copy(),
+                                                   points[:, 1].copy(), normals)))
+            return sequences
+
+    def column_results(self, timeout: Optional[float] = None) -> Iterator[ColumnResults]:
+        """Yields the answers of send_array() (when there is no on_columns callback) until
+        every update sent so far has been delivered; as results() otherwise."""
+        while True:
+            deadline = None if timeout is None else time.monotonic() + timeout
+            with self._cond:
+                while not self._column_results and self._pending and self._error is None:
+                    if not self._wait(deadline):
+                        raise TimeoutError(f"Follower.column_results: no answer for {timeout} s "
+                                           f"({self.pending_updates} updates unanswered)")
+                if self._column_results:
+                    answer = self._column_results.popleft()
+                elif self._error is not None:
+                    raise self._error
+                else:
+                    return
+            yield answer
 
     def release(self, entity_ids: Iterable[int]) -> None:
         """Tells the server to free these entities' sessions (after the updates sent so far)
@@ -216,7 +299,7 @@ class Follower:
     def pending_updates(self) -> int:
         """Updates sent and not yet answered."""
         with self._cond:
-            return sum(len(r.updates) for r in self._pending)
+            return sum(r.count for r in self._pending)
 
     @property
     def error(self) -> Optional[BaseException]:
@@ -291,6 +374,8 @@ class Follower:
         message = terrain_pb2.FollowRequest(dataset=self._dataset)
         if self._frame is not None:
             message.frame.CopyFrom(self._frame)
+        if request.columns is not None:
+            self._columns_message(request.columns, message.columns, stream)
         for entity, sequence, x, y in request.updates:
             update = message.updates.add(entity_id=entity, sequence=sequence, x=x, y=y)
             if entity not in stream.entities:
@@ -302,6 +387,75 @@ class Follower:
             message.released_entity_ids.append(entity)
             stream.entities.discard(entity)
         return message
+
+    def _columns_message(self, rows: _Columns, out: "terrain_pb2.EntityColumns",
+                         stream: _Stream) -> None:  # held
+        """As _message for columns: one pack id for the hints (the first hint's; a hint of
+        another terrain would be refused anyway)."""
+        ids = rows.entity_id.tolist()
+        out.entity_id.extend(ids)
+        out.x.extend(rows.x.tolist())
+        out.y.extend(rows.y.tolist())
+        out.with_normals = rows.with_normals
+        hints: Optional[List[int]] = None
+        for i, entity in enumerate(ids):
+            if entity in stream.entities:
+                continue
+            stream.entities.add(entity)
+            hint = self._hints.get(entity)
+            if hint is None:
+                continue
+            if hints is None:
+                hints = [NO_TRIANGLE] * len(ids)
+                out.hint_pack_id = hint.pack_id
+            if hint.pack_id == out.hint_pack_id:
+                hints[i] = hint.triangle
+        if hints is not None:
+            out.hint_triangle.extend(hints)
+
+    def _deliver_columns(self, request: _Request,
+                         answer: "terrain_pb2.EntityResultColumns") -> ColumnResults:  # held
+        """Checks a columnar answer against its request and queues it as ColumnResults."""
+        import numpy as np
+
+        rows = request.columns
+        assert rows is not None
+        ground = answer.ground
+        n = len(rows.entity_id)
+        if len(ground.status) != n or len(ground.height) != n or len(ground.triangle) != n:
+            raise TerrainError(grpc.StatusCode.FAILED_PRECONDITION,
+                               f"an answer with {len(ground.status)} rows for a message of {n} "
+                               "column rows (a server without columnar Follow?)", "Follow")
+        triangle = np.array(ground.triangle, dtype=np.int64)
+        keep = np.ones(n, dtype=bool)
+        last = self._last_delivered
+        hints = self._hints
+        for i, (entity, sequence) in enumerate(zip(rows.entity_id.tolist(),
+                                                   rows.sequence.tolist())):
+            if sequence <= last.get(entity, 0):
+                keep[i] = False
+                self.duplicates_dropped += 1
+                continue
+            last[entity] = sequence
+            if triangle[i] != NO_TRIANGLE:
+                hints[entity] = TriangleRef(ground.pack_id, int(triangle[i]))
+        triangle[triangle == NO_TRIANGLE] = -1
+        position = np.column_stack([rows.x, rows.y])
+        if len(answer.stopped_row):
+            stopped = np.array(answer.stopped_row, dtype=np.int64)
+            position[stopped, 0] = answer.stopped_x
+            position[stopped, 1] = answer.stopped_y
+        normal = None
+        if rows.with_normals:
+            normal = np.column_stack([np.array(ground.normal_x), np.array(ground.normal_y),
+                                      np.array(ground.normal_z)])[keep]
+        result = ColumnResults(rows.entity_id[keep], rows.sequence[keep],
+                               np.array(ground.status, dtype=np.int32)[keep],
+                               np.array(ground.height, dtype=np.float64)[keep], triangle[keep],
+                               np.array(ground.tests, dtype=np.int32)[keep], position[keep],
+                               normal, ground.pack_id)
+        self.delivered += int(keep.sum())
+        return result
 
     def _open_stream(self) -> _Stream:  # held
         stream = _Stream()
@@ -320,10 +474,15 @@ class Follower:
 
     def _deliver(self, response: terrain_pb2.FollowResponse) -> None:
         fresh: List[EntityResult] = []
+        columns: Optional[ColumnResults] = None
         with self._cond:
             self._progress_at = time.monotonic()
-            if self._pending:
-                self._pending.popleft()
+            request = self._pending.popleft() if self._pending else None
+            if request is not None and request.columns is not None:
+                columns = self._deliver_columns(request, response.columns)
+                if self._on_columns is None:
+                    self._column_results.append(columns)
+                self._cond.notify_all()
             for r in response.results:
                 if r.sequence <= self._last_delivered.get(r.entity_id, 0):
                     self.duplicates_dropped += 1
@@ -340,6 +499,8 @@ class Follower:
         if self._on_result is not None:
             for result in fresh:
                 self._on_result(result)
+        if columns is not None and self._on_columns is not None:
+            self._on_columns(columns)
 
     def _sleep(self, seconds: float) -> bool:
         """Sleeps unless cancelled; False when cancelled."""
