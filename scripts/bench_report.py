@@ -1082,8 +1082,12 @@ def plot_loadtest(loadtest, path):
 
 
 def ladder_step(saturation):
-    """The factor between consecutive rates of the saturation ramp."""
+    """The factor between the knee's rate and the next rate of the saturation ramp."""
     rates = sorted({s["rate_hz"] for s in saturation.get("steps", [])})
+    knee = (saturation.get("best", {}).get("service") or {}).get("rate_hz")
+    above = [r for r in rates if knee is not None and r > knee]
+    if above:
+        return above[0] / knee
     return rates[1] / rates[0] if len(rates) > 1 else float("nan")
 
 
@@ -1125,31 +1129,36 @@ def section_loadtest(data, docs_rel, made, notes):
                     "p50 ms", "p99 ms", "p99.9 ms", "max ms", "ceiling p99 ms",
                     "errors / lost / dup", "server CPU us/update (ceiling's)",
                     "server RSS MiB"], rows)
-    sat = lt.get("saturation")
+    ramps = lt.get("saturation") or []
+    ramps = [ramps] if isinstance(ramps, dict) else ramps  # an older report: the crowd's alone
     text = []
-    if sat:
-        best = sat.get("best", {})
+    for sat in ramps:
+        best, peak = sat.get("best", {}), sat.get("peak", {})
         limit = sat.get("limit_us", 10000) / 1000
-        lines += ["", f"Saturation (the crowd's shape at rising rates; the highest rate with p99 "
-                  f"under {limit:g} ms and 95% of the offered rate answered):", ""]
+        what = sat.get("what", "the crowd's shape")
+        lines += ["", f"Saturation ({what}, at rising rates until both servers fail; the knee "
+                  f"is the highest rate with p99 under {limit:g} ms and 95% of the offered rate "
+                  "answered):", ""]
         srows = []
         for name in ("service", "ceiling"):
             b = best.get(name)
             srows.append([name, f"{b['throughput_per_s']:,.0f}" if b else "none passed",
-                          f"{b['p99_us'] / 1000:.2f}" if b else "-"])
-        lines += table(["server", "highest rate, updates/s", "p99 ms"], srows)
+                          f"{b['p99_us'] / 1000:.2f}" if b else "-",
+                          f"{peak[name]:,.0f}" if name in peak else "-"])
+        lines += table(["server", "knee, updates/s", "p99 ms", "peak answered/s"], srows)
         sb, cb = best.get("service"), best.get("ceiling")
+        shape = sat.get("shape", "crowd")
         if sb and cb:
-            text.append(f"At saturation the service carries "
+            text.append(f"At saturation ({shape}) the service carries "
                         f"{sb['throughput_per_s'] / cb['throughput_per_s']:.2f} of the null "
                         f"service's rate ({sb['throughput_per_s']:,.0f} against "
                         f"{cb['throughput_per_s']:,.0f} updates/s)"
                         + (": both passed the same last step of a ladder whose steps are a "
-                           f"factor {ladder_step(sat):.2f} apart, so their capacities are "
-                           "within that factor of each other."
+                           f"factor {ladder_step(sat):.2f} apart at the knee, so their "
+                           "capacities are within that factor of each other."
                            if sb.get("rate_hz") == cb.get("rate_hz") else "."))
         elif cb and not sb:
-            text.append("The service passed no step of the saturation ramp; the ceiling "
+            text.append(f"The service passed no step of the {shape} ramp; the ceiling "
                         f"passed up to {cb['throughput_per_s']:,.0f} updates/s.")
     if made.get("loadtest"):
         lines += ["", f"![throughput and latency per scenario]({docs_rel}/loadtest.png)"]

@@ -9,8 +9,9 @@ Scenarios (each run by tf-load against the null service first, then against the 
               the same host at 40 Hz (4M updates/s) with its messages as packed columns
   crowd-mtls  the crowd against the same service over TLS with client certificates and a
               token (plaintext first, then secure, in one run: the price of security)
-  saturation  the crowd's shape at rising rates: the highest rate with p99 under 10 ms, for
-              the service and for the ceiling
+  saturation  the crowd's shape (rows) and the simulation host's (packed columns) at rising
+              rates, past the scenarios' own, until latency or loss fails for both servers:
+              the knee (the highest rate that passed) of the service and of the ceiling
 Everything runs on loopback and stops when the script does (or after --time-limit).
 """
 
@@ -28,7 +29,6 @@ import procs
 from procs import Failure, Server
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-P99_LIMIT_US = 10_000.0
 
 SCENARIOS = [
     # name, what, tf-load arguments
@@ -44,7 +44,18 @@ SCENARIOS = [
      ["--entities", "100000", "--streams", "1", "--rate", "40", "--batch", "1000",
       "--speed", "15", "--wire", "columns"]),
 ]
-RAMP_SHAPE = ["--entities", "10000", "--streams", "100", "--batch", "100", "--speed", "1.5"]
+# The saturation ramps: name, what, tf-load arguments, the first rate (Hz per entity), and the
+# p99 a step must stay under (with 95% of the offered rate answered and every answer right). A
+# simulation host sends 100,000 updates a tick in one burst, so its p99 bound is a tick's
+# budget rather than a participant's frame.
+RAMPS = [
+    ("crowd", "crowd shape: 10,000 entities over 100 streams, rows",
+     ["--entities", "10000", "--streams", "100", "--batch", "100", "--speed", "1.5"], 15.0,
+     10_000.0),
+    ("sim-host", "simulation-host shape: 100,000 entities on 1 stream, packed columns",
+     ["--entities", "100000", "--streams", "1", "--batch", "1000", "--speed", "15",
+      "--wire", "columns"], 5.0, 100_000.0),
+]
 SECURE_SHAPE = SCENARIOS[1][2]  # the crowd's
 SECURE_TOKEN = "loadtest-token-0123456789abcdef"
 
@@ -82,43 +93,57 @@ def measured(servers, work):
     return result
 
 
-def p99_ok(report):
-    return (report["correct"] and report["latency_us"]["p99"] <= P99_LIMIT_US
+def p99_ok(report, limit_us):
+    return (report["correct"] and report["latency_us"]["p99"] <= limit_us
             and report["throughput_per_s"] >= 0.95 * report["offered_per_s"])
 
 
-def ramp(tf_load, servers, common, seconds, timeout, max_steps):
-    """The crowd's shape on a ladder of rates a factor sqrt(2) apart, each step against the
-    ceiling and the service in one tf-load run (so both see the machine alike). A step that
-    misses the p99 limit is run once more before it counts as failed; the ladder stops when both
-    failed. The best rate of each is the highest step it passed."""
-    steps = []
-    hz, failed_in_a_row = 15.0, 0
-    while len(steps) < max_steps and failed_in_a_row < 1:
+def ramp(tf_load, servers, shape, seconds, timeout, max_steps):
+    """One shape on a ladder of rates a factor sqrt(2) apart, each step against the ceiling and
+    the service in one tf-load run (so both see the machine alike). A step that misses the
+    limit is run once more before it counts as failed; the ladder rises past the scenarios'
+    rates until a step failed for both. Then one step between the highest rate passed and the
+    next (a factor 2^(1/4)) narrows the knee. The knee of each server is the highest rate it
+    passed; its peak, the most it answered at any step."""
+    name, what, common, hz, limit_us = shape
+
+    def step_at(rate):
         for attempt in range(2):
             result = run_load(tf_load, ["--server", servers["service"].target, "--null-server",
-                                        servers["ceiling"].target, "--rate", f"{hz:.2f}",
+                                        servers["ceiling"].target, "--rate", f"{rate:.2f}",
                                         "--duration", str(seconds), "--warmup", "1"] + common,
-                              f"saturation@{hz:.1f}Hz", timeout)
-            step = {"rate_hz": hz, "attempt": attempt + 1}
+                              f"saturation-{name}@{rate:.1f}Hz", timeout)
+            step = {"rate_hz": rate, "attempt": attempt + 1}
             for key in ("service", "ceiling"):
                 report = result[key]
                 step[key] = {"offered_per_s": report["offered_per_s"],
                              "throughput_per_s": report["throughput_per_s"],
                              "p50_us": report["latency_us"]["p50"],
                              "p99_us": report["latency_us"]["p99"],
-                             "correct": report["correct"], "ok": p99_ok(report)}
+                             "lost": report["lost"],
+                             "correct": report["correct"], "ok": p99_ok(report, limit_us)}
             if step["service"]["ok"] and step["ceiling"]["ok"]:
                 break
+        return step
+
+    steps = []
+    while len(steps) < max_steps:
+        step = step_at(hz)
         steps.append(step)
-        failed_in_a_row = failed_in_a_row + 1 if not (step["service"]["ok"] or
-                                                      step["ceiling"]["ok"]) else 0
+        if not (step["service"]["ok"] or step["ceiling"]["ok"]):
+            break
         hz *= 2 ** 0.5
-    best = {}
+    passed = [s["rate_hz"] for s in steps if s["service"]["ok"] or s["ceiling"]["ok"]]
+    if passed and not (steps[-1]["service"]["ok"] or steps[-1]["ceiling"]["ok"]):
+        steps.append(step_at(max(passed) * 2 ** 0.25))
+        steps.sort(key=lambda s: s["rate_hz"])
+    best, peak = {}, {}
     for key in ("service", "ceiling"):
-        passed = [dict(s[key], rate_hz=s["rate_hz"]) for s in steps if s[key]["ok"]]
-        best[key] = max(passed, key=lambda s: s["rate_hz"]) if passed else None
-    return {"steps": steps, "best": best, "limit_us": P99_LIMIT_US}
+        ok = [dict(s[key], rate_hz=s["rate_hz"]) for s in steps if s[key]["ok"]]
+        best[key] = max(ok, key=lambda s: s["rate_hz"]) if ok else None
+        peak[key] = max((s[key]["throughput_per_s"] for s in steps), default=0.0)
+    return {"shape": name, "what": what, "steps": steps, "best": best, "peak": peak,
+            "limit_us": limit_us}
 
 
 def secure(tf_load, servers, certs, seconds, pack, timeout):
@@ -187,22 +212,33 @@ def write_report(out_dir, results):
             f"{ms(c['latency_us']['p99']) if c else '-'} | {r['errors']} | {r['lost']} | "
             f"{r['duplicates']} | {r['out_of_order']} | {r['checked'] - r['mismatches']}/"
             f"{r['checked']} | {cores:.2f} | {cpu_us:.2f} | {srv.get('vmrss_kib', 0) / 1024:.0f} |")
-    ramp_result = results.get("saturation")
-    if ramp_result:
-        lines += ["", f"## Saturation (crowd shape, p99 under {P99_LIMIT_US / 1000:.0f} ms and "
-                  "at least 95% of the offered rate answered)", "",
-                  "| server | highest rate, updates/s | Hz per entity | p50 ms | p99 ms |",
-                  "|---|---|---|---|---|"]
+    for ramp_result in saturation_ramps(results):
+        limit = ramp_result["limit_us"] / 1000
+        lines += ["", f"## Saturation: {ramp_result['what']}", "",
+                  f"Rates rise a factor 1.41 a step (then 1.19 at the knee) until both servers "
+                  f"fail; a step passes with p99 under {limit:g} ms, at least 95% of the offered "
+                  "rate answered and every answer right.", "",
+                  "| offered/s | service answered/s | p50 ms | p99 ms | ok | ceiling answered/s | "
+                  "p50 ms | p99 ms | ok |", "|---|---|---|---|---|---|---|---|---|"]
+        for step in ramp_result["steps"]:
+            r, c = step["service"], step["ceiling"]
+            lines.append(f"| {r['offered_per_s']:,.0f} | {r['throughput_per_s']:,.0f} | "
+                         f"{ms(r['p50_us'])} | {ms(r['p99_us'])} | {'yes' if r['ok'] else 'no'} "
+                         f"| {c['throughput_per_s']:,.0f} | {ms(c['p50_us'])} | "
+                         f"{ms(c['p99_us'])} | {'yes' if c['ok'] else 'no'} |")
+        lines += ["", "| server | knee: highest rate passed, updates/s | Hz per entity | p99 ms | "
+                  "peak answered/s |", "|---|---|---|---|---|"]
         for name in ("service", "ceiling"):
             best = ramp_result["best"][name]
+            peak = ramp_result.get("peak", {}).get(name, 0)
             if best:
-                lines.append(f"| {name} | {best['throughput_per_s']:,.0f} | {best['rate_hz']:.1f} | "
-                             f"{ms(best['p50_us'])} | {ms(best['p99_us'])} |")
+                lines.append(f"| {name} | {best['throughput_per_s']:,.0f} | "
+                             f"{best['rate_hz']:.1f} | {ms(best['p99_us'])} | {peak:,.0f} |")
             else:
-                lines.append(f"| {name} | none passed | | | |")
+                lines.append(f"| {name} | none passed | | | {peak:,.0f} |")
         sb, cb = ramp_result["best"]["service"], ramp_result["best"]["ceiling"]
         if sb and cb:
-            lines += ["", f"Service / ceiling at saturation: "
+            lines += ["", f"Service / ceiling at the knee: "
                       f"{sb['throughput_per_s'] / cb['throughput_per_s']:.3f}."]
     sec = results.get("secure")
     if sec:
@@ -223,11 +259,17 @@ def write_report(out_dir, results):
         f.write("\n".join(lines))
 
 
+def saturation_ramps(results):
+    """The ramps of a report (a list; an older report had one ramp, the crowd's)."""
+    ramps = results.get("saturation") or []
+    return [ramps] if isinstance(ramps, dict) else ramps
+
+
 def plot(out_dir, results):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    figure, (cdf_axis, ramp_axis) = plt.subplots(1, 2, figsize=(12, 4.5))
+    figure, (cdf_axis, ramp_axis, p99_axis) = plt.subplots(1, 3, figsize=(17, 4.5))
     for index, s in enumerate(results["scenarios"]):
         color = f"C{index}"
         for key, style in (("service", "-"), ("ceiling", ":")):
@@ -243,21 +285,44 @@ def plot(out_dir, results):
     cdf_axis.set_title("Latency distribution per scenario")
     cdf_axis.grid(True, which="both", alpha=0.3)
     cdf_axis.legend(fontsize=7)
-    ramp_result = results.get("saturation")
-    if ramp_result:
+    for index, ramp_result in enumerate(saturation_ramps(results)):
         steps = ramp_result["steps"]
+        color = f"C{index}"
         for name, style in (("service", "o-"), ("ceiling", "s:")):
-            ramp_axis.plot([s[name]["offered_per_s"] for s in steps],
-                           [s[name]["p99_us"] / 1000 for s in steps],
-                           style, label="null service" if name == "ceiling" else name)
-        ramp_axis.axhline(P99_LIMIT_US / 1000, color="grey", linestyle="--", label="10 ms")
+            offered = [s[name]["offered_per_s"] for s in steps]
+            ramp_axis.plot(offered, [s[name]["throughput_per_s"] for s in steps], style,
+                           color=color, label=f"{ramp_result['shape']} "
+                           f"({'null service' if name == 'ceiling' else name})")
+            p99_axis.plot(offered, [s[name]["p99_us"] / 1000 for s in steps], style,
+                          color=color, label=f"{ramp_result['shape']} "
+                          f"({'null service' if name == 'ceiling' else name})")
+            best = ramp_result["best"][name]
+            if best:
+                ramp_axis.plot([best["offered_per_s"]], [best["throughput_per_s"]], "*",
+                               color=color, markersize=12)
+        p99_axis.axhline(ramp_result["limit_us"] / 1000, color=color, linestyle="--",
+                         linewidth=0.8, label=f"{ramp_result['shape']} limit")
+    if saturation_ramps(results):
+        top = max(s[k]["offered_per_s"] for r in saturation_ramps(results) for s in r["steps"]
+                  for k in ("service", "ceiling"))
+        ramp_axis.plot([1e4, top], [1e4, top], color="grey", linestyle="--",
+                       label="answered = offered")
         ramp_axis.set_xscale("log")
         ramp_axis.set_yscale("log")
-        ramp_axis.set_xlabel("offered updates/s (crowd shape, log)")
-        ramp_axis.set_ylabel("p99 round trip, ms (log)")
-        ramp_axis.set_title("Saturation ramp")
+        ramp_axis.set_xlabel("offered updates/s (log)")
+        ramp_axis.set_ylabel("answered updates/s (log); * the knee")
+        ramp_axis.set_title("Saturation ramps")
         ramp_axis.grid(True, which="both", alpha=0.3)
-        ramp_axis.legend(fontsize=8)
+        ramp_axis.legend(fontsize=7)
+        p99_axis.set_xscale("log")
+        p99_axis.set_yscale("log")
+        p99_axis.set_xlabel("offered updates/s (log)")
+        p99_axis.set_ylabel("p99 round trip, ms (log)")
+        p99_axis.set_title("Saturation ramps: p99 against its limit")
+        p99_axis.grid(True, which="both", alpha=0.3)
+        p99_axis.legend(fontsize=7)
+    else:
+        p99_axis.set_visible(False)
     figure.tight_layout()
     figure.savefig(os.path.join(out_dir, "latency.png"), dpi=110)
 
@@ -329,8 +394,11 @@ def main():
             results["secure"] = secure(binaries["tf-load"], servers, certs, seconds, pack, timeout)
             servers.pop("secure").stop()
         if not wanted or "saturation" in wanted:
-            results["saturation"] = ramp(binaries["tf-load"], servers, RAMP_SHAPE, seconds,
-                                         timeout, 6 if options.quick else 9)
+            # Shorter steps than the scenarios': a ramp has many.
+            step_seconds = max(4.0, seconds / 2)
+            results["saturation"] = [
+                ramp(binaries["tf-load"], servers, shape, step_seconds, timeout,
+                     4 if options.quick else 9) for shape in RAMPS]
     finally:
         for server in servers.values():
             server.stop()
