@@ -4,6 +4,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
+find_package(absl CONFIG REQUIRED)  # gRPC's own: its mutexes' settings
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # the HTTP API
@@ -53,5 +54,5 @@ target_compile_definitions(terrain_server PRIVATE
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")
 
 add_executable(tf-server main.cpp server_options.cpp)
-target_link_libraries(tf-server PRIVATE terrain_server terrain::baseline CLI11::CLI11
+target_link_libraries(tf-server PRIVATE terrain_server terrain::baseline CLI11::CLI11 absl::synchronization
                       terrain::warnings)

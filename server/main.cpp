@@ -1,5 +1,6 @@
 // tf-server: serves a terrain over gRPC (terrain.v1.TerrainService). Every option can also come
 // from an environment variable TERRAIN_<NAME> (for containers); the command line wins.
+#include <absl/synchronization/mutex.h>
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -37,6 +38,9 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "Run with --help for more information.\n");
         return kUsageError;
     }
+    // Debian's Abseil checks every mutex acquisition for lock-order cycles (its debug-build
+    // default): 4-7% of the server's CPU on single-update messages, in gRPC's own locks.
+    absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
     spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
     spdlog::set_level(spdlog::level::from_str(config.log_level));
     spdlog::flush_on(spdlog::level::info);  // a log read by a supervisor or a test is up to date
