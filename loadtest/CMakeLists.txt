@@ -9,4 +9,6 @@ target_link_libraries(terrain_load PUBLIC terrain::client terrain::core terrain:
                       PRIVATE spdlog::spdlog nlohmann_json::nlohmann_json terrain::warnings)
 
 add_executable(tf-load tf_load.cpp)
-target_link_libraries(tf-load PRIVATE terrain_load terrain::tools CLI11::CLI11 terrain::warnings)
+find_package(absl CONFIG REQUIRED)
+target_link_libraries(tf-load PRIVATE terrain_load terrain::tools CLI11::CLI11 absl::synchronization
+                      terrain::warnings)

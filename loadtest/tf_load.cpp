@@ -4,6 +4,7 @@
 // --locator null: the same server with no terrain work) and reports the service's throughput as
 // a ratio of that ceiling. Exits 1 when any answer is wrong, lost, duplicated or out of order.
 #include <CLI/CLI.hpp>
+#include <absl/synchronization/mutex.h>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -73,6 +74,9 @@ int main(int argc, char** argv) {
     terrain::tools::ConnectionFlags connection;
     terrain::tools::AddConnectionOptions(app, connection);
     CLI11_PARSE(app, argc, argv);
+    // As tf-server: Debian's Abseil checks lock order on every lock of gRPC's (its debug
+    // default), which the generator, sharing the server's cores, should not pay.
+    absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
     spec.closed_loop = mode == "closed";
     spec.columns = wire == "columns";
     if (count > 0) {
