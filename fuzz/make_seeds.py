@@ -62,6 +62,10 @@ def server_requests():
     query.points.add(x=x1 + 1000, y=y1)
     query.points.add(x=x0, y=y0)  # a corner vertex
     write("server_requests", "query", b"\x01" + query.SerializeToString())
+    columns = pb.QueryHeightsRequest(with_normals=True)  # the same points as packed columns
+    columns.columns.x.extend(p.x for p in query.points)
+    columns.columns.y.extend(p.y for p in query.points)
+    write("server_requests", "query_columns", b"\x01" + columns.SerializeToString())
     path = pb.SamplePathRequest(spacing=h["cellsize"] * 3)
     for _ in range(4):
         x, y = inside()
@@ -84,6 +88,24 @@ def server_requests():
         data = request.SerializeToString()
         follow += struct.pack("<H", len(data)) + data
     write("server_requests", "follow", follow)
+    follow = b"\x03"  # the walkers again as packed columns, one entity twice in a message
+    for step in range(12):
+        request = pb.FollowRequest()
+        c = request.columns
+        c.with_normals = step % 2 == 0
+        for e, (x, y) in list(walkers.items()) + [(1, walkers[1])]:
+            x += rng.uniform(-1, 1) * h["cellsize"] * 0.3
+            y += rng.uniform(-1, 1) * h["cellsize"] * 0.3
+            walkers[e] = (x, y)
+            c.entity_id.append(e)
+            c.x.append(x)
+            c.y.append(y)
+        if step == 0:
+            c.hint_pack_id = 0x1234
+            c.hint_triangle.extend(e * 100 for e in c.entity_id)
+        data = request.SerializeToString()
+        follow += struct.pack("<H", len(data)) + data
+    write("server_requests", "follow_columns", follow)
 
 
 def landxml_subset(path, faces_wanted=60):

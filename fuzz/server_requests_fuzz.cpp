@@ -2,7 +2,8 @@
 // Follow sequences included, on the bundled real DEM. The first byte picks the RPC; for Follow
 // the rest is a sequence of messages, each after a 2-byte little-endian length.
 //
-// Invariants checked beside the sanitizers: every answer is one result per point or update;
+// Invariants checked beside the sanitizers: every answer is one result (or one row of columns)
+// per point or update;
 // every OK height is finite; every status leaves the stream's session count within its limits.
 #include <cmath>
 #include <cstdint>
@@ -58,6 +59,16 @@ void CheckGround(const Result& r) {
     if (r.status() == v1::LOCATE_STATUS_OK) Check(std::isfinite(r.height()));
 }
 
+// A columnar answer: one row per point or update in every column, OK heights finite.
+void CheckColumns(const v1::GroundColumns& g, int rows) {
+    Check(g.status_size() == rows && g.height_size() == rows && g.triangle_size() == rows &&
+          g.tests_size() == rows);
+    Check(g.normal_z_size() == 0 || g.normal_z_size() == rows);
+    for (int i = 0; i < rows; ++i) {
+        if (g.status(i) == v1::LOCATE_STATUS_OK) Check(std::isfinite(g.height(i)));
+    }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -85,6 +96,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             if (AnswerQueryHeights(*f.catalogue->Get(), f.config, request, response).ok()) {
                 Check(response.results_size() == request.points_size());
                 for (const auto& r : response.results()) CheckGround(r);
+                CheckColumns(response.columns(),
+                             request.has_columns() ? request.columns().x_size() : 0);
             }
             break;
         }
@@ -120,6 +133,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                 if (!status.ok()) break;
                 Check(response.results_size() == request.updates_size());
                 for (const auto& r : response.results()) CheckGround(r);
+                CheckColumns(response.columns().ground(),
+                             request.has_columns() ? request.columns().entity_id_size() : 0);
             }
             break;
         }

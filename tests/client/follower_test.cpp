@@ -48,7 +48,10 @@ void SendStep(Follower& follower, const std::vector<std::vector<Vec2>>& walks, s
     follower.Send(updates);
 }
 
-int ExpectAllAnswered(const Collector& collector, const std::vector<std::vector<Vec2>>& walks) {
+// Any collector of results by entity (Collector for rows, ColumnCollector for columns).
+template <typename ResultsByEntity>
+int ExpectAllAnswered(const ResultsByEntity& collector,
+                      const std::vector<std::vector<Vec2>>& walks) {
     const auto results = collector.Results();
     EXPECT_EQ(results.size(), walks.size());
     int failures = 0;
@@ -139,18 +142,18 @@ void SendSteps(Follower& follower, const std::vector<std::vector<Vec2>>& walks, 
     follower.Send(updates);
 }
 
-TEST(FollowerRestart, EveryUpdateIsAnsweredOnceInOrderAcrossAServerRestart) {
-    constexpr size_t kSteps = 1200, kPerMessage = 25;  // 20 entities x 25 steps = kMaxBatch
-    const int port = testing::FreePort();
-    const auto walks = Walks(20, kSteps, 13);
-    Collector collector;
-    Follower follower(MakeChannel(testing::Target(port)), collector.Callback(), FastOptions());
+// Sends every step of `walks` in messages of kPerMessage steps (send_steps(from, to)), with
+// the server on `port` restarted under it until a restart left updates to re-send; then checks
+// that the collector has every update answered once, in order, with the oracle's ground.
+constexpr size_t kRestartSteps = 1200, kPerMessage = 25;  // 20 entities x 25 steps = kMaxBatch
+template <typename ResultsByEntity, typename SendStepsFn>
+void ExpectAnsweredAcrossRestarts(Follower& follower, const ResultsByEntity& collector, int port,
+                                  const std::vector<std::vector<Vec2>>& walks,
+                                  SendStepsFn send_steps) {
     auto server = testing::StartServer(port);
     size_t s = 0;
     auto send = [&](size_t messages) {
-        for (size_t m = 0; m < messages; ++m, s += kPerMessage) {
-            SendSteps(follower, walks, s, s + kPerMessage);
-        }
+        for (size_t m = 0; m < messages; ++m, s += kPerMessage) send_steps(s, s + kPerMessage);
     };
     send(2);
     // A burst, then the server goes at once: some of it is written and unanswered, the rest
@@ -165,15 +168,26 @@ TEST(FollowerRestart, EveryUpdateIsAnsweredOnceInOrderAcrossAServerRestart) {
         std::this_thread::sleep_for(100ms);
         server = testing::StartServer(port);
     }
-    while (s < kSteps) send(1);
+    while (s < kRestartSteps) send(1);
     ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
 
     const FollowerStats stats = follower.stats();
-    EXPECT_EQ(stats.sent_updates, 20 * kSteps);
-    EXPECT_EQ(stats.answered, 20 * kSteps);
+    EXPECT_EQ(stats.sent_updates, walks.size() * kRestartSteps);
+    EXPECT_EQ(stats.answered, walks.size() * kRestartSteps);
     EXPECT_GE(stats.reconnects, 1u);
     EXPECT_GE(stats.resent_updates, 1u);
+    EXPECT_EQ(stats.duplicates_dropped, 0u);
     EXPECT_EQ(ExpectAllAnswered(collector, walks), 0);
+}
+
+TEST(FollowerRestart, EveryUpdateIsAnsweredOnceInOrderAcrossAServerRestart) {
+    const int port = testing::FreePort();
+    const auto walks = Walks(20, kRestartSteps, 13);
+    Collector collector;
+    Follower follower(MakeChannel(testing::Target(port)), collector.Callback(), FastOptions());
+    ExpectAnsweredAcrossRestarts(follower, collector, port, walks, [&](size_t from, size_t to) {
+        SendSteps(follower, walks, from, to);
+    });
 }
 
 TEST(FollowerRestart, HintsResumeEachEntityOnTheNewServerAtOneTest) {
@@ -486,56 +500,14 @@ void SendColumnSteps(Follower& follower, const std::vector<std::vector<Vec2>>& w
     follower.SendColumns(ids, x, y);
 }
 
-int ExpectAllAnswered(const ColumnCollector& collector,
-                      const std::vector<std::vector<Vec2>>& walks) {
-    const auto results = collector.Results();
-    EXPECT_EQ(results.size(), walks.size());
-    int failures = 0;
-    for (size_t e = 0; e < walks.size(); ++e) {
-        const auto it = results.find(EntityId(e));
-        if (it == results.end()) {
-            ADD_FAILURE() << "entity " << EntityId(e) << " has no results";
-            ++failures;
-            continue;
-        }
-        failures += testing::ExpectWalkAnswered(it->second, walks[e],
-                                                "entity " + std::to_string(EntityId(e)));
-    }
-    return failures;
-}
-
 TEST(FollowerColumns, EveryUpdateIsAnsweredOnceInOrderAcrossAServerRestart) {
-    constexpr size_t kSteps = 1200, kPerMessage = 25;  // 20 entities x 25 steps = kMaxBatch
     const int port = testing::FreePort();
-    const auto walks = Walks(20, kSteps, 23);
+    const auto walks = Walks(20, kRestartSteps, 23);
     ColumnCollector collector;
     Follower follower(MakeChannel(testing::Target(port)), collector.Callback(), FastOptions());
-    auto server = testing::StartServer(port);
-    size_t s = 0;
-    auto send = [&](size_t messages) {
-        for (size_t m = 0; m < messages; ++m, s += kPerMessage) {
-            SendColumnSteps(follower, walks, s, s + kPerMessage);
-        }
-    };
-    send(2);
-    for (int round = 0; round < 5 && follower.stats().resent_updates == 0; ++round) {
-        ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
-        send(8);
-        server->Shutdown(0ms);
-        server.reset();
-        send(1);
-        std::this_thread::sleep_for(100ms);
-        server = testing::StartServer(port);
-    }
-    while (s < kSteps) send(1);
-    ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
-
-    const FollowerStats stats = follower.stats();
-    EXPECT_EQ(stats.sent_updates, 20 * kSteps);
-    EXPECT_EQ(stats.answered, 20 * kSteps);
-    EXPECT_GE(stats.resent_updates, 1u);
-    EXPECT_EQ(stats.duplicates_dropped, 0u);
-    EXPECT_EQ(ExpectAllAnswered(collector, walks), 0);
+    ExpectAnsweredAcrossRestarts(follower, collector, port, walks, [&](size_t from, size_t to) {
+        SendColumnSteps(follower, walks, from, to);
+    });
 }
 
 TEST(FollowerColumns, HintsResumeEachEntityOnTheNewServerAtOneTest) {
