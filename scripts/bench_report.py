@@ -1054,7 +1054,13 @@ def plot_loadtest(loadtest, path):
     scenarios = loadtest.get("scenarios", [])
     if not scenarios:
         return False
-    figure, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2))
+    ramps = bool(loadtest.get("saturation"))
+    figure, axes = plt.subplots(2 if ramps else 1, 2, figsize=(12, 8.4 if ramps else 4.2),
+                                squeeze=False)
+    (left, right) = axes[0]
+    if ramps:
+        import loadtest as loadtest_script  # the ramps are drawn as scripts/loadtest draws them
+        loadtest_script.plot_ramps(axes[1][0], axes[1][1], loadtest)
     names = [s["name"] for s in scenarios]
     xs = range(len(names))
     service = [s["service"]["throughput_per_s"] for s in scenarios]

@@ -265,6 +265,47 @@ def saturation_ramps(results):
     return [ramps] if isinstance(ramps, dict) else ramps
 
 
+def plot_ramps(ramp_axis, p99_axis, results):
+    """The saturation ramps on two axes: answered and p99 against offered, knees starred.
+    Hides both axes when the report has no ramps (bench_report.py draws them too)."""
+    ramps = saturation_ramps(results)
+    if not ramps:
+        ramp_axis.set_visible(False)
+        p99_axis.set_visible(False)
+        return
+    for index, ramp_result in enumerate(ramps):
+        steps = ramp_result["steps"]
+        color = f"C{index}"
+        for name, style in (("service", "o-"), ("ceiling", "s:")):
+            label = f"{ramp_result['shape']} ({'null service' if name == 'ceiling' else name})"
+            offered = [s[name]["offered_per_s"] for s in steps]
+            ramp_axis.plot(offered, [s[name]["throughput_per_s"] for s in steps], style,
+                           color=color, label=label)
+            p99_axis.plot(offered, [s[name]["p99_us"] / 1000 for s in steps], style,
+                          color=color, label=label)
+            best = ramp_result["best"][name]
+            if best:
+                ramp_axis.plot([best["offered_per_s"]], [best["throughput_per_s"]], "*",
+                               color=color, markersize=12)
+        p99_axis.axhline(ramp_result["limit_us"] / 1000, color=color, linestyle="--",
+                         linewidth=0.8, label=f"{ramp_result['shape']} limit")
+    top = max(s[k]["offered_per_s"] for r in ramps for s in r["steps"]
+              for k in ("service", "ceiling"))
+    ramp_axis.plot([1e4, top], [1e4, top], color="grey", linestyle="--",
+                   label="answered = offered")
+    for axis, ylabel, title in ((ramp_axis, "answered updates/s (log); * the knee",
+                                 "Saturation ramps"),
+                                (p99_axis, "p99 round trip, ms (log)",
+                                 "Saturation ramps: p99 against its limit")):
+        axis.set_xscale("log")
+        axis.set_yscale("log")
+        axis.set_xlabel("offered updates/s (log)")
+        axis.set_ylabel(ylabel)
+        axis.set_title(title)
+        axis.grid(True, which="both", alpha=0.3)
+        axis.legend(fontsize=7)
+
+
 def plot(out_dir, results):
     import matplotlib
     matplotlib.use("Agg")
@@ -285,44 +326,7 @@ def plot(out_dir, results):
     cdf_axis.set_title("Latency distribution per scenario")
     cdf_axis.grid(True, which="both", alpha=0.3)
     cdf_axis.legend(fontsize=7)
-    for index, ramp_result in enumerate(saturation_ramps(results)):
-        steps = ramp_result["steps"]
-        color = f"C{index}"
-        for name, style in (("service", "o-"), ("ceiling", "s:")):
-            offered = [s[name]["offered_per_s"] for s in steps]
-            ramp_axis.plot(offered, [s[name]["throughput_per_s"] for s in steps], style,
-                           color=color, label=f"{ramp_result['shape']} "
-                           f"({'null service' if name == 'ceiling' else name})")
-            p99_axis.plot(offered, [s[name]["p99_us"] / 1000 for s in steps], style,
-                          color=color, label=f"{ramp_result['shape']} "
-                          f"({'null service' if name == 'ceiling' else name})")
-            best = ramp_result["best"][name]
-            if best:
-                ramp_axis.plot([best["offered_per_s"]], [best["throughput_per_s"]], "*",
-                               color=color, markersize=12)
-        p99_axis.axhline(ramp_result["limit_us"] / 1000, color=color, linestyle="--",
-                         linewidth=0.8, label=f"{ramp_result['shape']} limit")
-    if saturation_ramps(results):
-        top = max(s[k]["offered_per_s"] for r in saturation_ramps(results) for s in r["steps"]
-                  for k in ("service", "ceiling"))
-        ramp_axis.plot([1e4, top], [1e4, top], color="grey", linestyle="--",
-                       label="answered = offered")
-        ramp_axis.set_xscale("log")
-        ramp_axis.set_yscale("log")
-        ramp_axis.set_xlabel("offered updates/s (log)")
-        ramp_axis.set_ylabel("answered updates/s (log); * the knee")
-        ramp_axis.set_title("Saturation ramps")
-        ramp_axis.grid(True, which="both", alpha=0.3)
-        ramp_axis.legend(fontsize=7)
-        p99_axis.set_xscale("log")
-        p99_axis.set_yscale("log")
-        p99_axis.set_xlabel("offered updates/s (log)")
-        p99_axis.set_ylabel("p99 round trip, ms (log)")
-        p99_axis.set_title("Saturation ramps: p99 against its limit")
-        p99_axis.grid(True, which="both", alpha=0.3)
-        p99_axis.legend(fontsize=7)
-    else:
-        p99_axis.set_visible(False)
+    plot_ramps(ramp_axis, p99_axis, results)
     figure.tight_layout()
     figure.savefig(os.path.join(out_dir, "latency.png"), dpi=110)
 
