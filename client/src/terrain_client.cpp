@@ -57,11 +57,8 @@ v1::GetTerrainInfoResponse TerrainClient::Info(const CallOptions& options) const
     return response;
 }
 
-v1::QueryHeightsResponse TerrainClient::QueryHeights(std::span<const Point> points,
-                                                     const CallOptions& options) const {
-    v1::QueryHeightsRequest request;
-    request.mutable_points()->Reserve(static_cast<int>(points.size()));
-    for (const Point& p : points) Fill(*request.add_points(), p);
+v1::QueryHeightsResponse TerrainClient::Query(v1::QueryHeightsRequest& request,
+                                              const CallOptions& options) const {
     if (options.frame.kind_case() != v1::Frame::KIND_NOT_SET)
         *request.mutable_frame() = options.frame;
     for (const std::string& name : options.datasets) request.add_datasets(name);
@@ -70,6 +67,14 @@ v1::QueryHeightsResponse TerrainClient::QueryHeights(std::span<const Point> poin
     v1::QueryHeightsResponse response;
     Check("QueryHeights", stub_->QueryHeights(&context, request, &response));
     return response;
+}
+
+v1::QueryHeightsResponse TerrainClient::QueryHeights(std::span<const Point> points,
+                                                     const CallOptions& options) const {
+    v1::QueryHeightsRequest request;
+    request.mutable_points()->Reserve(static_cast<int>(points.size()));
+    for (const Point& p : points) Fill(*request.add_points(), p);
+    return Query(request, options);
 }
 
 v1::GroundColumns TerrainClient::QueryHeightColumns(std::span<const double> x,
@@ -81,13 +86,7 @@ v1::GroundColumns TerrainClient::QueryHeightColumns(std::span<const double> x,
     columns.mutable_x()->Add(x.begin(), x.end());
     columns.mutable_y()->Add(y.begin(), y.end());
     request.set_with_normals(with_normals);
-    if (options.frame.kind_case() != v1::Frame::KIND_NOT_SET)
-        *request.mutable_frame() = options.frame;
-    for (const std::string& name : options.datasets) request.add_datasets(name);
-    grpc::ClientContext context;
-    Prepare(context, options);
-    v1::QueryHeightsResponse response;
-    Check("QueryHeights", stub_->QueryHeights(&context, request, &response));
+    v1::QueryHeightsResponse response = Query(request, options);
     return std::move(*response.mutable_columns());
 }
 

@@ -236,20 +236,27 @@ class Follower:
     def column_results(self, timeout: Optional[float] = None) -> Iterator[ColumnResults]:
         """Yields the answers of send_array() (when there is no on_columns callback) until
         every update sent so far has been delivered; as results() otherwise."""
+        return self._drain(self._column_results, timeout, "column_results")
+
+    def _drain(self, delivered: Deque[Any], timeout: Optional[float],
+               what: str) -> Iterator[Any]:
+        """Yields from `delivered` until every update sent so far has been delivered; raises
+        TimeoutError after `timeout` seconds without one, or the follower's error once the
+        deliveries before it are yielded."""
         while True:
             deadline = None if timeout is None else time.monotonic() + timeout
             with self._cond:
-                while not self._column_results and self._pending and self._error is None:
+                while not delivered and self._pending and self._error is None:
                     if not self._wait(deadline):
-                        raise TimeoutError(f"Follower.column_results: no answer for {timeout} s "
+                        raise TimeoutError(f"Follower.{what}: nothing delivered for {timeout} s "
                                            f"({self.pending_updates} updates unanswered)")
-                if self._column_results:
-                    answer = self._column_results.popleft()
+                if delivered:
+                    item = delivered.popleft()
                 elif self._error is not None:
                     raise self._error
                 else:
                     return
-            yield answer
+            yield item
 
     def release(self, entity_ids: Iterable[int]) -> None:
         """Tells the server to free these entities' sessions (after the updates sent so far)
@@ -277,20 +284,7 @@ class Follower:
         """Yields delivered results (when there is no on_result callback) until every update
         sent so far has been delivered. `timeout`: the longest wait for one result
         (TimeoutError). Raises the follower's error once the results before it are yielded."""
-        while True:
-            deadline = None if timeout is None else time.monotonic() + timeout
-            with self._cond:
-                while not self._results and self._pending and self._error is None:
-                    if not self._wait(deadline):
-                        raise TimeoutError(f"Follower.results: no result for {timeout} s "
-                                           f"({self.pending_updates} updates unanswered)")
-                if self._results:
-                    result = self._results.popleft()
-                elif self._error is not None:
-                    raise self._error
-                else:
-                    return
-            yield result
+        return self._drain(self._results, timeout, "results")
 
     def __iter__(self) -> Iterator[EntityResult]:
         return self.results()

@@ -86,6 +86,10 @@ class TerrainClient {
     [[nodiscard]] const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
 
   private:
+    // `request` with the options' frame and datasets, sent; throws ClientError.
+    [[nodiscard]] v1::QueryHeightsResponse Query(v1::QueryHeightsRequest& request,
+                                                 const CallOptions& options) const;
+
     std::shared_ptr<grpc::Channel> channel_;
     std::unique_ptr<v1::TerrainService::Stub> stub_;
     std::unique_ptr<v1::TerrainAdmin::Stub> admin_;
