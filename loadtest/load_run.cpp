@@ -346,16 +346,11 @@ class Stream {
     void OnColumns(const client::ColumnAnswer& a) {
         const v1::GroundColumns& g = a.columns.ground();
         answers_.clear();
-        size_t stale = 0;
-        for (size_t i = 0; i < a.entity_ids.size(); ++i) {
-            if (stale < a.stale_rows.size() && a.stale_rows[stale] == i) {
-                ++stale;
-                continue;
-            }
+        a.ForEachRow([&](size_t i) {
             const auto row = static_cast<int>(i);
             answers_.push_back({a.entity_ids[i], a.sequences[i], g.status(row), g.height(row),
                                 g.triangle(row), g.tests(row)});
-        }
+        });
         OnAnswers(answers_);
     }
 

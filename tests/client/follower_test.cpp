@@ -452,12 +452,7 @@ class ColumnCollector {
         return [this](const ColumnAnswer& answer) {
             const v1::GroundColumns& ground = answer.columns.ground();
             std::lock_guard lock(mu_);
-            size_t stale = 0;
-            for (size_t i = 0; i < answer.entity_ids.size(); ++i) {
-                if (stale < answer.stale_rows.size() && answer.stale_rows[stale] == i) {
-                    ++stale;
-                    continue;
-                }
+            answer.ForEachRow([&](size_t i) {
                 const auto row = static_cast<int>(i);
                 v1::EntityResult r;
                 r.set_entity_id(answer.entity_ids[i]);
@@ -472,7 +467,7 @@ class ColumnCollector {
                 r.mutable_position()->set_x(answer.x[i]);
                 r.mutable_position()->set_y(answer.y[i]);
                 results_[r.entity_id()].push_back(r);
-            }
+            });
         };
     }
     [[nodiscard]] std::map<uint64_t, std::vector<v1::EntityResult>> Results() const {

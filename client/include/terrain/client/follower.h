@@ -35,6 +35,19 @@ struct ColumnAnswer {
     std::span<const double> x, y;
     const v1::EntityResultColumns& columns;
     std::span<const uint32_t> stale_rows;
+
+    // Calls fn(i) for every row i to deliver (not in stale_rows), in order.
+    template <typename Fn>
+    void ForEachRow(Fn&& fn) const {
+        size_t stale = 0;
+        for (size_t i = 0; i < entity_ids.size(); ++i) {
+            if (stale < stale_rows.size() && stale_rows[stale] == i) {
+                ++stale;
+                continue;
+            }
+            fn(i);
+        }
+    }
 };
 
 struct FollowerOptions {
