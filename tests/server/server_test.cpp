@@ -268,6 +268,57 @@ TEST_F(ServerTest, ABatchOverTheLimitEndsTheStreamWithInvalidArgument) {
         << status.error_message();
 }
 
+// The reactor reads ahead of its writes: messages sent back to back while the client reads
+// nothing for a while (the answers, 20 KB each, back up behind HTTP/2's flow control, so an
+// answer waits behind the one being written), then a half-close or a faulty message, still get
+// every answer computed before the stream ends, in order.
+TEST_F(ServerTest, MessagesSentAheadAreAllAnsweredBeforeTheStreamEnds) {
+    auto stub = Stub();
+    const Bounds b = Box();
+    constexpr uint64_t kMessages = 200, kPerMessage = 300;
+    for (const bool faulty_last : {false, true}) {
+        grpc::ClientContext context;
+        auto stream = stub->Follow(&context);
+        uint64_t answered = 0;
+        bool in_order = true;
+        std::thread reader([&] {
+            std::this_thread::sleep_for(std::chrono::milliseconds(300));
+            v1::FollowResponse response;
+            while (stream->Read(&response)) {
+                ++answered;
+                in_order = in_order && response.results_size() == kPerMessage;
+                for (const v1::EntityResult& r : response.results()) {
+                    in_order =
+                        in_order && r.sequence() == answered && r.status() == v1::LOCATE_STATUS_OK;
+                }
+            }
+        });
+        for (uint64_t m = 0; m < kMessages; ++m) {
+            v1::FollowRequest request;
+            for (uint64_t e = 0; e < kPerMessage; ++e) {  // 60 entities, each 5 times
+                *request.add_updates() = Update(
+                    e % 60, m + 1, b.min_x + 5 + static_cast<double>(e % 60),
+                    b.min_y + 5 + static_cast<double>(e / 60) + static_cast<double>(m) * 0.1);
+            }
+            if (!stream->Write(request)) break;  // answered below: the count says what is wrong
+        }
+        if (faulty_last) {
+            v1::FollowRequest too_large;
+            for (uint32_t i = 0; i <= kMaxBatch; ++i) *too_large.add_updates() = Update(1, i, 0, 0);
+            stream->Write(too_large);
+        } else {
+            stream->WritesDone();
+        }
+        reader.join();
+        EXPECT_EQ(answered, kMessages) << (faulty_last ? "faulty last message" : "half-close");
+        EXPECT_TRUE(in_order);
+        const grpc::Status status = stream->Finish();
+        EXPECT_EQ(status.error_code(),
+                  faulty_last ? grpc::StatusCode::INVALID_ARGUMENT : grpc::StatusCode::OK)
+            << status.error_message();
+    }
+}
+
 TEST_F(ServerTest, TooManyEntitiesEndTheStreamWithResourceExhausted) {
     auto stub = Stub();
     grpc::ClientContext context;
