@@ -15,11 +15,9 @@
 #include <stdexcept>
 #include <thread>
 
+#include "height_checker.h"
 #include "random_waypoint.h"
 #include "terrain/client/follower.h"
-#include "terrain/client/terrain_client.h"
-#include "terrain/core_locators.h"
-#include "terrain/pack.h"
 #include "terrain/v1/terrain.grpc.pb.h"
 
 namespace terrain::load {
@@ -82,59 +80,6 @@ struct Entity {
 struct CheckedPosition {
     uint64_t sequence = 0;
     double x = 0, y = 0;
-};
-
-// One update's answer, from a result row or from a row of columns.
-struct Answer {
-    uint64_t entity_id = 0, sequence = 0;
-    v1::LocateStatus status = v1::LOCATE_STATUS_UNSPECIFIED;
-    double height = 0;
-    uint32_t triangle = client::kNoTriangleColumn;
-    uint32_t tests = 0;
-
-    static Answer Of(const v1::EntityResult& r) {
-        return {r.entity_id(),
-                r.sequence(),
-                r.status(),
-                r.height(),
-                r.has_triangle() ? r.triangle().triangle() : client::kNoTriangleColumn,
-                r.tests()};
-    }
-};
-
-// Everything the local copy of the pack says about a point, to compare with an answer.
-class HeightChecker {
-  public:
-    HeightChecker(const std::string& pack, uint64_t served_pack_id) : pack_(OpenPack(pack)) {
-        if (pack_.info.pack_id != served_pack_id) {
-            throw std::runtime_error("--check-pack " + pack + " is not the served pack (its id " +
-                                     std::to_string(pack_.info.pack_id) + ", served " +
-                                     std::to_string(served_pack_id) + ")");
-        }
-        locator_ = MakeCoreLocator("nas", pack_.terrain);
-    }
-    // An empty string when the answer agrees with the local terrain, else what differs.
-    [[nodiscard]] std::string Compare(const Answer& answer, double x, double y) const {
-        if (answer.status == v1::LOCATE_STATUS_BLOCKED) return {};  // depends on the path
-        const LocateResult local = locator_->Locate({x, y});
-        const bool ok = local.status == LocateStatus::kOk;
-        const bool no_ground =
-            answer.status == v1::LOCATE_STATUS_OUTSIDE || answer.status == v1::LOCATE_STATUS_NODATA;
-        if ((answer.status == v1::LOCATE_STATUS_OK) != ok || (!ok && !no_ground)) {
-            return "status " + std::to_string(answer.status) + " where the pack says " +
-                   std::to_string(static_cast<int>(local.status));
-        }
-        if (ok && (answer.height != local.height || answer.triangle != local.triangle)) {
-            return "height " + std::to_string(answer.height) + " on triangle " +
-                   std::to_string(answer.triangle) + " where the pack says " +
-                   std::to_string(local.height) + " on " + std::to_string(local.triangle);
-        }
-        return {};
-    }
-
-  private:
-    OpenedPack pack_;
-    std::unique_ptr<Locator> locator_;
 };
 
 class Stream {

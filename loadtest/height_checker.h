@@ -1,0 +1,47 @@
+// What a load run checks an answer against: one update's answer (from a result row or a row of
+// columns) and the local copy of the served pack.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "terrain/client/terrain_client.h"
+#include "terrain/locator.h"
+#include "terrain/pack.h"
+#include "terrain/v1/terrain.pb.h"
+
+namespace terrain::load {
+
+// One update's answer, from a result row or from a row of columns.
+struct Answer {
+    uint64_t entity_id = 0, sequence = 0;
+    v1::LocateStatus status = v1::LOCATE_STATUS_UNSPECIFIED;
+    double height = 0;
+    uint32_t triangle = client::kNoTriangleColumn;
+    uint32_t tests = 0;
+
+    static Answer Of(const v1::EntityResult& r) {
+        return {r.entity_id(),
+                r.sequence(),
+                r.status(),
+                r.height(),
+                r.has_triangle() ? r.triangle().triangle() : client::kNoTriangleColumn,
+                r.tests()};
+    }
+};
+
+// Everything the local copy of the pack says about a point, to compare with an answer.
+class HeightChecker {
+  public:
+    // Throws std::runtime_error when the pack is not the served one (its id differs).
+    HeightChecker(const std::string& pack, uint64_t served_pack_id);
+    // An empty string when the answer agrees with the local terrain, else what differs.
+    [[nodiscard]] std::string Compare(const Answer& answer, double x, double y) const;
+
+  private:
+    OpenedPack pack_;
+    std::unique_ptr<Locator> locator_;
+};
+
+}  // namespace terrain::load
