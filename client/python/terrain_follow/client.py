@@ -9,6 +9,7 @@ from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Tupl
 import grpc
 
 from ._stubs import health_pb2, health_pb2_grpc, terrain_pb2, terrain_pb2_grpc
+from .columns import NO_TRIANGLE
 from .errors import TerrainError
 from .follower import Follower
 from .security import TokenInterceptor, is_loopback_target
@@ -17,8 +18,6 @@ from .model import (Frame, HealthStatus, HeightResult, Point, SampledPath, Terra
 
 DEFAULT_TARGET = "127.0.0.1:50051"
 SERVICE_NAME = "terrain.v1.TerrainService"
-# GroundColumns.triangle for "no triangle".
-NO_TRIANGLE = 2**32 - 1
 
 # Reconnect quickly after a server restart (gRPC's backoff starts at 1 s and grows to 120 s; the
 # connect timeout, grpc.min_reconnect_backoff_ms, stays gRPC's 20 s) and accept large answers (a

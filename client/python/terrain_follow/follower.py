@@ -27,11 +27,10 @@ from typing import (TYPE_CHECKING, Any, Callable, Deque, Dict, FrozenSet, Iterab
 import grpc
 
 from ._stubs import terrain_pb2
+from .columns import NO_TRIANGLE, ColumnResults, _Columns, decode, encode  # noqa: F401
 from .errors import TerrainError
 from .model import EntityResult, Frame, TriangleRef, frame_proto
 from .retry import RETRIED_CODES, advise_retry, retry_pushback
-
-NO_TRIANGLE = 2**32 - 1  # EntityColumns.hint_triangle and GroundColumns.triangle for "none"
 
 if TYPE_CHECKING:
     from .client import TerrainClient
@@ -56,17 +55,6 @@ _END = object()  # ends a stream's request iterator (half-close)
 
 
 @dataclass
-class _Columns:
-    """A columnar request's rows (numpy arrays), as send_array made them."""
-
-    entity_id: Any  # uint64
-    sequence: Any  # uint64
-    x: Any  # float64
-    y: Any
-    with_normals: bool
-
-
-@dataclass
 class _Request:
     """One FollowRequest as the caller made it; resent as is on a new stream."""
 
@@ -77,25 +65,6 @@ class _Request:
     @property
     def count(self) -> int:
         return len(self.columns.entity_id) if self.columns is not None else len(self.updates)
-
-
-@dataclass(frozen=True)
-class ColumnResults:
-    """The answer to one send_array() call as numpy columns: row i answers the i-th update
-    sent (rows already delivered, which only a misbehaving server can cause, are left out).
-    ``triangle`` is -1 where there is none; ``position`` is where each entity is: as sent, or
-    where a BLOCKED move stopped; ``normal`` is (n, 3) when the call asked for normals, else
-    None. Triangles belong to the terrain ``pack_id`` (their resume hints)."""
-
-    entity_id: Any
-    sequence: Any
-    status: Any
-    height: Any
-    triangle: Any
-    tests: Any
-    position: Any
-    normal: Optional[Any]
-    pack_id: int
 
 
 @dataclass
@@ -384,71 +353,16 @@ class Follower:
 
     def _columns_message(self, rows: _Columns, out: "terrain_pb2.EntityColumns",
                          stream: _Stream) -> None:  # held
-        """As _message for columns: one pack id for the hints (the first hint's; a hint of
-        another terrain would be refused anyway)."""
-        ids = rows.entity_id.tolist()
-        out.entity_id.extend(ids)
-        out.x.extend(rows.x.tolist())
-        out.y.extend(rows.y.tolist())
-        out.with_normals = rows.with_normals
-        hints: Optional[List[int]] = None
-        for i, entity in enumerate(ids):
-            if entity in stream.entities:
-                continue
-            stream.entities.add(entity)
-            hint = self._hints.get(entity)
-            if hint is None:
-                continue
-            if hints is None:
-                hints = [NO_TRIANGLE] * len(ids)
-                out.hint_pack_id = hint.pack_id
-            if hint.pack_id == out.hint_pack_id:
-                hints[i] = hint.triangle
-        if hints is not None:
-            out.hint_triangle.extend(hints)
+        """As _message for columns (columns.encode)."""
+        encode(rows, out, stream.entities, self._hints)
 
     def _deliver_columns(self, request: _Request,
                          answer: "terrain_pb2.EntityResultColumns") -> ColumnResults:  # held
-        """Checks a columnar answer against its request and queues it as ColumnResults."""
-        import numpy as np
-
-        rows = request.columns
-        assert rows is not None
-        ground = answer.ground
-        n = len(rows.entity_id)
-        if len(ground.status) != n or len(ground.height) != n or len(ground.triangle) != n:
-            raise TerrainError(grpc.StatusCode.FAILED_PRECONDITION,
-                               f"an answer with {len(ground.status)} rows for a message of {n} "
-                               "column rows (a server without columnar Follow?)", "Follow")
-        triangle = np.array(ground.triangle, dtype=np.int64)
-        keep = np.ones(n, dtype=bool)
-        last = self._last_delivered
-        hints = self._hints
-        for i, (entity, sequence) in enumerate(zip(rows.entity_id.tolist(),
-                                                   rows.sequence.tolist())):
-            if sequence <= last.get(entity, 0):
-                keep[i] = False
-                self.duplicates_dropped += 1
-                continue
-            last[entity] = sequence
-            if triangle[i] != NO_TRIANGLE:
-                hints[entity] = TriangleRef(ground.pack_id, int(triangle[i]))
-        triangle[triangle == NO_TRIANGLE] = -1
-        position = np.column_stack([rows.x, rows.y])
-        if len(answer.stopped_row):
-            stopped = np.array(answer.stopped_row, dtype=np.int64)
-            position[stopped, 0] = answer.stopped_x
-            position[stopped, 1] = answer.stopped_y
-        normal = None
-        if rows.with_normals:
-            normal = np.column_stack([np.array(ground.normal_x), np.array(ground.normal_y),
-                                      np.array(ground.normal_z)])[keep]
-        result = ColumnResults(rows.entity_id[keep], rows.sequence[keep],
-                               np.array(ground.status, dtype=np.int32)[keep],
-                               np.array(ground.height, dtype=np.float64)[keep], triangle[keep],
-                               np.array(ground.tests, dtype=np.int32)[keep], position[keep],
-                               normal, ground.pack_id)
-        self.delivered += int(keep.sum())
+        """Checks a columnar answer against its request (columns.decode) and counts it."""
+        assert request.columns is not None
+        result, dropped = decode(request.columns, answer, self._last_delivered, self._hints)
+        self.duplicates_dropped += dropped
+        self.delivered += len(result.entity_id)
         return result
 
     def _open_stream(self) -> _Stream:  # held
