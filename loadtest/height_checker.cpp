@@ -13,7 +13,7 @@ HeightChecker::HeightChecker(const std::string& pack, uint64_t served_pack_id)
                                  std::to_string(pack_.info.pack_id) + ", served " +
                                  std::to_string(served_pack_id) + ")");
     }
-    locator_ = MakeCoreLocator("nas", pack_.terrain);
+    locator_ = MakeCoreLocator(NasFor(pack_.terrain), pack_.terrain);
 }
 
 std::string HeightChecker::Compare(const Answer& answer, double x, double y) const {

@@ -55,15 +55,15 @@ bool DecodePolyline(std::string_view text, std::vector<Vec2>& points, size_t max
 
 // Nearest corner of triangle t to the source position p.
 double NearestCornerHeight(const ServedTerrain& served, TriangleId t, Vec2 p) {
-    const TriangleMesh& mesh = served.terrain.mesh;
+    const Terrain& terrain = served.terrain;
+    const Terrain::Corners corners = terrain.CornersOf(t);
     double best = std::numeric_limits<double>::infinity(), height = std::nan("");
     for (int i = 0; i < 3; ++i) {
-        const LatticePoint c = mesh.corner(t, i);
-        const Vec2 w = mesh.frame().ToWorld(c.x, c.y);
+        const Vec2 w = terrain.frame().ToWorld(corners.xy[i].x, corners.xy[i].y);
         const double d = std::hypot(w.x - p.x, w.y - p.y);
         if (d < best) {
             best = d;
-            height = HeightAt(mesh, t, c);
+            height = corners.z[i];  // a vertex's height, as HeightAt gives it there
         }
     }
     return height;

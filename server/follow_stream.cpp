@@ -258,17 +258,18 @@ size_t FollowStream::ExpireIdle(uint32_t now_s) {
 }
 
 void FollowStream::SeedFromHint(uint64_t pack_id, uint32_t triangle, Session& session) const {
-    const TriangleMesh& mesh = served_->terrain.mesh;
-    if (pack_id != served_->pack_id || triangle >= mesh.triangle_count()) return;
-    // A session on the triangle through the public API: locate its centroid from scratch. The
-    // check that the centroid landed on the hinted triangle also rejects padding triangles.
+    const Terrain& terrain = served_->terrain;
+    if (pack_id != served_->pack_id || !terrain.IsTriangle(triangle)) return;
+    // A session on the triangle through the public API: locate its centroid from scratch, and
+    // keep it only if it landed on the hinted triangle.
+    const Terrain::Corners corners = terrain.CornersOf(triangle);
     int64_t sx = 0, sy = 0;
-    for (int i = 0; i < 3; ++i) {
-        sx += mesh.corner(triangle, i).x;
-        sy += mesh.corner(triangle, i).y;
+    for (const LatticePoint c : corners.xy) {
+        sx += c.x;
+        sy += c.y;
     }
     const Vec2 centroid =
-        mesh.frame().ToWorld(static_cast<double>(sx) / 3.0, static_cast<double>(sy) / 3.0);
+        terrain.frame().ToWorld(static_cast<double>(sx) / 3.0, static_cast<double>(sy) / 3.0);
     Session seed;
     const LocateResult located = served_->locator->Follow(seed, centroid);
     if (located.status == LocateStatus::kOk && located.triangle == triangle) {

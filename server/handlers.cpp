@@ -26,7 +26,7 @@ std::string Utf8(const std::string& text) {
 
 void AnswerGetTerrainInfo(const ServedTerrain& served, const ServerConfig& config,
                           v1::GetTerrainInfoResponse& r) {
-    const TriangleMesh& mesh = served.terrain.mesh;
+    const Terrain& terrain = served.terrain;
     const PackMetadata& meta = served.metadata;
     r.set_pack_id(served.pack_id);
     r.set_pack_format_version(served.pack_format_version);
@@ -39,17 +39,18 @@ void AnswerGetTerrainInfo(const ServedTerrain& served, const ServerConfig& confi
     r.set_horizontal_unit(Utf8(meta.horizontal_unit));
     r.set_vertical_unit(Utf8(meta.vertical_unit));
     r.set_vertical_datum(Utf8(meta.vertical_datum));
-    r.set_min_x(mesh.bounds().min_x);
-    r.set_min_y(mesh.bounds().min_y);
-    r.set_max_x(mesh.bounds().max_x);
-    r.set_max_y(mesh.bounds().max_y);
-    r.set_vertex_count(mesh.vertex_count());
-    r.set_triangle_count(mesh.triangle_count());
-    r.set_surface_triangle_count(mesh.surface_triangle_count());
-    // A mesh built without sharding has an empty shard list: it is one shard.
-    r.set_shard_count(static_cast<uint32_t>(std::max<size_t>(mesh.shards().size(), 1)));
-    r.set_mean_edge_length(mesh.mean_edge_length());
-    r.set_has_blocked(mesh.has_blocked());
+    r.set_min_x(terrain.bounds().min_x);
+    r.set_min_y(terrain.bounds().min_y);
+    r.set_max_x(terrain.bounds().max_x);
+    r.set_max_y(terrain.bounds().max_y);
+    r.set_vertex_count(terrain.vertex_count());
+    r.set_triangle_count(terrain.triangle_count());
+    r.set_surface_triangle_count(terrain.surface_triangle_count());
+    // A mesh built without sharding has an empty shard list: it is one shard (so is a grid).
+    r.set_shard_count(static_cast<uint32_t>(std::max<size_t>(terrain.mesh.shards().size(), 1)));
+    r.set_mean_edge_length(terrain.mean_edge_length());
+    r.set_has_blocked(terrain.has_blocked());
+    r.set_layout(terrain.layout_name());
     r.set_locator(std::string(served.locator_name()));
     r.set_max_batch_updates(config.max_batch_updates);
     r.set_max_entities_per_stream(config.max_entities_per_stream);

@@ -1,9 +1,6 @@
 #include "served_terrain.h"
 
-#include "catalogue.h"
-
 #include <spdlog/spdlog.h>
-
 #include <xxhash.h>
 
 #include <chrono>
@@ -13,7 +10,9 @@
 #include <stdexcept>
 #include <utility>
 
+#include "catalogue.h"
 #include "terrain/crs_identity.h"
+#include "terrain/grid_surface.h"
 #include "terrain/height_grid.h"
 #include "terrain/locators.h"
 #include "terrain/mesh_builder.h"
@@ -75,13 +74,28 @@ std::unique_ptr<ServedTerrain> LoadAsciiGrid(const std::string& path, const std:
 
 }  // namespace
 
-uint64_t MeshChecksum(const TriangleMesh& mesh) {
-    const MeshTables& t = mesh.tables();
+uint64_t TerrainChecksum(const Terrain& terrain) {
     XXH3_state_t* state = XXH3_createState();
     XXH3_64bits_reset(state);
-    XXH3_64bits_update(state, t.vertices, sizeof(MeshVertex) * t.vertex_count);
-    XXH3_64bits_update(state, t.triangles, sizeof(TriangleRecord) * t.triangle_count);
-    XXH3_64bits_update(state, t.attributes, sizeof(TriangleAttributes) * t.triangle_count);
+    if (terrain.grid_only()) {
+        const GridSurface::Tables t = terrain.grid->tables();
+        const double placement[] = {double(t.columns),
+                                    double(t.rows),
+                                    double(t.first_column),
+                                    double(t.first_row),
+                                    t.x0,
+                                    t.y0,
+                                    t.dx,
+                                    t.dy};
+        XXH3_64bits_update(state, placement, sizeof(placement));
+        XXH3_64bits_update(state, t.heights.data(), sizeof(float) * t.heights.size());
+        XXH3_64bits_update(state, t.blocked.data(), sizeof(uint64_t) * t.blocked.size());
+    } else {
+        const MeshTables& t = terrain.mesh.tables();
+        XXH3_64bits_update(state, t.vertices, sizeof(MeshVertex) * t.vertex_count);
+        XXH3_64bits_update(state, t.triangles, sizeof(TriangleRecord) * t.triangle_count);
+        XXH3_64bits_update(state, t.attributes, sizeof(TriangleAttributes) * t.triangle_count);
+    }
     const uint64_t hash = XXH3_64bits_digest(state);
     XXH3_freeState(state);
     return hash;
@@ -107,10 +121,23 @@ void ServedTerrain::SetMetadata(PackMetadata m) {
 std::unique_ptr<ServedTerrain> MakeServedTerrain(Terrain terrain, const std::string& locator_name) {
     auto served = std::make_unique<ServedTerrain>();
     served->terrain = std::move(terrain);
-    served->pack_id = MeshChecksum(served->terrain.mesh);
+    served->pack_id = TerrainChecksum(served->terrain);
     served->source_crs.id = served->pack_id;
     served->null_answers = locator_name == kNullLocator;
-    served->locator = MakeLocator(served->null_answers ? "nas" : locator_name, served->terrain);
+    std::string name = served->null_answers ? "nas" : locator_name;
+    if (served->terrain.grid_only()) {
+        // The neighbouring area search on the grid layout is nas-grid; the other locators
+        // answer from a mesh, which this terrain does not hold.
+        if (name == "nas") name = NasFor(served->terrain);
+        if (name != NasFor(served->terrain)) {
+            throw std::runtime_error("locator '" + locator_name +
+                                     "' answers from a triangle mesh, and this terrain is held "
+                                     "in the grid layout (a raster's samples alone): serve it "
+                                     "with --locator nas, or rebuild the pack with tf-pack build "
+                                     "--layout mesh");
+        }
+    }
+    served->locator = MakeLocator(name, served->terrain);
     if (!served->locator) throw std::runtime_error("unknown locator '" + locator_name + "'");
     return served;
 }
@@ -152,12 +179,12 @@ std::unique_ptr<ServedTerrain> LoadServedTerrain(const DatasetSource& source,
                      EscapeForMessage(input), SecondsSince(start));
     }
     served->source_path = !source.pack_path.empty() ? source.pack_path : source.terrain_path;
-    const TriangleMesh& mesh = served->terrain.mesh;
+    const Terrain& terrain = served->terrain;
     spdlog::info(
-        "dataset {}: {} triangles ({} vertices, {:.1f} B/triangle), pack id {:016x}, "
+        "dataset {}: {} triangles ({} vertices, {} layout, {:.1f} B/triangle), pack id {:016x}, "
         "locator {}",
-        source.name, mesh.surface_triangle_count(), mesh.vertex_count(),
-        served->terrain.BytesPerTriangle(), served->pack_id, served->locator_name());
+        source.name, terrain.surface_triangle_count(), terrain.vertex_count(),
+        terrain.layout_name(), terrain.BytesPerTriangle(), served->pack_id, served->locator_name());
     return served;
 }
 

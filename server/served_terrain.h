@@ -22,7 +22,7 @@ namespace terrain::server {
 
 struct ServedTerrain {
     Terrain terrain;
-    // Names this terrain build in TriangleRefs: the pack's id, or MeshChecksum for a terrain
+    // Names this terrain build in TriangleRefs: the pack's id, or TerrainChecksum for a terrain
     // built in memory at start (deterministic, so a restart on the same input keeps its hints).
     uint64_t pack_id = 0;
     uint32_t pack_format_version = 0;  // 0: not from a pack
@@ -96,11 +96,13 @@ struct ServedTerrain {
     return located.triangle != kNoTriangle || located.status == LocateStatus::kOk;
 }
 
-// XXH3-64 of the mesh's vertex, triangle and attribute tables (in memory, in id order).
-[[nodiscard]] uint64_t MeshChecksum(const TriangleMesh& mesh);
+// XXH3-64 of the mesh's vertex, triangle and attribute tables (in memory, in id order), or of
+// the grid layout's samples and placement for a terrain held as a grid alone.
+[[nodiscard]] uint64_t TerrainChecksum(const Terrain& terrain);
 
-// `terrain` with the locator `locator_name` and pack_id = MeshChecksum. Throws
-// std::runtime_error for an unknown locator.
+// `terrain` with the locator `locator_name` and pack_id = TerrainChecksum. On a terrain held as
+// a grid alone "nas" is "nas-grid" (the same search on that layout); another mesh locator is
+// refused. Throws std::runtime_error for an unknown or refused locator.
 [[nodiscard]] std::unique_ptr<ServedTerrain> MakeServedTerrain(Terrain terrain,
                                                                const std::string& locator_name);
 
@@ -123,10 +125,14 @@ struct DatasetSource;
 // terrain; from the session's copy of the corners while it stands there (see FillGround).
 [[nodiscard]] inline Vec3 GroundNormal(const ServedTerrain& served, const LocateResult& located,
                                        const Session* session) {
-    const TriangleMesh& mesh = served.terrain.mesh;
-    Vec3 n = session != nullptr && session->triangle == located.triangle
-                 ? PlaneNormal(session->corner, session->z, mesh.frame().quantum)
-                 : SurfaceNormal(mesh, located.triangle);
+    const Terrain& terrain = served.terrain;
+    Vec3 n;
+    if (session != nullptr && session->triangle == located.triangle) {
+        n = PlaneNormal(session->corner, session->z, terrain.frame().quantum);
+    } else {
+        const Terrain::Corners corners = terrain.CornersOf(located.triangle);
+        n = PlaneNormal(corners.xy, corners.z, terrain.frame().quantum);
+    }
     // Degrees in plan against metres in height: the same plane in metres east, north and up.
     if (served.ellipsoid) n = geo::MetricNormal(n, *served.ellipsoid, located.position.y);
     return n;

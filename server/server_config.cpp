@@ -12,8 +12,8 @@ namespace terrain::server {
 
 std::vector<std::string> ServedLocatorNames() {
     std::vector<std::string> names = AllLocatorNames();
-    // nas-grid answers in the grid layout's triangle ids, and the server reads normals, hints
-    // and paths from the mesh layout: not served until packs keep the grid layout.
+    // Not a name to choose: a pack in the grid layout is served by nas-grid under --locator
+    // nas, and a mesh has no grid to answer from.
     std::erase(names, "nas-grid");
     names.emplace_back(kNullLocator);
     return names;

@@ -336,6 +336,8 @@ Locator::Found NasLocator::Walk(const Session& session, LatticePoint q, Triangle
     return FromIndex(terrain_, q, cost);
 }
 
+std::string_view NasFor(const Terrain& terrain) { return terrain.grid_only() ? "nas-grid" : "nas"; }
+
 std::unique_ptr<Locator> MakeCoreLocator(std::string_view name, const Terrain& terrain) {
     if (name == "brute") return std::make_unique<BruteForceLocator>(terrain);
     if (name == "grid-index") return std::make_unique<GridIndexLocator>(terrain);

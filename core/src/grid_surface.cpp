@@ -1,6 +1,7 @@
 #include "terrain/grid_surface.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -27,7 +28,10 @@ namespace {
 
 }  // namespace
 
-GridSurface GridSurface::Build(const HeightGrid& grid) {
+GridSurface GridSurface::Build(const HeightGrid& grid) { return Build(grid, {}); }
+
+GridSurface GridSurface::Build(const HeightGrid& grid,
+                               std::span<const TriangleAttributes> attributes) {
     if (grid.columns < 2 || grid.rows < 2 ||
         grid.heights.size() != size_t{grid.columns} * grid.rows) {
         throw std::invalid_argument("a grid layout needs at least 2 x 2 samples");
@@ -43,7 +47,8 @@ GridSurface GridSurface::Build(const HeightGrid& grid) {
     whole.heights_.assign(grid.heights.begin(), grid.heights.end());
     whole.complete_ = std::none_of(grid.heights.begin(), grid.heights.end(),
                                    [](float h) { return std::isnan(h); });
-    uint32_t c_min = UINT32_MAX, c_max = 0, r_min = UINT32_MAX, r_max = 0, triangles = 0;
+    uint32_t c_min = UINT32_MAX, c_max = 0, r_min = UINT32_MAX, r_max = 0;
+    size_t triangles = 0;
     for (uint32_t r = 0; r + 1 < grid.rows; ++r) {
         for (uint32_t c = 0; c + 1 < grid.columns; ++c) {
             for (uint32_t slot = 0; slot < 2; ++slot) {
@@ -59,29 +64,117 @@ GridSurface GridSurface::Build(const HeightGrid& grid) {
             }
         }
     }
-    if (triangles == 0) throw std::invalid_argument("the grid makes no triangle (too much nodata)");
+    if (c_min == UINT32_MAX) {
+        throw std::invalid_argument("the grid makes no triangle (too much nodata)");
+    }
+    if (!attributes.empty() && attributes.size() != triangles) {
+        throw std::invalid_argument("attributes for " + std::to_string(attributes.size()) +
+                                    " triangles, the grid makes " + std::to_string(triangles));
+    }
 
     // Then the rectangle of those, so that every lattice line is within the lattice's range.
+    Tables t;
+    t.columns = c_max - c_min + 1;
+    t.rows = r_max - r_min + 1;
+    t.first_column = c_min;
+    t.first_row = r_min;
+    t.x0 = grid.x0, t.y0 = grid.y0, t.dx = grid.dx, t.dy = grid.dy;
+    t.heights.resize(size_t{t.columns} * t.rows);
+    for (uint32_t r = 0; r < t.rows; ++r)
+        for (uint32_t c = 0; c < t.columns; ++c)
+            t.heights[size_t{r} * t.columns + c] = grid.at(c_min + c, r_min + r);
+    // TriangulateGrid's order: cell by cell, row-major, slot 0 before slot 1.
+    const bool any_blocked = std::any_of(attributes.begin(), attributes.end(),
+                                         [](TriangleAttributes a) { return a.blocked(); });
+    if (any_blocked) {
+        const size_t ids = 2 * size_t{t.columns - 1} * (t.rows - 1);
+        t.blocked.assign((ids + 63) / 64, 0);
+        size_t k = 0;
+        for (uint32_t r = 0; r + 1 < grid.rows; ++r) {
+            for (uint32_t c = 0; c + 1 < grid.columns; ++c) {
+                for (uint32_t slot = 0; slot < 2; ++slot) {
+                    Offset corner[3];
+                    if (!whole.Corners(c, r, slot, corner)) continue;
+                    if (attributes[k++].blocked()) {
+                        const size_t id =
+                            2 * ((r - r_min) * size_t{t.columns - 1} + c - c_min) + slot;
+                        t.blocked[id / 64] |= uint64_t{1} << (id % 64);
+                    }
+                }
+            }
+        }
+    }
+    return FromTables(std::move(t));
+}
+
+GridSurface GridSurface::FromTables(Tables t) {
+    if (t.columns < 2 || t.rows < 2 || t.heights.size() != size_t{t.columns} * t.rows) {
+        throw std::invalid_argument("a grid layout needs at least 2 x 2 samples");
+    }
+    if (2.0 * (t.columns - 1) * (t.rows - 1) >= 2147483648.0 ||
+        uint64_t{t.first_column} + t.columns > UINT32_MAX ||
+        uint64_t{t.first_row} + t.rows > UINT32_MAX) {
+        throw std::invalid_argument("a grid layout holds at most 2^31 triangles");
+    }
+    if (!std::isfinite(t.x0) || !std::isfinite(t.y0) || !std::isfinite(t.dx) ||
+        !std::isfinite(t.dy) || t.dx == 0 || t.dy == 0) {
+        throw std::invalid_argument("a grid layout's placement must be finite, its steps not 0");
+    }
+    if (std::any_of(t.heights.begin(), t.heights.end(), [](float h) { return std::isinf(h); })) {
+        throw std::invalid_argument("a grid layout's heights are finite or NaN (nodata)");
+    }
     GridSurface s;
-    s.columns_ = c_max - c_min + 1;
-    s.rows_ = r_max - r_min + 1;
+    s.columns_ = t.columns;
+    s.rows_ = t.rows;
     s.cells_x_ = s.columns_ - 1;
-    s.surface_triangles_ = triangles;
-    s.ccw_ = grid.dx * grid.dy > 0;
-    s.heights_.resize(size_t{s.columns_} * s.rows_);
-    for (uint32_t r = 0; r < s.rows_; ++r)
-        for (uint32_t c = 0; c < s.columns_; ++c)
-            s.heights_[size_t{r} * s.columns_ + c] = grid.at(c_min + c, r_min + r);
+    s.first_column_ = t.first_column;
+    s.first_row_ = t.first_row;
+    s.x0_ = t.x0, s.y0_ = t.y0, s.dx_ = t.dx, s.dy_ = t.dy;
+    s.ccw_ = t.dx * t.dy > 0;
+    s.heights_.assign(t.heights.begin(), t.heights.end());
     s.complete_ =
         std::none_of(s.heights_.begin(), s.heights_.end(), [](float h) { return std::isnan(h); });
+    // The triangles and the samples they use (the mesh layout's vertices).
+    std::vector<bool> used(s.heights_.size());
+    for (uint32_t r = 0; r + 1 < s.rows_; ++r) {
+        for (uint32_t c = 0; c < s.cells_x_; ++c) {
+            for (uint32_t slot = 0; slot < 2; ++slot) {
+                Offset corner[3];
+                if (!s.Corners(c, r, slot, corner)) continue;
+                ++s.surface_triangles_;
+                for (const Offset o : corner) used[size_t{r + o.dr} * s.columns_ + c + o.dc] = true;
+            }
+        }
+    }
+    if (s.surface_triangles_ == 0) {
+        throw std::invalid_argument("the grid makes no triangle (too much nodata)");
+    }
+    s.vertices_ = static_cast<uint32_t>(std::count(used.begin(), used.end(), true));
+    if (!t.blocked.empty()) {
+        const uint32_t ids = s.triangle_count();
+        if (t.blocked.size() != (size_t{ids} + 63) / 64) {
+            throw std::invalid_argument("a grid layout's blocked bits are one per triangle id");
+        }
+        for (size_t word = 0; word < t.blocked.size(); ++word) {
+            for (uint64_t bits = t.blocked[word]; bits != 0; bits &= bits - 1) {
+                const auto id = static_cast<uint32_t>(word * 64 + size_t(std::countr_zero(bits)));
+                if (id < ids && s.Exists(id)) continue;
+                throw std::invalid_argument("a grid layout's blocked bit " + std::to_string(id) +
+                                            " names no triangle");
+            }
+        }
+        // All zero is none: has_blocked() means some triangle is.
+        if (std::any_of(t.blocked.begin(), t.blocked.end(), [](uint64_t w) { return w != 0; }))
+            s.blocked_ = std::move(t.blocked);
+    }
     // Positions as TriangulateGrid computes them, so that they snap to the same lattice points.
-    auto x_of = [&](uint32_t c) { return grid.x0 + (c_min + c) * grid.dx; };
-    auto y_of = [&](uint32_t r) { return grid.y0 + (r_min + r) * grid.dy; };
+    auto x_of = [&](uint32_t c) { return t.x0 + (t.first_column + c) * t.dx; };
+    auto y_of = [&](uint32_t r) { return t.y0 + (t.first_row + r) * t.dy; };
     const double x0 = x_of(0), x1 = x_of(s.columns_ - 1), y0 = y_of(0), y1 = y_of(s.rows_ - 1);
     s.bounds_ = {std::min(x0, x1), std::min(y0, y1), std::max(x0, x1), std::max(y0, y1)};
     s.frame_ = LatticeFrameFor(s.bounds_);
-    s.column_sign_ = grid.dx > 0 ? 1 : -1;
-    s.row_sign_ = grid.dy > 0 ? 1 : -1;
+    s.column_sign_ = t.dx > 0 ? 1 : -1;
+    s.row_sign_ = t.dy > 0 ? 1 : -1;
     for (uint32_t c = 0; c < s.columns_; ++c) {
         s.column_x_.push_back(s.frame_.Snap({x_of(c), s.frame_.origin_y}).x);
         s.column_key_.push_back(s.column_sign_ * s.column_x_.back());
@@ -100,6 +193,18 @@ GridSurface GridSurface::Build(const HeightGrid& grid) {
     s.columns_per_unit_ = double(s.cells_x_) / double(s.column_key_.back() - s.column_key_.front());
     s.rows_per_unit_ = double(s.rows_ - 1) / double(s.row_key_.back() - s.row_key_.front());
     return s;
+}
+
+GridSurface::Tables GridSurface::tables() const {
+    Tables t;
+    t.columns = columns_;
+    t.rows = rows_;
+    t.first_column = first_column_;
+    t.first_row = first_row_;
+    t.x0 = x0_, t.y0 = y0_, t.dx = dx_, t.dy = dy_;
+    t.heights.assign(heights_.begin(), heights_.end());
+    t.blocked = blocked_;
+    return t;
 }
 
 bool GridSurface::Valid(uint32_t c, uint32_t r) const {
@@ -286,9 +391,10 @@ GridSurface::Triangle GridSurface::Get(TriangleId t) const {
 }
 
 size_t GridSurface::MemoryBytes() const {
-    return heights_.capacity() * sizeof(float) + (column_x_.capacity() + row_y_.capacity() +
-                                                  column_key_.capacity() + row_key_.capacity()) *
-                                                     sizeof(int32_t);
+    return heights_.capacity() * sizeof(float) + blocked_.capacity() * sizeof(uint64_t) +
+           (column_x_.capacity() + row_y_.capacity() + column_key_.capacity() +
+            row_key_.capacity()) *
+               sizeof(int32_t);
 }
 
 }  // namespace terrain

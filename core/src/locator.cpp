@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "terrain/grid_surface.h"
 #include "terrain/surface.h"
 #include "terrain/walk.h"
 
@@ -47,8 +48,57 @@ Terrain Terrain::Make(TriangleMesh mesh, double triangles_per_cell) {
     return terrain;
 }
 
+Terrain Terrain::FromGrid(std::shared_ptr<const GridSurface> grid) {
+    return Terrain{{}, {}, std::move(grid)};
+}
+
 double Terrain::BytesPerTriangle() const {
+    if (grid_only()) return double(grid->MemoryBytes()) / grid->surface_triangle_count();
     return double(mesh.MemoryBytes() + index.MemoryBytes()) / mesh.triangle_count();
+}
+
+const Bounds& Terrain::bounds() const { return grid_only() ? grid->bounds() : mesh.bounds(); }
+
+const LatticeFrame& Terrain::frame() const { return grid_only() ? grid->frame() : mesh.frame(); }
+
+uint32_t Terrain::triangle_count() const {
+    return grid_only() ? grid->triangle_count() : mesh.triangle_count();
+}
+
+uint32_t Terrain::surface_triangle_count() const {
+    return grid_only() ? grid->surface_triangle_count() : mesh.surface_triangle_count();
+}
+
+uint32_t Terrain::vertex_count() const {
+    return grid_only() ? grid->vertex_count() : mesh.vertex_count();
+}
+
+double Terrain::mean_edge_length() const {
+    return grid_only() ? grid->mean_edge_length() : mesh.mean_edge_length();
+}
+
+bool Terrain::has_blocked() const { return grid_only() ? grid->has_blocked() : mesh.has_blocked(); }
+
+bool Terrain::IsTriangle(TriangleId t) const {
+    if (grid_only()) return grid->Exists(t);
+    // A padding triangle's corners are one vertex: it has no area, so nothing stands on it.
+    if (t >= mesh.triangle_count()) return false;
+    const auto& v = mesh.triangle(t);
+    return v[0] != v[1] || v[1] != v[2];
+}
+
+Terrain::Corners Terrain::CornersOf(TriangleId t) const {
+    Corners out;
+    if (grid_only()) {
+        const GridSurface::Triangle tri = grid->Get(t);
+        for (int i = 0; i < 3; ++i) out.xy[i] = tri.corner[i], out.z[i] = tri.z[i];
+        return out;
+    }
+    for (int i = 0; i < 3; ++i) {
+        const MeshVertex& v = mesh.vertex(mesh.triangle(t)[static_cast<size_t>(i)]);
+        out.xy[i] = v.xy, out.z[i] = v.z;
+    }
+    return out;
 }
 
 namespace {
@@ -97,6 +147,13 @@ LocateResult Locator::Complete(Session& session, Vec2 p, LatticePoint q, Found f
     result.position = p;
     result.height = NAN;
     result.cost = cost;
+    // A walk stopped by a blocked triangle has not reached the target: one without ground
+    // (beyond the border, in a hole) is OUTSIDE whatever lies on the way, as for a locator
+    // that jumps there.
+    if (found.blocked && found.path_checked &&
+        terrain_.index.Find(mesh, q, result.cost) == kNoTriangle) {
+        found = {};
+    }
     if (found.triangle != kNoTriangle && !found.path_checked && mesh.has_blocked()) {
         if (session.triangle != kNoTriangle && found.triangle != session.triangle) {
             // A locator that jumped straight to the target: check the path it did not walk.

@@ -8,8 +8,13 @@
 namespace terrain {
 
 Vec2 PathExitPoint(const TriangleMesh& mesh, TriangleId t, int edge, Vec2 from, Vec2 to) {
-    const LatticeFrame& f = mesh.frame();
-    const LatticePoint a = mesh.corner(t, edge), b = mesh.corner(t, (edge + 1) % 3);
+    const LatticePoint corner[3] = {mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2)};
+    return PathExitPoint(mesh.frame(), corner, edge, from, to);
+}
+
+Vec2 PathExitPoint(const LatticeFrame& f, const LatticePoint corner[3], int edge, Vec2 from,
+                   Vec2 to) {
+    const LatticePoint a = corner[edge], b = corner[(edge + 1) % 3];
     const double fx = f.ToLatticeX(from.x), fy = f.ToLatticeY(from.y);
     const double dx = f.ToLatticeX(to.x) - fx, dy = f.ToLatticeY(to.y) - fy;
     const double ex = double(b.x) - a.x, ey = double(b.y) - a.y;
@@ -21,7 +26,7 @@ Vec2 PathExitPoint(const TriangleMesh& mesh, TriangleId t, int edge, Vec2 from, 
     // Rounding may put the point a hair beyond the edge (inside the blocked triangle) or, near
     // a corner, beyond a neighbouring edge; step back along the path a lattice unit at a time
     // until the snapped point lies in the closed triangle t, which the session then stands on.
-    const LatticePoint c = mesh.corner(t, (edge + 2) % 3);
+    const LatticePoint c = corner[(edge + 2) % 3];
     auto inside = [&](LatticePoint x) {
         return Orient(a, b, x) >= 0 && Orient(b, c, x) >= 0 && Orient(c, a, x) >= 0;
     };

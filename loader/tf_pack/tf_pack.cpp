@@ -118,21 +118,29 @@ int Build(terrain::PrepareOptions& o, const std::string& output) {
             terrain::WritePack(output, prepared.terrain, prepared.metadata,
                                [&](uint32_t done, uint32_t total) { progress.Shard(done, total); });
         progress.Done();
-        const terrain::TriangleMesh& mesh = prepared.terrain.mesh;
+        const terrain::Terrain& terrain = prepared.terrain;
         const auto& r = prepared.report;
-        std::printf("%s: %u triangles, %u shards, pack %016" PRIx64 "\n", Safe(output).c_str(),
-                    mesh.surface_triangle_count(), static_cast<unsigned>(info.shards.size()),
-                    info.pack_id);
-        std::printf(
-            "repairs: %u duplicate points merged, %u degenerate and %u clockwise triangles, "
-            "%u unused points; %u border edges, %u pieces\n",
-            r.merged_duplicate_points, r.removed_degenerate, r.flipped_orientation, r.unused_points,
-            r.border_edges, r.components);
+        if (info.layout == terrain::PackLayout::kGrid) {
+            std::printf(
+                "%s: %u triangles, grid layout (%u x %u samples, %.2f bytes per "
+                "triangle), pack %016" PRIx64 "\n",
+                Safe(output).c_str(), terrain.surface_triangle_count(), info.grid.columns,
+                info.grid.rows, terrain.BytesPerTriangle(), info.pack_id);
+        } else {
+            std::printf("%s: %u triangles, %u shards, pack %016" PRIx64 "\n", Safe(output).c_str(),
+                        terrain.surface_triangle_count(), static_cast<unsigned>(info.shards.size()),
+                        info.pack_id);
+            std::printf(
+                "repairs: %u duplicate points merged, %u degenerate and %u clockwise triangles, "
+                "%u unused points; %u border edges, %u pieces\n",
+                r.merged_duplicate_points, r.removed_degenerate, r.flipped_orientation,
+                r.unused_points, r.border_edges, r.components);
+        }
         if (o.tin_max_error > 0 || o.tin_triangles > 0)
             std::printf("TIN error against the raster: max %.4f, RMS %.4f\n",
                         prepared.tin_max_error, prepared.tin_rms_error);
         std::printf("read, tables and index %.2f s (%.2f M triangles/s), written in %.2f s\n",
-                    tables_s, mesh.surface_triangle_count() / tables_s / 1e6, Seconds(t1));
+                    tables_s, terrain.surface_triangle_count() / tables_s / 1e6, Seconds(t1));
     } catch (const terrain::LoadError& e) {
         progress.Done();
         return Fail(e.what());
@@ -177,6 +185,16 @@ int Info(const std::string& dir) {
             "%zu lone samples\n",
             m.footprint.min_x, m.footprint.max_x, m.footprint.min_y, m.footprint.max_y,
             m.lone_samples.samples.size());
+    if (i.layout == terrain::PackLayout::kGrid) {
+        std::printf(
+            "layout      grid: %u x %u samples from column %u, row %u (no neighbour "
+            "tables)\n",
+            i.grid.columns, i.grid.rows, i.grid.first_column, i.grid.first_row);
+        std::printf("memory      %.2f bytes per triangle (the samples)\n", t.BytesPerTriangle());
+        std::printf("checksums   ok (the grid), opened in %.3f s\n", open_s);
+        return 0;
+    }
+    std::printf("layout      mesh\n");
     std::printf("shards      %zu of side %g from (%.3f, %.3f)\n", i.shards.size(), i.shard_size,
                 i.shard_origin.x, i.shard_origin.y);
     std::printf("memory      %.1f bytes per triangle (mesh %.1f, index %.1f)\n",
@@ -211,7 +229,8 @@ int main(int argc, char** argv) {
     CLI::App* build = app.add_subcommand("build", "Preprocess terrain into a pack");
     build->footer(
         "Grids become two triangles a cell, split from sample (c, r) to (c+1, r+1); nodata\n"
-        "samples become holes.");
+        "samples become holes. Both layouts answer the same heights bit for bit; triangle ids\n"
+        "differ (the grid's come from cells).");
     build->add_option("INPUT", inputs,
                       "A raster GDAL opens (GeoTIFF, SRTM .hgt, ESRI ASCII grid, a VRT, ...), "
                       "LandXML (.xml), Wavefront OBJ (.obj), PLY (.ply) or an OGR vector TIN "
@@ -219,6 +238,16 @@ int main(int argc, char** argv) {
                       "*.hgt') make one seamless mosaic (OUTPUT.vrt, kept beside the pack)")
         ->required();
     build->add_option("-o,--output", output, "The pack's folder (created)")->required();
+    std::string layout = "auto";
+    build
+        ->add_option("--layout", layout,
+                     "How the pack holds the terrain: 'grid' keeps a raster's samples alone (2 "
+                     "bytes per triangle, no neighbour tables), 'mesh' the triangle mesh "
+                     "(vertex, triangle and neighbour tables: 32 bytes per triangle; TINs, "
+                     "blocked areas, materials and the mesh baselines need it). 'auto': the "
+                     "grid for a raster without --tin, --blocked, --blocked-mask or --materials")
+        ->check(CLI::IsMember({"auto", "grid", "mesh"}))
+        ->capture_default_str();
     build->add_option("--band", o.band, "Raster band")
         ->check(CLI::Range(1, std::numeric_limits<int>::max()))
         ->capture_default_str();
@@ -275,6 +304,9 @@ int main(int argc, char** argv) {
         return kUsageError;
     }
     if (build->parsed()) {
+        o.layout = layout == "grid"   ? std::optional(terrain::PackLayout::kGrid)
+                   : layout == "mesh" ? std::optional(terrain::PackLayout::kMesh)
+                                      : std::nullopt;
         // One input as it is; several, a folder or a pattern: their mosaic.
         const bool one = inputs.size() == 1 && !std::filesystem::is_directory(inputs.front()) &&
                          (std::filesystem::exists(inputs.front()) ||

@@ -116,6 +116,68 @@ int CompareAnswers(const Layouts& l, const std::vector<std::vector<Vec2>>& walks
     return bad;
 }
 
+// CompareAnswers for blocked moves too: a BLOCKED answer's stop (position and height) and its
+// last allowed triangle must be the mesh's as well.
+int CompareBlocked(const Layouts& l, const std::vector<std::vector<Vec2>>& walks,
+                   const std::string& label) {
+    const TriangleMesh& mesh = l.terrain->mesh;
+    const auto on_mesh = MakeCoreLocator("nas", *l.terrain);
+    const auto on_grid = MakeCoreLocator("nas-grid", *l.terrain);
+    std::map<TriangleId, TriangleId> grid_of;
+    for (const auto& [gt, mt] : l.mesh_of) grid_of[mt] = gt;
+    auto same_bits = [](double a, double b) {
+        return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b);
+    };
+    // Stands the grid's session where the mesh's stands (their copies of a triangle agree).
+    auto follow_mesh = [&](Session& gs, const Session& ms) {
+        gs = ms;
+        if (ms.triangle == kNoTriangle) return;
+        gs.triangle = grid_of.at(ms.triangle);
+        const GridSurface::Triangle tri = l.terrain->grid->Get(gs.triangle);
+        for (int i = 0; i < 3; ++i) gs.neighbor[i] = tri.neighbor[i];
+    };
+    int bad = 0;
+    for (const auto& walk : walks) {
+        Session ms, gs;
+        for (const Vec2 p : walk) {
+            const LatticePoint from = ms.lattice;
+            const bool had_triangle = ms.triangle != kNoTriangle;
+            const LocateResult m = on_mesh->Follow(ms, p);
+            const LocateResult g = on_grid->Follow(gs, p);
+            bool same = m.status == g.status && same_bits(m.height, g.height) &&
+                        same_bits(m.position.x, g.position.x) &&
+                        same_bits(m.position.y, g.position.y);
+            bool resync = false;
+            if (same && g.triangle != kNoTriangle) {
+                // At a border vertex two triangles may hold the point: either is right.
+                same = l.mesh_of.count(g.triangle) &&
+                       (l.mesh_of.at(g.triangle) == m.triangle ||
+                        mesh.Contains(l.mesh_of.at(g.triangle), mesh.frame().Snap(g.position)));
+                resync = same && l.mesh_of.at(g.triangle) != m.triangle;
+            } else if (!same && had_triangle && m.status != g.status &&
+                       m.status != LocateStatus::kOutside && g.status != LocateStatus::kOutside &&
+                       testing::BlockedContact(mesh, from, mesh.frame().Snap(p)) ==
+                           testing::PathContact::kTouches) {
+                // A path that only touches a blocked triangle's boundary may be stopped or not
+                // (the oracle's rule); the layouts may differ there when the target is such a
+                // vertex and each stands on another of its triangles.
+                same = resync = true;
+            }
+            // Then both walk on from one triangle.
+            if (resync) follow_mesh(gs, ms);
+            if (!same && ++bad <= 5) {
+                ADD_FAILURE() << label << ": at (" << p.x << ", " << p.y << ") the mesh says "
+                              << ToString(m.status) << " " << m.height << " at (" << m.position.x
+                              << ", " << m.position.y << ") triangle " << m.triangle
+                              << ", the grid " << ToString(g.status) << " " << g.height << " at ("
+                              << g.position.x << ", " << g.position.y << ") grid triangle "
+                              << g.triangle;
+            }
+        }
+    }
+    return bad;
+}
+
 std::vector<std::vector<Vec2>> Walks(const Layouts& l, uint64_t seed, size_t per_walk = 400) {
     std::mt19937_64 rng(seed);
     const TriangleMesh& mesh = l.terrain->mesh;
@@ -262,6 +324,61 @@ TEST(GridLayout, CostsOneTestOnTheSameTriangleAndOneCellOtherwise) {
     EXPECT_LE(far.cost.triangle_tests, 3u);  // the session's, then one or two in the cell
 }
 
+// Blocked areas on both layouts (the same triangles, by their corners): every move that would
+// enter or cross one stops where the mesh layout stops it, at the same point and height.
+TEST_P(GridLayoutTest, BlockedMovesStopWhereTheMeshLayoutStopsThem) {
+    const GridCase& c = GetParam();
+    HeightGrid grid = HillGrid(41, 29, c.north_up, c.east_to_west);
+    PunchVoids(grid, c.voids, 9);
+    MeshInput input = TriangulateGrid(grid);
+    // Blocked: three strips of cells and scattered triangles, a tenth of the surface.
+    std::mt19937_64 rng(11);
+    std::bernoulli_distribution scatter(0.04);
+    input.attributes.resize(input.triangles.size());
+    for (size_t t = 0; t < input.triangles.size(); ++t) {
+        const Vec3& p = input.points[input.triangles[t][0]];
+        const double u = (p.x - 500000) / 10;
+        const bool strip = (std::fmod(u, 13.0) < 1.0) && std::fmod((p.y - 4000000) / 10, 9.0) > 2;
+        input.attributes[t] = TriangleAttributes::Make(strip || scatter(rng), 0);
+    }
+    BuildResult built = BuildMesh(input);
+    ASSERT_TRUE(built.ok()) << built.message;
+    Layouts l(grid);
+    l.terrain = std::make_unique<Terrain>(Terrain::Make(std::move(built.mesh)));
+    l.terrain->grid =
+        std::make_shared<const GridSurface>(GridSurface::Build(grid, input.attributes));
+    ASSERT_TRUE(l.terrain->grid->has_blocked());
+    // The mesh's ids were rebuilt: map the grid's again, and check the blocked bits agree.
+    l.mesh_of.clear();
+    std::map<CornerKey, TriangleId> by_corners;
+    const TriangleMesh& mesh = l.terrain->mesh;
+    for (TriangleId t = 0; t < mesh.triangle_count(); ++t) {
+        const LatticePoint k[3] = {mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2)};
+        by_corners[Key(k)] = t;
+    }
+    const GridSurface& g = *l.terrain->grid;
+    size_t blocked = 0;
+    for (TriangleId t = 0; t < g.triangle_count(); ++t) {
+        if (!g.Exists(t)) continue;
+        const TriangleId m = by_corners.at(Key(g.Get(t).corner));
+        l.mesh_of[t] = m;
+        EXPECT_EQ(g.blocked(t), mesh.blocked(m)) << "grid triangle " << t;
+        blocked += g.blocked(t);
+    }
+    EXPECT_GE(blocked, g.surface_triangle_count() / 20);
+    int stops = 0;
+    const auto on_mesh = MakeCoreLocator("nas", *l.terrain);
+    for (const auto& walk : Walks(l, 13)) {
+        Session s;
+        for (const Vec2 p : walk) stops += on_mesh->Follow(s, p).status == LocateStatus::kBlocked;
+    }
+    EXPECT_GT(stops, 100);
+    EXPECT_EQ(CompareBlocked(l, Walks(l, 13), c.name), 0);
+    // Stored and rebuilt, the bits stay.
+    const GridSurface again = GridSurface::FromTables(g.tables());
+    for (TriangleId t = 0; t < g.triangle_count(); ++t) ASSERT_EQ(again.blocked(t), g.blocked(t));
+}
+
 TEST(GridLayout, RefusesWhatItCannotHold) {
     // A TIN has no grid layout.
     const Terrain tin =
@@ -272,7 +389,7 @@ TEST(GridLayout, RefusesWhatItCannotHold) {
     } catch (const std::invalid_argument& e) {
         EXPECT_NE(std::string(e.what()).find("grid layout"), std::string::npos) << e.what();
     }
-    // Blocked triangles.
+    // A mesh with blocked triangles beside a grid without them.
     HeightGrid grid = HillGrid(6, 6, true);
     MeshInput blocked = TriangulateGrid(grid);
     blocked.attributes.assign(blocked.triangles.size(), {});
@@ -280,6 +397,14 @@ TEST(GridLayout, RefusesWhatItCannotHold) {
     Terrain with_blocked = Terrain::Make(testing::MustBuild(blocked));
     with_blocked.grid = std::make_shared<const GridSurface>(GridSurface::Build(grid));
     EXPECT_THROW((void)MakeCoreLocator("nas-grid", with_blocked), std::invalid_argument);
+    // Attributes that are not TriangulateGrid's, and blocked bits that name no triangle.
+    blocked.attributes.pop_back();
+    EXPECT_THROW((void)GridSurface::Build(grid, blocked.attributes), std::invalid_argument);
+    GridSurface::Tables tables = GridSurface::Build(grid).tables();
+    tables.blocked.assign(1, uint64_t{1} << 60);  // 6 x 6 samples: 50 ids
+    EXPECT_THROW((void)GridSurface::FromTables(tables), std::invalid_argument);
+    tables.blocked.assign(2, 0);
+    EXPECT_THROW((void)GridSurface::FromTables(tables), std::invalid_argument);
     // Grids that make no triangle.
     HeightGrid line = HillGrid(5, 1, true);
     EXPECT_THROW((void)GridSurface::Build(line), std::invalid_argument);

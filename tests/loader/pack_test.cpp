@@ -3,13 +3,17 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
 
 #include "gdal_grid.h"
+#include "pack_test_support.h"
 #include "terrain/core_locators.h"
+#include "terrain/grid_surface.h"
+#include "terrain/height_grid.h"
 #include "terrain/load_error.h"
 #include "terrain/prepare.h"
 #include "test_meshes.h"
@@ -279,6 +283,135 @@ TEST(Pack, WritingAnUnshardedMeshIsRefused) {
     const Terrain terrain =
         Terrain::Make(testing::MustBuild(testing::IrregularInput(8, 8, 10, 0, 0, 0.25, 1)));
     EXPECT_THROW((void)WritePack(Fresh("unsharded.pack"), terrain, {}), PackError);
+}
+
+// The grid layout: a raster's samples (and blocked bits) alone, reopened bit for bit, with
+// every fault named.
+class GridLayoutPack : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        dir_ = Fresh("grid.pack");
+        // A blocked strip, so that the bits are in the file too.
+        const std::string mask = Fresh("mask.asc");
+        const GridReadResult asc = ReadAsciiGrid(TERRAIN_DEFAULT_GRID);
+        ASSERT_TRUE(asc.ok()) << asc.error;
+        std::ofstream m(mask);
+        const HeightGrid& g = asc.grid;
+        m << "ncols " << g.columns << "\nnrows " << g.rows << "\nxllcenter " << g.x0
+          << "\nyllcenter " << g.y0 + (g.rows - 1) * g.dy << "\ncellsize " << g.dx << "\n";
+        for (uint32_t r = 0; r < g.rows; ++r) {
+            for (uint32_t c = 0; c < g.columns; ++c) m << (c >= 100 && c < 104 ? 1 : 0) << ' ';
+            m << '\n';
+        }
+        m.close();
+        PrepareOptions options;
+        options.input = TERRAIN_DEFAULT_GRID;
+        options.layout = PackLayout::kGrid;
+        options.blocked_mask = mask;
+        prepared_ = PrepareTerrain(options);
+        info_ = WritePack(dir_, prepared_.terrain, prepared_.metadata);
+    }
+    std::string Grid() const { return (fs::path(dir_) / "grid.tfp").string(); }
+    void ExpectOpenFails(const std::string& fault) const {
+        try {
+            (void)OpenPack(dir_);
+            ADD_FAILURE() << "opened a grid pack with " << fault;
+        } catch (const PackError& e) {
+            EXPECT_NE(std::string(e.what()).find(fault), std::string::npos) << e.what();
+        }
+        const auto faults = VerifyPack(dir_);
+        ASSERT_EQ(faults.size(), 1u);
+        EXPECT_NE(faults[0].find(fault), std::string::npos) << faults[0];
+    }
+    std::string dir_;
+    PreparedTerrain prepared_;
+    PackInfo info_;
+};
+
+TEST_F(GridLayoutPack, RoundTripsTheSamplesAndBlockedBitsBitForBit) {
+    EXPECT_EQ(info_.layout, PackLayout::kGrid);
+    EXPECT_TRUE(info_.has_blocked);
+    EXPECT_TRUE(info_.shards.empty());
+    EXPECT_FALSE(fs::exists(fs::path(dir_) / "index.tfp"));
+    const OpenedPack opened = OpenPack(dir_);
+    ASSERT_TRUE(opened.terrain.grid_only());
+    EXPECT_EQ(opened.info.pack_id, info_.pack_id);
+    const GridSurface& a = *prepared_.terrain.grid;
+    const GridSurface& b = *opened.terrain.grid;
+    const GridSurface::Tables ta = a.tables(), tb = b.tables();
+    EXPECT_EQ(std::memcmp(ta.heights.data(), tb.heights.data(), ta.heights.size() * 4), 0);
+    EXPECT_EQ(ta.blocked, tb.blocked);
+    size_t blocked = 0;
+    for (TriangleId t = 0; t < b.triangle_count(); ++t) blocked += b.blocked(t);
+    EXPECT_EQ(blocked, 4u * 2 * (a.rows() - 1));  // four columns of cells
+    // 4 bytes a sample and a bit a triangle: about 2.2 bytes a triangle.
+    EXPECT_LT(opened.terrain.BytesPerTriangle(), 2.2);
+    EXPECT_TRUE(VerifyPack(dir_).empty());
+    // The same answers, blocked moves included.
+    const auto la = MakeCoreLocator("nas-grid", prepared_.terrain);
+    const auto lb = MakeCoreLocator("nas-grid", opened.terrain);
+    std::mt19937_64 rng(4);
+    int blocked_moves = 0;
+    for (double ratio : {0.1, 1.0, 30.0}) {
+        const auto walk =
+            testing::RandomWaypointWalk(a.bounds(), ratio * a.mean_edge_length(), 400, rng);
+        Session sa, sb;
+        for (const Vec2 p : walk) {
+            const LocateResult ra = la->Follow(sa, p), rb = lb->Follow(sb, p);
+            ASSERT_EQ(ra.status, rb.status);
+            ASSERT_EQ(ra.triangle, rb.triangle);
+            ASSERT_TRUE(ra.height == rb.height || (std::isnan(ra.height) && std::isnan(rb.height)));
+            blocked_moves += ra.status == LocateStatus::kBlocked;
+        }
+    }
+    EXPECT_GT(blocked_moves, 10);
+}
+
+TEST_F(GridLayoutPack, FlippedSampleIsAChecksumMismatch) {
+    std::fstream f(Grid(), std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(4096 + 1000);
+    f.write("\x5a", 1);
+    f.close();
+    ExpectOpenFails("checksum mismatch");
+}
+
+TEST_F(GridLayoutPack, TruncatedGrid) {
+    fs::resize_file(Grid(), fs::file_size(Grid()) - 8);
+    ExpectOpenFails("truncated");
+}
+
+TEST_F(GridLayoutPack, ManifestThatDoesNotMatchItsGrid) {
+    testing::RewriteManifest(dir_, [](PackInfo& info) { info.surface_triangle_count -= 2; });
+    ExpectOpenFails("does not match the manifest");
+    testing::RewriteManifest(dir_, [](PackInfo& info) {
+        info.surface_triangle_count += 2;
+        info.grid.columns += 1;  // the file then holds too few samples
+    });
+    ExpectOpenFails("bytes of samples");
+}
+
+TEST(GridLayoutPrepare, LayoutsArePickedAndRefusedWithTheWayOut) {
+    PrepareOptions options;
+    options.input = TERRAIN_DEFAULT_GRID;
+    options.layout = std::nullopt;
+    EXPECT_TRUE(PrepareTerrain(options).terrain.grid_only());
+    options.layout = PackLayout::kMesh;
+    EXPECT_FALSE(PrepareTerrain(options).terrain.grid_only());
+    // Materials and TINs need the mesh: picked by default, refused when the grid is asked for.
+    options.materials = TERRAIN_DEFAULT_GRID;
+    options.layout = std::nullopt;
+    EXPECT_FALSE(PrepareTerrain(options).terrain.grid_only());
+    options.layout = PackLayout::kGrid;
+    try {
+        (void)PrepareTerrain(options);
+        ADD_FAILURE() << "a grid layout with materials";
+    } catch (const LoadError& e) {
+        EXPECT_NE(std::string(e.what()).find("--layout mesh"), std::string::npos) << e.what();
+    }
+    options.materials.clear();
+    options.tin_triangles = 5000;
+    options.layout = std::nullopt;
+    EXPECT_FALSE(PrepareTerrain(options).terrain.grid_only());
 }
 
 }  // namespace

@@ -16,7 +16,13 @@ add_test(NAME tf_pack.build_bundled COMMAND tf-pack build ${PROJECT_SOURCE_DIR}/
 add_test(NAME tf_pack.info_bundled COMMAND tf-pack info ${TF_PACK_OUT})
 add_test(NAME tf_pack.verify_bundled COMMAND tf-pack verify ${TF_PACK_OUT})
 set_tests_properties(tf_pack.info_bundled tf_pack.verify_bundled PROPERTIES DEPENDS tf_pack.build_bundled)
-set_tests_properties(tf_pack.info_bundled PROPERTIES PASS_REGULAR_EXPRESSION "checksums   ok")
+set_tests_properties(tf_pack.info_bundled PROPERTIES
+                     PASS_REGULAR_EXPRESSION "layout      grid.*checksums   ok \\(the grid\\)")
+# The mesh layout on request.
+add_test(NAME tf_pack.build_bundled_mesh COMMAND tf-pack build ${PROJECT_SOURCE_DIR}/data/default_terrain.asc -o ${TF_PACK_OUT}-mesh --layout mesh)
+add_test(NAME tf_pack.info_bundled_mesh COMMAND tf-pack info ${TF_PACK_OUT}-mesh)
+set_tests_properties(tf_pack.info_bundled_mesh PROPERTIES DEPENDS tf_pack.build_bundled_mesh
+                     PASS_REGULAR_EXPRESSION "layout      mesh.*checksums   ok \\(every shard")
 add_test(NAME tf_pack.missing_input_fails
          COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=1 "-DMESSAGE=missing.tif: not LandXML" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-pack> build missing.tif -o ${CMAKE_CURRENT_BINARY_DIR}/x.pack)
 add_test(NAME tf_pack.info_of_no_pack_fails

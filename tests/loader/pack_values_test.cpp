@@ -445,6 +445,18 @@ TEST(PackVersions, DatumFootprintAndLoneSamplesRoundTripAndOlderPacksStillOpen) 
     EXPECT_EQ(lone.HeightAt({1 + 2 * 0.5, 40 - 9 * 0.25}), 100.0f);
     EXPECT_FALSE(lone.HeightAt({1 + 2 * 0.5 + 1e-3, 40 - 9 * 0.25}).has_value());
     EXPECT_FALSE(lone.HeightAt({1 + 4 * 0.5, 40 - 0.25}).has_value());
+    EXPECT_EQ(written.layout, PackLayout::kMesh);
+
+    // Version 3: the manifest without version 4's layout and grid entry (a layout byte, four
+    // u32 and four doubles of placement, an empty file name, its size and checksum).
+    const size_t layout_bytes = 1 + 4 * 4 + 4 * 8 + 4 + 8 + 8;
+    testing::RewriteManifestBytes(
+        dir, [&](std::string& payload) { payload.resize(payload.size() - layout_bytes); });
+    RelabelVersion(dir, 3);
+    EXPECT_EQ(ReadPackInfo(dir).layout, PackLayout::kMesh);
+    EXPECT_EQ(ReadPackInfo(dir).metadata.lone_samples.samples.size(), 3u);
+    EXPECT_EQ(OpenPack(dir).terrain.mesh.surface_triangle_count(),
+              terrain.mesh.surface_triangle_count());
 
     // Out of order: a reader refuses it.
     const size_t lone_bytes = 4 * sizeof(double) + sizeof(uint64_t) + 3 * 12;
@@ -486,7 +498,7 @@ TEST(PackVersions, DatumFootprintAndLoneSamplesRoundTripAndOlderPacksStillOpen) 
         (void)ReadPackInfo(dir);
         ADD_FAILURE() << "a version " << kPackFormatVersion + 1 << " pack opened";
     } catch (const PackError& e) {
-        EXPECT_TRUE(Contains(e.what(), "reads versions 1 to 3")) << e.what();
+        EXPECT_TRUE(Contains(e.what(), "reads versions 1 to 4")) << e.what();
     }
 }
 

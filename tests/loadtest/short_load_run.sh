@@ -59,7 +59,8 @@ sys.exit(not (d["spec"]["wire"] == "columns" and d["service"]["correct"] and
 out=$("$tf_load" --server 127.0.0.1:1 --entities 4 --streams 1 --count 4 2>&1) &&
   fail "an unreachable server passed"
 echo "$out" | grep -q 'cannot reach 127.0.0.1:1' || fail "unreachable: $out"
-"$tf_pack" build "$terrain" -o "$work/other" --shard-size 3000 >/dev/null 2>&1
+# The same raster in the mesh layout: another pack (the served one is the grid layout).
+"$tf_pack" build "$terrain" -o "$work/other" --layout mesh >/dev/null 2>&1
 out=$("$tf_load" --server 127.0.0.1:"$service" --entities 4 --streams 1 --count 4 \
   --check-pack "$work/other" 2>&1) && fail "a foreign check pack passed"
 echo "$out" | grep -q 'is not the served pack' || fail "foreign pack: $out"

@@ -48,6 +48,12 @@ target_link_libraries(frame_tests PRIVATE terrain_server_testing terrain_proto t
                       terrain::baseline GDAL::GDAL GTest::gtest_main terrain::warnings)
 gtest_discover_tests(frame_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
+# A raster served from a grid-layout pack against its mesh-layout pack, over the wire.
+add_executable(grid_layout_serving_tests grid_layout_serving_test.cpp)
+target_link_libraries(grid_layout_serving_tests PRIVATE terrain_server_testing terrain_proto
+                      terrain::prepare terrain::pack GTest::gtest_main terrain::warnings)
+gtest_discover_tests(grid_layout_serving_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
+
 # Many datasets in one server, fallback across them, and reloads under load (real DEM packs).
 add_executable(catalogue_tests catalogue_test.cpp)
 target_link_libraries(catalogue_tests PRIVATE terrain_server_testing terrain_proto

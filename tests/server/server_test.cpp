@@ -85,7 +85,7 @@ TEST_F(ServerTest, GetTerrainInfoDescribesTheServedTerrain) {
     v1::GetTerrainInfoResponse info;
     ASSERT_TRUE(Stub()->GetTerrainInfo(&context, {}, &info).ok());
     EXPECT_EQ(info.pack_id(), served_->pack_id);
-    EXPECT_EQ(info.pack_id(), MeshChecksum(served_->terrain.mesh));
+    EXPECT_EQ(info.pack_id(), TerrainChecksum(served_->terrain));
     EXPECT_EQ(info.surface_triangle_count(), 40u * 30u * 2u);
     EXPECT_EQ(info.triangle_count(), served_->terrain.mesh.triangle_count());
     EXPECT_EQ(info.locator(), "nas");

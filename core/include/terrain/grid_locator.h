@@ -16,9 +16,10 @@ struct NasGridOptions {
 };
 
 // Answers from terrain.grid alone (the mesh is not read), with the same sessions as the mesh
-// locators and answers equal to theirs bit for bit; its triangle ids are the grid layout's.
-// Refuses (std::invalid_argument) a terrain without a grid layout, and one with blocked
-// triangles: the grid layout has no blocked bits yet.
+// locators and answers equal to theirs bit for bit, blocked moves included (the path is walked
+// across the cells, triangle by triangle, as on the mesh); its triangle ids are the grid
+// layout's. Refuses (std::invalid_argument) a terrain without a grid layout, and a mesh with
+// blocked triangles beside a grid without them.
 class NasGridLocator final : public Locator {
   public:
     explicit NasGridLocator(const Terrain& terrain, NasGridOptions options = {});
@@ -42,6 +43,9 @@ class NasGridLocator final : public Locator {
                                          LocateResult& result) const;
     // Answers from the cell under q, and stands the session there.
     void FromCell(Session& session, LatticePoint q, LocateResult& result) const;
+    // FromCell on a grid with blocked triangles: the blocked rule along the path from the
+    // session's position, as Locator::Complete applies it on a mesh.
+    void FromCellChecked(Session& session, Vec2 p, LatticePoint q, LocateResult& result) const;
 
     const GridSurface& grid_;
     bool prefetch_;

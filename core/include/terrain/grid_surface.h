@@ -2,8 +2,10 @@
 // neighbour tables. Its triangles are TriangulateGrid's, found from the cell a point falls in.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "terrain/height_grid.h"
@@ -32,15 +34,44 @@ class GridSurface {
         TriangleId neighbor[3];
     };
 
+    // What a grid layout is rebuilt from, bit for bit (what a pack stores): the rectangle of
+    // samples that carry triangles, cut from the raster at (first_column, first_row), with the
+    // raster's placement. Sample (c, r) of the cut stands at x0 + (first_column + c) * dx,
+    // y0 + (first_row + r) * dy, computed as TriangulateGrid computes it.
+    struct Tables {
+        uint32_t columns = 0, rows = 0;
+        uint32_t first_column = 0, first_row = 0;
+        double x0 = 0, y0 = 0, dx = 1, dy = -1;
+        std::vector<float> heights;  // row-major, NaN for nodata
+        // Bit t % 64 of word t / 64: triangle t is blocked. Empty: none is; else one bit per
+        // triangle id (of the cut), set only on triangles.
+        std::vector<uint64_t> blocked;
+    };
+
     // Throws std::invalid_argument when the grid makes no triangle, has more than 2^31 cells,
     // or is too fine for the lattice (two columns or rows snap to one lattice line).
     [[nodiscard]] static GridSurface Build(const HeightGrid& grid);
+    // The same with TriangulateGrid(grid)'s triangles' attributes (one each, in its order, or
+    // none): their blocked bits are kept, by grid id.
+    [[nodiscard]] static GridSurface Build(const HeightGrid& grid,
+                                           std::span<const TriangleAttributes> attributes);
+    // The same from stored tables (which need not come from Build: they are checked alike, and
+    // heights must be finite or NaN). Throws std::invalid_argument.
+    [[nodiscard]] static GridSurface FromTables(Tables tables);
+    [[nodiscard]] Tables tables() const;
 
     [[nodiscard]] uint32_t columns() const { return columns_; }
     [[nodiscard]] uint32_t rows() const { return rows_; }
     // Ids run from 0 to triangle_count() - 1; those a void removed are not triangles.
     [[nodiscard]] uint32_t triangle_count() const { return 2 * cells_x_ * (rows_ - 1); }
     [[nodiscard]] uint32_t surface_triangle_count() const { return surface_triangles_; }
+    // Samples on a triangle (the mesh layout's vertices).
+    [[nodiscard]] uint32_t vertex_count() const { return vertices_; }
+    // Mean plan length of the triangles' edges: each has a column step, a row step and a
+    // diagonal (the mesh layout's figure, up to rounding).
+    [[nodiscard]] double mean_edge_length() const {
+        return (std::abs(dx_) + std::abs(dy_) + std::hypot(dx_, dy_)) / 3;
+    }
     [[nodiscard]] const LatticeFrame& frame() const { return frame_; }
     // Bounds of the samples on triangles (the mesh layout's vertex bounds).
     [[nodiscard]] const Bounds& bounds() const { return bounds_; }
@@ -48,6 +79,11 @@ class GridSurface {
     [[nodiscard]] bool complete() const { return complete_; }
 
     [[nodiscard]] bool Exists(TriangleId t) const;
+    [[nodiscard]] bool has_blocked() const { return !blocked_.empty(); }
+    // t must be an id below triangle_count().
+    [[nodiscard]] bool blocked(TriangleId t) const {
+        return !blocked_.empty() && ((blocked_[t / 64] >> (t % 64)) & 1) != 0;
+    }
     // t must exist.
     [[nodiscard]] Triangle Get(TriangleId t) const;
     // The triangle containing q under EdgeAdmits' tie-break (the footprint's border and the
@@ -60,7 +96,7 @@ class GridSurface {
     // of its entities instead of waiting for each in turn. No effect beyond the grid.
     void Prefetch(LatticePoint q) const;
 
-    // Bytes of the samples and the lattice lines.
+    // Bytes of the samples, the blocked bits and the lattice lines.
     [[nodiscard]] size_t MemoryBytes() const;
 
   private:
@@ -91,6 +127,9 @@ class GridSurface {
 
     uint32_t columns_ = 0, rows_ = 0, cells_x_ = 0;
     uint32_t surface_triangles_ = 0;
+    uint32_t vertices_ = 0;
+    uint32_t first_column_ = 0, first_row_ = 0;
+    double x0_ = 0, y0_ = 0, dx_ = 1, dy_ = -1;
     bool complete_ = true;
     bool ccw_ = true;  // (p, q, s) as listed; else (p, s, q), as TriangulateGrid turns them
     LatticeFrame frame_;
@@ -101,6 +140,7 @@ class GridSurface {
     int32_t column_sign_ = 1, row_sign_ = 1;
     double columns_per_unit_ = 0, rows_per_unit_ = 0;  // first guess of the search
     HugeVector<float> heights_;                        // row-major, NaN for nodata
+    std::vector<uint64_t> blocked_;                    // Tables::blocked
 };
 
 }  // namespace terrain

@@ -23,15 +23,38 @@ class GridSurface;  // terrain/grid_surface.h
 
 // A mesh with its global index: what a locator needs, built once and shared read-only. A
 // terrain triangulated from a raster may also carry the raster's grid layout, which "nas-grid"
-// answers from instead of the mesh.
+// answers from instead of the mesh, or carry the grid layout alone (a grid-layout pack: no mesh,
+// no index). The accessors below answer from either layout, for what serves both.
 struct Terrain {
     TriangleMesh mesh;
     GridIndex index;
     std::shared_ptr<const GridSurface> grid;  // or null
 
     [[nodiscard]] static Terrain Make(TriangleMesh mesh, double triangles_per_cell = 4);
-    // Bytes per triangle of the mesh's tables and the index, everything included.
+    // The grid layout alone: only "nas-grid" answers from it.
+    [[nodiscard]] static Terrain FromGrid(std::shared_ptr<const GridSurface> grid);
+    // Bytes per triangle of the layout answered from (the mesh's tables and the index, or the
+    // grid's samples), everything included.
     [[nodiscard]] double BytesPerTriangle() const;
+
+    // Whether the terrain holds the grid layout alone (mesh locators need a mesh).
+    [[nodiscard]] bool grid_only() const { return grid && mesh.triangle_count() == 0; }
+    [[nodiscard]] const char* layout_name() const { return grid_only() ? "grid" : "mesh"; }
+    [[nodiscard]] const Bounds& bounds() const;
+    [[nodiscard]] const LatticeFrame& frame() const;
+    [[nodiscard]] uint32_t triangle_count() const;  // ids, padding or voids included
+    [[nodiscard]] uint32_t surface_triangle_count() const;
+    [[nodiscard]] uint32_t vertex_count() const;
+    [[nodiscard]] double mean_edge_length() const;
+    [[nodiscard]] bool has_blocked() const;
+    // Whether t names a triangle the ground can be on (false for padding ids and voids).
+    [[nodiscard]] bool IsTriangle(TriangleId t) const;
+    // Triangle t's corners (counter-clockwise) and their heights; t must be a triangle.
+    struct Corners {
+        LatticePoint xy[3];
+        float z[3];
+    };
+    [[nodiscard]] Corners CornersOf(TriangleId t) const;
 };
 
 enum class LocateStatus : uint8_t {
@@ -167,5 +190,8 @@ class Locator {
 [[nodiscard]] std::unique_ptr<Locator> MakeCoreLocator(std::string_view name,
                                                        const Terrain& terrain);
 [[nodiscard]] std::vector<std::string> CoreLocatorNames();
+// The neighbouring area search for `terrain`'s layout: "nas-grid" on a terrain held as a grid
+// alone, else "nas".
+[[nodiscard]] std::string_view NasFor(const Terrain& terrain);
 
 }  // namespace terrain

@@ -69,6 +69,9 @@ struct WalkOutcome {
 // stand there. Falls back to t's centroid when the path only grazes t.
 [[nodiscard]] Vec2 PathExitPoint(const TriangleMesh& mesh, TriangleId t, int edge, Vec2 from,
                                  Vec2 to);
+// The same for a triangle given by its corners (counter-clockwise) on the lattice `frame`.
+[[nodiscard]] Vec2 PathExitPoint(const LatticeFrame& frame, const LatticePoint corner[3], int edge,
+                                 Vec2 from, Vec2 to);
 
 inline WalkOutcome WalkToward(const TriangleMesh& mesh, TriangleId start, LatticePoint from,
                               LatticePoint to, bool stop_at_blocked, uint32_t max_steps,

@@ -124,7 +124,11 @@ void CheckManifestValues(const PackInfo& info, const std::string& path) {
     if (!m.lone_samples.WellFormed())
         throw PackError(path + ": the lone samples are not sorted, unique and finite");
     for (const PackShardEntry& e : info.shards) RequirePlainName(path, "shard file name", e.file);
-    RequirePlainName(path, "index file name", info.index_file);
+    if (info.layout == PackLayout::kGrid) {
+        RequirePlainName(path, "grid file name", info.grid.file);
+    } else {
+        RequirePlainName(path, "index file name", info.index_file);
+    }
 }
 
 void CheckShardTables(const PackInfo& info, const MeshShard& s, const MeshVertex* vertices,

@@ -8,6 +8,16 @@ namespace terrain::pack {
 
 uint64_t Checksum(const void* data, size_t bytes) { return XXH3_64bits(data, bytes); }
 
+}  // namespace terrain::pack
+
+namespace terrain {
+
+const char* ToString(PackLayout layout) { return layout == PackLayout::kGrid ? "grid" : "mesh"; }
+
+}  // namespace terrain
+
+namespace terrain::pack {
+
 std::string ShardFileName(uint32_t shard) {
     char name[32];
     std::snprintf(name, sizeof(name), "shard-%05u.tfp", shard);
@@ -75,6 +85,19 @@ std::string SerializeManifest(const PackInfo& info) {
         w.Put(sample.row);
         w.Put(sample.height);
     }
+    w.Put(static_cast<uint8_t>(info.layout));
+    const PackGridEntry& g = info.grid;
+    w.Put(g.columns);
+    w.Put(g.rows);
+    w.Put(g.first_column);
+    w.Put(g.first_row);
+    w.Put(g.x0);
+    w.Put(g.y0);
+    w.Put(g.dx);
+    w.Put(g.dy);
+    w.PutString(g.file);
+    w.Put(g.file_bytes);
+    w.Put(g.checksum);
     return w.bytes();
 }
 
@@ -98,7 +121,7 @@ PackInfo ParseManifest(std::string_view payload, const std::string& file, uint32
     info.shard_origin.x = r.Get<double>();
     info.shard_origin.y = r.Get<double>();
     const auto shards = r.Get<uint32_t>();
-    if (shards == 0 || shards > 1'000'000) r.Fail(std::to_string(shards) + " shards");
+    if (shards > 1'000'000) r.Fail(std::to_string(shards) + " shards");
     for (uint32_t i = 0; i < shards; ++i) {
         PackShardEntry e;
         e.file = r.GetString();
@@ -151,6 +174,27 @@ PackInfo ParseManifest(std::string_view payload, const std::string& file, uint32
             sample.height = r.Get<float>();
         }
     }
+    if (version >= 4) {
+        const auto layout = r.Get<uint8_t>();
+        if (layout > 1) r.Fail("unknown layout " + std::to_string(layout));
+        info.layout = static_cast<PackLayout>(layout);
+        PackGridEntry& g = info.grid;
+        g.columns = r.Get<uint32_t>();
+        g.rows = r.Get<uint32_t>();
+        g.first_column = r.Get<uint32_t>();
+        g.first_row = r.Get<uint32_t>();
+        g.x0 = r.Get<double>();
+        g.y0 = r.Get<double>();
+        g.dx = r.Get<double>();
+        g.dy = r.Get<double>();
+        g.file = r.GetString();
+        g.file_bytes = r.Get<uint64_t>();
+        g.checksum = r.Get<uint64_t>();
+    }
+    // A mesh has shards; a grid has its file and none.
+    if (info.layout == PackLayout::kMesh && shards == 0) r.Fail("0 shards");
+    if (info.layout == PackLayout::kGrid && (shards != 0 || info.grid.file.empty()))
+        r.Fail("a grid-layout manifest with shards or without its grid file");
     if (!r.done()) r.Fail("unexpected bytes after the manifest's last field");
     return info;
 }

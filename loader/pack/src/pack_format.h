@@ -23,8 +23,10 @@ inline constexpr uint64_t kHeaderBytes = 64;
 inline constexpr char kManifestMagic[8] = {'T', 'F', 'P', 'A', 'C', 'K', 'M', '1'};
 inline constexpr char kShardMagic[8] = {'T', 'F', 'P', 'A', 'C', 'K', 'S', '1'};
 inline constexpr char kIndexMagic[8] = {'T', 'F', 'P', 'A', 'C', 'K', 'I', '1'};
+inline constexpr char kGridMagic[8] = {'T', 'F', 'P', 'A', 'C', 'K', 'G', '1'};
 inline constexpr const char* kManifestFile = kPackManifestFile;
 inline constexpr const char* kIndexFile = "index.tfp";
+inline constexpr const char* kGridFile = "grid.tfp";
 
 // The first 64 bytes of every pack file.
 struct FileHeader {

@@ -14,6 +14,7 @@
 
 #include "pack_checks.h"
 #include "pack_format.h"
+#include "terrain/grid_surface.h"
 #include "terrain/pack.h"
 
 namespace terrain {
@@ -152,6 +153,7 @@ PackInfo ReadManifest(const std::string& dir) {
     pack::CheckManifestValues(info, path);
     info.format_version = h.format_version;
     info.pack_id = h.pack_id;
+    if (info.layout == PackLayout::kGrid) return info;  // checked against its grid at open
     // The shards must tile the id ranges in order, aligned for mapping.
     uint64_t next_t = 0, next_v = 0;
     for (const PackShardEntry& e : info.shards) {
@@ -172,6 +174,64 @@ PackInfo ReadManifest(const std::string& dir) {
         throw PackError(path + ": bad manifest: the shards' counts do not add up to the pack's");
     }
     return info;
+}
+
+// A grid-layout pack: its samples read into a grid surface, which is then checked against the
+// manifest (a checksum cannot tell that the writer recorded the wrong counts or frame).
+Terrain OpenGrid(const std::string& dir, const PackInfo& info) {
+    const PackGridEntry& g = info.grid;
+    const std::string path = (std::filesystem::path(dir) / g.file).string();
+    const std::string bytes = ReadWhole(path);
+    const FileHeader h = CheckHeader(path, bytes, pack::kGridMagic, bytes.size());
+    pack::CheckPadding(bytes, path);
+    const std::string_view payload(bytes.data() + h.payload_offset, h.payload_bytes);
+    if (h.pack_id != info.pack_id || bytes.size() != g.file_bytes ||
+        pack::Checksum(payload.data(), payload.size()) != g.checksum) {
+        throw PackError(path + ": checksum mismatch: the grid is corrupted or from another pack");
+    }
+    // Below 2^31 each, the products cannot wrap around. The heights, then one bit per
+    // triangle id when some are blocked.
+    if (g.columns < 2 || g.rows < 2 || g.columns >= (1u << 31) || g.rows >= (1u << 31)) {
+        throw PackError(path + ": a grid of " + std::to_string(g.columns) + " x " +
+                        std::to_string(g.rows) + " samples");
+    }
+    const uint64_t height_bytes = uint64_t{g.columns} * g.rows * sizeof(float);
+    const uint64_t ids = 2 * uint64_t{g.columns - 1} * (g.rows - 1);
+    const uint64_t blocked_bytes = info.has_blocked ? (ids + 63) / 64 * 8 : 0;
+    if (payload.size() != height_bytes + blocked_bytes) {
+        throw PackError(path + ": " + std::to_string(payload.size()) + " bytes of samples, the " +
+                        "manifest's " + std::to_string(g.columns) + " x " + std::to_string(g.rows) +
+                        " need " + std::to_string(height_bytes + blocked_bytes));
+    }
+    GridSurface::Tables t;
+    t.columns = g.columns;
+    t.rows = g.rows;
+    t.first_column = g.first_column;
+    t.first_row = g.first_row;
+    t.x0 = g.x0, t.y0 = g.y0, t.dx = g.dx, t.dy = g.dy;
+    t.heights.resize(size_t{g.columns} * g.rows);
+    std::memcpy(t.heights.data(), payload.data(), height_bytes);
+    t.blocked.resize(blocked_bytes / 8);
+    std::memcpy(t.blocked.data(), payload.data() + height_bytes, blocked_bytes);
+    std::shared_ptr<const GridSurface> grid;
+    try {
+        grid = std::make_shared<const GridSurface>(GridSurface::FromTables(std::move(t)));
+    } catch (const std::invalid_argument& e) {
+        throw PackError(path + ": not a usable grid: " + e.what());
+    }
+    const LatticeFrame& f = grid->frame();
+    const Bounds& b = grid->bounds();
+    if (grid->vertex_count() != info.vertex_count || grid->has_blocked() != info.has_blocked ||
+        grid->triangle_count() != info.triangle_count ||
+        grid->surface_triangle_count() != info.surface_triangle_count ||
+        f.origin_x != info.frame.origin_x || f.origin_y != info.frame.origin_y ||
+        f.quantum != info.frame.quantum || b.min_x != info.bounds.min_x ||
+        b.min_y != info.bounds.min_y || b.max_x != info.bounds.max_x ||
+        b.max_y != info.bounds.max_y) {
+        throw PackError(path +
+                        ": the grid does not match the manifest (its counts, bounds or lattice)");
+    }
+    return Terrain::FromGrid(std::move(grid));
 }
 
 }  // namespace
@@ -202,6 +262,10 @@ OpenedPack OpenPack(const std::string& dir, const PackOpenOptions& options) {
     OpenedPack opened;
     opened.info = ReadManifest(dir);
     const PackInfo& info = opened.info;
+    if (info.layout == PackLayout::kGrid) {
+        opened.terrain = OpenGrid(dir, info);
+        return opened;
+    }
     auto storage = std::make_shared<PackStorage>();
     Reserve(storage->vertices, size_t{info.vertex_count} * sizeof(MeshVertex), "vertices");
     Reserve(storage->triangles, size_t{info.triangle_count} * sizeof(TriangleRecord), "triangles");
@@ -323,6 +387,8 @@ std::vector<std::string> VerifyPack(const std::string& dir) {
     } catch (const PackError& e) {
         return {e.what()};
     }
+    // A grid's triangles and neighbours are computed from its cells: opening checked them.
+    if (opened.terrain.grid_only()) return faults;
     const TriangleMesh& mesh = opened.terrain.mesh;
     const auto info_name = [&](const std::string& file) {
         return (std::filesystem::path(dir) / file).string();

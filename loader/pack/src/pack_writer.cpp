@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "pack_format.h"
+#include "terrain/grid_surface.h"
 #include "terrain/pack.h"
 
 namespace terrain {
@@ -46,15 +47,89 @@ void Append(std::string& bytes, const T* data, size_t count) {
     bytes.append(reinterpret_cast<const char*>(data), count * sizeof(T));
 }
 
+// Every string becomes a proto string field in the server's answers, which must be UTF-8 (a
+// client fails to parse the whole message otherwise): refused here, so no pack holds one.
+void RequireUtf8Strings(const std::string& dir, const PackMetadata& metadata) {
+    const std::pair<const char*, const std::string*> strings[] = {
+        {"source name", &metadata.source_name},
+        {"build options", &metadata.build_options},
+        {"CRS WKT", &metadata.crs_wkt},
+        {"CRS name", &metadata.crs_name},
+        {"horizontal unit", &metadata.horizontal_unit},
+        {"vertical unit", &metadata.vertical_unit},
+        {"vertical datum", &metadata.vertical_datum}};
+    for (const auto& [what, text] : strings)
+        if (!IsValidUtf8(*text))
+            throw PackError(dir + ": the " + what + " is not valid UTF-8: '" + *text + "'");
+}
+
+void CreateFolder(const std::string& dir) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw PackError(dir + ": cannot create the pack's folder (" + ec.message() + ")");
+}
+
+// Files of an older pack in the folder that this one does not use.
+void RemoveStale(const std::filesystem::path& folder, uint32_t first_unused_shard, bool grid) {
+    for (auto i = first_unused_shard;; ++i) {
+        std::error_code gone;
+        if (!std::filesystem::remove(folder / pack::ShardFileName(i), gone)) break;
+    }
+    std::error_code gone;
+    std::filesystem::remove(folder / (grid ? pack::kIndexFile : pack::kGridFile), gone);
+}
+
+// The grid layout: one file of samples, the placement in the manifest.
+PackInfo WriteGridPack(const std::string& dir, const GridSurface& grid,
+                       const PackMetadata& metadata) {
+    const GridSurface::Tables t = grid.tables();
+    PackInfo info;
+    info.format_version = kPackFormatVersion;
+    info.layout = PackLayout::kGrid;
+    info.vertex_count = grid.vertex_count();
+    info.triangle_count = grid.triangle_count();
+    info.surface_triangle_count = grid.surface_triangle_count();
+    info.frame = grid.frame();
+    info.bounds = grid.bounds();
+    info.mean_edge_length = grid.mean_edge_length();
+    info.has_blocked = grid.has_blocked();
+    info.metadata = metadata;
+    PackGridEntry& g = info.grid;
+    g.columns = t.columns;
+    g.rows = t.rows;
+    g.first_column = t.first_column;
+    g.first_row = t.first_row;
+    g.x0 = t.x0, g.y0 = t.y0, g.dx = t.dx, g.dy = t.dy;
+    std::string payload;
+    Append(payload, t.heights.data(), t.heights.size());
+    Append(payload, t.blocked.data(), t.blocked.size());  // none when nothing is blocked
+    g.file = pack::kGridFile;
+    g.checksum = pack::Checksum(payload.data(), payload.size());
+    // The pack's name: the samples and their placement.
+    pack::Writer placement;
+    for (const uint32_t v : {g.columns, g.rows, g.first_column, g.first_row}) placement.Put(v);
+    for (const double v : {g.x0, g.y0, g.dx, g.dy}) placement.Put(v);
+    info.pack_id =
+        g.checksum ^ pack::Checksum(placement.bytes().data(), placement.bytes().size()) * 31;
+    const std::filesystem::path folder(dir);
+    g.file_bytes = WriteFile(folder / g.file, pack::kGridMagic, 0, info.pack_id, payload);
+    WriteFile(folder / pack::kManifestFile, pack::kManifestMagic, 0, info.pack_id,
+              pack::SerializeManifest(info));
+    RemoveStale(folder, 0, true);
+    return info;
+}
+
 }  // namespace
 
 PackInfo WritePack(const std::string& dir, const Terrain& terrain, const PackMetadata& metadata,
                    const std::function<void(uint32_t, uint32_t)>& on_shard) {
+    CreateFolder(dir);
+    RequireUtf8Strings(dir, metadata);
+    if (terrain.grid_only()) {
+        return WriteGridPack(dir, *terrain.grid, metadata);
+    }
     const TriangleMesh& mesh = terrain.mesh;
     const MeshTables& t = mesh.tables();
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) throw PackError(dir + ": cannot create the pack's folder (" + ec.message() + ")");
     for (const MeshShard& s : t.shards) {
         if (s.first_triangle % TriangleMesh::kShardAlignment != 0 ||
             s.first_vertex % TriangleMesh::kShardAlignment != 0 ||
@@ -65,17 +140,6 @@ PackInfo WritePack(const std::string& dir, const Terrain& terrain, const PackMet
                             "BuildOptions::shard_size)");
         }
     }
-
-    // Every string becomes a proto string field in the server's answers, which must be UTF-8
-    // (a client fails to parse the whole message otherwise): refused here, so no pack holds one.
-    const std::pair<const char*, const std::string*> strings[] = {
-        {"source name", &metadata.source_name},   {"build options", &metadata.build_options},
-        {"CRS WKT", &metadata.crs_wkt},           {"CRS name", &metadata.crs_name},
-        {"horizontal unit", &metadata.horizontal_unit}, {"vertical unit", &metadata.vertical_unit},
-        {"vertical datum", &metadata.vertical_datum}};
-    for (const auto& [what, text] : strings)
-        if (!IsValidUtf8(*text))
-            throw PackError(dir + ": the " + what + " is not valid UTF-8: '" + *text + "'");
 
     PackInfo info;
     info.format_version = kPackFormatVersion;
@@ -131,11 +195,8 @@ PackInfo WritePack(const std::string& dir, const Terrain& terrain, const PackMet
     // The manifest last: a pack whose manifest is there is complete.
     WriteFile(folder / pack::kManifestFile, pack::kManifestMagic, 0, id,
               pack::SerializeManifest(info));
-    // Shards an older, larger pack left behind.
-    for (auto i = static_cast<uint32_t>(t.shards.size());; ++i) {
-        std::error_code gone;
-        if (!std::filesystem::remove(folder / pack::ShardFileName(i), gone)) break;
-    }
+    // Shards an older, larger pack left behind, and an older grid layout's file.
+    RemoveStale(folder, static_cast<uint32_t>(t.shards.size()), false);
     return info;
 }
 

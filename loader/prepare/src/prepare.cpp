@@ -5,10 +5,11 @@
 #include <sstream>
 
 #include "terrain/blocked_areas.h"
+#include "terrain/grid_surface.h"
 #include "terrain/load_error.h"
 #include "terrain/raster_reader.h"
-#include "terrain/text_safety.h"
 #include "terrain/terrain_reader.h"
+#include "terrain/text_safety.h"
 #include "terrain/tin_simplifier.h"
 
 namespace terrain {
@@ -64,6 +65,17 @@ void RequireUtf8(const std::string& input, const char* what, const std::string& 
                     "'): re-save its CRS definition (a .prj, the file's metadata) as UTF-8");
 }
 
+// Whether a raster kept whole goes into the grid layout; refuses kGrid with what it lacks.
+bool GridLayoutChosen(const PrepareOptions& o) {
+    if (o.layout == PackLayout::kGrid && !o.materials.empty()) {
+        throw LoadError(o.input +
+                        ": the grid layout holds no materials yet: build with the mesh layout "
+                        "(tf-pack build --layout mesh)");
+    }
+    if (o.layout) return *o.layout == PackLayout::kGrid;
+    return o.materials.empty();
+}
+
 }  // namespace
 
 PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
@@ -72,6 +84,7 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     Stage(o, "reading");
     const TerrainFormat format = DetectTerrainFormat(o.input);
     MeshInput input;
+    std::optional<HeightGrid> grid;  // the grid layout's samples, when it is chosen
     CrsInfo crs;
     std::ostringstream options;
     options << "format=" << ToString(format);
@@ -95,6 +108,15 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
             prepared.tin_max_error = tin.max_error;
             prepared.tin_rms_error = tin.rms_error;
             options << " tin_max_error=" << o.tin_max_error << " tin_triangles=" << o.tin_triangles;
+        } else if (GridLayoutChosen(o)) {
+            meta.lone_samples = FindLoneSamples(raster.grid);
+            options << " layout=grid diagonal=(c,r)-(c+1,r+1)";
+            grid = std::move(raster.grid);
+            // Blocked areas are marked on the grid's triangles as on a mesh's, then kept as bits.
+            if (!o.blocked_polygons.empty() || !o.blocked_mask.empty()) {
+                Stage(o, "triangulating the grid");
+                input = TriangulateGrid(*grid);
+            }
         } else {
             Stage(o, "triangulating the grid");
             input = TriangulateGrid(raster.grid);
@@ -105,6 +127,10 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
         if (o.tin_max_error > 0 || o.tin_triangles > 0)
             throw LoadError(o.input +
                             ": --tin options simplify rasters; this input is a TIN already");
+        if (o.layout == PackLayout::kGrid)
+            throw LoadError(o.input +
+                            ": the grid layout keeps a raster's samples; this input is "
+                            "a TIN (use the mesh layout)");
         AnyTerrain any = ReadTerrain(o.input);
         input = std::move(any.mesh);
         crs = any.crs;
@@ -128,9 +154,6 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
                     input.triangles.size(), "the others keep class 0");
         options << " materials=" << NameOf(o.materials);
     }
-    const double shard = o.shard_size > 0 ? o.shard_size : AutoShardSize(input);
-    options << " shard_size=" << shard;
-
     // Before the long stages: the CRS strings go into the pack as they are.
     RequireUtf8(o.input, "CRS WKT", crs.wkt);
     RequireUtf8(o.input, "CRS name", crs.name);
@@ -138,13 +161,27 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     RequireUtf8(o.input, "vertical unit", crs.vertical_unit);
     RequireUtf8(o.input, "vertical datum", crs.vertical_datum);
 
-    Stage(o, "building the neighbour tables");
-    BuildResult built = BuildMesh(input, {.reorder = true, .shard_size = shard});
-    input = {};
-    if (!built.ok()) throw LoadError(o.input + ": " + built.message);
-    prepared.report = std::move(built.report);
-    Stage(o, "building the index");
-    prepared.terrain = Terrain::Make(std::move(built.mesh));
+    if (grid) {
+        Stage(o, "building the grid layout");
+        try {
+            prepared.terrain = Terrain::FromGrid(
+                std::make_shared<const GridSurface>(GridSurface::Build(*grid, input.attributes)));
+        } catch (const std::invalid_argument& e) {
+            throw LoadError(o.input + ": " + e.what());
+        }
+        grid.reset();
+        input = {};
+    } else {
+        const double shard = o.shard_size > 0 ? o.shard_size : AutoShardSize(input);
+        options << " shard_size=" << shard;
+        Stage(o, "building the neighbour tables");
+        BuildResult built = BuildMesh(input, {.reorder = true, .shard_size = shard});
+        input = {};
+        if (!built.ok()) throw LoadError(o.input + ": " + built.message);
+        prepared.report = std::move(built.report);
+        Stage(o, "building the index");
+        prepared.terrain = Terrain::Make(std::move(built.mesh));
+    }
 
     Stage(o, "checksumming the input");
     meta.source_name = NameOf(o.input);

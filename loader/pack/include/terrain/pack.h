@@ -14,9 +14,9 @@
 
 namespace terrain {
 
-// Version 2 added the vertical datum and footprint to the manifest, version 3 the lone samples;
-// older packs still open (without them).
-inline constexpr uint32_t kPackFormatVersion = 3;
+// Version 2 added the vertical datum and footprint to the manifest, version 3 the lone samples,
+// version 4 the grid layout; older packs still open (without them).
+inline constexpr uint32_t kPackFormatVersion = 4;
 inline constexpr uint32_t kOldestPackFormatVersion = 1;
 
 // What a pack records of its source, besides the mesh.
@@ -41,6 +41,23 @@ struct PackMetadata {
     LoneSamples lone_samples;
 };
 
+// How a pack holds its terrain: a triangle mesh (shards of vertex, triangle and neighbour
+// tables, and the index), or a raster's grid layout (its samples alone: one grid file, no
+// neighbour tables; triangle ids come from cells, GridSurface's).
+enum class PackLayout : uint8_t { kMesh = 0, kGrid = 1 };
+
+[[nodiscard]] const char* ToString(PackLayout layout);
+
+// The grid file of a grid-layout pack: GridSurface::Tables' placement here, its heights in the
+// file (float32, row-major).
+struct PackGridEntry {
+    uint32_t columns = 0, rows = 0, first_column = 0, first_row = 0;
+    double x0 = 0, y0 = 0, dx = 1, dy = -1;
+    std::string file;  // relative to the pack's folder
+    uint64_t file_bytes = 0;
+    uint64_t checksum = 0;  // XXH3-64 of the file's payload
+};
+
 struct PackShardEntry {
     std::string file;  // relative to the pack's folder
     MeshShard shard;
@@ -59,10 +76,12 @@ struct PackInfo {
     bool has_blocked = false;
     double shard_size = 0;
     Vec2 shard_origin;
-    std::vector<PackShardEntry> shards;
-    std::string index_file;
+    std::vector<PackShardEntry> shards;  // none in the grid layout
+    std::string index_file;              // "" in the grid layout
     uint64_t index_bytes = 0, index_checksum = 0;
     PackMetadata metadata;
+    PackLayout layout = PackLayout::kMesh;  // format version 4; older packs are meshes
+    PackGridEntry grid;                     // the grid layout's
 };
 
 // A pack that cannot be written or read: the message names the file and the fault. Escaped by
@@ -75,8 +94,9 @@ class PackError : public std::runtime_error {
 };
 
 // Writes `terrain` as a pack into the folder `dir` (created; files of an older pack there are
-// replaced; the manifest last, so a pack with a manifest is complete). The mesh must have been
-// built with BuildOptions::shard_size. `on_shard(done, total)` reports progress. Throws PackError.
+// replaced; the manifest last, so a pack with a manifest is complete). A terrain held as a grid
+// alone (Terrain::grid_only) is written in the grid layout; else the mesh must have been built
+// with BuildOptions::shard_size. `on_shard(done, total)` reports progress. Throws PackError.
 PackInfo WritePack(const std::string& dir, const Terrain& terrain, const PackMetadata& metadata,
                    const std::function<void(uint32_t, uint32_t)>& on_shard = {});
 
@@ -90,7 +110,9 @@ struct PackOpenOptions {
 };
 
 struct OpenedPack {
-    Terrain terrain;  // the mesh's tables are the pack's files, memory-mapped read-only
+    // The mesh's tables are the pack's files, memory-mapped read-only; a grid-layout pack opens
+    // as a terrain held as a grid alone (Terrain::grid_only).
+    Terrain terrain;
     PackInfo info;
 };
 

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -24,6 +25,10 @@ struct PrepareOptions {
     std::string blocked_mask{};      // raster: non-zero under the centroid
     std::string materials{};         // raster: class id under the centroid
     double shard_size = 0;           // source-CRS units; 0: about 2^20 triangles a shard
+    // How the terrain is held. Unset: the grid layout for a raster kept whole (no --tin
+    // options or materials: the grid layout has no materials yet), else the mesh. kGrid for
+    // anything else is refused.
+    std::optional<PackLayout> layout = PackLayout::kMesh;
     // Bytes the build may use (0: DefaultMemoryBudget(), half the physical memory). A raster
     // that would need more is refused before it is read; see kBuildBytesPerSample.
     uint64_t max_memory_bytes = 0;
