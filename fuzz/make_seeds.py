@@ -211,8 +211,9 @@ def pack_image(folder):
         with open(os.path.join(folder, name), "rb") as f:
             return f.read()[4096:]
     shards = sorted(n for n in os.listdir(folder) if n.startswith("shard-"))
+    second = "grid.tfp" if os.path.exists(os.path.join(folder, "grid.tfp")) else "index.tfp"
     image = b""
-    for data in [payload("manifest.tfp"), payload("index.tfp")] + [payload(n) for n in shards]:
+    for data in [payload("manifest.tfp"), payload(second)] + [payload(n) for n in shards]:
         image += struct.pack("<I", len(data)) + data
     return image
 
@@ -230,8 +231,10 @@ def pack():
         f.write(ascii_crop(os.path.join(ROOT, "data", "default_terrain.asc"), 16, 12))
     # (name, input, options, modes): shards pad to 4096 ids, so images are 100s of KB.
     for name, source, extra, modes in (
-            ("grid", grid, [], (0, 1)), ("tin", grid, ["--tin-triangles", "200"], (0, 1)),
-            ("two-shards", small, ["--shard-size", "700"], (1,))):
+            ("grid", grid, ["--layout", "mesh"], (0, 1)),
+            ("grid-layout", grid, ["--layout", "grid"], (0, 1)),
+            ("tin", grid, ["--tin-triangles", "200"], (0, 1)),
+            ("two-shards", small, ["--layout", "mesh", "--shard-size", "700"], (1,))):
         out = os.path.join(work, name + ".pack")
         subprocess.run([tf_pack, "build", source, "-o", out] + extra, check=True,
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -1,7 +1,8 @@
 // libFuzzer target: OpenPack and VerifyPack on a pack made from the input. The input is a pack
 // image: its files' payloads, each after a little-endian u32 length, in the order manifest,
-// index, shard 0, shard 1, ... (fuzz/make_seeds.py turns a real pack into one). The target
-// writes each with a valid header around it.
+// index, shard 0, shard 1, ... for the mesh layout, or manifest, grid for the grid layout
+// (fuzz/make_seeds.py turns a real pack into one). The target writes each with a valid header
+// around it, the second as the grid file when the manifest parses as a grid layout's.
 //
 // The first byte's low bit picks the mode. Fixed up: the manifest's entries for the index and
 // the shards (sizes, checksums) are set to match the payloads given, so that mutations reach
@@ -61,9 +62,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     std::string manifest(payloads[0]);
+    bool grid = false;
+    try {
+        grid = pack::ParseManifest(manifest, "manifest").layout == PackLayout::kGrid;
+    } catch (const PackError&) {
+        // Written as a mesh's.
+    }
     if (fix_up) {
         try {
             PackInfo info = pack::ParseManifest(manifest, "manifest");
+            info.grid.file = pack::kGridFile;
+            info.grid.file_bytes = pack::kPage + payloads[1].size();
+            info.grid.checksum = pack::Checksum(payloads[1].data(), payloads[1].size());
             info.index_file = pack::kIndexFile;
             info.index_bytes = pack::kPage + payloads[1].size();
             info.index_checksum = pack::Checksum(payloads[1].data(), payloads[1].size());
@@ -73,20 +83,25 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                 e.file_bytes = pack::kPage + payloads[i + 2].size();
                 e.checksum = pack::Checksum(payloads[i + 2].data(), payloads[i + 2].size());
             }
+            if (grid) info.index_file.clear();
             manifest = pack::SerializeManifest(info);
         } catch (const PackError&) {
             // Not a manifest that parses: write it as it is.
         }
     }
     WriteFile(dir + "/" + pack::kManifestFile, pack::kManifestMagic, 0, manifest);
-    WriteFile(dir + "/" + pack::kIndexFile, pack::kIndexMagic, 0, payloads[1]);
+    if (grid) {
+        WriteFile(dir + "/" + pack::kGridFile, pack::kGridMagic, 0, payloads[1]);
+    } else {
+        WriteFile(dir + "/" + pack::kIndexFile, pack::kIndexMagic, 0, payloads[1]);
+    }
     for (size_t i = 2; i < payloads.size(); ++i) {
         const auto shard = static_cast<uint32_t>(i - 2);
         WriteFile(dir + "/" + pack::ShardFileName(shard), pack::kShardMagic, shard, payloads[i]);
     }
     try {
         const OpenedPack opened = OpenPack(dir);
-        if (opened.terrain.mesh.triangle_count() != opened.info.triangle_count) fuzz::Fault();
+        if (opened.terrain.triangle_count() != opened.info.triangle_count) fuzz::Fault();
     } catch (const PackError&) {
         return 0;  // refused with a message: fine (VerifyPack would open it the same way)
     }

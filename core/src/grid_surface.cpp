@@ -171,6 +171,14 @@ GridSurface GridSurface::FromTables(Tables t) {
     auto x_of = [&](uint32_t c) { return t.x0 + (t.first_column + c) * t.dx; };
     auto y_of = [&](uint32_t r) { return t.y0 + (t.first_row + r) * t.dy; };
     const double x0 = x_of(0), x1 = x_of(s.columns_ - 1), y0 = y_of(0), y1 = y_of(s.rows_ - 1);
+    // The mesh builder's limit, so that the lattice frame and every snap are exact.
+    for (const double v : {x0, x1, y0, y1}) {
+        if (!(std::fabs(v) <= kMaxPlanCoordinate)) {
+            throw std::invalid_argument(
+                "a grid layout's samples lie beyond the 1e15 units a terrain's coordinates may "
+                "reach");
+        }
+    }
     s.bounds_ = {std::min(x0, x1), std::min(y0, y1), std::max(x0, x1), std::max(y0, y1)};
     s.frame_ = LatticeFrameFor(s.bounds_);
     s.column_sign_ = t.dx > 0 ? 1 : -1;

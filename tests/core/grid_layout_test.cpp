@@ -405,6 +405,20 @@ TEST(GridLayout, RefusesWhatItCannotHold) {
     EXPECT_THROW((void)GridSurface::FromTables(tables), std::invalid_argument);
     tables.blocked.assign(2, 0);
     EXPECT_THROW((void)GridSurface::FromTables(tables), std::invalid_argument);
+    // Placements no lattice holds (a stored pack's tables are checked alike).
+    tables.blocked.clear();
+    for (const double dx : {0.0, 1e300, double(NAN)}) {
+        GridSurface::Tables bad = tables;
+        bad.dx = dx;
+        EXPECT_THROW((void)GridSurface::FromTables(bad), std::invalid_argument) << dx;
+    }
+    GridSurface::Tables far = tables;
+    far.first_column = UINT32_MAX - 2;  // its columns would run past the u32 range
+    EXPECT_THROW((void)GridSurface::FromTables(far), std::invalid_argument);
+    GridSurface::Tables inf_height = tables;
+    inf_height.heights[7] = INFINITY;
+    EXPECT_THROW((void)GridSurface::FromTables(inf_height), std::invalid_argument);
+    EXPECT_NO_THROW((void)GridSurface::FromTables(tables));
     // Grids that make no triangle.
     HeightGrid line = HillGrid(5, 1, true);
     EXPECT_THROW((void)GridSurface::Build(line), std::invalid_argument);
