@@ -84,40 +84,43 @@ bool NasGridLocator::OnSessionTriangle(Session& session, LatticePoint q,
     return true;
 }
 
-void NasGridLocator::FromCell(Session& session, LatticePoint q, LocateResult& result) const {
+TriangleId NasGridLocator::CellTriangle(LatticePoint q, GridSurface::Triangle& tri,
+                                        LocateResult& result) const {
     LocateCost& cost = result.cost;
     ++cost.node_tests;
     cost.zone = Zone::kIndex;
-    GridSurface::Triangle tri;
     const TriangleId t = grid_.Find(q, cost.triangle_tests, tri);
-    if (t == kNoTriangle) {
-        result.status = LocateStatus::kOutside;
-        return;
-    }
+    if (t == kNoTriangle) result.status = LocateStatus::kOutside;
+    return t;
+}
+
+void NasGridLocator::StandAndAnswer(Session& session, TriangleId t,
+                                    const GridSurface::Triangle& tri, LatticePoint q,
+                                    LocateResult& result) {
     StandOn(session, t, tri, q);
     result.status = LocateStatus::kOk;
     result.triangle = t;
     result.height = PlaneHeight(session.corner, session.z, q);
 }
 
+void NasGridLocator::FromCell(Session& session, LatticePoint q, LocateResult& result) const {
+    GridSurface::Triangle tri;
+    const TriangleId t = CellTriangle(q, tri, result);
+    if (t != kNoTriangle) StandAndAnswer(session, t, tri, q, result);
+}
+
 void NasGridLocator::FromCellChecked(Session& session, Vec2 p, LatticePoint q,
                                      LocateResult& result) const {
-    LocateCost& cost = result.cost;
-    ++cost.node_tests;
-    cost.zone = Zone::kIndex;
     GridSurface::Triangle tri;
-    const TriangleId t = grid_.Find(q, cost.triangle_tests, tri);
-    if (t == kNoTriangle) {
-        result.status = LocateStatus::kOutside;
-        return;
-    }
+    const TriangleId t = CellTriangle(q, tri, result);
+    if (t == kNoTriangle) return;
     // Locator::Complete's rule: the path from the session's position must not enter a blocked
     // triangle, nor may the target be one.
     TriangleId last_allowed = kNoTriangle;
     int exit_edge = -1;
     bool blocked = false;
     if (session.triangle != kNoTriangle && t != session.triangle) {
-        const GridWalk walk = WalkCells(grid_, session.triangle, session.lattice, q, cost);
+        const GridWalk walk = WalkCells(grid_, session.triangle, session.lattice, q, result.cost);
         if (walk.end == WalkEnd::kBlocked) {
             blocked = true;
             last_allowed = walk.triangle;
@@ -129,10 +132,7 @@ void NasGridLocator::FromCellChecked(Session& session, Vec2 p, LatticePoint q,
         last_allowed = session.triangle;
     }
     if (!blocked) {
-        StandOn(session, t, tri, q);
-        result.status = LocateStatus::kOk;
-        result.triangle = t;
-        result.height = PlaneHeight(session.corner, session.z, q);
+        StandAndAnswer(session, t, tri, q, result);
         return;
     }
     result.status = LocateStatus::kBlocked;

@@ -47,6 +47,12 @@ GridSurface GridSurface::Build(const HeightGrid& grid,
     whole.heights_.assign(grid.heights.begin(), grid.heights.end());
     whole.complete_ = std::none_of(grid.heights.begin(), grid.heights.end(),
                                    [](float h) { return std::isnan(h); });
+    // TriangulateGrid's order: cell by cell, row-major, slot 0 before slot 1; the blocked
+    // ones are kept by (cell, slot) until the cut is known.
+    struct CellSlot {
+        uint32_t c, r, slot;
+    };
+    std::vector<CellSlot> blocked;
     uint32_t c_min = UINT32_MAX, c_max = 0, r_min = UINT32_MAX, r_max = 0;
     size_t triangles = 0;
     for (uint32_t r = 0; r + 1 < grid.rows; ++r) {
@@ -54,6 +60,8 @@ GridSurface GridSurface::Build(const HeightGrid& grid,
             for (uint32_t slot = 0; slot < 2; ++slot) {
                 Offset corner[3];
                 if (!whole.Corners(c, r, slot, corner)) continue;
+                if (triangles < attributes.size() && attributes[triangles].blocked())
+                    blocked.push_back({c, r, slot});
                 ++triangles;
                 for (const Offset o : corner) {
                     c_min = std::min(c_min, c + o.dc);
@@ -83,25 +91,12 @@ GridSurface GridSurface::Build(const HeightGrid& grid,
     for (uint32_t r = 0; r < t.rows; ++r)
         for (uint32_t c = 0; c < t.columns; ++c)
             t.heights[size_t{r} * t.columns + c] = grid.at(c_min + c, r_min + r);
-    // TriangulateGrid's order: cell by cell, row-major, slot 0 before slot 1.
-    const bool any_blocked = std::any_of(attributes.begin(), attributes.end(),
-                                         [](TriangleAttributes a) { return a.blocked(); });
-    if (any_blocked) {
+    if (!blocked.empty()) {
         const size_t ids = 2 * size_t{t.columns - 1} * (t.rows - 1);
         t.blocked.assign((ids + 63) / 64, 0);
-        size_t k = 0;
-        for (uint32_t r = 0; r + 1 < grid.rows; ++r) {
-            for (uint32_t c = 0; c + 1 < grid.columns; ++c) {
-                for (uint32_t slot = 0; slot < 2; ++slot) {
-                    Offset corner[3];
-                    if (!whole.Corners(c, r, slot, corner)) continue;
-                    if (attributes[k++].blocked()) {
-                        const size_t id =
-                            2 * ((r - r_min) * size_t{t.columns - 1} + c - c_min) + slot;
-                        t.blocked[id / 64] |= uint64_t{1} << (id % 64);
-                    }
-                }
-            }
+        for (const CellSlot b : blocked) {
+            const size_t id = 2 * ((b.r - r_min) * size_t{t.columns - 1} + b.c - c_min) + b.slot;
+            t.blocked[id / 64] |= uint64_t{1} << (id % 64);
         }
     }
     return FromTables(std::move(t));

@@ -41,6 +41,13 @@ class NasGridLocator final : public Locator {
     // Answers from the session's copy of its triangle when q lies in it.
     [[nodiscard]] bool OnSessionTriangle(Session& session, LatticePoint q,
                                          LocateResult& result) const;
+    // The triangle under q (into `tri`) by its cell, counted in result's cost; kNoTriangle
+    // (result OUTSIDE) when there is none.
+    [[nodiscard]] TriangleId CellTriangle(LatticePoint q, GridSurface::Triangle& tri,
+                                          LocateResult& result) const;
+    // Stands the session on t at q and answers it there.
+    static void StandAndAnswer(Session& session, TriangleId t, const GridSurface::Triangle& tri,
+                               LatticePoint q, LocateResult& result);
     // Answers from the cell under q, and stands the session there.
     void FromCell(Session& session, LatticePoint q, LocateResult& result) const;
     // FromCell on a grid with blocked triangles: the blocked rule along the path from the
