@@ -7,6 +7,7 @@
 
 #include "handlers.h"
 #include "terrain/frame.h"
+#include "terrain/grid_surface.h"
 #include "terrain/surface.h"
 #include "terrain/text_safety.h"
 
@@ -131,13 +132,13 @@ ElevationAnswer AnswerElevation(const Catalogue& catalogue, const ServerConfig& 
                                 const ElevationRequest& request) {
     const std::string& mode = request.interpolation;
     const bool nearest = mode == "nearest";
-    if (mode == "bilinear" || mode == "cubic") {
-        return ElevationError(400, "interpolation '" + mode +
-                                       "' needs the raster grid, which a pack does not keep (it "
-                                       "is a triangle mesh): use 'triangle' (the default here) "
-                                       "or 'nearest'.");
+    const bool bilinear = mode == "bilinear";
+    if (mode == "cubic") {
+        return ElevationError(400,
+                              "interpolation 'cubic' is not served: use 'triangle' (the default "
+                              "here), 'nearest', or 'bilinear' on a grid-layout pack.");
     }
-    if (!mode.empty() && mode != "triangle" && !nearest) {
+    if (!mode.empty() && mode != "triangle" && !nearest && !bilinear) {
         return ElevationError(400, "Invalid interpolation '" +
                                        EscapeForMessage(mode.substr(0, 40)) +
                                        "': use triangle (the default), nearest, bilinear or "
@@ -173,6 +174,16 @@ ElevationAnswer AnswerElevation(const Catalogue& catalogue, const ServerConfig& 
                                            "' is not served (datasets: " + catalogue.Names() +
                                            ").");
         }
+        // Bilinear samples the raster's grid, which only a grid-layout pack keeps.
+        if (bilinear && !catalogue.Find(name)->terrain.grid_only()) {
+            return ElevationError(400,
+                                  "interpolation 'bilinear' needs the raster grid, and "
+                                  "dataset '" +
+                                      EscapeForMessage(name.substr(0, 64)) +
+                                      "' keeps the triangle mesh: rebuild its pack with "
+                                      "tf-pack build --layout grid, or use 'triangle' or "
+                                      "'nearest'.");
+        }
         query.add_datasets(name);
     }
     for (const Vec2 p : parsed.points) {
@@ -192,12 +203,17 @@ ElevationAnswer AnswerElevation(const Catalogue& catalogue, const ServerConfig& 
         json elevation = nodata;
         if (!std::isnan(r.height())) {
             double height = r.height();
-            if (nearest && r.has_triangle()) {  // a lone sample is its own nearest
+            if ((nearest || bilinear) && r.has_triangle()) {  // a lone sample is its own
                 const std::shared_ptr<const ServedTerrain> served = catalogue.Find(dataset);
                 Vec2 source = p;
                 geo::TransformFor(served->source_crs, geo::FrameSpec::Crs("EPSG:4326"))
                     .ToSource({&source, 1});
-                height = NearestCornerHeight(*served, r.triangle().triangle(), source);
+                if (nearest) {
+                    height = NearestCornerHeight(*served, r.triangle().triangle(), source);
+                } else if (const std::optional<double> b = served->terrain.grid->Bilinear(
+                               served->terrain.frame().Snap(source))) {
+                    height = *b;  // beside a void the triangle's height stands (GDAL: nodata)
+                }
             }
             elevation = height;
         }

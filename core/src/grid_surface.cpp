@@ -322,6 +322,24 @@ TriangleId GridSurface::Find(LatticePoint q, uint32_t& tests, Triangle& out) con
     return kNoTriangle;
 }
 
+std::optional<double> GridSurface::Bilinear(LatticePoint q) const {
+    uint32_t kc = 0, kr = 0;
+    const int64_t key_x = int64_t{column_sign_} * q.x, key_y = int64_t{row_sign_} * q.y;
+    if (!CellOf(column_key_, columns_per_unit_, key_x, kc) ||
+        !CellOf(row_key_, rows_per_unit_, key_y, kr)) {
+        return std::nullopt;
+    }
+    const float* h = heights_.data() + size_t{kr} * columns_ + kc;
+    const double h00 = h[0], h10 = h[1], h01 = h[columns_], h11 = h[columns_ + 1];
+    if (std::isnan(h00) || std::isnan(h10) || std::isnan(h01) || std::isnan(h11)) {
+        return std::nullopt;
+    }
+    const double u =
+        double(key_x - column_key_[kc]) / double(column_key_[kc + 1] - column_key_[kc]);
+    const double v = double(key_y - row_key_[kr]) / double(row_key_[kr + 1] - row_key_[kr]);
+    return (1 - v) * ((1 - u) * h00 + u * h10) + v * ((1 - u) * h01 + u * h11);
+}
+
 void GridSurface::Prefetch(LatticePoint q) const {
     uint32_t kc = 0, kr = 0;
     if (!CellOf(column_key_, columns_per_unit_, int64_t{column_sign_} * q.x, kc) ||

@@ -61,6 +61,8 @@ class ElevationTest : public ::testing::Test {
                                         std::pair{"texas", "dem/pysheds_dem.tif"}}) {
             PrepareOptions options;
             options.input = testing::SharedTerrain(dem);
+            // Both layouts: texas's pack keeps the grid (and so answers bilinear too).
+            options.layout = std::string(name) == "texas" ? PackLayout::kGrid : PackLayout::kMesh;
             PreparedTerrain prepared = PrepareTerrain(options);
             (void)WritePack(folder_ + "/" + name, prepared.terrain, prepared.metadata);
         }
@@ -129,12 +131,25 @@ TEST_F(ElevationTest, SamplesAnswerGdalsValuesAcrossAFallbackOfTwoDatasets) {
                   texas.x0 + 30.1 * texas.dx);  // nearest to sample (30, 40)
     const json nearest = Ask({"texas", pair, "nearest", std::nullopt});
     EXPECT_EQ(nearest["results"][0]["elevation"].get<double>(), texas.at(30, 40));
+    // bilinear on the grid-layout pack: the four samples around the point, weighted as GDAL
+    // weighs them (the point snaps to the lattice: within a millionth of a metre).
+    const json interpolated = Ask({"texas", pair, "bilinear", std::nullopt});
+    const double weighted = 0.8 * (0.9 * texas.at(30, 40) + 0.1 * texas.at(31, 40)) +
+                            0.2 * (0.9 * texas.at(30, 41) + 0.1 * texas.at(31, 41));
+    EXPECT_NEAR(interpolated["results"][0]["elevation"].get<double>(), weighted, 1e-4);
+    const json triangle = Ask({"texas", pair, "", std::nullopt});
+    EXPECT_NE(triangle["results"][0]["elevation"].get<double>(),
+              interpolated["results"][0]["elevation"].get<double>());
 }
 
 TEST_F(ElevationTest, ModesAndDatasetsItCannotServeAreClearErrors) {
-    json answer = Ask({"texas", "32.8,-97.4", "bilinear", std::nullopt}, 400);
+    // bilinear needs a grid-layout pack; vermont's keeps the mesh.
+    json answer = Ask({"vermont", "44.1,-72.9", "bilinear", std::nullopt}, 400);
     EXPECT_EQ(answer["status"], "INVALID_REQUEST");
-    EXPECT_NE(answer["error"].get<std::string>().find("needs the raster grid"), std::string::npos);
+    EXPECT_NE(answer["error"].get<std::string>().find("'vermont' keeps the triangle mesh"),
+              std::string::npos);
+    answer = Ask({"texas", "32.8,-97.4", "cubic", std::nullopt}, 400);
+    EXPECT_NE(answer["error"].get<std::string>().find("'cubic' is not served"), std::string::npos);
     answer = Ask({"texas", "32.8,-97.4", "spline", std::nullopt}, 400);
     EXPECT_NE(answer["error"].get<std::string>().find("Invalid interpolation"), std::string::npos);
     answer = Ask({"texas,mars", "32.8,-97.4", "", std::nullopt}, 400);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -91,6 +92,11 @@ class GridSurface {
     // triangles it tested to `tests`: one inside a cell of a complete grid (the side of the
     // cell's diagonal), else one or two, up to eight for a point on a cell corner.
     [[nodiscard]] TriangleId Find(LatticePoint q, uint32_t& tests, Triangle& out) const;
+
+    // The bilinear interpolation of the four samples of the cell under q (OpenTopoData's and
+    // GDAL's "bilinear"), or none beyond the samples or when one of the four is nodata. Not the
+    // triangle surface: the heights' API is Find's; this serves users who ask for bilinear.
+    [[nodiscard]] std::optional<double> Bilinear(LatticePoint q) const;
 
     // Starts loading the samples of the cell under q, so that a batch overlaps the cache misses
     // of its entities instead of waiting for each in turn. No effect beyond the grid.
