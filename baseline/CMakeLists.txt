@@ -11,6 +11,7 @@ add_library(terrain_baseline
   src/bullet_locators.cpp
   src/cgal_locator.cpp
   src/embree_locator.cpp
+  src/grid_cell_locator.cpp
   src/locators.cpp
   src/qota_locators.cpp
   src/quadtree.cpp

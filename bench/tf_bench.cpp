@@ -264,6 +264,13 @@ Agreement Mismatches(const Locator& locator, const Walk& walk,
             agreement.mismatches += !GridAgrees(*grid, r, mesh, truth, q, z);
             continue;
         }
+        // grid-cell computes on world positions, not the lattice: its heights agree within
+        // rounding, and on a cell's line it may answer the triangle beside.
+        if (locator.name() == "grid-cell") {
+            agreement.mismatches += r.status != terrain::LocateStatus::kOk ||
+                                    std::abs(r.height - z) > 1e-6 * (1 + std::abs(z));
+            continue;
+        }
         // Ties: a border vertex may lie in two triangles, both with the same height there.
         const bool ok = r.status == terrain::LocateStatus::kOk &&
                         (r.triangle == truth || mesh.Contains(r.triangle, q)) &&
@@ -587,9 +594,11 @@ int main(int argc, char** argv) {
                 try {
                     locator = terrain::MakeLocator(loc_name, world);
                 } catch (const std::exception& e) {
-                    // Bullet's heightfield holds complete grids only, and nas-grid rasters
-                    // only: not TINs (stated limits of these layouts, not failures of the run).
-                    if (loc_name == "bullet-heightfield" || loc_name == "nas-grid") {
+                    // Bullet's heightfield and grid-cell hold complete grids only, and nas-grid
+                    // rasters only: not TINs (stated limits of these layouts, not failures of
+                    // the run).
+                    if (loc_name == "bullet-heightfield" || loc_name == "nas-grid" ||
+                        loc_name == "grid-cell") {
                         std::fprintf(stderr, "tf-bench: %s skipped on %s: %s\n", loc_name.c_str(),
                                      name.c_str(), e.what());
                         continue;
@@ -602,7 +611,9 @@ int main(int argc, char** argv) {
                     return 2;
                 }
                 // The grid layout's build is the raster's copy, made with the terrain.
-                const double build_ms = loc_name == "nas-grid" ? grid_ms : Millis(t0);
+                const double build_ms = loc_name == "nas-grid"
+                                            ? grid_ms
+                                            : Millis(t0) + (loc_name == "grid-cell" ? grid_ms : 0);
                 entries.push_back({loc_name, std::move(locator), build_ms, {}, {}});
             }
             terrain::NasLocator pure_walk(world, {.index_jump_edges = 0});  // floor: 1 + crossings
@@ -633,8 +644,8 @@ int main(int argc, char** argv) {
                     const uint64_t bad = agreement.mismatches;
                     const double structure =
                         double(e.locator->MemoryBytes()) / mesh.triangle_count();
-                    // nas-grid reads the grid layout only: its bytes are the layout's.
-                    const bool own_layout = e.name == "nas-grid";
+                    // nas-grid and grid-cell read the grid layout only: their bytes are theirs.
+                    const bool own_layout = e.name == "nas-grid" || e.name == "grid-cell";
                     const double bytes =
                         (own_layout ? 0 : double(mesh.MemoryBytes()) / mesh.triangle_count()) +
                         structure;

@@ -42,10 +42,14 @@ FULL_SIZES = PAPER_SIZES + [1_000_000, 16_000_000]
 QUICK_SIZES = PAPER_SIZES + [250_000]
 LOCATOR_ORDER = ["nas", "nas-grid", "nas-zones", "qota", "qota-local", "embree", "bullet-mesh",
                  "bullet-heightfield", "cgal", "grid-index", "brute"]
+# Floors, not alternatives: the O(1) cell lookup of a raster (no session, no blocked rule), the
+# mark nas-grid is held to (issue: within 2x). Left out of the locator tables and "fastest".
+FLOORS = ("grid-cell",)
 # Libraries that expose no triangle-test count (the ray casters, CGAL): left out of the
 # tests-per-query tables and plots.
 UNCOUNTED = ("embree", "bullet-mesh", "bullet-heightfield", "cgal")
 LOCATOR_ROLE = {
+    "grid-cell": "the O(1) cell lookup of a raster: the floor nas-grid is held to (DEMs only)",
     "nas": "ours: the last triangle, then a directed walk; the grid index for long jumps",
     "nas-grid": "ours on a raster's grid layout: the last triangle, then the cell by arithmetic "
                 "(DEMs only)",
@@ -231,7 +235,10 @@ def run_packs(options, run):
     for r in rows:
         terrains.setdefault(r["terrain"], r)
     dem_path = os.path.join(HERE, primary["dem"])
-    jobs = [("DEM as it is", "dem", dem_path, [], os.path.basename(dem_path))]
+    # A raster in both layouts: the grid (tf-pack's default) and the mesh.
+    jobs = [("DEM as it is", "dem", dem_path, [], os.path.basename(dem_path)),
+            ("DEM as it is, mesh layout", "dem", dem_path, ["--layout", "mesh"],
+             os.path.basename(dem_path))]
     by_kind = {k: sorted((t for t in terrains.values() if t["kind"] == k),
                          key=lambda t: t["triangles"]) for k in ("dem", "tin")}
     for kind in ("dem", "tin"):
@@ -246,8 +253,9 @@ def run_packs(options, run):
             if kind == "dem":
                 if not t["grid_file"]:
                     continue
-                jobs.append((f"DEM grid {t['terrain']}", "dem", t["grid_file"], [],
-                             os.path.basename(t["grid_file"])))
+                for extra, layout in (([], ""), (["--layout", "mesh"], ", mesh layout")):
+                    jobs.append((f"DEM grid {t['terrain']}{layout}", "dem", t["grid_file"],
+                                 extra, os.path.basename(t["grid_file"])))
             else:
                 source = t["grid_file"] or dem_path
                 jobs.append((f"TIN {t['terrain']}", "tin", source,
@@ -387,6 +395,7 @@ class Data:
         self.primary = primary[0]["label"] if primary else None
         self.ratios = sorted({r["step_ratio"] for r in self.rows})
         self.locators = [l for l in LOCATOR_ORDER if any(r["locator"] == l for r in self.rows)]
+        self.floors = [l for l in FLOORS if any(r["locator"] == l for r in self.rows)]
         # Per kind: nas-grid and bullet-heightfield answer on DEMs only.
         self.kind_locators = {k: [l for l in self.locators
                                   if any(r["locator"] == l and r["kind"] == k for r in self.rows)]
@@ -847,7 +856,28 @@ def section_table6(data, notes):
             "triangles whose bounding boxes overlap over whole areas, and a leaf that meets "
             "more boxes than a leaf may hold is split down to the tree's depth limit there.")
     notes["table6"] = " ".join(text)
-    return lines + [""]
+    return lines + [""] + section_floor(data)
+
+
+def section_floor(data):
+    """nas-grid against the O(1) cell lookup (grid-cell) on the largest DEM, every R."""
+    if "grid-cell" not in data.floors or "nas-grid" not in data.locators:
+        return []
+    sizes = [s for s in data.sizes(kind="dem")
+             if data.value("dem", s, "grid-cell", data.ratios[0], "ns_per_query")]
+    if not sizes:
+        return []
+    big = max(sizes)
+    rows = []
+    for r in data.ratios:
+        floor = data.value("dem", big, "grid-cell", r, "ns_per_query")
+        ours = data.value("dem", big, "nas-grid", r, "ns_per_query")
+        rows.append([f"{r:g}", fmt(floor), fmt(ours), ratio_text(ours, floor)])
+    lines = [f"### The grid layout against the O(1) cell lookup (DEM {size_label(big)})", "",
+             "`grid-cell` is the floor a raster allows: the cell by arithmetic on the world "
+             "position, the triangle by the side of its diagonal, no session, no lattice, no "
+             "blocked rule (a benchmark's mark, not served).", ""]
+    return lines + table(["R", "grid-cell ns", "nas-grid ns", "nas-grid / floor"], rows) + [""]
 
 
 def colour(locator):

@@ -15,6 +15,7 @@ std::vector<std::string> ServedLocatorNames() {
     // Not a name to choose: a pack in the grid layout is served by nas-grid under --locator
     // nas, and a mesh has no grid to answer from.
     std::erase(names, "nas-grid");
+    std::erase(names, "grid-cell");  // a benchmark's floor: no sessions, no blocked rule
     names.emplace_back(kNullLocator);
     return names;
 }

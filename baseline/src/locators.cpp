@@ -3,6 +3,7 @@
 #include "terrain/bullet_locators.h"
 #include "terrain/cgal_locator.h"
 #include "terrain/embree_locator.h"
+#include "terrain/grid_cell_locator.h"
 #include "terrain/qota_locators.h"
 
 namespace terrain {
@@ -14,12 +15,13 @@ std::unique_ptr<Locator> MakeLocator(std::string_view name, const Terrain& terra
     if (name == "bullet-heightfield") return std::make_unique<BulletHeightfieldLocator>(terrain);
     if (name == "bullet-mesh") return std::make_unique<BulletMeshLocator>(terrain);
     if (name == "cgal") return std::make_unique<CgalLocator>(terrain);
+    if (name == "grid-cell") return std::make_unique<GridCellLocator>(terrain);
     return MakeCoreLocator(name, terrain);
 }
 
 std::vector<std::string> AllLocatorNames() {
     return {"nas",         "nas-grid",           "nas-zones", "qota",       "qota-local", "embree",
-            "bullet-mesh", "bullet-heightfield", "cgal",      "grid-index", "brute"};
+            "bullet-mesh", "bullet-heightfield", "cgal",      "grid-index", "grid-cell",  "brute"};
 }
 
 }  // namespace terrain

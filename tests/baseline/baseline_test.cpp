@@ -16,6 +16,7 @@
 #include "terrain/bullet_locators.h"
 #include "terrain/cgal_locator.h"
 #include "terrain/embree_locator.h"
+#include "terrain/grid_cell_locator.h"
 #include "terrain/grid_surface.h"
 #include "terrain/height_grid.h"
 #include "terrain/locators.h"
@@ -438,6 +439,45 @@ TEST(EmbreeLocatorTest, RejectsAnEmptyMesh) {
 // ---------------------------------------------------------------------------------------------
 // The factory, and the memory table.
 
+// grid-cell, the O(1) floor: the oracle's heights within rounding at random points and on the
+// samples themselves, both row orders; what it cannot hold is refused.
+TEST(GridCellLocatorTest, AnswersTheOraclesHeightsAndRefusesVoidsAndTins) {
+    for (const double dy : {-10.0, 10.0}) {
+        HeightGrid grid{33, 27, 500000, dy < 0 ? 4000260.0 : 4000000.0, 10, dy, {}};
+        for (uint32_t r = 0; r < grid.rows; ++r)
+            for (uint32_t c = 0; c < grid.columns; ++c)
+                grid.heights.push_back(static_cast<float>(
+                    testing::Hills(grid.x0 + c * grid.dx, grid.y0 + r * grid.dy)));
+        Terrain terrain = Terrain::Make(testing::MustBuild(TriangulateGrid(grid)));
+        terrain.grid = std::make_shared<const GridSurface>(GridSurface::Build(grid));
+        const GridCellLocator cell(terrain);
+        const auto brute = MakeLocator("brute", terrain);
+        std::mt19937_64 rng(21);
+        const Bounds b = terrain.mesh.bounds();
+        std::uniform_real_distribution<double> ux(b.min_x - 5, b.max_x + 5),
+            uy(b.min_y - 5, b.max_y + 5);
+        for (int i = 0; i < 3000; ++i) {
+            // Every tenth point a sample: the raster's own value.
+            const Vec2 p = i % 10 == 0 ? Vec2{grid.x0 + (i % 33) * 10.0, grid.y0 + (i % 27) * dy}
+                                       : Vec2{ux(rng), uy(rng)};
+            const LocateResult want = brute->Locate(p), got = cell.Locate(p);
+            ASSERT_EQ(got.status, want.status) << p.x << ", " << p.y;
+            if (want.status == LocateStatus::kOk) {
+                EXPECT_NEAR(got.height, want.height, 1e-9 * (1 + std::abs(want.height)));
+                EXPECT_TRUE(terrain.grid->Exists(got.triangle));
+            }
+        }
+    }
+    HeightGrid holed{8, 8, 0, 80, 10, -10, std::vector<float>(64, 1.0f)};
+    holed.heights[20] = NAN;
+    Terrain with_void = Terrain::Make(testing::MustBuild(TriangulateGrid(holed)));
+    with_void.grid = std::make_shared<const GridSurface>(GridSurface::Build(holed));
+    EXPECT_THROW(GridCellLocator{with_void}, std::invalid_argument);
+    const Terrain tin =
+        Terrain::Make(testing::MustBuild(testing::OracleMeshCase("irregular").make()));
+    EXPECT_THROW(GridCellLocator{tin}, std::invalid_argument);
+}
+
 TEST(Locators, FactoryKnowsEveryName) {
     // A raster (11 x 11 samples, 10 m apart) in both layouts, so that nas-grid is made too.
     HeightGrid grid{11, 11, 0, 0, 10, 10, {}};
@@ -449,7 +489,7 @@ TEST(Locators, FactoryKnowsEveryName) {
     const std::vector<std::string> names = AllLocatorNames();
     EXPECT_EQ(names, (std::vector<std::string>{"nas", "nas-grid", "nas-zones", "qota", "qota-local",
                                                "embree", "bullet-mesh", "bullet-heightfield",
-                                               "cgal", "grid-index", "brute"}));
+                                               "cgal", "grid-index", "grid-cell", "brute"}));
     const double expected = MakeLocator("brute", terrain)->Locate({42, 57}).height;
     for (const std::string& name : names) {
         const auto locator = MakeLocator(name, terrain);
@@ -457,8 +497,9 @@ TEST(Locators, FactoryKnowsEveryName) {
         EXPECT_EQ(locator->name(), name);
         const LocateResult r = locator->Locate({42, 57});
         EXPECT_EQ(r.status, LocateStatus::kOk) << name;
-        // Mesh locators answer a mesh triangle; nas-grid the grid layout's, with the same height.
-        if (name != "nas-grid") {
+        // Mesh locators answer a mesh triangle; nas-grid and grid-cell the grid layout's, with
+        // the same height.
+        if (name != "nas-grid" && name != "grid-cell") {
             EXPECT_NEAR(r.height, HeightAt(terrain.mesh, r.triangle, Vec2{42, 57}), 1e-9) << name;
         }
         EXPECT_NEAR(r.height, expected, 1e-4) << name;  // ray casters cast in float
