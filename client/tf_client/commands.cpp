@@ -45,6 +45,7 @@ int Info(const Global& global) {
             .Add("shard_count", info.shard_count())
             .Add("mean_edge_length", info.mean_edge_length())
             .Add("has_blocked", info.has_blocked())
+            .Add("layout", info.layout())
             .Add("locator", info.locator())
             .Add("max_batch_updates", info.max_batch_updates())
             .Add("max_entities_per_stream", info.max_entities_per_stream())
@@ -82,6 +83,7 @@ int Info(const Global& global) {
                             std::to_string(info.shard_count()) + ")"});
     t.Add({"mean_edge_length", Fixed(info.mean_edge_length(), 3)});
     t.Add({"has_blocked", info.has_blocked() ? "yes" : "no"});
+    t.Add({"layout", info.layout().empty() ? "-" : info.layout()});
     t.Add({"locator", info.locator()});
     t.Add({"max_batch_updates", std::to_string(info.max_batch_updates())});
     t.Add({"max_entities_per_stream", std::to_string(info.max_entities_per_stream())});

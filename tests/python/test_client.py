@@ -121,6 +121,7 @@ class InfoAndHealthTest(ClientTestCase):
         self.assertEqual(info.max_batch_updates, MAX_BATCH)
         self.assertEqual(info.max_entities_per_stream, MAX_ENTITIES)
         self.assertEqual(info.locator, "nas")
+        self.assertEqual(info.layout, "mesh")  # --terrain keeps the mesh (packs of rasters: grid)
         self.assertNotEqual(info.pack_id, 0)
         self.assertIn("UTM", info.crs_wkt)
 

@@ -191,6 +191,7 @@ class TerrainInfo:
     default_dataset: str = ""
     catalogue_generation: int = 0  # one more per reload that changed something
     vertical_datum: str = ""  # "EGM96 height", ...; "" when the source does not say
+    layout: str = ""  # "mesh" or "grid" (a raster's samples alone; triangle ids from cells)
 
     @property
     def bounds(self) -> Tuple[float, float, float, float]:
