@@ -8,6 +8,15 @@ target_link_libraries(tf-bench PRIVATE terrain::baseline terrain::loader terrain
 target_compile_definitions(tf-bench PRIVATE
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")
 
+# simplify-bench: the TIN simplifier's build time on a real million-sample raster (Google
+# Benchmark).
+find_package(benchmark CONFIG REQUIRED)
+get_filename_component(TERRAIN_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data/terrain" ABSOLUTE)
+add_executable(simplify-bench simplify_bench.cpp)
+target_link_libraries(simplify-bench PRIVATE terrain::loader terrain::simplify benchmark::benchmark
+                      terrain::warnings)
+target_compile_definitions(simplify-bench PRIVATE TERRAIN_SHARED_DATA="${TERRAIN_SHARED_DATA}")
+
 # server-bench: per-update cost of tf-server, in process (no gRPC) and over a loopback Follow
 # stream with messages of 1, 100 and 1,000 updates.
 add_executable(server-bench server_bench.cpp)
