@@ -2,9 +2,11 @@
 # what they cost in time, for every locator on the same walks, over synthetic terrains or terrains
 # cut, resampled and simplified from a real DEM (--dem: the loader's GDAL reader, its simplifier).
 find_package(GDAL CONFIG REQUIRED)
-add_executable(tf-bench tf_bench.cpp synthetic_terrain.cpp dem_terrain.cpp)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+add_executable(tf-bench tf_bench.cpp bench_options.cpp synthetic_terrain.cpp dem_terrain.cpp)
 target_link_libraries(tf-bench PRIVATE terrain::baseline terrain::loader terrain::simplify
-                      GDAL::GDAL terrain::warnings)
+                      GDAL::GDAL CLI11::CLI11 nlohmann_json::nlohmann_json terrain::warnings)
 target_compile_definitions(tf-bench PRIVATE
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")
 
@@ -30,8 +32,6 @@ target_compile_definitions(server-bench PRIVATE
 
 # tf-query-bench: QueryHeights throughput from the C++ client against running servers, rows
 # against packed columns, each beside the null service.
-find_package(CLI11 CONFIG REQUIRED)
-find_package(nlohmann_json CONFIG REQUIRED)
 add_executable(tf-query-bench query_throughput.cpp)
 target_link_libraries(tf-query-bench PRIVATE terrain::client CLI11::CLI11 nlohmann_json::nlohmann_json
                       terrain::warnings)

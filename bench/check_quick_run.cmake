@@ -31,7 +31,7 @@ foreach(line IN LISTS lines)
 endforeach()
 list(REMOVE_DUPLICATES locators)
 foreach(expected nas nas-grid nas-zones qota qota-local embree bullet-mesh bullet-heightfield cgal
-                 grid-index brute)
+                 grid-index grid-cell brute)
   if(NOT expected IN_LIST locators)
     message(FATAL_ERROR "no rows for locator ${expected}")
   endif()

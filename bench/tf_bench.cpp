@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <span>
@@ -17,6 +18,7 @@
 #include <string_view>
 #include <vector>
 
+#include "bench_options.h"
 #include "dem_terrain.h"
 #include "synthetic_terrain.h"
 #include "terrain/core_locators.h"
@@ -37,79 +39,8 @@ using terrain::Locator;
 using terrain::Session;
 using terrain::Vec2;
 
-struct Options {
-    bool quick = false;
-    bool json = false;
-    int walkers = 256;
-    int reps = 5;
-    uint64_t queries = 100'000;  // per terrain, locator and step ratio
-    uint64_t seed = 1;
-    uint64_t max_triangles = 16'000'000;
-    std::vector<double> ratios{0.05, 0.1, 0.25, 0.5, 1, 2, 4, 16};
-    std::vector<std::string> locators = terrain::AllLocatorNames();
-    std::vector<std::string> kinds{"dem", "tin"};
-    std::vector<uint64_t> sizes{972, 3996, 13346, 1'000'000, 16'000'000};
-    std::string real = TERRAIN_DEFAULT_GRID;  // a real DEM (ESRI ASCII grid); "" for none
-    std::string dem;                          // terrains from this raster instead of synthetic
-    std::string dem_label;                    // its name in terrain names (default: file stem)
-    bool resample = true;                     // DEM sizes beyond the raster: resample (or skip)
-    std::string write_grids;                  // folder for the DEM terrains' grids as GeoTIFF
-};
-
-// The walk model, as the table's header and --describe print it.
-std::string WalkModel(const Options& o) {
-    char text[512];
-    std::snprintf(text, sizeof text,
-                  "%d random-waypoint walkers, each stepping R mean edge lengths towards a "
-                  "random target in the footprint (new target on arrival), interleaved "
-                  "round-robin, one session each; %llu queries per run, median of %d runs; "
-                  "seed %llu",
-                  o.walkers, static_cast<unsigned long long>(o.queries), o.reps,
-                  static_cast<unsigned long long>(o.seed));
-    return text;
-}
-
-void Usage(FILE* out) {
-    std::fprintf(
-        out,
-        "usage: tf-bench [--quick] [--json] [--walkers W] [--reps N] [--queries N]\n"
-        "                [--max-triangles N] [--locators a,b,...] [--kinds dem,tin]\n"
-        "                [--ratios r1,r2,...] [--sizes n1,n2,...] [--seed N] [--real ASC|none]\n"
-        "                [--dem RASTER [--dem-label NAME] [--no-resample] [--write-grids DIR]]\n"
-        "                [--describe]\n"
-        "Random-waypoint walkers (default 256), each stepping R mean edge lengths towards\n"
-        "a random target in the footprint, interleaved round-robin, one session each.\n"
-        "Terrains: DEM grids and irregular meshes of 972, 3,996, 13,346, ~1M and ~16M\n"
-        "triangles (synthetic), then the bundled real DEM (--real). --quick: terrains up to\n"
-        "13,346 triangles (unless --max-triangles) and few queries (a smoke test, < 30 s).\n"
-        "--dem RASTER: the terrains of --sizes come from this raster (any GDAL reads)\n"
-        "instead: DEM grids are a centred window of about N triangles, or the whole raster\n"
-        "resampled bilinearly (\"-x<factor>\" in the name) when it holds fewer; TINs are the\n"
-        "whole raster simplified by greedy insertion to N triangles, resampled first when it\n"
-        "has fewer than N samples. Geographic rasters are scaled to metres at their centre.\n"
-        "--no-resample skips the sizes that would need resampling. --write-grids DIR writes\n"
-        "each DEM grid (and each resampled TIN source) as DIR/<terrain>.tif in the raster's\n"
-        "CRS. --describe prints the walk model and exits.\n");
-}
-
-std::vector<std::string> Split(const std::string& s) {
-    std::vector<std::string> out;
-    size_t start = 0;
-    while (start <= s.size()) {
-        const size_t end = std::min(s.find(',', start), s.size());
-        if (end > start) out.push_back(s.substr(start, end - start));
-        start = end + 1;
-    }
-    return out;
-}
-
-bool ParseUnsigned(const char* text, uint64_t& out) {
-    char* end = nullptr;
-    const unsigned long long v = std::strtoull(text, &end, 10);
-    if (end == text || *end != '\0' || text[0] == '-') return false;
-    out = v;
-    return true;
-}
+using terrain::bench::Options;
+using terrain::bench::WalkModel;
 
 // The walk: queries[i] is walker (i % W)'s (i / W)-th position; starts[w] seeds walker w.
 struct Walk {
@@ -304,32 +235,6 @@ struct Prepared {
     std::string grid_file;  // the grid written by --write-grids, or ""
 };
 
-// printf into a std::string.
-template <typename... Args>
-std::string Format(const char* format, Args... args) {
-    const int n = std::snprintf(nullptr, 0, format, args...);
-    std::string out(static_cast<size_t>(std::max(n, 0)), '\0');
-    std::snprintf(out.data(), out.size() + 1, format, args...);
-    return out;
-}
-
-// A JSON string literal.
-std::string Json(const std::string& text) {
-    std::string out = "\"";
-    for (const char ch : text) {
-        const auto c = static_cast<unsigned char>(ch);
-        if (c == '"' || c == '\\') {
-            out += '\\';
-            out += ch;
-        } else if (c < 0x20) {
-            out += Format("\\u%04x", unsigned{c});
-        } else {
-            out += ch;
-        }
-    }
-    return out + "\"";
-}
-
 std::string Factor(double f) {
     char text[32];
     std::snprintf(text, sizeof text, "x%.3g", f);
@@ -403,110 +308,11 @@ Prepared Prepare(const Spec& spec, const Options& o, const terrain::bench::DemSo
 
 int main(int argc, char** argv) {
     Options o;
-    bool walkers_set = false, real_set = false, max_set = false, describe = false;
-    for (int i = 1; i < argc; ++i) {
-        const std::string arg = argv[i];
-        auto next = [&]() -> const char* {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "tf-bench: %s needs a value\n", arg.c_str());
-                std::exit(2);
-            }
-            return argv[++i];
-        };
-        auto number = [&](uint64_t lo, uint64_t hi) {
-            uint64_t v = 0;
-            const char* text = next();
-            if (!ParseUnsigned(text, v) || v < lo || v > hi) {
-                std::fprintf(stderr,
-                             "tf-bench: %s takes a whole number from %llu to %llu, not '%s'\n",
-                             arg.c_str(), static_cast<unsigned long long>(lo),
-                             static_cast<unsigned long long>(hi), text);
-                std::exit(2);
-            }
-            return v;
-        };
-        if (arg == "--help" || arg == "-h") {
-            Usage(stdout);
-            return 0;
-        } else if (arg == "--quick") {
-            o.quick = true;
-        } else if (arg == "--json") {
-            o.json = true;
-        } else if (arg == "--walkers") {
-            o.walkers = static_cast<int>(number(1, 100000));
-            walkers_set = true;
-        } else if (arg == "--reps") {
-            o.reps = static_cast<int>(number(1, 1000));
-        } else if (arg == "--queries") {
-            o.queries = number(1, 100'000'000);
-        } else if (arg == "--seed") {
-            o.seed = number(0, UINT64_MAX);
-        } else if (arg == "--max-triangles") {
-            o.max_triangles = number(2, 100'000'000);
-            max_set = true;
-        } else if (arg == "--locators") {
-            o.locators = Split(next());
-        } else if (arg == "--sizes") {
-            o.sizes.clear();
-            for (const std::string& t : Split(next())) {
-                uint64_t v = 0;
-                if (!ParseUnsigned(t.c_str(), v) || v < 2 || v > 100'000'000) {
-                    std::fprintf(
-                        stderr,
-                        "tf-bench: --sizes takes triangle counts from 2 to 10^8, not '%s'\n",
-                        t.c_str());
-                    return 2;
-                }
-                o.sizes.push_back(v);
-            }
-        } else if (arg == "--real") {
-            o.real = next();
-            real_set = true;
-            if (o.real == "none") o.real.clear();
-        } else if (arg == "--dem") {
-            o.dem = next();
-        } else if (arg == "--dem-label") {
-            o.dem_label = next();
-        } else if (arg == "--no-resample") {
-            o.resample = false;
-        } else if (arg == "--write-grids") {
-            o.write_grids = next();
-        } else if (arg == "--describe") {
-            describe = true;
-        } else if (arg == "--kinds") {
-            o.kinds = Split(next());
-        } else if (arg == "--ratios") {
-            o.ratios.clear();
-            for (const std::string& r : Split(next())) {
-                char* end = nullptr;
-                const double v = std::strtod(r.c_str(), &end);
-                if (*end != '\0' || !(v > 0) || !std::isfinite(v)) {
-                    std::fprintf(stderr, "tf-bench: --ratios takes positive numbers, not '%s'\n",
-                                 r.c_str());
-                    return 2;
-                }
-                o.ratios.push_back(v);
-            }
-        } else {
-            std::fprintf(stderr, "tf-bench: unknown argument '%s'\n", arg.c_str());
-            Usage(stderr);
-            return 2;
-        }
+    if (const std::optional<int> exit =
+            terrain::bench::ParseOptions(argc, argv, TERRAIN_DEFAULT_GRID, o)) {
+        return *exit;
     }
-    for (const std::string& k : o.kinds)
-        if (k != "dem" && k != "tin") {
-            std::fprintf(stderr, "tf-bench: unknown kind '%s' (dem, tin)\n", k.c_str());
-            return 2;
-        }
-    if (o.quick) {
-        o.queries = std::min<uint64_t>(o.queries, 20'000);
-        o.reps = std::min(o.reps, 3);
-        if (!max_set) o.max_triangles = std::min<uint64_t>(o.max_triangles, 13'346);
-        o.real.clear();
-        if (!walkers_set) o.walkers = 64;
-    }
-    if (!o.dem.empty() && !real_set) o.real.clear();  // --dem: its terrains only
-    if (describe) {
+    if (o.describe) {
         std::printf("%s\n", WalkModel(o).c_str());
         return 0;
     }
@@ -655,37 +461,39 @@ int main(int argc, char** argv) {
                         embree ? double(embree->peak_bytes()) / mesh.triangle_count() : structure;
                     const Run& run = e.run;
                     if (o.json) {
-                        const std::string line =
-                            Format(
-                                "{\"terrain\":%s,\"kind\":\"%s\",\"source\":%s,\"resample\":%.4g,"
-                                "\"triangles\":%u,\"mean_edge_length\":%.6g,\"locator\":\"%s\","
-                                "\"step_ratio\":%g,\"walkers\":%d,\"queries\":%zu,\"reps\":%d,"
-                                "\"seed\":%llu,",
-                                Json(name).c_str(), kind.c_str(), Json(prepared.source).c_str(),
-                                prepared.resample, mesh.triangle_count(), mesh.mean_edge_length(),
-                                e.name.c_str(), ratio, o.walkers, used.queries.size(), o.reps,
-                                static_cast<unsigned long long>(o.seed)) +
-                            Format(
-                                "\"tests_per_query\":%.4f,\"node_tests_per_query\":%.4f,"
-                                "\"crossings_per_query\":%.4f,\"floor_tests_per_query\":%.4f,"
-                                "\"ns_per_query\":%.2f,\"mismatches\":%llu,"
-                                "\"float_tolerated\":%llu,"
-                                "\"mismatch_sample\":%zu,\"not_ok\":%llu,",
-                                run.tests, run.nodes, floor - 1, floor, median,
-                                static_cast<unsigned long long>(bad),
-                                static_cast<unsigned long long>(agreement.tolerated),
-                                std::min(answers.size(), used.queries.size()),
-                                static_cast<unsigned long long>(run.not_ok)) +
-                            Format(
-                                "\"bytes_per_triangle\":%.2f,"
-                                "\"structure_bytes_per_triangle\":%.2f,"
-                                "\"peak_structure_bytes_per_triangle\":%.2f,"
-                                "\"prepare_ms\":%.1f,\"mesh_build_ms\":%.1f,"
-                                "\"build_ms\":%.1f,\"tin_max_error\":%.4g,"
-                                "\"tin_rms_error\":%.4g,\"grid_file\":%s}",
-                                bytes, structure, peak, prepared.prepare_ms, mesh_ms, e.build_ms,
-                                prepared.tin_max_error, prepared.tin_rms_error,
-                                Json(prepared.grid_file).c_str());
+                        // nlohmann's writer: strings escaped, a NaN written as null.
+                        const nlohmann::ordered_json row = {
+                            {"terrain", name},
+                            {"kind", kind},
+                            {"source", prepared.source},
+                            {"resample", prepared.resample},
+                            {"triangles", mesh.triangle_count()},
+                            {"mean_edge_length", mesh.mean_edge_length()},
+                            {"locator", e.name},
+                            {"step_ratio", ratio},
+                            {"walkers", o.walkers},
+                            {"queries", used.queries.size()},
+                            {"reps", o.reps},
+                            {"seed", o.seed},
+                            {"tests_per_query", run.tests},
+                            {"node_tests_per_query", run.nodes},
+                            {"crossings_per_query", floor - 1},
+                            {"floor_tests_per_query", floor},
+                            {"ns_per_query", median},
+                            {"mismatches", bad},
+                            {"float_tolerated", agreement.tolerated},
+                            {"mismatch_sample", std::min(answers.size(), used.queries.size())},
+                            {"not_ok", run.not_ok},
+                            {"bytes_per_triangle", bytes},
+                            {"structure_bytes_per_triangle", structure},
+                            {"peak_structure_bytes_per_triangle", peak},
+                            {"prepare_ms", prepared.prepare_ms},
+                            {"mesh_build_ms", mesh_ms},
+                            {"build_ms", e.build_ms},
+                            {"tin_max_error", prepared.tin_max_error},
+                            {"tin_rms_error", prepared.tin_rms_error},
+                            {"grid_file", prepared.grid_file}};
+                        const std::string line = row.dump();
                         std::printf("%s\n", line.c_str());
                     } else {
                         std::printf(

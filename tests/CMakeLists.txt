@@ -51,6 +51,11 @@ add_test(NAME demo.reports_a_missing_terrain
 add_test(NAME bench.quick_run_parses_and_agrees_with_the_oracle
          COMMAND ${CMAKE_COMMAND} -DTF_BENCH=$<TARGET_FILE:tf-bench>
                  -P ${PROJECT_SOURCE_DIR}/bench/check_quick_run.cmake)
+# tf-bench's arguments through CLI11: a bad one is a usage error (2) naming it.
+add_test(NAME bench.rejects_a_bad_ratio
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=--ratios: takes positive numbers, not '0'" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-bench> --ratios 0.1,0)
+add_test(NAME bench.rejects_an_unknown_locator
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=--locators: nope not in" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-bench> --locators nas,nope)
 # tf-bench --dem: terrains cut, resampled and simplified from a real raster with nodata.
 add_test(NAME bench.dem_terrains_from_a_real_raster
          COMMAND ${CMAKE_COMMAND} -DTF_BENCH=$<TARGET_FILE:tf-bench>
