@@ -30,7 +30,9 @@ add_executable(tf-client
   tf_client/input.cpp
   tf_client/output.cpp
 )
-target_link_libraries(tf-client PRIVATE terrain_client terrain::tools CLI11::CLI11 terrain::warnings)
+find_package(nlohmann_json CONFIG REQUIRED)
+target_link_libraries(tf-client PRIVATE terrain_client terrain::tools CLI11::CLI11
+                      nlohmann_json::nlohmann_json terrain::warnings)
 
 # The package: terrain_proto's and terrain_health_proto's rules are in proto/CMakeLists.txt, in
 # the same export set.

@@ -16,69 +16,40 @@ bool LooksNumeric(const std::string& cell) {
 
 }  // namespace
 
-void JsonObject::Key(std::string_view key) {
-    if (!body_.empty()) body_ += ',';
-    body_ += '"';
-    body_ += key;
-    body_ += "\":";
-}
-
 JsonObject& JsonObject::Add(std::string_view key, std::string_view value) {
-    Key(key);
-    body_ += '"';
-    for (const char c : value) {
-        switch (c) {
-            case '"':
-                body_ += "\\\"";
-                break;
-            case '\\':
-                body_ += "\\\\";
-                break;
-            case '\n':
-                body_ += "\\n";
-                break;
-            case '\r':
-                body_ += "\\r";
-                break;
-            case '\t':
-                body_ += "\\t";
-                break;
-            default:
-                if (static_cast<unsigned char>(c) < 0x20) {
-                    char escaped[8];
-                    std::snprintf(escaped, sizeof escaped, "\\u%04x", c);
-                    body_ += escaped;
-                } else {
-                    body_ += c;
-                }
-        }
-    }
-    body_ += '"';
+    // nlohmann's writer escapes; text that is not UTF-8 (a peer's message) becomes U+FFFD
+    // instead of an exception.
+    body_[std::string(key)] = std::string(value);
     return *this;
 }
 
 JsonObject& JsonObject::Add(std::string_view key, double value) {
-    Key(key);
-    body_ += std::isfinite(value) ? Number(value) : "null";
+    // Whole numbers as integers ("distance":300, as the shortest round-trip text has it).
+    if (std::isfinite(value) && value == std::floor(value) && std::abs(value) < 9.007e15) {
+        body_[std::string(key)] = static_cast<int64_t>(value);
+    } else {
+        body_[std::string(key)] = value;  // NaN and infinities: null
+    }
     return *this;
 }
 
 JsonObject& JsonObject::Add(std::string_view key, uint64_t value) {
-    Key(key);
-    body_ += std::to_string(value);
+    body_[std::string(key)] = value;
     return *this;
 }
 
 JsonObject& JsonObject::Add(std::string_view key, int64_t value) {
-    Key(key);
-    body_ += std::to_string(value);
+    body_[std::string(key)] = value;
     return *this;
 }
 
 JsonObject& JsonObject::Add(std::string_view key, bool value) {
-    Key(key);
-    body_ += value ? "true" : "false";
+    body_[std::string(key)] = value;
     return *this;
+}
+
+std::string JsonObject::Render() const {
+    return body_.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 void Table::Print(std::FILE* out) const {

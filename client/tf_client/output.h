@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -11,7 +12,7 @@
 
 namespace tf_client {
 
-// One JSON object, built field by field in order and rendered on one line.
+// One JSON object, built field by field in order and rendered on one line (nlohmann-json).
 class JsonObject {
   public:
     JsonObject& Add(std::string_view key, std::string_view value);
@@ -28,11 +29,10 @@ class JsonObject {
         return Add(key, static_cast<int64_t>(value));
     }
     JsonObject& Add(std::string_view key, bool value);
-    [[nodiscard]] std::string Render() const { return "{" + body_ + "}"; }
+    [[nodiscard]] std::string Render() const;
 
   private:
-    void Key(std::string_view key);
-    std::string body_;
+    nlohmann::ordered_json body_ = nlohmann::ordered_json::object();  // fields in order added
 };
 
 // Columns of text, printed with each column as wide as its widest cell (numbers right-aligned).
