@@ -9,6 +9,8 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 
+#include "terrain/v1/terrain.pb.h"
+
 namespace terrain::load {
 namespace {
 
@@ -16,7 +18,9 @@ double Micros(std::chrono::nanoseconds t) { return static_cast<double>(t.count()
 
 double TestsPerUpdate(const LoadReport& r) {
     uint64_t answers = 0;
-    for (size_t s = 1; s < kLocateStatuses; ++s) answers += r.by_status[s];  // all but UNSPECIFIED
+    for (size_t s = v1::LOCATE_STATUS_OK; s < kLocateStatuses; ++s) {
+        answers += r.by_status[s];  // all but UNSPECIFIED
+    }
     return answers == 0 ? 0.0 : static_cast<double>(r.tests) / static_cast<double>(answers);
 }
 
@@ -64,11 +68,11 @@ nlohmann::json ReportJson(const LoadReport& r) {
         {"errors", r.errors},
         {"error_messages", r.error_messages},
         {"statuses",
-         {{"ok", r.by_status[1]},
-          {"outside", r.by_status[2]},
-          {"blocked", r.by_status[3]},
-          {"invalid_position", r.by_status[4]},
-          {"nodata", r.by_status[5]}}},
+         {{"ok", r.by_status[v1::LOCATE_STATUS_OK]},
+          {"outside", r.by_status[v1::LOCATE_STATUS_OUTSIDE]},
+          {"blocked", r.by_status[v1::LOCATE_STATUS_BLOCKED]},
+          {"invalid_position", r.by_status[v1::LOCATE_STATUS_INVALID_POSITION]},
+          {"nodata", r.by_status[v1::LOCATE_STATUS_NODATA]}}},
         {"tests_per_update", Rounded(TestsPerUpdate(r), 1e-3)},
         {"checked", r.checked},
         {"mismatches", r.mismatches},
