@@ -10,7 +10,9 @@ namespace terrain {
 
 std::unique_ptr<Locator> MakeLocator(std::string_view name, const Terrain& terrain) {
     if (name == "qota") return std::make_unique<QotaLocator>(terrain);
-    if (name == "qota-local") return std::make_unique<QotaLocalLocator>(terrain);
+    if (name == "qota-local") {
+        return std::make_unique<QotaLocator>(terrain, QotaOptions{.locality = true});
+    }
     if (name == "embree") return std::make_unique<EmbreeLocator>(terrain);
     if (name == "bullet-heightfield") return std::make_unique<BulletHeightfieldLocator>(terrain);
     if (name == "bullet-mesh") return std::make_unique<BulletMeshLocator>(terrain);

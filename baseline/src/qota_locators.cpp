@@ -2,20 +2,13 @@
 
 namespace terrain {
 
-QotaLocator::QotaLocator(const Terrain& terrain, QuadtreeOptions options)
-    : Locator(terrain), tree_(Quadtree::Build(terrain.mesh, options)) {}
+QotaLocator::QotaLocator(const Terrain& terrain, QotaOptions options)
+    : Locator(terrain),
+      tree_(Quadtree::Build(terrain.mesh, options.tree)),
+      locality_(options.locality) {}
 
-Locator::Found QotaLocator::Find(const Session&, LatticePoint q, LocateCost& cost) const {
-    cost.zone = Zone::kIndex;
-    return {tree_.Find(terrain_.mesh, q, cost)};
-}
-
-QotaLocalLocator::QotaLocalLocator(const Terrain& terrain, QuadtreeOptions options)
-    : Locator(terrain), tree_(Quadtree::Build(terrain.mesh, options)) {}
-
-Locator::Found QotaLocalLocator::Find(const Session& session, LatticePoint q,
-                                      LocateCost& cost) const {
-    if (session.triangle != kNoTriangle) {
+Locator::Found QotaLocator::Find(const Session& session, LatticePoint q, LocateCost& cost) const {
+    if (locality_ && session.triangle != kNoTriangle) {
         ++cost.triangle_tests;
         if (session.TriangleContains(q)) {  // the session's copy, as nas reads it
             cost.zone = Zone::kLastTriangle;

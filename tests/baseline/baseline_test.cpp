@@ -116,7 +116,7 @@ TEST(QotaCost, HandBuiltGridHasExactCounts) {
     }
 
     // QOTA with locality: the first query as QOTA, then the last triangle, then the tree.
-    QotaLocalLocator local(terrain);
+    QotaLocator local(terrain, {.locality = true});
     Session session;
     LocateResult r = local.Follow(session, {0.7, 0.2});
     EXPECT_EQ(r.triangle, 0u);
@@ -154,7 +154,7 @@ TEST(QotaCost, LocalityTestsFewerTrianglesOnSmallSteps) {
     const auto walk =
         testing::RandomWaypointWalk(mesh.bounds(), 0.05 * mesh.mean_edge_length(), 4000, rng);
     QotaLocator qota(terrain);
-    QotaLocalLocator local(terrain);
+    QotaLocator local(terrain, {.locality = true});
     Session s1, s2;
     uint64_t qota_tests = 0, qota_nodes = 0, local_tests = 0, local_nodes = 0, last_hits = 0;
     for (const Vec2 p : walk) {

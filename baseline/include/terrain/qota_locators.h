@@ -1,5 +1,5 @@
 // The paper's quadtree baselines: QOTA (every query from the root) and its "improved QOTA"
-// (the entity's last triangle first).
+// (the entity's last triangle first), one class with a locality option.
 #pragma once
 
 #include <cstddef>
@@ -10,30 +10,22 @@
 
 namespace terrain {
 
-// QOTA: every query descends the quadtree from the root, ignoring the session, and tests the
-// leaf's triangles (the paper's table: 19.2 comparisons per query). Blocked paths are checked
-// by Locator::Follow.
-class QotaLocator final : public Locator {
-  public:
-    explicit QotaLocator(const Terrain& terrain, QuadtreeOptions options = {});
-    [[nodiscard]] std::string_view name() const override { return "qota"; }
-    [[nodiscard]] size_t MemoryBytes() const override { return tree_.MemoryBytes(); }
-    [[nodiscard]] const Quadtree& tree() const { return tree_; }
-
-  protected:
-    [[nodiscard]] Found Find(const Session& session, LatticePoint q,
-                             LocateCost& cost) const override;
-
-  private:
-    Quadtree tree_;
+struct QotaOptions {
+    QuadtreeOptions tree{};
+    // The paper's improved QOTA ("qota-local"): the session's last triangle first (one test),
+    // the quadtree from the root when the entity has left it (4.87 comparisons per query in
+    // the paper). Off: every query descends the quadtree from the root, ignoring the session,
+    // and tests the leaf's triangles ("qota", 19.2).
+    bool locality = false;
 };
 
-// QOTA with locality: the session's last triangle first (one test), the quadtree from the root
-// when the point has left it (the paper's table: 4.87 comparisons per query).
-class QotaLocalLocator final : public Locator {
+// Blocked paths are checked by Locator::Follow.
+class QotaLocator final : public Locator {
   public:
-    explicit QotaLocalLocator(const Terrain& terrain, QuadtreeOptions options = {});
-    [[nodiscard]] std::string_view name() const override { return "qota-local"; }
+    explicit QotaLocator(const Terrain& terrain, QotaOptions options = {});
+    [[nodiscard]] std::string_view name() const override {
+        return locality_ ? "qota-local" : "qota";
+    }
     [[nodiscard]] size_t MemoryBytes() const override { return tree_.MemoryBytes(); }
     [[nodiscard]] const Quadtree& tree() const { return tree_; }
 
@@ -43,6 +35,7 @@ class QotaLocalLocator final : public Locator {
 
   private:
     Quadtree tree_;
+    bool locality_;
 };
 
 }  // namespace terrain
