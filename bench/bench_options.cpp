@@ -1,11 +1,10 @@
 #include "bench_options.h"
 
 #include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 
 #include "terrain/locators.h"
 
@@ -30,10 +29,9 @@ std::optional<int> ParseOptions(int argc, char** argv, const std::string& defaul
                  "Terrains up to 13,346 triangles (unless --max-triangles) and few queries: a "
                  "smoke test, under 30 s");
     app.add_flag("--json", o.json, "One JSON object per line instead of the table");
-    CLI::Option* walkers =
-        app.add_option("--walkers", o.walkers, "Walkers, one session each")
-            ->check(CLI::Range(1, 100'000))
-            ->capture_default_str();
+    CLI::Option* walkers = app.add_option("--walkers", o.walkers, "Walkers, one session each")
+                               ->check(CLI::Range(1, 100'000))
+                               ->capture_default_str();
     app.add_option("--reps", o.reps, "Runs per locator; the median is printed")
         ->check(CLI::Range(1, 1000))
         ->capture_default_str();
@@ -67,8 +65,9 @@ std::optional<int> ParseOptions(int argc, char** argv, const std::string& defaul
     app.add_option("--seed", o.seed, "Seed of the walks")->capture_default_str();
     std::string real;
     CLI::Option* real_option =
-        app.add_option("--real", real, "A real DEM (ESRI ASCII grid) after the synthetic ones, or "
-                                       "'none' (default: the bundled one)");
+        app.add_option("--real", real,
+                       "A real DEM (ESRI ASCII grid) after the synthetic ones, or "
+                       "'none' (default: the bundled one)");
     app.add_option("--dem", o.dem, "Terrains of --sizes from this raster instead (see below)");
     app.add_option("--dem-label", o.dem_label, "The --dem raster's name in terrain names");
     bool no_resample = false;
@@ -88,7 +87,8 @@ std::optional<int> ParseOptions(int argc, char** argv, const std::string& defaul
     if (o.quick) {
         o.queries = std::min<uint64_t>(o.queries, 20'000);
         o.reps = std::min(o.reps, 3);
-        if (max_triangles->count() == 0) o.max_triangles = std::min<uint64_t>(o.max_triangles, 13'346);
+        if (max_triangles->count() == 0)
+            o.max_triangles = std::min<uint64_t>(o.max_triangles, 13'346);
         o.real.clear();
         if (walkers->count() == 0) o.walkers = 64;
     }

@@ -31,8 +31,8 @@ struct Options {
 // Parses argv into `o` (`default_real`: the bundled DEM), applying --quick's limits. Returns the
 // exit code when the program should stop (--help: 0; a bad argument: 2, with CLI11's message on
 // stderr), else nothing.
-[[nodiscard]] std::optional<int> ParseOptions(int argc, char** argv, const std::string& default_real,
-                                              Options& o);
+[[nodiscard]] std::optional<int> ParseOptions(int argc, char** argv,
+                                              const std::string& default_real, Options& o);
 
 // The walk model, as the table's header and --describe print it.
 [[nodiscard]] std::string WalkModel(const Options& o);

@@ -32,13 +32,19 @@ void SimplifyTo(benchmark::State& state) {
         benchmark::DoNotOptimize(result.mesh.triangles.data());
     }
     state.counters["triangles"] = static_cast<double>(result.mesh.triangles.size());
-    state.counters["triangles_per_s"] = benchmark::Counter(
-        static_cast<double>(result.mesh.triangles.size()), benchmark::Counter::kIsIterationInvariantRate);
+    state.counters["triangles_per_s"] =
+        benchmark::Counter(static_cast<double>(result.mesh.triangles.size()),
+                           benchmark::Counter::kIsIterationInvariantRate);
     state.counters["max_error_m"] = result.max_error;
     state.counters["rms_error_m"] = result.rms_error;
 }
 
-BENCHMARK(SimplifyTo)->Arg(100'000)->Arg(1'000'000)->Arg(1'900'000)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(SimplifyTo)
+    ->Arg(100'000)
+    ->Arg(1'000'000)
+    ->Arg(1'900'000)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
 
 }  // namespace
 

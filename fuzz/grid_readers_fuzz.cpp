@@ -3,8 +3,8 @@
 // rasters of any GDAL format through ReadRaster, and OGR TINs (GeoJSON) through ReadOgrTin; then
 // TriangulateGrid and BuildMesh on what they accept. The first byte picks the path. Readers may
 // fail only with their own errors.
-#include <gdal.h>
 #include <cpl_vsi.h>
+#include <gdal.h>
 
 #include <cstdint>
 #include <string>
@@ -44,7 +44,8 @@ constexpr uint64_t kMaxBuiltSamples = 2048;
 // GDAL probes every registered driver at each open; fuzzing needs only those of the inputs here
 // (the rest are GDAL's own code, fuzzed by OSS-Fuzz), so the others go.
 void KeepOnlyTheDriversFuzzed() {
-    terrain::detail::EnsureGdalRegistered();  // the readers' own registration, so it does not run again
+    terrain::detail::EnsureGdalRegistered();  // the readers' own registration, so it does not run
+                                              // again
     for (int i = GDALGetDriverCount() - 1; i >= 0; --i) {
         const GDALDriverH driver = GDALGetDriver(i);
         const std::string name = GDALGetDriverShortName(driver);

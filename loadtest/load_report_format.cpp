@@ -160,9 +160,9 @@ std::string FormatJson(const std::string& label, const LoadSpec& spec, const Loa
     };
     if (ceiling) {
         out["ceiling"] = ReportJson(*ceiling);
-        out["throughput_ratio"] =
-            ceiling->throughput_per_s > 0 ? service.throughput_per_s / ceiling->throughput_per_s
-                                          : 0.0;
+        out["throughput_ratio"] = ceiling->throughput_per_s > 0
+                                      ? service.throughput_per_s / ceiling->throughput_per_s
+                                      : 0.0;
     }
     return out.dump() + "\n";
 }

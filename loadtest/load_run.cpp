@@ -53,7 +53,7 @@ client::FollowerOptions FollowerOptionsOf(const LoadSpec& spec) {
 }
 
 std::shared_ptr<grpc::Channel> OwnConnection(const std::string& target,
-                                            const client::ChannelSecurity& security) {
+                                             const client::ChannelSecurity& security) {
     client::ChannelOptions options;
     options.own_connection = true;
     options.min_reconnect_backoff = std::chrono::milliseconds(100);

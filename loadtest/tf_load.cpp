@@ -3,8 +3,9 @@
 // answer. With --null-server it runs the same load against the null service first (tf-server
 // --locator null: the same server with no terrain work) and reports the service's throughput as
 // a ratio of that ceiling. Exits 1 when any answer is wrong, lost, duplicated or out of order.
-#include <CLI/CLI.hpp>
 #include <absl/synchronization/mutex.h>
+
+#include <CLI/CLI.hpp>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>

@@ -106,7 +106,8 @@ std::vector<TokenEntry> ReadTokensFile(const std::string& path) {
                 throw std::runtime_error(where + ": this token is given twice");
             }
         }
-        tokens.push_back({name, token, scopes.empty() ? kDefaultScopes : ParseScopes(scopes, where)});
+        tokens.push_back(
+            {name, token, scopes.empty() ? kDefaultScopes : ParseScopes(scopes, where)});
     }
     if (tokens.empty()) throw std::runtime_error(path + ": the tokens file holds no token");
     return tokens;

@@ -56,8 +56,8 @@ ClientAccount::ClientAccount(ClientAccounts& accounts, std::string identity)
 
 std::optional<Refusal> ClientAccount::TryOpenStream() {
     if (!TryAdd(streams_, 1, accounts_.limits_.max_client_streams)) {
-        return accounts_.Refuse(Limit::kClientStreams, accounts_.limits_.max_client_streams,
-                                true, kFullServerRetry);
+        return accounts_.Refuse(Limit::kClientStreams, accounts_.limits_.max_client_streams, true,
+                                kFullServerRetry);
     }
     return std::nullopt;
 }
@@ -110,8 +110,7 @@ std::optional<Refusal> ClientAccount::TryHoldAnswer(uint64_t bytes) {
     }
     if (!TryAdd(a.pending_, bytes, a.limits_.max_pending_bytes)) {
         Sub(pending_, bytes);
-        return a.Refuse(Limit::kPendingBytes, a.limits_.max_pending_bytes, true,
-                        kFullServerRetry);
+        return a.Refuse(Limit::kPendingBytes, a.limits_.max_pending_bytes, true, kFullServerRetry);
     }
     a.metrics_.AddPendingBytes(static_cast<int64_t>(bytes));
     return std::nullopt;

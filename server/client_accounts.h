@@ -41,8 +41,8 @@ class TokenBucket {
 // What a refused request is told: which limit, at which value, and whether waiting helps.
 struct Refusal {
     Limit limit;
-    uint64_t value;          // the limit's configured value
-    bool retry_later;        // a limit of the moment (rate, a full server), not of the request
+    uint64_t value;    // the limit's configured value
+    bool retry_later;  // a limit of the moment (rate, a full server), not of the request
     std::chrono::milliseconds retry_after{0};
 };
 

@@ -88,7 +88,7 @@ class FollowStream {
     const ServerConfig& config_;
     const std::shared_ptr<ClientAccount> account_;
     std::unordered_map<uint64_t, Entity> entities_;
-    geo::FrameSpec frame_;         // the stream's frame: the last one a request set
+    geo::FrameSpec frame_;  // the stream's frame: the last one a request set
     // A request's positions (source CRS), sessions and answers, kept for reuse.
     std::vector<Vec2> positions_;
     std::vector<Session*> sessions_;

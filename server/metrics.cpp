@@ -1,7 +1,5 @@
 #include "metrics.h"
 
-#include "accept_guard.h"
-
 #include <prometheus/exposer.h>
 #include <prometheus/text_serializer.h>
 #include <spdlog/fmt/fmt.h>
@@ -11,6 +9,8 @@
 #include <limits>
 #include <stdexcept>
 #include <utility>
+
+#include "accept_guard.h"
 
 namespace terrain::server {
 
@@ -132,8 +132,8 @@ std::vector<prometheus::MetricFamily> Metrics::Collect() const {
                          "Follow request messages answered.", Value(messages_)));
     out.push_back(Scalar("terrain_updates_total", MetricType::Counter,
                          "Follow entity updates answered.", Value(updates_)));
-    prometheus::MetricFamily results{"terrain_results_total", "Follow results by status.",
-                                     MetricType::Counter, {}};
+    prometheus::MetricFamily results{
+        "terrain_results_total", "Follow results by status.", MetricType::Counter, {}};
     constexpr const char* kStatus[4] = {"ok", "outside", "blocked", "invalid_position"};
     for (size_t i = 0; i < results_.size(); ++i) {
         prometheus::ClientMetric& m = results.metric.emplace_back();
@@ -197,8 +197,7 @@ std::vector<prometheus::MetricFamily> Metrics::Collect() const {
 
 std::string Metrics::Render() const { return prometheus::TextSerializer().Serialize(Collect()); }
 
-MetricsEndpoint::MetricsEndpoint(const std::string& address,
-                                 std::shared_ptr<const Metrics> metrics)
+MetricsEndpoint::MetricsEndpoint(const std::string& address, std::shared_ptr<const Metrics> metrics)
     : metrics_(std::move(metrics)) {
     if (address.find(':') == std::string::npos) {
         throw std::runtime_error("metrics address '" + address + "' is not host:port");

@@ -86,9 +86,7 @@ class Metrics final : public prometheus::Collectable {
     void ObserveMessageLatency(std::chrono::nanoseconds latency, uint64_t updates);
     void AddQueryPoints(uint64_t points) { query_points_.fetch_add(points, kRelaxed); }
     void AddSessions(int64_t delta) { sessions_.fetch_add(delta, kRelaxed); }
-    void CountRefusal(Limit limit) {
-        refusals_[static_cast<size_t>(limit)].fetch_add(1, kRelaxed);
-    }
+    void CountRefusal(Limit limit) { refusals_[static_cast<size_t>(limit)].fetch_add(1, kRelaxed); }
     [[nodiscard]] uint64_t Refusals(Limit limit) const {
         return refusals_[static_cast<size_t>(limit)].load(kRelaxed);
     }

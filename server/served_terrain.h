@@ -32,7 +32,7 @@ struct ServedTerrain {
     // ellipsoid that makes its normals metric. Derived from `metadata` by SetMetadata.
     geo::SourceCrs source_crs;
     std::optional<geo::Ellipsoid> ellipsoid;
-    std::optional<Bounds> footprint;  // a raster's extent: no ground inside it is NODATA
+    std::optional<Bounds> footprint;   // a raster's extent: no ground inside it is NODATA
     std::unique_ptr<Locator> locator;  // over `terrain`, so a ServedTerrain never moves
     // --locator null: Follow and QueryHeights answer without terrain work (see kNullLocator);
     // `locator` is then nas, for SamplePath.

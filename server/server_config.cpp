@@ -41,14 +41,15 @@ void ValidateTls(const ServerConfig& config, std::vector<std::string>& problems)
         problems.emplace_back("give both --tls-cert and --tls-key, or neither");
     }
     if (!tls.client_ca_file.empty() && !tls.enabled()) {
-        problems.emplace_back("--tls-client-ca (client certificates) needs --tls-cert and --tls-key");
+        problems.emplace_back(
+            "--tls-client-ca (client certificates) needs --tls-cert and --tls-key");
     }
     if (!tls.enabled() && !config.insecure && !config.listen_address.empty() &&
         !IsLoopbackAddress(config.listen_address)) {
-        problems.push_back(fmt::format(
-            "--listen {} reaches beyond this machine in plaintext: give --tls-cert and "
-            "--tls-key, or --insecure to allow it (docs/security.md)",
-            config.listen_address));
+        problems.push_back(
+            fmt::format("--listen {} reaches beyond this machine in plaintext: give --tls-cert and "
+                        "--tls-key, or --insecure to allow it (docs/security.md)",
+                        config.listen_address));
     }
 }
 
@@ -59,14 +60,13 @@ void ValidateLimits(const ServerConfig& config, std::vector<std::string>& proble
         problems.emplace_back("--max-client-unary-calls and --max-unary-calls must be at least 1");
     }
     // The token bucket holds one second of updates: a whole message must fit in it.
-    for (const auto& [name, rate] : {std::pair{"--max-client-updates-per-second",
-                                               l.max_client_updates_per_second},
-                                     std::pair{"--max-updates-per-second",
-                                               l.max_updates_per_second}}) {
+    for (const auto& [name, rate] :
+         {std::pair{"--max-client-updates-per-second", l.max_client_updates_per_second},
+          std::pair{"--max-updates-per-second", l.max_updates_per_second}}) {
         if (rate != 0 && rate < config.max_batch_updates) {
-            problems.push_back(fmt::format(
-                "{} {} is below --max-batch {}: a full message could never pass", name, rate,
-                config.max_batch_updates));
+            problems.push_back(
+                fmt::format("{} {} is below --max-batch {}: a full message could never pass", name,
+                            rate, config.max_batch_updates));
         }
     }
     if (l.max_answer_bytes < 4096) problems.emplace_back("--max-answer-bytes must be >= 4096");
@@ -94,8 +94,7 @@ void ValidateLimits(const ServerConfig& config, std::vector<std::string>& proble
 
 std::vector<std::string> Validate(const ServerConfig& config) {
     std::vector<std::string> problems;
-    if ((!config.packs.empty() || !config.catalogue_dir.empty()) &&
-        !config.terrain_path.empty()) {
+    if ((!config.packs.empty() || !config.catalogue_dir.empty()) && !config.terrain_path.empty()) {
         problems.emplace_back("give --pack or --catalogue, or --terrain, not both");
     }
     if (config.listen_address.empty()) problems.emplace_back("--listen is empty");
@@ -137,7 +136,8 @@ std::vector<std::string> Validate(const ServerConfig& config) {
 
 std::string Describe(const ServerConfig& config) {
     std::string source;
-    for (const std::string& pack : config.packs) source += (source.empty() ? "pack " : ", pack ") + pack;
+    for (const std::string& pack : config.packs)
+        source += (source.empty() ? "pack " : ", pack ") + pack;
     if (!config.catalogue_dir.empty()) {
         source += (source.empty() ? "catalogue " : ", catalogue ") + config.catalogue_dir;
     }
@@ -148,10 +148,9 @@ std::string Describe(const ServerConfig& config) {
     if (!config.default_dataset.empty()) source += " (default " + config.default_dataset + ")";
     const ClientLimits& l = config.limits;
     const ConnectionLimits& c = config.connections;
-    const std::string transport =
-        !config.tls.enabled()               ? std::string("plaintext")
-        : config.tls.client_ca_file.empty() ? std::string("TLS")
-                                            : std::string("mTLS");
+    const std::string transport = !config.tls.enabled()               ? std::string("plaintext")
+                                  : config.tls.client_ca_file.empty() ? std::string("TLS")
+                                                                      : std::string("mTLS");
     return fmt::format(
         "{}, listen {} ({}{}), locator {}, max batch {}, max entities/stream {}, max streams {} "
         "({} per client), max message {} B, idle session {} s, idle stream {} s, write timeout "
@@ -159,15 +158,15 @@ std::string Describe(const ServerConfig& config) {
         "({} in all), unary calls {} per client ({} in all), answers {} B, pending answers {} B "
         "per client ({} B in all), handshake {} s, connection idle {} s, age {} s, keepalive {} "
         "s, descriptors {}, cpus {}, reflection {}, metrics {}",
-        source, config.listen_address, transport,
-        config.tokens_file.empty() ? "" : ", tokens", config.locator, config.max_batch_updates,
-        config.max_entities_per_stream, config.max_streams, l.max_client_streams,
-        config.max_message_bytes, config.idle_session_seconds, config.idle_stream_seconds,
-        config.write_timeout_seconds, config.max_path_samples, l.max_session_bytes,
-        l.max_client_session_bytes, l.max_client_updates_per_second, l.max_updates_per_second,
-        l.max_client_unary_calls, l.max_unary_calls, l.max_answer_bytes,
-        l.max_client_pending_bytes, l.max_pending_bytes, c.handshake_timeout_seconds,
-        c.max_connection_idle_seconds, c.max_connection_age_seconds, c.keepalive_seconds,
+        source, config.listen_address, transport, config.tokens_file.empty() ? "" : ", tokens",
+        config.locator, config.max_batch_updates, config.max_entities_per_stream,
+        config.max_streams, l.max_client_streams, config.max_message_bytes,
+        config.idle_session_seconds, config.idle_stream_seconds, config.write_timeout_seconds,
+        config.max_path_samples, l.max_session_bytes, l.max_client_session_bytes,
+        l.max_client_updates_per_second, l.max_updates_per_second, l.max_client_unary_calls,
+        l.max_unary_calls, l.max_answer_bytes, l.max_client_pending_bytes, l.max_pending_bytes,
+        c.handshake_timeout_seconds, c.max_connection_idle_seconds, c.max_connection_age_seconds,
+        c.keepalive_seconds,
         c.max_descriptors == 0 ? std::string("auto") : std::to_string(c.max_descriptors),
         config.cpus == 0 ? std::string("all") : std::to_string(config.cpus),
         config.reflection ? "on" : "off",

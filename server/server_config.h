@@ -31,9 +31,9 @@ struct TlsConfig {
 // What one client (its token name, else its certificate subject, else its address) and all of
 // them together may hold. 0 means no limit wherever a field says so.
 struct ClientLimits {
-    uint32_t max_client_streams = 1'000;          // open Follow streams of one client
-    uint64_t max_session_bytes = 2ull << 30;      // live sessions of all streams, bytes
-    uint64_t max_client_session_bytes = 512ull << 20;  // of one client's streams, bytes
+    uint32_t max_client_streams = 1'000;                 // open Follow streams of one client
+    uint64_t max_session_bytes = 2ull << 30;             // live sessions of all streams, bytes
+    uint64_t max_client_session_bytes = 512ull << 20;    // of one client's streams, bytes
     uint64_t max_client_updates_per_second = 4'000'000;  // token bucket per client; 0: none
     uint64_t max_updates_per_second = 0;                 // all clients together; 0: none
     uint32_t max_client_unary_calls = 64;  // concurrent GetTerrainInfo, QueryHeights, SamplePath
@@ -46,13 +46,13 @@ struct ClientLimits {
 
 // Connections: gRPC's channel arguments, and the descriptor cap. Seconds; 0: off.
 struct ConnectionLimits {
-    uint32_t handshake_timeout_seconds = 10;    // TCP accept to the client's HTTP/2 SETTINGS
-    uint32_t max_connection_idle_seconds = 900;  // no call on a connection: GOAWAY
-    uint32_t max_connection_age_seconds = 0;    // every connection: GOAWAY (rebalancing)
+    uint32_t handshake_timeout_seconds = 10;         // TCP accept to the client's HTTP/2 SETTINGS
+    uint32_t max_connection_idle_seconds = 900;      // no call on a connection: GOAWAY
+    uint32_t max_connection_age_seconds = 0;         // every connection: GOAWAY (rebalancing)
     uint32_t max_connection_age_grace_seconds = 30;  // after that GOAWAY, before closing
-    uint32_t keepalive_seconds = 60;          // the server pings a connection idle this long
-    uint32_t keepalive_timeout_seconds = 20;  // and closes it when the ping is not answered
-    uint32_t min_client_ping_seconds = 10;    // clients may ping no more often (2 strikes)
+    uint32_t keepalive_seconds = 60;                 // the server pings a connection idle this long
+    uint32_t keepalive_timeout_seconds = 20;         // and closes it when the ping is not answered
+    uint32_t min_client_ping_seconds = 10;           // clients may ping no more often (2 strikes)
     // Descriptors the server may have open before it closes new connections at once; 0: the
     // descriptor limit (raised to its hard limit at start) minus kReservedDescriptors.
     uint32_t max_descriptors = 0;
@@ -60,19 +60,19 @@ struct ConnectionLimits {
 
 // The OpenTopoData-compatible HTTP API (docs/http-api.md), on its own port.
 struct HttpConfig {
-    std::string listen{};          // host:port; "" or "off": no HTTP API
-    uint32_t max_locations = 100;  // per request (OpenTopoData's default)
-    uint32_t threads = 4;          // requests served at once; more wait in a queue of 20
-    uint32_t max_body_bytes = 1u << 20;  // a POST body
+    std::string listen{};                  // host:port; "" or "off": no HTTP API
+    uint32_t max_locations = 100;          // per request (OpenTopoData's default)
+    uint32_t threads = 4;                  // requests served at once; more wait in a queue of 20
+    uint32_t max_body_bytes = 1u << 20;    // a POST body
     uint32_t request_timeout_ms = 10'000;  // a request (headers and body) slower than this: closed
 };
 
 struct ServerConfig {
     // --pack [NAME=]PATH, repeatable: pack folders (tf-pack build), each a dataset.
     std::vector<std::string> packs{};
-    std::string catalogue_dir{};  // --catalogue: every pack folder in it is a dataset
+    std::string catalogue_dir{};    // --catalogue: every pack folder in it is a dataset
     std::string default_dataset{};  // the dataset of requests that name none; "": the first
-    std::string terrain_path{};   // --terrain: any input tf-pack accepts, prepared at start
+    std::string terrain_path{};     // --terrain: any input tf-pack accepts, prepared at start
     // None of them: the bundled default terrain (data/default_terrain.asc), named "default".
     std::string listen_address = "127.0.0.1:50051";  // loopback: expose it on purpose
     std::string locator = "nas";
@@ -97,8 +97,8 @@ struct ServerConfig {
 
     HttpConfig http;
     TlsConfig tls;
-    bool insecure = false;       // allow plaintext on an address that is not loopback
-    std::string tokens_file{};   // bearer tokens (docs/security.md); empty: no authentication
+    bool insecure = false;      // allow plaintext on an address that is not loopback
+    std::string tokens_file{};  // bearer tokens (docs/security.md); empty: no authentication
     ClientLimits limits;
     ConnectionLimits connections;
 };

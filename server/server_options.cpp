@@ -97,8 +97,7 @@ void AddServerOptions(CLI::App& app, ServerConfig& config) {
     Add(app, "--max-entities", config.max_entities_per_stream, "Live entities per Follow stream",
         kLimits);
     Add(app, "--max-streams", config.max_streams, "Open Follow streams of the server", kLimits);
-    Add(app, "--max-message-bytes", config.max_message_bytes, "Largest message received",
-        kLimits);
+    Add(app, "--max-message-bytes", config.max_message_bytes, "Largest message received", kLimits);
     Add(app, "--idle-session-seconds", config.idle_session_seconds,
         "Forget an entity not updated for this long (0: never)", kLimits);
     Add(app, "--idle-stream-seconds", config.idle_stream_seconds,
@@ -109,8 +108,7 @@ void AddServerOptions(CLI::App& app, ServerConfig& config) {
     ClientLimits& l = config.limits;
     Add(app, "--max-client-streams", l.max_client_streams, "Open Follow streams of one client",
         kLimits);
-    Add(app, "--max-session-bytes", l.max_session_bytes, "Memory of all entity sessions",
-        kLimits);
+    Add(app, "--max-session-bytes", l.max_session_bytes, "Memory of all entity sessions", kLimits);
     Add(app, "--max-client-session-bytes", l.max_client_session_bytes,
         "Memory of one client's entity sessions", kLimits);
     Add(app, "--max-client-updates-per-second", l.max_client_updates_per_second,
@@ -120,8 +118,8 @@ void AddServerOptions(CLI::App& app, ServerConfig& config) {
     Add(app, "--max-client-unary-calls", l.max_client_unary_calls,
         "Concurrent unary calls of one client (unread answers count)", kLimits);
     Add(app, "--max-unary-calls", l.max_unary_calls, "Of all clients together", kLimits);
-    Add(app, "--max-answer-bytes", l.max_answer_bytes,
-        "Largest QueryHeights or SamplePath answer", kLimits);
+    Add(app, "--max-answer-bytes", l.max_answer_bytes, "Largest QueryHeights or SamplePath answer",
+        kLimits);
     Add(app, "--max-client-pending-bytes", l.max_client_pending_bytes,
         "Answers one client has not read yet, bytes", kLimits);
     Add(app, "--max-pending-bytes", l.max_pending_bytes, "Of all clients together", kLimits);

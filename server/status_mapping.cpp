@@ -58,47 +58,55 @@ grpc::Status Refused(const Refusal& refusal, const std::string& raw_client) {
     std::string what;
     switch (refusal.limit) {
         case Limit::kClientStreams:
-            what = fmt::format("client '{}' already has {} = {} Follow streams open; close one "
-                               "or retry later",
-                               client, name, v);
+            what = fmt::format(
+                "client '{}' already has {} = {} Follow streams open; close one "
+                "or retry later",
+                client, name, v);
             break;
         case Limit::kSessions:
-            what = fmt::format("the server's entity sessions fill {} = {} bytes; retry later or "
-                               "use another server",
-                               name, v);
+            what = fmt::format(
+                "the server's entity sessions fill {} = {} bytes; retry later or "
+                "use another server",
+                name, v);
             break;
         case Limit::kClientSessions:
-            what = fmt::format("client '{}' holds {} = {} bytes of entity sessions; release "
-                               "entities it no longer follows",
-                               client, name, v);
+            what = fmt::format(
+                "client '{}' holds {} = {} bytes of entity sessions; release "
+                "entities it no longer follows",
+                client, name, v);
             break;
         case Limit::kClientUpdatesPerSecond:
-            what = fmt::format("client '{}' sends more than {} = {} updates per second; slow "
-                               "down (retry after {} ms)",
-                               client, name, v, refusal.retry_after.count());
+            what = fmt::format(
+                "client '{}' sends more than {} = {} updates per second; slow "
+                "down (retry after {} ms)",
+                client, name, v, refusal.retry_after.count());
             break;
         case Limit::kUpdatesPerSecond:
-            what = fmt::format("the server takes at most {} = {} updates per second from all "
-                               "clients; retry after {} ms",
-                               name, v, refusal.retry_after.count());
+            what = fmt::format(
+                "the server takes at most {} = {} updates per second from all "
+                "clients; retry after {} ms",
+                name, v, refusal.retry_after.count());
             break;
         case Limit::kClientUnaryCalls:
-            what = fmt::format("client '{}' has {} = {} calls in progress (an answer it has not "
-                               "read counts); wait for them",
-                               client, name, v);
+            what = fmt::format(
+                "client '{}' has {} = {} calls in progress (an answer it has not "
+                "read counts); wait for them",
+                client, name, v);
             break;
         case Limit::kUnaryCalls:
             what = fmt::format("the server has {} = {} calls in progress; retry later", name, v);
             break;
         case Limit::kClientPendingBytes:
-            what = fmt::format("answers to client '{}' that it has not read yet reach {} = {} "
-                               "bytes; read them first",
-                               client, name, v);
+            what = fmt::format(
+                "answers to client '{}' that it has not read yet reach {} = {} "
+                "bytes; read them first",
+                client, name, v);
             break;
         case Limit::kPendingBytes:
-            what = fmt::format("answers not yet read by their clients reach {} = {} bytes; "
-                               "retry later",
-                               name, v);
+            what = fmt::format(
+                "answers not yet read by their clients reach {} = {} bytes; "
+                "retry later",
+                name, v);
             break;
         default:
             what = fmt::format("client '{}' reached {} = {}", client, name, v);
@@ -114,9 +122,9 @@ void AddRetryHint(grpc::ServerContextBase& context, const Refusal& refusal) {
 }
 
 grpc::Status Unparsable(const char* type, size_t bytes) {
-    return Make(grpc::StatusCode::INVALID_ARGUMENT,
-                fmt::format("terrain service: a {}-byte message does not parse as {}", bytes,
-                            type));
+    return Make(
+        grpc::StatusCode::INVALID_ARGUMENT,
+        fmt::format("terrain service: a {}-byte message does not parse as {}", bytes, type));
 }
 
 grpc::Status AnswerTooLarge(const char* rpc, size_t bytes, uint64_t limit) {

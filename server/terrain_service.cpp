@@ -16,8 +16,7 @@ namespace {
 constexpr std::chrono::milliseconds kSweepPeriod{1000};
 
 // A Follow stream refused at its start: finished at once with `status`, reads nothing.
-class RefusedStream final
-    : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
+class RefusedStream final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
   public:
     explicit RefusedStream(const grpc::Status& status) { Finish(status); }
     void OnDone() override { delete this; }
@@ -33,7 +32,8 @@ TerrainServiceImpl::TerrainServiceImpl(std::shared_ptr<const Catalogue> catalogu
       accounts_(config_, *metrics_, FollowStream::kSessionBytes),
       housekeeper_(kSweepPeriod, [this] {
           accounts_.ForgetIdle(ClientAccounts::Clock::now());
-          trimmer_.Observe(metrics_->Sessions(), static_cast<int64_t>(accounts_.total_pending_bytes()),
+          trimmer_.Observe(metrics_->Sessions(),
+                           static_cast<int64_t>(accounts_.total_pending_bytes()),
                            static_cast<int64_t>(metrics_->OpenStreams()) +
                                static_cast<int64_t>(accounts_.total_unary_calls()));
       }) {}
@@ -66,8 +66,8 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::Unary(grpc::CallbackServerContext*
     grpc::ByteBuffer copy(*request_bytes);  // Deserialize consumes its buffer
     if (!grpc::SerializationTraits<Request>::Deserialize(&copy, &request).ok()) {
         metrics_->CountUnparsable();
-        call->Respond(Unparsable(Request::descriptor()->full_name().c_str(),
-                                 request_bytes->Length()));
+        call->Respond(
+            Unparsable(Request::descriptor()->full_name().c_str(), request_bytes->Length()));
         return call;
     }
     Response response;
@@ -103,8 +103,8 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::GetTerrainInfo(grpc::CallbackServe
                                                              grpc::ByteBuffer* response) {
     return Unary<v1::GetTerrainInfoRequest, v1::GetTerrainInfoResponse>(
         context, Scope::kInfo, "GetTerrainInfo", request, response,
-        [this](const v1::GetTerrainInfoRequest& in, v1::GetTerrainInfoResponse& out,
-               ClientAccount&, std::optional<Refusal>&) {
+        [this](const v1::GetTerrainInfoRequest& in, v1::GetTerrainInfoResponse& out, ClientAccount&,
+               std::optional<Refusal>&) {
             return AnswerGetTerrainInfo(*catalogue_.Get(), config_, in, out);
         });
 }

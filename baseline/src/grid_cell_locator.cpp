@@ -42,8 +42,8 @@ LocateResult GridCellLocator::Follow(Session&, Vec2 p) const {
     const double ha = h[0], hb = h[1], hd = h[columns_], he = h[columns_ + 1];
     // The cell is split from a = (c, r) to e = (c + 1, r + 1): slot 0 (a, b, e) holds b.
     const uint32_t slot = fu >= fv ? 0 : 1;
-    result.height = slot == 0 ? ha + fu * (hb - ha) + fv * (he - hb)
-                              : ha + fu * (he - hd) + fv * (hd - ha);
+    result.height =
+        slot == 0 ? ha + fu * (hb - ha) + fv * (he - hb) : ha + fu * (he - hd) + fv * (hd - ha);
     result.triangle = 2 * (r * (columns_ - 1) + c) + slot;
     result.status = LocateStatus::kOk;
     result.cost.triangle_tests = 1;
@@ -52,8 +52,6 @@ LocateResult GridCellLocator::Follow(Session&, Vec2 p) const {
     return result;
 }
 
-Locator::Found GridCellLocator::Find(const Session&, LatticePoint, LocateCost&) const {
-    return {};
-}
+Locator::Found GridCellLocator::Find(const Session&, LatticePoint, LocateCost&) const { return {}; }
 
 }  // namespace terrain

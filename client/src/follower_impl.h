@@ -107,15 +107,15 @@ class Follower::Impl {
     std::deque<Message> in_flight_;  // written on the current stream, unanswered, in order
     // When the stream last made progress: a response, or a write into an empty in_flight_.
     Clock::time_point progress_at_ = Clock::now();
-    uint64_t pending_ = 0;           // updates sent and not yet answered
-    Stream* stream_ = nullptr;       // the stream taking writes; null while there is none
-    std::vector<Stream*> open_;      // every stream not yet done (stream_ and dying ones)
+    uint64_t pending_ = 0;       // updates sent and not yet answered
+    Stream* stream_ = nullptr;   // the stream taking writes; null while there is none
+    std::vector<Stream*> open_;  // every stream not yet done (stream_ and dying ones)
     uint64_t streams_opened_ = 0;
     std::optional<Clock::time_point> outage_since_ = Clock::now();  // no working stream since
     bool answered_since_open_ = false;  // the current stream has answered: reset the backoff
     bool stopping_ = false;
     bool failed_ = false;
-    grpc::Status last_break_;  // how the last stream ended
+    grpc::Status last_break_;                // how the last stream ended
     std::chrono::milliseconds pushback_{0};  // the server's wait before the next stream
     FollowerStats stats_;
 

@@ -67,7 +67,8 @@ std::string EscapeForMessage(std::string_view text) {
             AppendEscaped(out, static_cast<uint8_t>(text[i]));
             ++i;
         } else if (IsControl(text, i, length)) {
-            for (size_t k = 0; k < length; ++k) AppendEscaped(out, static_cast<uint8_t>(text[i + k]));
+            for (size_t k = 0; k < length; ++k)
+                AppendEscaped(out, static_cast<uint8_t>(text[i + k]));
             i += length;
         } else {
             out.append(text.substr(i, length));

@@ -7,7 +7,6 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
-
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
@@ -20,8 +19,8 @@
 #include <vector>
 
 #include "terrain/load_error.h"
-#include "terrain/pack.h"
 #include "terrain/mosaic.h"
+#include "terrain/pack.h"
 #include "terrain/prepare.h"
 #include "terrain/raster_reader.h"
 #include "terrain/text_safety.h"
@@ -231,11 +230,12 @@ int main(int argc, char** argv) {
         "Grids become two triangles a cell, split from sample (c, r) to (c+1, r+1); nodata\n"
         "samples become holes. Both layouts answer the same heights bit for bit; triangle ids\n"
         "differ (the grid's come from cells).");
-    build->add_option("INPUT", inputs,
-                      "A raster GDAL opens (GeoTIFF, SRTM .hgt, ESRI ASCII grid, a VRT, ...), "
-                      "LandXML (.xml), Wavefront OBJ (.obj), PLY (.ply) or an OGR vector TIN "
-                      "(e.g. GeoPackage). Several rasters, a folder of them or a glob ('tiles/"
-                      "*.hgt') make one seamless mosaic (OUTPUT.vrt, kept beside the pack)")
+    build
+        ->add_option("INPUT", inputs,
+                     "A raster GDAL opens (GeoTIFF, SRTM .hgt, ESRI ASCII grid, a VRT, ...), "
+                     "LandXML (.xml), Wavefront OBJ (.obj), PLY (.ply) or an OGR vector TIN "
+                     "(e.g. GeoPackage). Several rasters, a folder of them or a glob ('tiles/"
+                     "*.hgt') make one seamless mosaic (OUTPUT.vrt, kept beside the pack)")
         ->required();
     build->add_option("-o,--output", output, "The pack's folder (created)")->required();
     std::string layout = "auto";
@@ -251,11 +251,13 @@ int main(int argc, char** argv) {
     build->add_option("--band", o.band, "Raster band")
         ->check(CLI::Range(1, std::numeric_limits<int>::max()))
         ->capture_default_str();
-    build->add_option("--tin-error", o.tin_max_error,
-                      "Rasters: simplify to a TIN within E (height units) by greedy insertion")
+    build
+        ->add_option("--tin-error", o.tin_max_error,
+                     "Rasters: simplify to a TIN within E (height units) by greedy insertion")
         ->check(AtLeast(1e-9));
-    build->add_option("--tin-triangles", o.tin_triangles,
-                      "Rasters: simplify to a TIN of N triangles")
+    build
+        ->add_option("--tin-triangles", o.tin_triangles,
+                     "Rasters: simplify to a TIN of N triangles")
         ->check(CLI::Range(uint64_t{2}, std::numeric_limits<uint64_t>::max()));
     build->add_option("--blocked", o.blocked_polygons,
                       "OGR polygon layer: triangles under it are blocked");
@@ -263,13 +265,15 @@ int main(int argc, char** argv) {
                       "Raster: non-zero cells mark triangles blocked");
     build->add_option("--materials", o.materials,
                       "Raster: class id (0..127) per triangle from the cell under it");
-    build->add_option("--shard-size", o.shard_size,
-                      "Shard side in the source CRS's units (default: ~2^20 triangles)")
+    build
+        ->add_option("--shard-size", o.shard_size,
+                     "Shard side in the source CRS's units (default: ~2^20 triangles)")
         ->check(AtLeast(1e-9));
-    build->add_option("--max-memory", o.max_memory_bytes,
-                      "Refuse inputs that would need more memory than BYTES to build (suffixes "
-                      "k, M, G: powers of 1024; default: half of this machine's memory, " +
-                          terrain::FormatBytes(double(terrain::DefaultMemoryBudget())) + ")")
+    build
+        ->add_option("--max-memory", o.max_memory_bytes,
+                     "Refuse inputs that would need more memory than BYTES to build (suffixes "
+                     "k, M, G: powers of 1024; default: half of this machine's memory, " +
+                         terrain::FormatBytes(double(terrain::DefaultMemoryBudget())) + ")")
         ->transform(CLI::AsSizeValue(false))
         ->type_name("BYTES");
 
@@ -284,8 +288,10 @@ int main(int argc, char** argv) {
     const std::string first = argc > 1 ? argv[1] : "";
     if (!first.empty() && first[0] != '-' && first != "build" && first != "info" &&
         first != "verify") {
-        std::fprintf(stderr, "tf-pack: unknown command '%s' (build, info, verify; see tf-pack "
-                     "--help)\n", Safe(argv[1]).c_str());
+        std::fprintf(stderr,
+                     "tf-pack: unknown command '%s' (build, info, verify; see tf-pack "
+                     "--help)\n",
+                     Safe(argv[1]).c_str());
         return kUsageError;
     }
     try {

@@ -10,20 +10,20 @@ namespace {
 TEST(TextSafety, ValidUtf8IsRecognised) {
     EXPECT_TRUE(IsValidUtf8(""));
     EXPECT_TRUE(IsValidUtf8("plain ASCII"));
-    EXPECT_TRUE(IsValidUtf8("H\xC3\xA4meenlinna"));     // ä
-    EXPECT_TRUE(IsValidUtf8("\xE2\x82\xAC"));           // €
-    EXPECT_TRUE(IsValidUtf8("\xF0\x9F\x97\xBA"));       // U+1F5FA, four bytes
-    EXPECT_TRUE(IsValidUtf8("\xF4\x8F\xBF\xBF"));       // U+10FFFF, the last code point
+    EXPECT_TRUE(IsValidUtf8("H\xC3\xA4meenlinna"));  // ä
+    EXPECT_TRUE(IsValidUtf8("\xE2\x82\xAC"));        // €
+    EXPECT_TRUE(IsValidUtf8("\xF0\x9F\x97\xBA"));    // U+1F5FA, four bytes
+    EXPECT_TRUE(IsValidUtf8("\xF4\x8F\xBF\xBF"));    // U+10FFFF, the last code point
 }
 
 TEST(TextSafety, MalformedUtf8IsRefused) {
-    EXPECT_FALSE(IsValidUtf8("H\xE4meenlinna"));        // Latin-1 ä
-    EXPECT_FALSE(IsValidUtf8("\xC0\xAF"));              // overlong '/'
-    EXPECT_FALSE(IsValidUtf8("\xE0\x80\xAF"));          // overlong, three bytes
-    EXPECT_FALSE(IsValidUtf8("\xED\xA0\x80"));          // a UTF-16 surrogate
-    EXPECT_FALSE(IsValidUtf8("\xF4\x90\x80\x80"));      // above U+10FFFF
-    EXPECT_FALSE(IsValidUtf8("\xE2\x82"));              // truncated
-    EXPECT_FALSE(IsValidUtf8("\x80"));                  // a lone continuation byte
+    EXPECT_FALSE(IsValidUtf8("H\xE4meenlinna"));    // Latin-1 ä
+    EXPECT_FALSE(IsValidUtf8("\xC0\xAF"));          // overlong '/'
+    EXPECT_FALSE(IsValidUtf8("\xE0\x80\xAF"));      // overlong, three bytes
+    EXPECT_FALSE(IsValidUtf8("\xED\xA0\x80"));      // a UTF-16 surrogate
+    EXPECT_FALSE(IsValidUtf8("\xF4\x90\x80\x80"));  // above U+10FFFF
+    EXPECT_FALSE(IsValidUtf8("\xE2\x82"));          // truncated
+    EXPECT_FALSE(IsValidUtf8("\x80"));              // a lone continuation byte
     EXPECT_FALSE(IsValidUtf8("\xFF"));
 }
 

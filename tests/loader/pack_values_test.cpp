@@ -3,9 +3,9 @@
 // OpenPack (with checksums; the lazy mode checks only the manifest and headers) and VerifyPack
 // with a message that names the file and the fault. And no file that is not a regular one may
 // make an open block.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -110,8 +110,7 @@ TEST_F(PackValues, LatticeCoordinateBeyondTheLimitIsRefused) {
     });
     const uint32_t v = ReadPackInfo(dir_).shards[1].shard.first_vertex + 5;
     ExpectRefused("shard-00001.tfp",
-                  "vertex " + std::to_string(v) + " lies at lattice position (536870913",
-                  false);
+                  "vertex " + std::to_string(v) + " lies at lattice position (536870913", false);
 }
 
 TEST_F(PackValues, VertexOutsideTheBoundsIsRefused) {
@@ -140,7 +139,8 @@ TEST_F(PackValues, TriangleNamingAVertexOutOfRangeIsNamed) {
 }
 
 TEST_F(PackValues, BadQuantumIsRefusedAtEveryOpen) {
-    for (const double q : {std::nan(""), 0.0, -0.25, 3.0, std::ldexp(1.0, -1074), double{INFINITY}}) {
+    for (const double q :
+         {std::nan(""), 0.0, -0.25, 3.0, std::ldexp(1.0, -1074), double{INFINITY}}) {
         Write(false);
         EditManifest([&](PackInfo& info) { info.frame.quantum = q; });
         ExpectRefused("manifest.tfp", "is not a finite, positive power of two", true);
@@ -282,10 +282,17 @@ TEST_F(PackValues, RandomDamageUnderValidChecksumsOpensOrIsAPackError) {
         for (int i = 0; i < edits && !bytes.empty(); ++i) {
             const size_t at = rng() % bytes.size();
             switch (rng() % 4) {
-                case 0: bytes[at] = static_cast<char>(rng()); break;
-                case 1: bytes[at] = static_cast<char>(0xFF); break;
-                case 2: bytes.resize(at); break;
-                default: bytes.insert(at, std::string(1 + rng() % 9, static_cast<char>(rng())));
+                case 0:
+                    bytes[at] = static_cast<char>(rng());
+                    break;
+                case 1:
+                    bytes[at] = static_cast<char>(0xFF);
+                    break;
+                case 2:
+                    bytes.resize(at);
+                    break;
+                default:
+                    bytes.insert(at, std::string(1 + rng() % 9, static_cast<char>(rng())));
             }
         }
     };
@@ -339,8 +346,8 @@ TEST(PackShards, AShardThatOwnsNoVertexPadsWithARealOne) {
     // A coarse TIN over many small shards: some shards hold triangles all of whose corners
     // belong to earlier shards. The last such shard's padding named a vertex past the last one,
     // so tf-pack wrote a pack that OpenPack refused ("names vertex 356352, out of range").
-    PreparedTerrain prepared = PrepareTerrain(
-        {.input = TERRAIN_DEFAULT_GRID, .tin_triangles = 500, .shard_size = 2000});
+    PreparedTerrain prepared =
+        PrepareTerrain({.input = TERRAIN_DEFAULT_GRID, .tin_triangles = 500, .shard_size = 2000});
     const MeshTables& t = prepared.terrain.mesh.tables();
     bool empty_shard = false;
     for (const MeshShard& s : t.shards) empty_shard = empty_shard || s.vertex_count == 0;

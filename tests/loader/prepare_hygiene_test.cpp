@@ -106,9 +106,8 @@ TEST(PrepareBudget, ASparseTiffDeclaringAGigasampleIsRefusedBeforeAnyAllocation)
     // Refused from the header: the process never held the 4 GiB of heights.
     EXPECT_LT(peak.mib(), 200) << message;
 
-    const std::string explicit_budget = LoadErrorOf([&] {
-        (void)PrepareTerrain({.input = path, .max_memory_bytes = uint64_t{12} << 30});
-    });
+    const std::string explicit_budget = LoadErrorOf(
+        [&] { (void)PrepareTerrain({.input = path, .max_memory_bytes = uint64_t{12} << 30}); });
     EXPECT_TRUE(Contains(explicit_budget, "over the memory budget of 12 GiB (--max-memory)"))
         << explicit_budget;
     EXPECT_LT(peak.mib(), 200);
@@ -120,8 +119,9 @@ TEST(PrepareBudget, ReadingAloneAndSideRastersHaveTheirOwnEstimate) {
     // 2^26 samples: 256 MiB of heights and a 32 MiB row buffer.
     const std::string message =
         LoadErrorOf([&] { (void)ReadRaster(path, {.max_memory_bytes = 100 << 20}); });
-    EXPECT_TRUE(Contains(message, "8192 x 8192 samples (6.71e+07) would need about 288 MiB to "
-                                  "read, over the memory budget of 100 MiB (--max-memory)"))
+    EXPECT_TRUE(Contains(message,
+                         "8192 x 8192 samples (6.71e+07) would need about 288 MiB to "
+                         "read, over the memory budget of 100 MiB (--max-memory)"))
         << message;
     // A mask read within the build's budget.
     const std::string dem = SmallDem(Temp("dem.tif"), 0, 0);
@@ -149,11 +149,11 @@ namespace terrain {
 namespace {
 
 TEST(PrepareGeotransform, AHugePixelSizeIsNamedAsTheUsersMistake) {
-    const std::string path =
-        WriteTiff(Temp("dem.tif"), 1000, 1000, {0, 1e300, 0, 0, 0, -1e300});
+    const std::string path = WriteTiff(Temp("dem.tif"), 1000, 1000, {0, 1e300, 0, 0, 0, -1e300});
     const std::string message = LoadErrorOf([&] { (void)PrepareTerrain({.input = path}); });
-    EXPECT_EQ(message, path + ": pixel size 1e+300 x 1e+300 makes the raster 1e+303 units wide: "
-                              "not a usable geotransform");
+    EXPECT_EQ(message, path +
+                           ": pixel size 1e+300 x 1e+300 makes the raster 1e+303 units wide: "
+                           "not a usable geotransform");
 }
 
 TEST(PrepareGeotransform, EveryUnusableGeotransformSaysSo) {
@@ -162,7 +162,7 @@ TEST(PrepareGeotransform, EveryUnusableGeotransformSaysSo) {
         std::string fault;
     };
     // A VRT states its geotransform as text, so it can hold what a GeoTIFF cannot (zero, NaN).
-    const auto vrt = [](const std::string& path, const double (&gt)[6]) {
+    const auto vrt = [](const std::string& path, const double(&gt)[6]) {
         std::ofstream out(path);
         out << "<VRTDataset rasterXSize=\"1000\" rasterYSize=\"1000\"><GeoTransform>";
         for (int i = 0; i < 6; ++i) out << (i ? ", " : "") << gt[i];
@@ -172,8 +172,9 @@ TEST(PrepareGeotransform, EveryUnusableGeotransformSaysSo) {
     const Case cases[] = {
         {{0, 0, 0, 0, 0, -1}, "pixel size 0 x 1 is zero: not a usable geotransform"},
         {{0, 1, 0, 0, 0, 1e13}, "pixel size 1 x 1e+13 makes the raster 1e+16 units high"},
-        {{1e300, 1, 0, 0, 0, -1}, "the raster spans x 1e+300 .. 1e+300, y -1e+03 .. 0: "
-                                  "coordinates beyond 1e+15 units: not a usable geotransform"},
+        {{1e300, 1, 0, 0, 0, -1},
+         "the raster spans x 1e+300 .. 1e+300, y -1e+03 .. 0: "
+         "coordinates beyond 1e+15 units: not a usable geotransform"},
         {{std::nan(""), 1, 0, 0, 0, -1}, "origin (nan, 0), pixel size 1 x 1 has a non-finite term"},
         {{0, INFINITY, 0, 0, 0, -1}, "has a non-finite term: not a usable geotransform"},
         {{5e8, 1e-9, 0, 0, 0, -1e-9},
@@ -191,8 +192,9 @@ TEST(PrepareCoordinates, TinCoordinatesBeyondAnyTerrainAreNamed) {
     const std::string path = Temp("far.obj");
     std::ofstream(path) << "v 0 0 0\nv 1e300 0 1\nv 0 1e300 2\nf 1 2 3\n";
     const std::string message = LoadErrorOf([&] { (void)PrepareTerrain({.input = path}); });
-    EXPECT_EQ(message, path + ": non-finite point: point 1 lies at (1e+300, 0), beyond the 1e15 "
-                              "units a terrain's coordinates may reach");
+    EXPECT_EQ(message, path +
+                           ": non-finite point: point 1 lies at (1e+300, 0), beyond the 1e15 "
+                           "units a terrain's coordinates may reach");
 }
 
 TEST(PrepareCoordinates, HeightsBeyondAFloatAreRefusedNotStoredAsInfinity) {
@@ -211,8 +213,8 @@ namespace {
 
 TEST(PrepareSideFiles, AMaskThatMissesTheTerrainFailsAndOneThatCoversPartOfItWarns) {
     const std::string dem = SmallDem(Temp("dem.tif"));  // x 1000..1040, y 1960..2000
-    const std::string far = WriteTiff(Temp("far.tif"), 4, 4, {0, 10, 0, 40, 0, -10},
-                                      std::vector<float>(16, 1));
+    const std::string far =
+        WriteTiff(Temp("far.tif"), 4, 4, {0, 10, 0, 40, 0, -10}, std::vector<float>(16, 1));
     const std::string message =
         LoadErrorOf([&] { (void)PrepareTerrain({.input = dem, .blocked_mask = far}); });
     EXPECT_TRUE(Contains(message, far + ": the blocked-area mask covers x 0 .. 40, y 0 .. 40, "
@@ -224,13 +226,13 @@ TEST(PrepareSideFiles, AMaskThatMissesTheTerrainFailsAndOneThatCoversPartOfItWar
     EXPECT_TRUE(Contains(classes, far + ": the class raster covers")) << classes;
 
     // The western half of the terrain.
-    const std::string half = WriteTiff(Temp("half.tif"), 2, 4, {1000, 10, 0, 2000, 0, -10},
-                                       std::vector<float>(8, 1));
+    const std::string half =
+        WriteTiff(Temp("half.tif"), 2, 4, {1000, 10, 0, 2000, 0, -10}, std::vector<float>(8, 1));
     std::vector<std::string> warnings;
-    const PreparedTerrain prepared = PrepareTerrain(
-        {.input = dem,
-         .blocked_mask = half,
-         .warning = [&](std::string_view w) { warnings.emplace_back(w); }});
+    const PreparedTerrain prepared =
+        PrepareTerrain({.input = dem, .blocked_mask = half, .warning = [&](std::string_view w) {
+                            warnings.emplace_back(w);
+                        }});
     EXPECT_TRUE(prepared.terrain.mesh.has_blocked());
     ASSERT_EQ(warnings.size(), 1u);
     EXPECT_TRUE(Contains(warnings[0], half + " covers 9 of the terrain's 18 triangles; the "
@@ -244,7 +246,8 @@ TEST(PrepareSideFiles, AMaskThatMissesTheTerrainFailsAndOneThatCoversPartOfItWar
 namespace terrain {
 namespace {
 
-const char* kGrid = "ncols 3\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 10\n1 2 3\n4 5 6\n7 8 9\n";
+const char* kGrid =
+    "ncols 3\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 10\n1 2 3\n4 5 6\n7 8 9\n";
 
 TEST(PrepareUtf8, ALatinOneFileNameIsEscapedIntoThePackAndServesAsUtf8) {
     const std::string dir = Temp("latin1");

@@ -38,10 +38,8 @@ void ExpectEscaped(const std::string& message, const std::string& escaped) {
 }
 
 TEST(ReaderMessages, ObjLineWithATerminalEscapeIsShownEscaped) {
-    const std::string message =
-        ErrorAfterPath("escape.obj", "v 0 0 0\nv 1 0 \x1B[2J\n", [](const std::string& p) {
-            (void)ReadObj(p);
-        });
+    const std::string message = ErrorAfterPath("escape.obj", "v 0 0 0\nv 1 0 \x1B[2J\n",
+                                               [](const std::string& p) { (void)ReadObj(p); });
     ExpectEscaped(message, ":2: '\\x1B[2J' is not a finite number");
 }
 
@@ -54,9 +52,9 @@ TEST(ReaderMessages, PlyLineWithATerminalEscapeIsShownEscaped) {
         ErrorAfterPath("escape.ply", ply, [](const std::string& p) { (void)ReadPly(p); });
     ExpectEscaped(message, "'\\x1B]0;owned\\x07' is not a number ('z')");
     // A header line too.
-    const std::string header = ErrorAfterPath(
-        "escape_header.ply", "ply\nformat ascii 1.0\n\x1B[31mred\n",
-        [](const std::string& p) { (void)ReadPly(p); });
+    const std::string header =
+        ErrorAfterPath("escape_header.ply", "ply\nformat ascii 1.0\n\x1B[31mred\n",
+                       [](const std::string& p) { (void)ReadPly(p); });
     ExpectEscaped(header, "'\\x1B[31mred' is not a PLY header keyword");
 }
 
@@ -65,7 +63,8 @@ TEST(ReaderMessages, LandXmlTextWithAC1ControlIsShownEscaped) {
     // terminal in 8-bit mode reads as ESC [.
     const std::string xml =
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<LandXML><Surfaces><Surface name=\"g\">"
-        "<Definition surfType=\"TIN\"><Pnts>\n<P id=\"1\">1 2 \xC2\x9B" "2J</P>\n"
+        "<Definition surfType=\"TIN\"><Pnts>\n<P id=\"1\">1 2 \xC2\x9B"
+        "2J</P>\n"
         "</Pnts><Faces/></Definition></Surface></Surfaces></LandXML>\n";
     const std::string message =
         ErrorAfterPath("escape.xml", xml, [](const std::string& p) { (void)ReadLandXml(p); });
@@ -215,8 +214,11 @@ TEST(ReaderInputs, RandomDamageToTextFormatsIsALoadErrorOrATerrain) {
         {"fuzz.obj", &obj, [](const std::string& p) { (void)ReadObj(p); }},
         {"fuzz.xml", &xml, [](const std::string& p) { (void)ReadLandXml(p); }},
     };
-    const char* tokens[] = {"-1", "4294967295", "99999999999999999999", "nan", "1e999", " ",
-                            "\n", "\\", "/", "<", "&#0;", "\x80", "\xFF\xFE", "0"};
+    const char* tokens[] = {"-1",       "4294967295", "99999999999999999999",
+                            "nan",      "1e999",      " ",
+                            "\n",       "\\",         "/",
+                            "<",        "&#0;",       "\x80",
+                            "\xFF\xFE", "0"};
     std::mt19937_64 rng(7);
     for (const Format& f : formats) {
         for (int round = 0; round < 300; ++round) {
@@ -225,10 +227,17 @@ TEST(ReaderInputs, RandomDamageToTextFormatsIsALoadErrorOrATerrain) {
             for (int i = 0; i < edits; ++i) {
                 const size_t at = rng() % text.size();
                 switch (rng() % 4) {
-                    case 0: text[at] = static_cast<char>(rng()); break;
-                    case 1: text.erase(at, 1 + rng() % 8); break;
-                    case 2: text.insert(at, tokens[rng() % std::size(tokens)]); break;
-                    default: text.resize(at);
+                    case 0:
+                        text[at] = static_cast<char>(rng());
+                        break;
+                    case 1:
+                        text.erase(at, 1 + rng() % 8);
+                        break;
+                    case 2:
+                        text.insert(at, tokens[rng() % std::size(tokens)]);
+                        break;
+                    default:
+                        text.resize(at);
                 }
                 if (text.empty()) text = "x";
             }

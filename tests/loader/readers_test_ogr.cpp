@@ -389,17 +389,17 @@ MeshInput FarGrid() {
 }
 
 TEST(BlockedAreas, AMaskOrClassRasterThatMissesTheTerrainIsAnErrorNamingBothExtents) {
-    const std::string path = WriteRaster("far_mask.tif", 4, 6, GDT_Byte,
-                                         std::vector<double>(24, 1), {});
+    const std::string path =
+        WriteRaster("far_mask.tif", 4, 6, GDT_Byte, std::vector<double>(24, 1), {});
     MeshInput mesh = FarGrid();
     std::string message = LoadErrorOf([&] { MarkBlockedByMask(mesh, path); });
     EXPECT_TRUE(Contains(message, path + ": the blocked-area mask covers x 40 .. 120, y -20 .. "
                                          "100, which does not overlap the terrain (x 1000000 .. "
                                          "1000100, y 5000000 .. 5000100)"))
         << message;
-    EXPECT_TRUE(mesh.attributes.empty() || std::none_of(mesh.attributes.begin(),
-                                                       mesh.attributes.end(),
-                                                       [](auto a) { return a.bits != 0; }));
+    EXPECT_TRUE(mesh.attributes.empty() ||
+                std::none_of(mesh.attributes.begin(), mesh.attributes.end(),
+                             [](auto a) { return a.bits != 0; }));
     message = LoadErrorOf([&] { SetMaterialsFromRaster(mesh, path); });
     EXPECT_TRUE(Contains(message, path + ": the class raster covers x 40 .. 120")) << message;
     // Overlapping in part: no error, and the count tells how much (prepare warns).

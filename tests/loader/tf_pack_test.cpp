@@ -28,8 +28,7 @@ std::string Quote(const std::string& arg) {
 
 std::string Temp(const std::string& name) {
     const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    return (fs::path(::testing::TempDir()) /
-            (std::string("tf_pack.") + test->name() + "." + name))
+    return (fs::path(::testing::TempDir()) / (std::string("tf_pack.") + test->name() + "." + name))
         .string();
 }
 
@@ -61,8 +60,7 @@ TEST(TfPack, AMosaicOfTilesThatDoNotExistFailsNamingTheFirst) {
     // Several inputs are one mosaic (tests/loader/mosaic_test.cpp builds real ones).
     const Outcome run = TfPack({"build", "a.tif", "b.tif", "-o", "x.pack"});
     EXPECT_EQ(run.code, 1) << run.err;
-    EXPECT_TRUE(Contains(run.err, "a.tif: no such file (a mosaic tile)"))
-        << run.err;
+    EXPECT_TRUE(Contains(run.err, "a.tif: no such file (a mosaic tile)")) << run.err;
 }
 
 TEST(TfPack, UsageErrorsExit2WithAMessage) {
@@ -106,9 +104,9 @@ TEST(TfPack, HelpExits0AndListsEveryOption) {
 TEST(TfPack, BuildInfoVerifyWithEveryOptionAndFaultsExit1) {
     const std::string pack = Temp("grid.pack");
     fs::remove_all(pack);
-    const Outcome build = TfPack({"build", TERRAIN_DEFAULT_GRID, "-o", pack, "--band", "1",
-                              "--tin-triangles", "500", "--shard-size", "2000", "--max-memory",
-                              "1G"});
+    const Outcome build =
+        TfPack({"build", TERRAIN_DEFAULT_GRID, "-o", pack, "--band", "1", "--tin-triangles", "500",
+                "--shard-size", "2000", "--max-memory", "1G"});
     ASSERT_EQ(build.code, 0) << build.err;
     EXPECT_TRUE(Contains(build.out, ": 49") || Contains(build.out, "triangles")) << build.out;
     const Outcome info = TfPack({"info", pack});
@@ -124,11 +122,12 @@ TEST(TfPack, BuildInfoVerifyWithEveryOptionAndFaultsExit1) {
 
 TEST(TfPack, MaxMemoryRefusesAnInputFromItsDeclaredSize) {
     // The bundled 237 x 188 grid needs about 16 MiB to build.
-    const Outcome run = TfPack({"build", TERRAIN_DEFAULT_GRID, "-o", Temp("x.pack"), "--max-memory",
-                            "4M"});
+    const Outcome run =
+        TfPack({"build", TERRAIN_DEFAULT_GRID, "-o", Temp("x.pack"), "--max-memory", "4M"});
     EXPECT_EQ(run.code, 1);
-    EXPECT_TRUE(Contains(run.err, "237 x 188 samples (4.46e+04) would need about 16.1 MiB to "
-                                  "build, over the memory budget of 4 MiB (--max-memory)"))
+    EXPECT_TRUE(Contains(run.err,
+                         "237 x 188 samples (4.46e+04) would need about 16.1 MiB to "
+                         "build, over the memory budget of 4 MiB (--max-memory)"))
         << run.err;
 }
 
@@ -140,7 +139,8 @@ TEST(TfPack, MessagesFromFilesAndArgumentsArePrintedEscaped) {
     EXPECT_TRUE(Contains(bad_line.err, ":2: '\\x1B[2J' is not a finite number")) << bad_line.err;
     EXPECT_EQ(bad_line.err.find('\x1B'), std::string::npos);
 
-    const Outcome bad_name = TfPack({"build", "/nonexistent/\x1B]0;x\x07.tif", "-o", Temp("x.pack")});
+    const Outcome bad_name =
+        TfPack({"build", "/nonexistent/\x1B]0;x\x07.tif", "-o", Temp("x.pack")});
     EXPECT_EQ(bad_name.code, 1);
     EXPECT_TRUE(Contains(bad_name.err, "/nonexistent/\\x1B]0;x\\x07.tif")) << bad_name.err;
     EXPECT_EQ(bad_name.err.find('\x1B'), std::string::npos);

@@ -12,11 +12,11 @@
 #include <random>
 #include <string>
 
+#include "catalogue.h"
 #include "gdal_grid.h"
+#include "served_terrain.h"
 #include "server.h"
 #include "server_test_support.h"
-#include "served_terrain.h"
-#include "catalogue.h"
 #include "terrain/pack.h"
 #include "terrain/prepare.h"
 
@@ -78,8 +78,8 @@ class GridLayoutServing : public ::testing::Test {
     template <typename Result>
     static void ExpectSameGround(const Result& grid, const Result& mesh, const std::string& where) {
         ASSERT_EQ(grid.status(), mesh.status()) << where;
-        EXPECT_TRUE(Same(grid.height(), mesh.height())) << where << ": " << grid.height()
-                                                        << " against " << mesh.height();
+        EXPECT_TRUE(Same(grid.height(), mesh.height()))
+            << where << ": " << grid.height() << " against " << mesh.height();
         EXPECT_TRUE(Same(grid.slope_degrees(), mesh.slope_degrees())) << where;
         EXPECT_EQ(grid.has_triangle(), mesh.has_triangle()) << where;
         EXPECT_TRUE(Same(grid.normal().x(), mesh.normal().x()) &&
@@ -211,7 +211,8 @@ TEST_F(GridLayoutServing, AHintOnTheGridResumesAtOneTestAndAStaleOneIsIgnored) {
     // Ids the grid does not have: beyond its cells, and (odd) a void's triangle is not one.
     *request.add_updates() = testkit::Update(8, 1, x, y);
     request.mutable_updates(1)->mutable_hint()->set_pack_id(hint.pack_id());
-    request.mutable_updates(1)->mutable_hint()->set_triangle(grid_->served->terrain.triangle_count());
+    request.mutable_updates(1)->mutable_hint()->set_triangle(
+        grid_->served->terrain.triangle_count());
     v1::FollowResponse response;
     ASSERT_TRUE(stream->Write(request) && stream->Read(&response));
     EXPECT_EQ(response.results(0).tests(), 1u);
@@ -244,8 +245,8 @@ TEST_F(GridLayoutServing, SamplePathAnswersAsTheMeshLayoutDoes) {
 }
 
 TEST(GridLayoutPack, MeshLocatorsAreRefusedWithTheWayOut) {
-    const std::string dir = std::filesystem::temp_directory_path() /
-                            ("grid-refuses-" + std::to_string(::getpid()));
+    const std::string dir =
+        std::filesystem::temp_directory_path() / ("grid-refuses-" + std::to_string(::getpid()));
     PrepareOptions options;
     options.input = TERRAIN_DEFAULT_GRID;
     options.layout = std::nullopt;  // tf-pack's default: a raster kept whole is a grid

@@ -96,8 +96,7 @@ TEST(LimitsTest, AClientOverItsUpdateRateIsRefusedWithARetryHint) {
     EXPECT_FALSE(stream->Read(&response));
     const grpc::Status status = stream->Finish();
     EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
-    EXPECT_NE(status.error_message().find("max_client_updates_per_second = 300"),
-              std::string::npos)
+    EXPECT_NE(status.error_message().find("max_client_updates_per_second = 300"), std::string::npos)
         << status.error_message();
     const std::string pushback = TrailerValue(context, kRetryPushbackTrailer);
     ASSERT_FALSE(pushback.empty());

@@ -69,9 +69,9 @@ TEST(ProtocolTest, AFollowMessageThatDoesNotParseEndsTheStreamWithInvalidArgumen
 TEST(ProtocolTest, AUnaryRequestThatDoesNotParseIsInvalidArgument) {
     auto running = Start({});
     grpc::GenericStub generic(ChannelTo(running->port));
-    for (const char* method : {"/terrain.v1.TerrainService/QueryHeights",
-                               "/terrain.v1.TerrainService/SamplePath",
-                               "/terrain.v1.TerrainService/GetTerrainInfo"}) {
+    for (const char* method :
+         {"/terrain.v1.TerrainService/QueryHeights", "/terrain.v1.TerrainService/SamplePath",
+          "/terrain.v1.TerrainService/GetTerrainInfo"}) {
         grpc::ClientContext context;
         grpc::ByteBuffer request = Bytes(kGarbage), response;
         std::promise<grpc::Status> done;
@@ -82,13 +82,13 @@ TEST(ProtocolTest, AUnaryRequestThatDoesNotParseIsInvalidArgument) {
         EXPECT_NE(status.error_message().find("does not parse"), std::string::npos) << method;
     }
     // Each call's slot goes back in its OnDone, just after the client has the answer.
-    EXPECT_TRUE(testkit::Eventually(
-        [&] { return running->service->accounts().total_unary_calls() == 0; }));
+    EXPECT_TRUE(
+        testkit::Eventually([&] { return running->service->accounts().total_unary_calls() == 0; }));
 }
 
 TEST(ProtocolTest, MetadataThatIsNotUtf8IsServedEscaped) {
     std::shared_ptr<ServedTerrain> served = testkit::MakeSmallTerrain();
-    served->metadata.source_name = "h\xE4me.asc";           // Latin-1
+    served->metadata.source_name = "h\xE4me.asc";             // Latin-1
     served->metadata.crs_name = "bad \x1B[2J name \xC0\xAF";  // an escape and an overlong form
     ServerConfig config;
     config.listen_address = "127.0.0.1:0";

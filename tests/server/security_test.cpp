@@ -141,8 +141,7 @@ TEST_F(TokenTest, ACallWithoutATokenIsUnauthenticated) {
     const grpc::Status status = Info(running_->port, {});
     EXPECT_EQ(status.error_code(), grpc::StatusCode::UNAUTHENTICATED);
     EXPECT_NE(status.error_message().find("authorization: Bearer"), std::string::npos);
-    EXPECT_EQ(OneFollow(ChannelTo(running_->port)).error_code(),
-              grpc::StatusCode::UNAUTHENTICATED);
+    EXPECT_EQ(OneFollow(ChannelTo(running_->port)).error_code(), grpc::StatusCode::UNAUTHENTICATED);
 }
 
 TEST_F(TokenTest, AnUnknownTokenIsUnauthenticated) {
@@ -180,8 +179,9 @@ TEST_F(TokenTest, TheTokenNamesTheClientForItsLimits) {
     EXPECT_NE(second.error_message().find("client 'token:alice'"), std::string::npos)
         << second.error_message();
     // Another client's streams are its own.
-    EXPECT_TRUE(OneFollow(ChannelTo(running_->port, Token("quentin-token-0123456789"))).error_code() ==
-                grpc::StatusCode::PERMISSION_DENIED);
+    EXPECT_TRUE(
+        OneFollow(ChannelTo(running_->port, Token("quentin-token-0123456789"))).error_code() ==
+        grpc::StatusCode::PERMISSION_DENIED);
     first.TryCancel();
 }
 
@@ -208,8 +208,8 @@ TEST(TokensFileTest, EveryFaultNamesTheFileAndLine) {
 }
 
 TEST(TokensFileTest, ScopesAreParsed) {
-    const std::string path =
-        TempFile("tokens", "a 0123456789abcdef0\nb 0123456789abcdef1 follow,query\nc 0123456789abcdef2 *\n");
+    const std::string path = TempFile(
+        "tokens", "a 0123456789abcdef0\nb 0123456789abcdef1 follow,query\nc 0123456789abcdef2 *\n");
     const std::vector<TokenEntry> tokens = ReadTokensFile(path);
     ASSERT_EQ(tokens.size(), 3u);
     const auto has = [](const TokenEntry& t, Scope s) {
@@ -243,8 +243,8 @@ TEST(SecurityConfigTest, LoopbackAddressesAreRecognised) {
          {"127.0.0.1:50051", "127.1.2.3:1", "localhost:50051", "[::1]:50051", "unix:/tmp/s"}) {
         EXPECT_TRUE(IsLoopbackAddress(loopback)) << loopback;
     }
-    for (const char* remote : {"0.0.0.0:50051", "[::]:50051", "10.0.0.1:50051", "myhost:50051",
-                               ":50051"}) {
+    for (const char* remote :
+         {"0.0.0.0:50051", "[::]:50051", "10.0.0.1:50051", "myhost:50051", ":50051"}) {
         EXPECT_FALSE(IsLoopbackAddress(remote)) << remote;
     }
 }

@@ -16,9 +16,9 @@
 #include <thread>
 #include <vector>
 
+#include "server_test_support.h"
 #include "terrain/locators.h"
 #include "terrain/v1/terrain.grpc.pb.h"
-#include "server_test_support.h"
 #include "test_meshes.h"
 
 namespace terrain::server {

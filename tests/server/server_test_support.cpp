@@ -53,8 +53,8 @@ v1::EntityUpdate Update(uint64_t id, uint64_t sequence, double x, double y) {
 }
 
 std::string HttpGet(int port, const std::string& path) {
-    return HttpExchange(port,
-                        "GET " + path + " HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n");
+    return HttpExchange(
+        port, "GET " + path + " HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n");
 }
 
 std::string HttpExchange(int port, const std::string& request) {
@@ -123,10 +123,10 @@ const std::string& TestCertificates() {
 }
 
 std::string TempFile(const std::string& name, const std::string& text) {
-    const std::string path = (std::filesystem::temp_directory_path() /
-                              (name + "-" + std::to_string(::getpid()) + "-" +
-                               std::to_string(std::rand())))
-                                 .string();
+    const std::string path =
+        (std::filesystem::temp_directory_path() /
+         (name + "-" + std::to_string(::getpid()) + "-" + std::to_string(std::rand())))
+            .string();
     std::ofstream(path) << text;
     return path;
 }

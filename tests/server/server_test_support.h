@@ -24,8 +24,8 @@ namespace terrain::server::testkit {
                                                    const std::string& locator = "nas");
 
 // A channel (its own connection) to 127.0.0.1:port with `security`.
-[[nodiscard]] std::shared_ptr<grpc::Channel> ChannelTo(int port,
-                                                       const client::ChannelSecurity& security = {});
+[[nodiscard]] std::shared_ptr<grpc::Channel> ChannelTo(
+    int port, const client::ChannelSecurity& security = {});
 [[nodiscard]] std::unique_ptr<v1::TerrainService::Stub> StubFor(
     int port, const client::ChannelSecurity& security = {});
 

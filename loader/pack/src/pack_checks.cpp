@@ -51,8 +51,9 @@ void CheckPadding(std::string_view page, const std::string& path) {
     std::memcpy(&h, page.data(), sizeof h);
     for (uint8_t b : h.reserved)
         if (b != 0)
-            Fail(path, "the header's reserved bytes (48..63) are not zero: corrupted, or a format "
-                       "this build does not know");
+            Fail(path,
+                 "the header's reserved bytes (48..63) are not zero: corrupted, or a format "
+                 "this build does not know");
     const size_t end = std::min<size_t>(page.size(), kPage);
     for (size_t i = sizeof(FileHeader); i < end; ++i)
         if (page[i] != 0)
@@ -68,8 +69,8 @@ void CheckManifestValues(const PackInfo& info, const std::string& path) {
     // The lattice needs a power of two: then snapping and ToWorld are exact scalings, and the
     // inverse is exact (the reader computes it; it must neither overflow nor round).
     int exponent = 0;
-    const bool power_of_two = std::isfinite(f.quantum) && f.quantum > 0 &&
-                              std::frexp(f.quantum, &exponent) == 0.5;
+    const bool power_of_two =
+        std::isfinite(f.quantum) && f.quantum > 0 && std::frexp(f.quantum, &exponent) == 0.5;
     if (!power_of_two || !std::isfinite(f.inverse_quantum) || f.quantum * f.inverse_quantum != 1)
         Fail(path, "bad manifest: the lattice quantum " + Num(f.quantum) +
                        " is not a finite, positive power of two with an exact inverse");
@@ -81,8 +82,7 @@ void CheckManifestValues(const PackInfo& info, const std::string& path) {
                            ", y " + Num(b.min_y) + " .. " + Num(b.max_y) + ") are not finite");
     if (!(b.min_x <= b.max_x && b.min_y <= b.max_y))
         Fail(path, "bad manifest: the bounds' minimum exceeds their maximum (x " + Num(b.min_x) +
-                       " .. " + Num(b.max_x) + ", y " + Num(b.min_y) + " .. " + Num(b.max_y) +
-                       ")");
+                       " .. " + Num(b.max_x) + ", y " + Num(b.min_y) + " .. " + Num(b.max_y) + ")");
     // The bounds on the lattice: the vertices in them must be within the limit that keeps the
     // int64 orientation predicates exact (one unit of slack for the snap).
     const double limit = double(TriangleMesh::kLatticeLimit) + 1;
@@ -116,9 +116,9 @@ void CheckManifestValues(const PackInfo& info, const std::string& path) {
     RequireUtf8(path, "vertical unit", m.vertical_unit);
     RequireUtf8(path, "vertical datum", m.vertical_datum);
     const Bounds& fp = m.footprint;
-    if (m.has_footprint && !(std::isfinite(fp.min_x) && std::isfinite(fp.min_y) &&
-                             std::isfinite(fp.max_x) && std::isfinite(fp.max_y) &&
-                             fp.min_x <= fp.max_x && fp.min_y <= fp.max_y)) {
+    if (m.has_footprint &&
+        !(std::isfinite(fp.min_x) && std::isfinite(fp.min_y) && std::isfinite(fp.max_x) &&
+          std::isfinite(fp.max_y) && fp.min_x <= fp.max_x && fp.min_y <= fp.max_y)) {
         throw PackError(path + ": the footprint is not a finite rectangle");
     }
     if (!m.lone_samples.WellFormed())
@@ -140,8 +140,8 @@ void CheckShardTables(const PackInfo& info, const MeshShard& s, const MeshVertex
     for (uint32_t v = s.first_vertex; v < s.first_vertex + s.vertex_count; ++v) {
         const MeshVertex& mv = vertices[v];
         if (!std::isfinite(mv.z))
-            Fail(path, "vertex " + std::to_string(v) + " has a non-finite height (" + Num(mv.z) +
-                           ")");
+            Fail(path,
+                 "vertex " + std::to_string(v) + " has a non-finite height (" + Num(mv.z) + ")");
         if (mv.xy.x < -limit || mv.xy.x > limit || mv.xy.y < -limit || mv.xy.y > limit)
             Fail(path, "vertex " + std::to_string(v) + " lies at lattice position (" +
                            std::to_string(mv.xy.x) + ", " + std::to_string(mv.xy.y) +

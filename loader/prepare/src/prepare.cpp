@@ -41,10 +41,9 @@ double AutoShardSize(const MeshInput& input) {
     }
     // sqrt(area / triangles * 2^20), as a product of square roots: the area of a wide footprint
     // overflows where its sides do not. BuildMesh refuses coordinates that are not usable.
-    const double side = std::sqrt(std::max(max_x - min_x, 1e-150)) *
-                        std::sqrt(std::max(max_y - min_y, 1e-150)) *
-                        std::sqrt(double(1u << 20) /
-                                  std::max<double>(1, double(input.triangles.size())));
+    const double side =
+        std::sqrt(std::max(max_x - min_x, 1e-150)) * std::sqrt(std::max(max_y - min_y, 1e-150)) *
+        std::sqrt(double(1u << 20) / std::max<double>(1, double(input.triangles.size())));
     return std::isfinite(side) ? side : 0;
 }
 
@@ -60,8 +59,8 @@ std::string NameOf(const std::string& path) {
 // another CRS, so text that is not UTF-8 is refused with the way out.
 void RequireUtf8(const std::string& input, const char* what, const std::string& text) {
     if (IsValidUtf8(text)) return;
-    throw LoadError(input + ": the " + what +
-                    " the file gives is not valid UTF-8 ('" + text.substr(0, 120) +
+    throw LoadError(input + ": the " + what + " the file gives is not valid UTF-8 ('" +
+                    text.substr(0, 120) +
                     "'): re-save its CRS definition (a .prj, the file's metadata) as UTF-8");
 }
 
@@ -89,11 +88,10 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     std::ostringstream options;
     options << "format=" << ToString(format);
     if (format == TerrainFormat::kRaster) {
-        RasterTerrain raster =
-            ReadRaster(o.input, {.band = o.band,
-                                 .max_memory_bytes = o.max_memory_bytes,
-                                 .bytes_per_sample = kBuildBytesPerSample,
-                                 .purpose = "build"});
+        RasterTerrain raster = ReadRaster(o.input, {.band = o.band,
+                                                    .max_memory_bytes = o.max_memory_bytes,
+                                                    .bytes_per_sample = kBuildBytesPerSample,
+                                                    .purpose = "build"});
         crs = raster.crs;
         options << " band=" << o.band;
         // The samples' rectangle: a point inside it without ground is a void.
@@ -142,15 +140,13 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     }
     if (!o.blocked_mask.empty()) {
         Stage(o, "marking blocked areas");
-        WarnPartial(o, o.blocked_mask,
-                    MarkBlockedByMask(input, o.blocked_mask, o.max_memory_bytes),
+        WarnPartial(o, o.blocked_mask, MarkBlockedByMask(input, o.blocked_mask, o.max_memory_bytes),
                     input.triangles.size(), "the others stay as they were (not blocked)");
         options << " blocked_mask=" << NameOf(o.blocked_mask);
     }
     if (!o.materials.empty()) {
         Stage(o, "reading materials");
-        WarnPartial(o, o.materials,
-                    SetMaterialsFromRaster(input, o.materials, o.max_memory_bytes),
+        WarnPartial(o, o.materials, SetMaterialsFromRaster(input, o.materials, o.max_memory_bytes),
                     input.triangles.size(), "the others keep class 0");
         options << " materials=" << NameOf(o.materials);
     }

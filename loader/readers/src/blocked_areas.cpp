@@ -282,10 +282,10 @@ uint64_t MarkBlockedByPolygons(MeshInput& mesh, const std::string& polygon_path,
     if (count == 0 && !centroids.empty()) {
         if (collector.areas().empty())
             throw LoadError(where + ": no polygon in the layer: nothing to block");
-        throw LoadError(where + ": its polygons (" + Extent(areas) +
-                        ") hold no triangle's centroid (the terrain: " +
-                        Extent(TerrainBounds(mesh)) +
-                        "): nothing would be blocked (is it in the terrain's CRS?)");
+        throw LoadError(
+            where + ": its polygons (" + Extent(areas) +
+            ") hold no triangle's centroid (the terrain: " + Extent(TerrainBounds(mesh)) +
+            "): nothing would be blocked (is it in the terrain's CRS?)");
     }
     mesh.attributes.resize(centroids.size());
     for (size_t t = 0; t < inside.size(); ++t) {
@@ -299,19 +299,20 @@ uint64_t MarkBlockedByMask(MeshInput& mesh, const std::string& mask_raster,
                            uint64_t max_memory_bytes) {
     return ForEachCellUnderCentroid(mesh, mask_raster, max_memory_bytes, "blocked-area mask",
                                     [&](size_t t, float v) {
-        TriangleAttributes& a = mesh.attributes[t];
-        if (v != 0) a = TriangleAttributes::Make(true, a.material());
-    });
+                                        TriangleAttributes& a = mesh.attributes[t];
+                                        if (v != 0)
+                                            a = TriangleAttributes::Make(true, a.material());
+                                    });
 }
 
 uint64_t SetMaterialsFromRaster(MeshInput& mesh, const std::string& class_raster,
                                 uint64_t max_memory_bytes) {
-    return ForEachCellUnderCentroid(mesh, class_raster, max_memory_bytes, "class raster",
-                                    [&](size_t t, float v) {
-        TriangleAttributes& a = mesh.attributes[t];
-        const float clamped = std::clamp(v, 0.0f, float{TriangleAttributes::kMaxClass});
-        a = TriangleAttributes::Make(a.blocked(), static_cast<uint8_t>(std::lround(clamped)));
-    });
+    return ForEachCellUnderCentroid(
+        mesh, class_raster, max_memory_bytes, "class raster", [&](size_t t, float v) {
+            TriangleAttributes& a = mesh.attributes[t];
+            const float clamped = std::clamp(v, 0.0f, float{TriangleAttributes::kMaxClass});
+            a = TriangleAttributes::Make(a.blocked(), static_cast<uint8_t>(std::lround(clamped)));
+        });
 }
 
 }  // namespace terrain

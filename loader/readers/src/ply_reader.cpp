@@ -338,8 +338,9 @@ void PlyReader::CheckHeader(uint64_t data_bytes) {
                                 std::to_string(e.count) + " entries, more than 2^32 - 1");
             for (const auto& [name, role] :
                  {std::pair{"x", Role::kX}, std::pair{"y", Role::kY}, std::pair{"z", Role::kZ}}) {
-                const auto it = std::find_if(e.properties.begin(), e.properties.end(),
-                                             [wanted = name](const Property& p) { return p.name == wanted; });
+                const auto it =
+                    std::find_if(e.properties.begin(), e.properties.end(),
+                                 [wanted = name](const Property& p) { return p.name == wanted; });
                 if (it == e.properties.end())
                     throw LoadError(At(e.line) + "element 'vertex' has no property '" + name + "'");
                 if (it->list) throw LoadError(At(it->line) + "'" + name + "' is a list");

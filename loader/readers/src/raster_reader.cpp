@@ -3,10 +3,10 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdlib>
-#include <fstream>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <limits>
 #include <vector>
 
@@ -58,16 +58,16 @@ void CheckGeoTransform(const std::string& path, const double (&gt)[6], int colum
                         " units " + (wide ? "wide" : "high") + unusable);
     }
     const double x1 = gt[0] + gt[1] * columns, y1 = gt[3] + gt[5] * rows;
-    const double reach = std::max({std::fabs(gt[0]), std::fabs(x1), std::fabs(gt[3]),
-                                   std::fabs(y1)});
+    const double reach =
+        std::max({std::fabs(gt[0]), std::fabs(x1), std::fabs(gt[3]), std::fabs(y1)});
     if (!(reach <= kMaxCoordinate))
         throw LoadError(path + ": the raster spans x " + Short(std::min(gt[0], x1)) + " .. " +
-                        Short(std::max(gt[0], x1)) + ", y " + Short(std::min(gt[3], y1)) +
-                        " .. " + Short(std::max(gt[3], y1)) + ": coordinates beyond " +
+                        Short(std::max(gt[0], x1)) + ", y " + Short(std::min(gt[3], y1)) + " .. " +
+                        Short(std::max(gt[3], y1)) + ": coordinates beyond " +
                         Short(kMaxCoordinate) + " units" + unusable);
     if (std::min(std::fabs(gt[1]), std::fabs(gt[5])) < reach * kMinRelativePixel)
-        throw LoadError(path + ": " + pixel + " is too small for coordinates near " +
-                        Short(reach) + " (samples would share positions)" + unusable);
+        throw LoadError(path + ": " + pixel + " is too small for coordinates near " + Short(reach) +
+                        " (samples would share positions)" + unusable);
 }
 
 }  // namespace
@@ -77,8 +77,8 @@ namespace {
 // The memory limit of this process's cgroup (a container's), when it has one: cgroup v2's
 // memory.max, else v1's memory.limit_in_bytes; 0 when there is none.
 uint64_t CgroupMemoryLimit() {
-    for (const char* path : {"/sys/fs/cgroup/memory.max",
-                             "/sys/fs/cgroup/memory/memory.limit_in_bytes"}) {
+    for (const char* path :
+         {"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"}) {
         std::ifstream file(path);
         std::string text;
         if (!(file >> text) || text == "max") continue;
@@ -154,8 +154,8 @@ RasterTerrain ReadRaster(const std::string& path, const RasterReadOptions& optio
     // kilobytes (sparse, or compressed) may declare 2^30 samples.
     const int chunk_rows = static_cast<int>(
         std::clamp<uint64_t>(kChunkSamples / unsigned(columns), 1, unsigned(rows)));
-    const double read_bytes = double(samples) * sizeof(float) +
-                              double(chunk_rows) * double(columns) * sizeof(double);
+    const double read_bytes =
+        double(samples) * sizeof(float) + double(chunk_rows) * double(columns) * sizeof(double);
     const double need = std::max(read_bytes, double(samples) * options.bytes_per_sample);
     const uint64_t budget =
         options.max_memory_bytes != 0 ? options.max_memory_bytes : DefaultMemoryBudget();
@@ -183,12 +183,15 @@ RasterTerrain ReadRaster(const std::string& path, const RasterReadOptions& optio
     // Formats whose definition fixes the datum: SRTM HGT heights are on EGM96 (NASA's SRTM
     // documentation), DTED says which in its header.
     const std::string driver = ds->GetDriver() != nullptr ? ds->GetDriver()->GetDescription() : "";
-    if (out.crs.vertical_datum.empty() && driver == "SRTMHGT") out.crs.vertical_datum = "EGM96 height";
+    if (out.crs.vertical_datum.empty() && driver == "SRTMHGT")
+        out.crs.vertical_datum = "EGM96 height";
     if (out.crs.vertical_datum.empty() && driver == "DTED") {
         const char* datum = ds->GetMetadataItem("DTED_VerticalDatum");
         const std::string_view d = datum != nullptr ? datum : "";
-        if (d == "E96") out.crs.vertical_datum = "EGM96 height";
-        else if (d == "MSL") out.crs.vertical_datum = "mean sea level";
+        if (d == "E96")
+            out.crs.vertical_datum = "EGM96 height";
+        else if (d == "MSL")
+            out.crs.vertical_datum = "mean sea level";
     }
     int has_scale = 0, has_offset = 0, has_nodata = 0;
     const double scale = band->GetScale(&has_scale);
