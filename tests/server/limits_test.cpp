@@ -1,5 +1,6 @@
-// The limits a client cannot talk its way past: session budgets, update rates, answer sizes,
-// idle sessions and streams on the housekeeper's timer, and a peer that stops reading.
+// The limits a client cannot talk its way past: streams, message sizes, session budgets, update
+// rates, answer sizes, idle sessions and streams on the housekeeper's timer, a peer that stops
+// reading; the reported session memory; and the null service the load tests measure against.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -245,6 +246,144 @@ TEST(LimitsConfigTest, InconsistentLimitsAreRefused) {
     config = {};
     config.write_timeout_seconds = 0;
     EXPECT_FALSE(Validate(config).empty());
+}
+
+TEST(StreamLimitTest, AStreamBeyondMaxStreamsIsResourceExhaustedNamingTheLimit) {
+    ServerConfig config;
+    config.max_streams = 2;
+    auto running = Start(config);
+    auto stub = StubFor(running->port);
+    v1::FollowRequest request;
+    *request.add_updates() = Update(1, 1, 50, 50);
+    v1::FollowResponse response;
+
+    // Two streams, each answered once, so that both are open on the server.
+    grpc::ClientContext c1, c2;
+    auto s1 = stub->Follow(&c1);
+    auto s2 = stub->Follow(&c2);
+    ASSERT_TRUE(s1->Write(request) && s1->Read(&response));
+    ASSERT_TRUE(s2->Write(request) && s2->Read(&response));
+
+    {
+        grpc::ClientContext c3;
+        auto s3 = stub->Follow(&c3);
+        s3->Write(request);  // may fail: the server finishes the stream at once
+        EXPECT_FALSE(s3->Read(&response));
+        const grpc::Status status = s3->Finish();
+        EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+        EXPECT_NE(status.error_message().find("max_streams = 2"), std::string::npos)
+            << status.error_message();
+    }
+
+    // The open ones are unaffected; once one closes, a new stream is served (the server
+    // uncounts a stream when it is done, a moment after the client's Finish returns).
+    ASSERT_TRUE(s1->Write(request) && s1->Read(&response));
+    s2->WritesDone();
+    ASSERT_TRUE(s2->Finish().ok());
+    bool served = false;
+    for (int attempt = 0; attempt < 100 && !served; ++attempt) {
+        grpc::ClientContext c4;
+        auto s4 = stub->Follow(&c4);
+        served = s4->Write(request) && s4->Read(&response);
+        s4->WritesDone();
+        const grpc::Status status = s4->Finish();
+        served = served && status.ok();
+        if (!served) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    EXPECT_TRUE(served);
+    s1->WritesDone();
+    EXPECT_TRUE(s1->Finish().ok());
+}
+
+TEST(MessageSizeLimitTest, AMessageOverTheLimitIsResourceExhaustedAndSmallerOnesAreServed) {
+    ServerConfig config;
+    config.max_message_bytes = 4096;
+    auto running = Start(config);
+    auto stub = StubFor(running->port);
+    v1::FollowRequest small, large;
+    *small.add_updates() = Update(1, 1, 50, 50);
+    for (uint64_t s = 1; s <= 400; ++s) *large.add_updates() = Update(2, s, 50, 50);
+    ASSERT_GT(large.ByteSizeLong(), 4096u);
+
+    {  // A Follow message over the limit ends its stream, naming both sizes.
+        grpc::ClientContext context;
+        auto stream = stub->Follow(&context);
+        v1::FollowResponse response;
+        ASSERT_TRUE(stream->Write(small) && stream->Read(&response));
+        stream->Write(large);  // may fail: the server ends the stream
+        EXPECT_FALSE(stream->Read(&response));
+        const grpc::Status status = stream->Finish();
+        EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+        EXPECT_NE(status.error_message().find(std::to_string(large.ByteSizeLong())),
+                  std::string::npos)
+            << status.error_message();
+        EXPECT_NE(status.error_message().find("4096"), std::string::npos) << status.error_message();
+    }
+    {  // So does a QueryHeights request.
+        v1::QueryHeightsRequest query;
+        for (int i = 0; i < 400; ++i) {
+            v1::Point2& p = *query.add_points();
+            p.set_x(50);
+            p.set_y(50);
+        }
+        grpc::ClientContext context;
+        v1::QueryHeightsResponse answer;
+        const grpc::Status status = stub->QueryHeights(&context, query, &answer);
+        EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    }
+    {  // The server goes on serving messages under the limit.
+        grpc::ClientContext context;
+        auto stream = stub->Follow(&context);
+        v1::FollowResponse response;
+        ASSERT_TRUE(stream->Write(small) && stream->Read(&response));
+        EXPECT_EQ(response.results_size(), 1);
+        stream->WritesDone();
+        EXPECT_TRUE(stream->Finish().ok());
+    }
+}
+
+TEST(NullServiceTest, AnswersEveryUpdateInOrderWithTheFixedAnswerAndNoTests) {
+    auto running = Start(ServerConfig{}, kNullLocator);
+    auto stub = StubFor(running->port);
+    grpc::ClientContext info_context;
+    v1::GetTerrainInfoResponse info;
+    ASSERT_TRUE(stub->GetTerrainInfo(&info_context, {}, &info).ok());
+    EXPECT_EQ(info.locator(), "null");
+
+    grpc::ClientContext context;
+    auto stream = stub->Follow(&context);
+    v1::FollowRequest request;
+    for (uint64_t s = 1; s <= 3; ++s) {
+        for (uint64_t e = 1; e <= 4; ++e) {
+            *request.add_updates() = Update(e, s, 10.0 * static_cast<double>(e + s), 50);
+        }
+    }
+    v1::FollowResponse response;
+    ASSERT_TRUE(stream->Write(request) && stream->Read(&response));
+    ASSERT_EQ(response.results_size(), 12);
+    for (int i = 0; i < 12; ++i) {
+        const v1::EntityResult& r = response.results(i);
+        EXPECT_EQ(r.entity_id(), request.updates(i).entity_id());
+        EXPECT_EQ(r.sequence(), request.updates(i).sequence());
+        EXPECT_EQ(r.status(), v1::LOCATE_STATUS_OK);
+        EXPECT_EQ(r.height(), 0.0);
+        EXPECT_EQ(r.tests(), 0u);
+        EXPECT_EQ(r.triangle().triangle(), 0u);
+        EXPECT_EQ(r.position().x(), request.updates(i).x());  // the same message shape
+    }
+    stream->WritesDone();
+    EXPECT_TRUE(stream->Finish().ok());
+}
+
+TEST(SessionMemoryTest, GetTerrainInfoReportsASmallNonZeroSessionSize) {
+    auto running = Start(ServerConfig{});
+    grpc::ClientContext context;
+    v1::GetTerrainInfoResponse info;
+    ASSERT_TRUE(StubFor(running->port)->GetTerrainInfo(&context, {}, &info).ok());
+    EXPECT_GT(info.session_bytes(), 0u);
+    EXPECT_LT(info.session_bytes(), 256u);
+    EXPECT_GE(info.session_bytes(), sizeof(Session));
+    RecordProperty("session_bytes", static_cast<int>(info.session_bytes()));
 }
 
 }  // namespace
