@@ -1,0 +1,1 @@
+"""scripts/bench_report.py's modules: paper (constants), running, data, plots, markdown."""
