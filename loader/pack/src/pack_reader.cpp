@@ -211,8 +211,10 @@ Terrain OpenGrid(const std::string& dir, const PackInfo& info) {
     t.x0 = g.x0, t.y0 = g.y0, t.dx = g.dx, t.dy = g.dy;
     t.heights.resize(size_t{g.columns} * g.rows);
     std::memcpy(t.heights.data(), payload.data(), height_bytes);
-    t.blocked.resize(blocked_bytes / 8);
-    std::memcpy(t.blocked.data(), payload.data() + height_bytes, blocked_bytes);
+    if (blocked_bytes > 0) {  // memcpy from or to an empty vector's null data() is undefined
+        t.blocked.resize(blocked_bytes / 8);
+        std::memcpy(t.blocked.data(), payload.data() + height_bytes, blocked_bytes);
+    }
     std::shared_ptr<const GridSurface> grid;
     try {
         grid = std::make_shared<const GridSurface>(GridSurface::FromTables(std::move(t)));

@@ -44,7 +44,7 @@ uint64_t WriteFile(const std::filesystem::path& path, const char (&magic)[8], ui
 
 template <class T>
 void Append(std::string& bytes, const T* data, size_t count) {
-    bytes.append(reinterpret_cast<const char*>(data), count * sizeof(T));
+    if (count > 0) bytes.append(reinterpret_cast<const char*>(data), count * sizeof(T));
 }
 
 // Every string becomes a proto string field in the server's answers, which must be UTF-8 (a
