@@ -17,6 +17,7 @@
 #include "served_terrain.h"
 #include "server.h"
 #include "server_test_support.h"
+#include "terrain/grid_surface.h"
 #include "terrain/pack.h"
 #include "terrain/prepare.h"
 
@@ -187,7 +188,7 @@ TEST_F(GridLayoutServing, FollowWalksAnswerAsTheMeshLayoutDoes) {
     EXPECT_TRUE(m->Finish().ok());
 }
 
-TEST_F(GridLayoutServing, AHintOnTheGridResumesAtOneTestAndAStaleOneIsIgnored) {
+TEST_F(GridLayoutServing, AHintOnTheGridResumesAtOneTestAndIdsItDoesNotHaveAreIgnored) {
     const Bounds b = grid_->served->terrain.bounds();
     const double x = b.min_x + 0.3017, y = b.min_y + 0.4121;
     v1::TriangleRef hint;
@@ -208,17 +209,27 @@ TEST_F(GridLayoutServing, AHintOnTheGridResumesAtOneTestAndAStaleOneIsIgnored) {
     v1::FollowRequest request;
     *request.add_updates() = testkit::Update(7, 2, x + 1e-6, y);
     *request.mutable_updates(0)->mutable_hint() = hint;
-    // Ids the grid does not have: beyond its cells, and (odd) a void's triangle is not one.
-    *request.add_updates() = testkit::Update(8, 1, x, y);
-    request.mutable_updates(1)->mutable_hint()->set_pack_id(hint.pack_id());
-    request.mutable_updates(1)->mutable_hint()->set_triangle(
-        grid_->served->terrain.triangle_count());
+    // Ids the grid does not have: past its cells, and a cell's triangle that a void removed.
+    const Terrain& terrain = grid_->served->terrain;
+    TriangleId removed = 0;
+    while (terrain.grid->Exists(removed)) ++removed;
+    ASSERT_LT(removed, terrain.triangle_count());
+    uint64_t entity = 8;
+    for (const TriangleId missing : {terrain.triangle_count(), removed}) {
+        *request.add_updates() = testkit::Update(entity++, 1, x, y);
+        request.mutable_updates(request.updates_size() - 1)
+            ->mutable_hint()
+            ->set_pack_id(hint.pack_id());
+        request.mutable_updates(request.updates_size() - 1)->mutable_hint()->set_triangle(missing);
+    }
     v1::FollowResponse response;
     ASSERT_TRUE(stream->Write(request) && stream->Read(&response));
     EXPECT_EQ(response.results(0).tests(), 1u);
     EXPECT_EQ(response.results(0).triangle().triangle(), hint.triangle());
-    EXPECT_EQ(response.results(1).status(), v1::LOCATE_STATUS_OK);
-    EXPECT_EQ(response.results(1).triangle().triangle(), hint.triangle());
+    for (int i = 1; i < 3; ++i) {  // located afresh: the right triangle, found from its cell
+        EXPECT_EQ(response.results(i).status(), v1::LOCATE_STATUS_OK) << i;
+        EXPECT_EQ(response.results(i).triangle().triangle(), hint.triangle()) << i;
+    }
     stream->WritesDone();
     EXPECT_TRUE(stream->Finish().ok());
 }
