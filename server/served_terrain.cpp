@@ -118,10 +118,11 @@ void ServedTerrain::SetMetadata(PackMetadata m) {
     }
 }
 
-std::unique_ptr<ServedTerrain> MakeServedTerrain(Terrain terrain, const std::string& locator_name) {
+std::unique_ptr<ServedTerrain> MakeServedTerrain(Terrain terrain, const std::string& locator_name,
+                                                 std::optional<uint64_t> pack_id) {
     auto served = std::make_unique<ServedTerrain>();
     served->terrain = std::move(terrain);
-    served->pack_id = TerrainChecksum(served->terrain);
+    served->pack_id = pack_id ? *pack_id : TerrainChecksum(served->terrain);
     served->source_crs.id = served->pack_id;
     served->null_answers = locator_name == kNullLocator;
     std::string name = served->null_answers ? "nas" : locator_name;
@@ -148,8 +149,8 @@ std::unique_ptr<ServedTerrain> LoadServedTerrain(const DatasetSource& source,
     std::unique_ptr<ServedTerrain> served;
     if (!source.pack_path.empty()) {
         OpenedPack pack = OpenPack(source.pack_path);
-        served = MakeServedTerrain(std::move(pack.terrain), locator);
-        served->pack_id = pack.info.pack_id;  // the pack's own id, as tf-pack info shows it
+        // The pack's own id, as tf-pack info shows it.
+        served = MakeServedTerrain(std::move(pack.terrain), locator, pack.info.pack_id);
         served->pack_format_version = pack.info.format_version;
         served->SetMetadata(std::move(pack.info.metadata));
         spdlog::info("dataset {}: pack {} opened in {:.2f} s", source.name,

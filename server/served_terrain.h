@@ -100,11 +100,12 @@ struct ServedTerrain {
 // the grid layout's samples and placement for a terrain held as a grid alone.
 [[nodiscard]] uint64_t TerrainChecksum(const Terrain& terrain);
 
-// `terrain` with the locator `locator_name` and pack_id = TerrainChecksum. On a terrain held as
+// `terrain` with the locator `locator_name` and `pack_id`, or TerrainChecksum when it has none
+// (a pack already names itself: its tables are not read again to name it). On a terrain held as
 // a grid alone "nas" is "nas-grid" (the same search on that layout); another mesh locator is
 // refused. Throws std::runtime_error for an unknown or refused locator.
-[[nodiscard]] std::unique_ptr<ServedTerrain> MakeServedTerrain(Terrain terrain,
-                                                               const std::string& locator_name);
+[[nodiscard]] std::unique_ptr<ServedTerrain> MakeServedTerrain(
+    Terrain terrain, const std::string& locator_name, std::optional<uint64_t> pack_id = {});
 
 struct DatasetSource;
 

@@ -210,6 +210,14 @@ GridSurface::Tables GridSurface::tables() const {
     return t;
 }
 
+inline bool GridSurface::CellUnder(LatticePoint q, int64_t& key_x, int64_t& key_y, uint32_t& kc,
+                                   uint32_t& kr) const {
+    key_x = int64_t{column_sign_} * q.x;
+    key_y = int64_t{row_sign_} * q.y;
+    return CellOf(column_key_, columns_per_unit_, key_x, kc) &&
+           CellOf(row_key_, rows_per_unit_, key_y, kr);
+}
+
 bool GridSurface::Valid(uint32_t c, uint32_t r) const {
     return !std::isnan(heights_[size_t{r} * columns_ + c]);
 }
@@ -283,11 +291,8 @@ bool GridSurface::Contains(uint32_t c, uint32_t r, uint32_t slot, const Offset c
 
 TriangleId GridSurface::Find(LatticePoint q, uint32_t& tests, Triangle& out) const {
     uint32_t kc = 0, kr = 0;
-    const int64_t key_x = int64_t{column_sign_} * q.x, key_y = int64_t{row_sign_} * q.y;
-    if (!CellOf(column_key_, columns_per_unit_, key_x, kc) ||
-        !CellOf(row_key_, rows_per_unit_, key_y, kr)) {
-        return kNoTriangle;
-    }
+    int64_t key_x = 0, key_y = 0;
+    if (!CellUnder(q, key_x, key_y, kc, kr)) return kNoTriangle;
     const bool west = key_x == column_key_[kc], east = key_x == column_key_[kc + 1];
     const bool south = key_y == row_key_[kr], north = key_y == row_key_[kr + 1];
     if (complete_ && !west && !east && !south && !north) {
@@ -324,11 +329,8 @@ TriangleId GridSurface::Find(LatticePoint q, uint32_t& tests, Triangle& out) con
 
 std::optional<double> GridSurface::Bilinear(LatticePoint q) const {
     uint32_t kc = 0, kr = 0;
-    const int64_t key_x = int64_t{column_sign_} * q.x, key_y = int64_t{row_sign_} * q.y;
-    if (!CellOf(column_key_, columns_per_unit_, key_x, kc) ||
-        !CellOf(row_key_, rows_per_unit_, key_y, kr)) {
-        return std::nullopt;
-    }
+    int64_t key_x = 0, key_y = 0;
+    if (!CellUnder(q, key_x, key_y, kc, kr)) return std::nullopt;
     const float* h = heights_.data() + size_t{kr} * columns_ + kc;
     const double h00 = h[0], h10 = h[1], h01 = h[columns_], h11 = h[columns_ + 1];
     if (std::isnan(h00) || std::isnan(h10) || std::isnan(h01) || std::isnan(h11)) {
@@ -342,10 +344,8 @@ std::optional<double> GridSurface::Bilinear(LatticePoint q) const {
 
 void GridSurface::Prefetch(LatticePoint q) const {
     uint32_t kc = 0, kr = 0;
-    if (!CellOf(column_key_, columns_per_unit_, int64_t{column_sign_} * q.x, kc) ||
-        !CellOf(row_key_, rows_per_unit_, int64_t{row_sign_} * q.y, kr)) {
-        return;
-    }
+    int64_t key_x = 0, key_y = 0;
+    if (!CellUnder(q, key_x, key_y, kc, kr)) return;
     const float* row = heights_.data() + size_t{kr} * columns_ + kc;
     __builtin_prefetch(row);
     __builtin_prefetch(row + columns_);

@@ -111,6 +111,11 @@ class GridSurface {
         uint8_t dc, dr;
     };
 
+    // The cell (kc, kr) whose lines hold q, and q's keys on those lines; false beyond the grid.
+    // Inline: every Find starts here.
+    [[nodiscard]] [[gnu::always_inline]] bool CellUnder(LatticePoint q, int64_t& key_x,
+                                                        int64_t& key_y, uint32_t& kc,
+                                                        uint32_t& kr) const;
     [[nodiscard]] bool Valid(uint32_t c, uint32_t r) const;
     // Whether cell (c, r) is split on a-e (else on b-d).
     [[nodiscard]] bool SplitAE(uint32_t c, uint32_t r) const;
