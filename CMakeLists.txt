@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)  # Debian bookworm's cmake
-project(terrain_follow LANGUAGES CXX)
+project(terrain_follow VERSION 0.25.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

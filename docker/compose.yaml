@@ -5,19 +5,22 @@
 #   server-N  three tf-server replicas serving it over TLS with tokens, locked down
 #   nginx     the balancer on host port 50051 (TLS), sending new streams to serving replicas
 #   loadtest  (profile loadtest) tf-load through nginx, heights checked against the pack
+#   prometheus (profile monitoring) scraping the replicas' /metrics, on host port 9090
 #
 #   scripts/docker-base                                          # once: the base images
 #   docker-compose -f docker/compose.yaml up --build -d          # bundled terrain
 #   TERRAIN_DEM_DIR=$HOME/dem TERRAIN_DEM=/dem/N44W072.hgt \
 #     docker-compose -f docker/compose.yaml up --build -d        # your DEM (any tf-pack input)
 #   docker-compose -f docker/compose.yaml --profile loadtest run --rm loadtest
+#   docker-compose -f docker/compose.yaml --profile monitoring up -d prometheus
 #   docker-compose -f docker/compose.yaml down -v                # containers, network, volumes
 #
 # Environment (shell or docker/.env): TERRAIN_DEM_DIR, a host folder mounted read-only at /dem
 # (default: the repository's data/); TERRAIN_DEM, the input inside the container (default: the
 # bundled terrain); TERRAIN_PACK_ARGS, more `tf-pack build` options; TERRAIN_PORT, the
-# balancer's host port (default 50051). docs/deployment.md has the rest, your own certificates
-# included.
+# balancer's host port (default 50051); TERRAIN_PROMETHEUS_PORT, Prometheus's (default 9090).
+# docs/deployment.md has the rest, your own certificates and the Grafana dashboard
+# (docker/grafana/terrain-follow.json) included.
 
 x-build: &build
   context: ..
@@ -154,6 +157,29 @@ services:
       disable: true
     restart: "no"
 
+  prometheus:
+    image: terrain-follow-prometheus:${TERRAIN_IMAGE_TAG:-latest}
+    profiles: ["monitoring"]
+    build:
+      context: ..
+      dockerfile: docker/prometheus.Dockerfile
+    volumes:
+      - ./prometheus/prometheus.yml:/etc/prometheus/prometheus.yml:ro
+      - prometheus:/prometheus
+    ports:
+      - "${TERRAIN_PROMETHEUS_PORT:-9090}:9090"
+    depends_on:
+      server-1:
+        condition: service_healthy
+      server-2:
+        condition: service_healthy
+      server-3:
+        condition: service_healthy
+    cap_drop: [ALL]
+    security_opt: ["no-new-privileges:true"]
+    restart: unless-stopped
+
 volumes:
   packs: {}
   certs: {}
+  prometheus: {}

@@ -27,7 +27,9 @@ add_library(terrain_server
   handlers.cpp
   housekeeper.cpp
   http_api.cpp
+  info_metrics.cpp
   metrics.cpp
+  process_metrics.cpp
   reloader.cpp
   served_terrain.cpp
   server.cpp
@@ -49,6 +51,9 @@ if(TERRAIN_SERVER_READERS)
 else()
   target_compile_definitions(terrain_server PRIVATE TERRAIN_SERVER_READERS=0)
 endif()
+# What terrain_build_info says.
+target_compile_definitions(terrain_server PRIVATE
+  TERRAIN_VERSION="${PROJECT_VERSION}" TERRAIN_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 # The bundled default terrain, served when neither --pack nor --terrain is given.
 target_compile_definitions(terrain_server PRIVATE
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")

@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
+
 namespace terrain::server {
 
 bool IsLocalPeer(const std::string& peer) {
@@ -13,6 +15,14 @@ grpc::ServerUnaryReactor* AdminServiceImpl::Reload(grpc::CallbackServerContext* 
                                                    const v1::ReloadRequest* /*request*/,
                                                    v1::ReloadResponse* response) {
     grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+    metrics_->Started(Rpc::kReload);
+    // Every answer goes through here, counted with its code and latency.
+    auto finish = [reactor, metrics = metrics_,
+                   started = std::chrono::steady_clock::now()](const grpc::Status& status) {
+        metrics->Handled(Rpc::kReload, status.error_code());
+        metrics->ObserveHandling(Rpc::kReload, std::chrono::steady_clock::now() - started);
+        reactor->Finish(status);
+    };
     Caller caller;
     grpc::Status status = authenticator_.Authenticate(*context, Scope::kAdmin, caller);
     if (status.ok() && !authenticator_.requires_tokens() && !IsLocalPeer(context->peer())) {
@@ -21,18 +31,18 @@ grpc::ServerUnaryReactor* AdminServiceImpl::Reload(grpc::CallbackServerContext* 
                   "this machine only"};
     }
     if (!status.ok()) {
-        reactor->Finish(status);
+        finish(status);
         return reactor;
     }
     spdlog::info("reload requested by {}", caller.identity);
     const bool started = reloader_.Start(
-        [reactor, response](const grpc::Status& outcome, const v1::ReloadResponse& answer) {
+        [finish, response](const grpc::Status& outcome, const v1::ReloadResponse& answer) {
             *response = answer;
-            reactor->Finish(outcome);
+            finish(outcome);
         });
     if (!started) {
-        reactor->Finish({grpc::StatusCode::ABORTED,
-                         "TerrainAdmin.Reload: a reload is running; try again when it is done"});
+        finish({grpc::StatusCode::ABORTED,
+                "TerrainAdmin.Reload: a reload is running; try again when it is done"});
     }
     return reactor;
 }

@@ -195,10 +195,12 @@ void FollowReactor::OnDone() {
     const double seconds = std::chrono::duration<double>(Clock::now() - opened_).count();
     spdlog::info(
         "follow stream closed: peer={} client={} seconds={:.1f} messages={} updates={} ok={} "
-        "outside={} blocked={} invalid={} tests_per_update={:.2f} released={} expired={} "
+        "outside={} blocked={} invalid={} nodata={} tests_per_update={:.2f} released={} expired={} "
         "entities={} peak_entities={} dataset={} terrain_switches={} status=\"{}\"",
         context_->peer(), EscapeForMessage(account_->identity()), seconds, t.messages, t.updates,
-        t.by_status[0], t.by_status[1], t.by_status[2], t.by_status[3],
+        t.results[v1::LOCATE_STATUS_OK], t.results[v1::LOCATE_STATUS_OUTSIDE],
+        t.results[v1::LOCATE_STATUS_BLOCKED], t.results[v1::LOCATE_STATUS_INVALID_POSITION],
+        t.results[v1::LOCATE_STATUS_NODATA],
         t.updates == 0 ? 0.0 : static_cast<double>(t.tests) / static_cast<double>(t.updates),
         t.released, t.expired, stream_.entity_count(), t.peak_entities,
         stream_.dataset().empty() ? "-" : stream_.dataset(), t.terrain_switches,
@@ -208,6 +210,9 @@ void FollowReactor::OnDone() {
     }
     account_->CloseStream();
     metrics_.CloseStream();
+    // Every stream ends through End, unless gRPC cancelled it before a reaction ran.
+    metrics_.Handled(Rpc::kFollow,
+                     ended_ ? final_status_.error_code() : grpc::StatusCode::CANCELLED);
     delete this;
 }
 

@@ -218,7 +218,7 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
         }
     }
     for (const LocateResult& located : std::span(located_).first(count)) {
-        ++counts.by_status[static_cast<size_t>(located.status)];
+        counts.results.Add(served.StatusOf(located));
         counts.tests += located.cost.triangle_tests;
     }
     counts.updates += count;
@@ -229,9 +229,7 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
         }
     }
 
-    for (size_t i = 0; i < counts.by_status.size(); ++i) {
-        totals_.by_status[i] += counts.by_status[i];
-    }
+    totals_.results.Add(counts.results);
     totals_.tests += counts.tests;
     totals_.updates += count;
     return grpc::Status::OK;

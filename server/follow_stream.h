@@ -66,8 +66,8 @@ class FollowStream {
     // For the close log line.
     struct Totals {
         uint64_t messages = 0, updates = 0, tests = 0, released = 0, expired = 0;
-        uint64_t terrain_switches = 0;        // a reload replaced the stream's terrain
-        std::array<uint64_t, 4> by_status{};  // LocateStatus order
+        uint64_t terrain_switches = 0;  // a reload replaced the stream's terrain
+        ResultCounts results;
         size_t peak_entities = 0;
     };
     [[nodiscard]] const Totals& totals() const { return totals_; }

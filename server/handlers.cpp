@@ -364,4 +364,19 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
     return grpc::Status::OK;
 }
 
+ResultCounts CountResults(const v1::QueryHeightsResponse& response) {
+    ResultCounts counts;
+    for (const v1::HeightResult& result : response.results()) counts.Add(result.status());
+    for (const int status : response.columns().status()) {
+        counts.Add(static_cast<v1::LocateStatus>(status));
+    }
+    return counts;
+}
+
+ResultCounts CountResults(const v1::SamplePathResponse& response) {
+    ResultCounts counts;
+    for (const v1::PathSample& sample : response.samples()) counts.Add(sample.status());
+    return counts;
+}
+
 }  // namespace terrain::server

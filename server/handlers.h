@@ -6,6 +6,7 @@
 #include <grpcpp/support/status.h>
 
 #include "catalogue.h"
+#include "metrics.h"
 #include "served_terrain.h"
 #include "server_config.h"
 #include "terrain/v1/terrain.pb.h"
@@ -40,6 +41,13 @@ inline constexpr int kMaxQueryDatasets = 16;
 [[nodiscard]] grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& config,
                                             const v1::SamplePathRequest& request,
                                             v1::SamplePathResponse& response);
+
+// An answer's results by status, for terrain_results_total (GetTerrainInfo has none).
+[[nodiscard]] ResultCounts CountResults(const v1::QueryHeightsResponse& response);
+[[nodiscard]] ResultCounts CountResults(const v1::SamplePathResponse& response);
+[[nodiscard]] inline ResultCounts CountResults(const v1::GetTerrainInfoResponse& /*response*/) {
+    return {};
+}
 
 // The most samples an answer of max_answer_bytes can carry (a PathSample serializes to at least
 // this many bytes), checked before any is computed.

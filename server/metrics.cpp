@@ -5,9 +5,11 @@
 #include <spdlog/fmt/fmt.h>
 
 #include <algorithm>
+#include <cctype>
 #include <exception>
 #include <limits>
 #include <stdexcept>
+#include <string_view>
 #include <utility>
 
 #include "accept_guard.h"
@@ -54,13 +56,78 @@ const char* LimitName(Limit limit) {
     return "unknown";
 }
 
+RpcName NameOf(Rpc rpc) {
+    constexpr const char* kService = "terrain.v1.TerrainService";
+    switch (rpc) {
+        case Rpc::kGetTerrainInfo:
+            return {kService, "GetTerrainInfo", "unary"};
+        case Rpc::kQueryHeights:
+            return {kService, "QueryHeights", "unary"};
+        case Rpc::kSamplePath:
+            return {kService, "SamplePath", "unary"};
+        case Rpc::kFollow:
+            return {kService, "Follow", "bidi_stream"};
+        case Rpc::kReload:
+            return {"terrain.v1.TerrainAdmin", "Reload", "unary"};
+    }
+    return {"unknown", "unknown", "unknown"};
+}
+
+const char* StatusCodeName(grpc::StatusCode code) {
+    constexpr std::array<const char*, 17> kNames = {"OK",
+                                                    "CANCELLED",
+                                                    "UNKNOWN",
+                                                    "INVALID_ARGUMENT",
+                                                    "DEADLINE_EXCEEDED",
+                                                    "NOT_FOUND",
+                                                    "ALREADY_EXISTS",
+                                                    "PERMISSION_DENIED",
+                                                    "RESOURCE_EXHAUSTED",
+                                                    "FAILED_PRECONDITION",
+                                                    "ABORTED",
+                                                    "OUT_OF_RANGE",
+                                                    "UNIMPLEMENTED",
+                                                    "INTERNAL",
+                                                    "UNAVAILABLE",
+                                                    "DATA_LOSS",
+                                                    "UNAUTHENTICATED"};
+    const auto i = static_cast<size_t>(code);
+    return i < kNames.size() ? kNames[i] : "UNKNOWN";
+}
+
+std::string StatusLabel(v1::LocateStatus status) {
+    constexpr std::string_view kPrefix = "LOCATE_STATUS_";
+    std::string name = v1::LocateStatus_Name(status);
+    if (name.starts_with(kPrefix)) name.erase(0, kPrefix.size());
+    std::transform(name.begin(), name.end(), name.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return name.empty() ? "unknown" : name;
+}
+
+void Metrics::Handled(Rpc rpc, grpc::StatusCode code) {
+    auto i = static_cast<size_t>(code);
+    if (i >= kStatusCodes) i = static_cast<size_t>(grpc::StatusCode::UNKNOWN);
+    rpcs_[Index(rpc)].handled[i].fetch_add(1, kRelaxed);
+}
+
+uint64_t Metrics::HandledCount(Rpc rpc, grpc::StatusCode code) const {
+    const auto i = static_cast<size_t>(code);
+    return i < kStatusCodes ? rpcs_[Index(rpc)].handled[i].load(kRelaxed) : 0;
+}
+
+void Metrics::AddResults(Rpc rpc, const ResultCounts& results) {
+    for (size_t i = 0; i < ResultCounts::kStatuses; ++i) {
+        if (results.by_status[i] != 0) {
+            rpcs_[Index(rpc)].results[i].fetch_add(results.by_status[i], kRelaxed);
+        }
+    }
+}
+
 void Metrics::AddFollowMessage(const MessageCounts& counts) {
     messages_.fetch_add(1, kRelaxed);
     updates_.fetch_add(counts.updates, kRelaxed);
     tests_.fetch_add(counts.tests, kRelaxed);
-    for (size_t i = 0; i < counts.by_status.size(); ++i) {
-        if (counts.by_status[i] != 0) results_[i].fetch_add(counts.by_status[i], kRelaxed);
-    }
+    AddResults(Rpc::kFollow, counts.results);
 }
 
 void LatencyHistogram::Observe(std::chrono::nanoseconds latency, uint64_t weight) {
@@ -75,6 +142,14 @@ void LatencyHistogram::Observe(std::chrono::nanoseconds latency, uint64_t weight
 
 prometheus::MetricFamily LatencyHistogram::Family(const char* name, const char* help) const {
     prometheus::MetricFamily family{name, help, prometheus::MetricType::Histogram, {}};
+    family.metric.push_back(Metric());
+    return family;
+}
+
+prometheus::ClientMetric LatencyHistogram::Metric(
+    std::vector<prometheus::ClientMetric::Label> labels) const {
+    prometheus::ClientMetric metric;
+    metric.label = std::move(labels);
     prometheus::ClientMetric::Histogram h;
     uint64_t cumulative = 0;
     for (size_t i = 0; i < kBounds.size(); ++i) {
@@ -87,8 +162,8 @@ prometheus::MetricFamily LatencyHistogram::Family(const char* name, const char* 
     h.bucket.push_back({cumulative, std::numeric_limits<double>::infinity()});
     h.sample_count = cumulative;
     h.sample_sum = static_cast<double>(sum_ns_.load(kRelaxed)) * 1e-9;
-    family.metric.emplace_back().histogram = std::move(h);
-    return family;
+    metric.histogram = std::move(h);
+    return metric;
 }
 
 void Metrics::ObserveMessageLatency(std::chrono::nanoseconds latency, uint64_t updates) {
@@ -125,6 +200,58 @@ double Value(const std::atomic<T>& v) {
 
 }  // namespace
 
+void Metrics::CollectRpcs(std::vector<prometheus::MetricFamily>& out) const {
+    using prometheus::MetricType;
+    using Labels = std::vector<prometheus::ClientMetric::Label>;
+    prometheus::MetricFamily started{"grpc_server_started_total",
+                                     "RPCs started on the server (refused ones included).",
+                                     MetricType::Counter,
+                                     {}};
+    prometheus::MetricFamily handled{
+        "grpc_server_handled_total",
+        "RPCs completed on the server, by gRPC status code (as gRPC's spec names them).",
+        MetricType::Counter,
+        {}};
+    prometheus::MetricFamily handling{
+        "grpc_server_handling_seconds",
+        "Unary RPCs: time from the call's arrival to its status sent, refusals included.",
+        MetricType::Histogram,
+        {}};
+    prometheus::MetricFamily results{
+        "terrain_results_total",
+        "Answers by the status their client sees: Follow updates, QueryHeights points, "
+        "SamplePath samples.",
+        MetricType::Counter,
+        {}};
+    for (size_t r = 0; r < kRpcCount; ++r) {
+        const auto rpc = static_cast<Rpc>(r);
+        const RpcName name = NameOf(rpc);
+        const Labels labels = {
+            {"grpc_service", name.service}, {"grpc_method", name.method}, {"grpc_type", name.type}};
+        const RpcCounters& c = rpcs_[r];
+        started.metric.emplace_back().label = labels;
+        started.metric.back().counter.value = Value(c.started);
+        for (size_t code = 0; code < kStatusCodes; ++code) {
+            prometheus::ClientMetric& m = handled.metric.emplace_back();
+            m.label = labels;
+            m.label.push_back({"grpc_code", StatusCodeName(static_cast<grpc::StatusCode>(code))});
+            m.counter.value = Value(c.handled[code]);
+        }
+        if (rpc != Rpc::kFollow) handling.metric.push_back(c.handling.Metric(labels));
+        if (rpc == Rpc::kGetTerrainInfo || rpc == Rpc::kReload) continue;  // no positions
+        for (size_t s = 1; s < ResultCounts::kStatuses; ++s) {  // UNSPECIFIED is never sent
+            prometheus::ClientMetric& m = results.metric.emplace_back();
+            m.label = {{"grpc_method", name.method},
+                       {"status", StatusLabel(static_cast<v1::LocateStatus>(s))}};
+            m.counter.value = Value(c.results[s]);
+        }
+    }
+    out.push_back(std::move(started));
+    out.push_back(std::move(handled));
+    out.push_back(std::move(handling));
+    out.push_back(std::move(results));
+}
+
 std::vector<prometheus::MetricFamily> Metrics::Collect() const {
     using prometheus::MetricType;
     std::vector<prometheus::MetricFamily> out;
@@ -132,15 +259,7 @@ std::vector<prometheus::MetricFamily> Metrics::Collect() const {
                          "Follow request messages answered.", Value(messages_)));
     out.push_back(Scalar("terrain_updates_total", MetricType::Counter,
                          "Follow entity updates answered.", Value(updates_)));
-    prometheus::MetricFamily results{
-        "terrain_results_total", "Follow results by status.", MetricType::Counter, {}};
-    constexpr const char* kStatus[4] = {"ok", "outside", "blocked", "invalid_position"};
-    for (size_t i = 0; i < results_.size(); ++i) {
-        prometheus::ClientMetric& m = results.metric.emplace_back();
-        m.label.push_back({"status", kStatus[i]});
-        m.counter.value = Value(results_[i]);
-    }
-    out.push_back(std::move(results));
+    CollectRpcs(out);
     out.push_back(Scalar("terrain_point_tests_total", MetricType::Counter,
                          "Point-in-triangle tests spent on Follow updates (tests per update = "
                          "terrain_point_tests_total / terrain_updates_total).",
@@ -158,6 +277,10 @@ std::vector<prometheus::MetricFamily> Metrics::Collect() const {
         Scalar("terrain_streams", MetricType::Gauge, "Open Follow streams.", Value(streams_)));
     out.push_back(Scalar("terrain_sessions", MetricType::Gauge,
                          "Live entity sessions across all Follow streams.", Value(sessions_)));
+    out.push_back(Scalar("terrain_session_bytes", MetricType::Gauge,
+                         "Memory of the live entity sessions, as the session budgets "
+                         "(--max-session-bytes) count it.",
+                         Value(sessions_) * static_cast<double>(session_bytes_)));
     out.push_back(Scalar("terrain_pending_answer_bytes", MetricType::Gauge,
                          "Answer bytes written and not yet taken by their peers.",
                          Value(pending_bytes_)));
@@ -197,8 +320,9 @@ std::vector<prometheus::MetricFamily> Metrics::Collect() const {
 
 std::string Metrics::Render() const { return prometheus::TextSerializer().Serialize(Collect()); }
 
-MetricsEndpoint::MetricsEndpoint(const std::string& address, std::shared_ptr<const Metrics> metrics)
-    : metrics_(std::move(metrics)) {
+MetricsEndpoint::MetricsEndpoint(const std::string& address,
+                                 std::vector<std::shared_ptr<prometheus::Collectable>> collectables)
+    : collectables_(std::move(collectables)) {
     if (address.find(':') == std::string::npos) {
         throw std::runtime_error("metrics address '" + address + "' is not host:port");
     }
@@ -214,8 +338,9 @@ MetricsEndpoint::MetricsEndpoint(const std::string& address, std::shared_ptr<con
     } catch (const std::exception& e) {
         throw std::runtime_error("cannot listen for metrics on " + address + ": " + e.what());
     }
-    // The Exposer wants a mutable Collectable; it only ever calls the const Collect().
-    exposer_->RegisterCollectable(std::const_pointer_cast<Metrics>(metrics_));
+    for (const std::shared_ptr<prometheus::Collectable>& c : collectables_) {
+        exposer_->RegisterCollectable(c);  // a weak reference: collectables_ keeps them
+    }
     const std::vector<int> ports = exposer_->GetListeningPorts();
     if (ports.empty() || ports.front() <= 0) {
         throw std::runtime_error("cannot listen for metrics on " + address);

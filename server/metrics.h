@@ -8,6 +8,7 @@
 // turns the atomics into metric families when scraped.
 #pragma once
 
+#include <grpcpp/support/status.h>
 #include <prometheus/collectable.h>
 #include <prometheus/metric_family.h>
 
@@ -19,6 +20,8 @@
 #include <memory>
 #include <string>
 #include <vector>
+
+#include "terrain/v1/terrain.pb.h"
 
 namespace prometheus {
 class Exposer;
@@ -51,11 +54,47 @@ inline constexpr size_t kLimitCount = static_cast<size_t>(Limit::kDescriptors) +
 // The option's name in snake case, as messages and the metrics' labels say it.
 [[nodiscard]] const char* LimitName(Limit limit);
 
+// The RPCs the server serves, as the grpc_server_* metrics label them.
+enum class Rpc : uint8_t { kGetTerrainInfo, kQueryHeights, kSamplePath, kFollow, kReload };
+inline constexpr size_t kRpcCount = static_cast<size_t>(Rpc::kReload) + 1;
+
+struct RpcName {
+    const char* service;  // "terrain.v1.TerrainService"
+    const char* method;   // "QueryHeights"
+    const char* type;     // "unary" or "bidi_stream", as go-grpc-prometheus says it
+};
+[[nodiscard]] RpcName NameOf(Rpc rpc);
+
+// Results counted by the status their client sees (NODATA included), keyed by the proto's enum.
+struct ResultCounts {
+    static constexpr size_t kStatuses = v1::LocateStatus_ARRAYSIZE;
+    std::array<uint64_t, kStatuses> by_status{};
+
+    void Add(v1::LocateStatus status, uint64_t n = 1) { by_status[Index(status)] += n; }
+    void Add(const ResultCounts& other) {
+        for (size_t i = 0; i < kStatuses; ++i) by_status[i] += other.by_status[i];
+    }
+    [[nodiscard]] uint64_t operator[](v1::LocateStatus status) const {
+        return by_status[Index(status)];
+    }
+    [[nodiscard]] static size_t Index(v1::LocateStatus status) {
+        return static_cast<size_t>(status) < kStatuses ? static_cast<size_t>(status) : 0;
+    }
+};
+
+// "ok", "outside", "blocked", "invalid_position", "nodata" ("unspecified" for 0): the proto
+// name without its prefix, lower case, as metric labels and logs say it.
+[[nodiscard]] std::string StatusLabel(v1::LocateStatus status);
+
+// gRPC's name for `code` (its doc/statuscodes.md: "OK", "NOT_FOUND", ...), as grpc_code
+// labels carry it; "UNKNOWN" for a code gRPC does not define.
+[[nodiscard]] const char* StatusCodeName(grpc::StatusCode code);
+
 // One Follow message's counts, gathered without any shared state.
 struct MessageCounts {
     uint64_t updates = 0;
     uint64_t tests = 0;
-    std::array<uint64_t, 4> by_status{};  // LocateStatus order: ok, outside, blocked, invalid
+    ResultCounts results;
 };
 
 // A Prometheus histogram of latencies, lock-free. Observe may carry a weight: a message's
@@ -70,6 +109,9 @@ class LatencyHistogram {
 
     void Observe(std::chrono::nanoseconds latency, uint64_t weight = 1);
     [[nodiscard]] prometheus::MetricFamily Family(const char* name, const char* help) const;
+    // One labelled series of a histogram family.
+    [[nodiscard]] prometheus::ClientMetric Metric(
+        std::vector<prometheus::ClientMetric::Label> labels = {}) const;
 
   private:
     static constexpr std::memory_order kRelaxed = std::memory_order_relaxed;
@@ -79,6 +121,21 @@ class LatencyHistogram {
 
 class Metrics final : public prometheus::Collectable {
   public:
+    // `session_bytes`: what one entity session costs, for terrain_session_bytes.
+    explicit Metrics(size_t session_bytes = 0) : session_bytes_(session_bytes) {}
+
+    // A call of `rpc` arrived (before authentication: refused calls count too).
+    void Started(Rpc rpc) { rpcs_[Index(rpc)].started.fetch_add(1, kRelaxed); }
+    // It ended with `code`, `handling` after it started (unary calls only: a stream's lifetime
+    // is not a latency; Follow's is terrain_message_latency_seconds).
+    void Handled(Rpc rpc, grpc::StatusCode code);
+    void ObserveHandling(Rpc rpc, std::chrono::nanoseconds handling) {
+        rpcs_[Index(rpc)].handling.Observe(handling);
+    }
+    // Results a call of `rpc` answered.
+    void AddResults(Rpc rpc, const ResultCounts& results);
+    [[nodiscard]] uint64_t HandledCount(Rpc rpc, grpc::StatusCode code) const;
+
     // A Follow message answered (its response about to be written).
     void AddFollowMessage(const MessageCounts& counts);
     // The time from a Follow message read to its response written, which each of its
@@ -113,9 +170,22 @@ class Metrics final : public prometheus::Collectable {
 
   private:
     static constexpr std::memory_order kRelaxed = std::memory_order_relaxed;
+    static constexpr size_t kStatusCodes = 17;  // gRPC's codes, OK (0) to UNAUTHENTICATED (16)
+    [[nodiscard]] static size_t Index(Rpc rpc) { return static_cast<size_t>(rpc); }
 
+    struct RpcCounters {
+        std::atomic<uint64_t> started{0};
+        std::array<std::atomic<uint64_t>, kStatusCodes> handled{};
+        LatencyHistogram handling;
+        std::array<std::atomic<uint64_t>, ResultCounts::kStatuses> results{};
+    };
+
+    // grpc_server_* and terrain_results_total, into `out`.
+    void CollectRpcs(std::vector<prometheus::MetricFamily>& out) const;
+
+    const size_t session_bytes_;
+    std::array<RpcCounters, kRpcCount> rpcs_{};
     std::atomic<uint64_t> messages_{0}, updates_{0}, tests_{0}, query_points_{0};
-    std::array<std::atomic<uint64_t>, 4> results_{};
     LatencyHistogram message_latency_, update_latency_;
     std::atomic<uint32_t> streams_{0};
     std::atomic<int64_t> sessions_{0};
@@ -133,9 +203,10 @@ class MetricsEndpoint {
     static constexpr size_t kThreads = 4;
     static constexpr std::chrono::milliseconds kRequestTimeout{2000};
 
-    // Listens on `address` ("host:port", "[v6]:port"; port 0 picks one). Throws
-    // std::runtime_error when it cannot be bound.
-    MetricsEndpoint(const std::string& address, std::shared_ptr<const Metrics> metrics);
+    // Listens on `address` ("host:port", "[v6]:port"; port 0 picks one) and serves what
+    // `collectables` collect, in order. Throws std::runtime_error when it cannot be bound.
+    MetricsEndpoint(const std::string& address,
+                    std::vector<std::shared_ptr<prometheus::Collectable>> collectables);
     MetricsEndpoint(const MetricsEndpoint&) = delete;
     MetricsEndpoint& operator=(const MetricsEndpoint&) = delete;
     ~MetricsEndpoint();
@@ -143,7 +214,7 @@ class MetricsEndpoint {
     [[nodiscard]] int port() const { return port_; }
 
   private:
-    std::shared_ptr<const Metrics> metrics_;
+    std::vector<std::shared_ptr<prometheus::Collectable>> collectables_;
     std::unique_ptr<prometheus::Exposer> exposer_;
     int port_ = 0;
 };

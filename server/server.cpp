@@ -22,6 +22,8 @@
 #include "auth.h"
 #include "cpu_pinning.h"
 #include "follow_stream.h"
+#include "info_metrics.h"
+#include "process_metrics.h"
 #include "terrain/text_safety.h"
 #include "transport.h"
 
@@ -128,8 +130,8 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
     running->service = std::make_unique<TerrainServiceImpl>(std::move(catalogue), config,
                                                             std::move(authenticator));
     running->reloader = std::make_unique<Reloader>(config, running->service->catalogue());
-    running->admin =
-        std::make_unique<AdminServiceImpl>(running->service->authenticator(), *running->reloader);
+    running->admin = std::make_unique<AdminServiceImpl>(
+        running->service->authenticator(), *running->reloader, running->service->metrics());
     grpc::ServerBuilder builder;
     builder.AddListeningPort(config.listen_address, credentials, &running->port);
     builder.RegisterService(running->service.get());
@@ -141,8 +143,11 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
                                  " (is another server on that port?)");
     }
     if (!MetricsDisabled(config.metrics_listen)) {
-        running->metrics =
-            std::make_unique<MetricsEndpoint>(config.metrics_listen, running->service->metrics());
+        running->metrics = std::make_unique<MetricsEndpoint>(
+            config.metrics_listen,
+            std::vector<std::shared_ptr<prometheus::Collectable>>{
+                running->service->metrics(), std::make_shared<ProcessMetrics>(),
+                std::make_shared<InfoMetrics>(running->service->catalogue())});
         running->metrics_port = running->metrics->port();
     }
     if (!MetricsDisabled(config.http.listen)) {

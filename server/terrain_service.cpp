@@ -18,7 +18,10 @@ constexpr std::chrono::milliseconds kSweepPeriod{1000};
 // A Follow stream refused at its start: finished at once with `status`, reads nothing.
 class RefusedStream final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
   public:
-    explicit RefusedStream(const grpc::Status& status) { Finish(status); }
+    RefusedStream(const grpc::Status& status, Metrics& metrics) {
+        metrics.Handled(Rpc::kFollow, status.error_code());
+        Finish(status);
+    }
     void OnDone() override { delete this; }
 };
 
@@ -29,6 +32,7 @@ TerrainServiceImpl::TerrainServiceImpl(std::shared_ptr<const Catalogue> catalogu
     : catalogue_(std::move(catalogue)),
       config_(std::move(config)),
       authenticator_(std::move(authenticator)),
+      metrics_(std::make_shared<Metrics>(FollowStream::kSessionBytes)),
       accounts_(config_, *metrics_, FollowStream::kSessionBytes),
       housekeeper_(kSweepPeriod, [this] {
           accounts_.ForgetIdle(ClientAccounts::Clock::now());
@@ -42,11 +46,11 @@ TerrainServiceImpl::~TerrainServiceImpl() { housekeeper_.Stop(); }
 
 template <typename Request, typename Response, typename Answer>
 grpc::ServerUnaryReactor* TerrainServiceImpl::Unary(grpc::CallbackServerContext* context,
-                                                    Scope scope, const char* rpc,
+                                                    Scope scope, Rpc rpc,
                                                     const grpc::ByteBuffer* request_bytes,
                                                     grpc::ByteBuffer* response_bytes,
                                                     Answer answer) {
-    auto* call = new UnaryCall(context, housekeeper_, *metrics_,
+    auto* call = new UnaryCall(context, rpc, housekeeper_, *metrics_,
                                std::chrono::seconds(config_.write_timeout_seconds));
     Caller caller;
     if (const grpc::Status status = authenticator_.Authenticate(*context, scope, caller);
@@ -81,7 +85,7 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::Unary(grpc::CallbackServerContext*
     const size_t bytes = response.ByteSizeLong();
     if (bytes > config_.limits.max_answer_bytes) {
         metrics_->CountRefusal(Limit::kAnswerBytes);
-        call->Respond(AnswerTooLarge(rpc, bytes, config_.limits.max_answer_bytes));
+        call->Respond(AnswerTooLarge(NameOf(rpc).method, bytes, config_.limits.max_answer_bytes));
         return call;
     }
     if (refusal = account->TryHoldAnswer(bytes); refusal) {
@@ -92,9 +96,12 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::Unary(grpc::CallbackServerContext*
     call->HoldAnswer(bytes);
     bool own_buffer = false;
     status = grpc::SerializationTraits<Response>::Serialize(response, response_bytes, &own_buffer);
-    call->Respond(status.ok() ? grpc::Status::OK
-                              : grpc::Status(grpc::StatusCode::INTERNAL,
-                                             "terrain service: cannot serialize the answer"));
+    if (!status.ok()) {
+        call->Respond({grpc::StatusCode::INTERNAL, "terrain service: cannot serialize the answer"});
+        return call;
+    }
+    metrics_->AddResults(rpc, CountResults(response));
+    call->Respond(grpc::Status::OK);
     return call;
 }
 
@@ -102,7 +109,7 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::GetTerrainInfo(grpc::CallbackServe
                                                              const grpc::ByteBuffer* request,
                                                              grpc::ByteBuffer* response) {
     return Unary<v1::GetTerrainInfoRequest, v1::GetTerrainInfoResponse>(
-        context, Scope::kInfo, "GetTerrainInfo", request, response,
+        context, Scope::kInfo, Rpc::kGetTerrainInfo, request, response,
         [this](const v1::GetTerrainInfoRequest& in, v1::GetTerrainInfoResponse& out, ClientAccount&,
                std::optional<Refusal>&) {
             return AnswerGetTerrainInfo(*catalogue_.Get(), config_, in, out);
@@ -113,7 +120,7 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::QueryHeights(grpc::CallbackServerC
                                                            const grpc::ByteBuffer* request,
                                                            grpc::ByteBuffer* response) {
     return Unary<v1::QueryHeightsRequest, v1::QueryHeightsResponse>(
-        context, Scope::kQuery, "QueryHeights", request, response,
+        context, Scope::kQuery, Rpc::kQueryHeights, request, response,
         [this](const v1::QueryHeightsRequest& in, v1::QueryHeightsResponse& out,
                ClientAccount& account, std::optional<Refusal>& refusal) {
             const auto points = static_cast<uint64_t>(in.points_size());
@@ -131,7 +138,7 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::SamplePath(grpc::CallbackServerCon
                                                          const grpc::ByteBuffer* request,
                                                          grpc::ByteBuffer* response) {
     return Unary<v1::SamplePathRequest, v1::SamplePathResponse>(
-        context, Scope::kQuery, "SamplePath", request, response,
+        context, Scope::kQuery, Rpc::kSamplePath, request, response,
         [this](const v1::SamplePathRequest& in, v1::SamplePathResponse& out, ClientAccount&,
                std::optional<Refusal>&) {
             return AnswerSamplePath(*catalogue_.Get(), config_, in, out);
@@ -140,22 +147,23 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::SamplePath(grpc::CallbackServerCon
 
 grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* TerrainServiceImpl::Follow(
     grpc::CallbackServerContext* context) {
+    metrics_->Started(Rpc::kFollow);
     Caller caller;
     if (const grpc::Status status = authenticator_.Authenticate(*context, Scope::kFollow, caller);
         !status.ok()) {
         metrics_->CountAuthFailure(status.error_code() == grpc::StatusCode::PERMISSION_DENIED);
-        return new RefusedStream(status);
+        return new RefusedStream(status, *metrics_);
     }
     if (!metrics_->TryOpenStream(config_.max_streams)) {
         metrics_->CountRefusal(Limit::kStreams);
         context->AddTrailingMetadata(kRetryPushbackTrailer, "1000");
-        return new RefusedStream(TooManyStreams(config_.max_streams));
+        return new RefusedStream(TooManyStreams(config_.max_streams), *metrics_);
     }
     std::shared_ptr<ClientAccount> account = accounts_.Get(caller.identity);
     if (const std::optional<Refusal> refusal = account->TryOpenStream()) {
         metrics_->CloseStream();
         AddRetryHint(*context, *refusal);
-        return new RefusedStream(Refused(*refusal, caller.identity));
+        return new RefusedStream(Refused(*refusal, caller.identity), *metrics_);
     }
     // Deletes itself in OnDone, uncounting its stream there.
     return new FollowReactor(context, catalogue_, config_, *metrics_, housekeeper_,

@@ -56,14 +56,14 @@ class TerrainServiceImpl final : public RawTerrainService {
     // One unary call: authenticate, take a call slot, parse, answer, hold the answer's bytes
     // until the peer has them. `answer` fills the response (or returns why not).
     template <typename Request, typename Response, typename Answer>
-    grpc::ServerUnaryReactor* Unary(grpc::CallbackServerContext* context, Scope scope,
-                                    const char* rpc, const grpc::ByteBuffer* request,
-                                    grpc::ByteBuffer* response, Answer answer);
+    grpc::ServerUnaryReactor* Unary(grpc::CallbackServerContext* context, Scope scope, Rpc rpc,
+                                    const grpc::ByteBuffer* request, grpc::ByteBuffer* response,
+                                    Answer answer);
 
     LiveCatalogue catalogue_;
     const ServerConfig config_;
     const Authenticator authenticator_;
-    const std::shared_ptr<Metrics> metrics_ = std::make_shared<Metrics>();
+    const std::shared_ptr<Metrics> metrics_;
     ClientAccounts accounts_;
     MemoryTrimmer trimmer_;  // used by the housekeeper's thread only
     // Last: its thread visits streams and calls, so it starts last and stops first.

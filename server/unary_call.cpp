@@ -2,17 +2,22 @@
 
 namespace terrain::server {
 
-UnaryCall::UnaryCall(grpc::CallbackServerContext* context, Housekeeper& housekeeper,
+UnaryCall::UnaryCall(grpc::CallbackServerContext* context, Rpc rpc, Housekeeper& housekeeper,
                      Metrics& metrics, std::chrono::seconds write_timeout)
     : context_(context),
+      rpc_(rpc),
       housekeeper_(housekeeper),
       metrics_(metrics),
       write_timeout_(write_timeout) {
+    metrics_.Started(rpc_);
     housekeeper_.Add(this);
 }
 
 void UnaryCall::Respond(const grpc::Status& status) {
-    responded_at_ns_.store(Clock::now().time_since_epoch().count());
+    const Clock::time_point now = Clock::now();
+    responded_at_ns_.store(now.time_since_epoch().count());
+    metrics_.Handled(rpc_, status.error_code());
+    metrics_.ObserveHandling(rpc_, now - started_at_);
     Finish(status);
 }
 

@@ -1,6 +1,7 @@
 // UnaryCall: the reactor of one unary call. It holds the call's slot and its answer's bytes
 // against the client's budgets until the answer is sent (OnDone), and cancels the call when the
-// peer does not take the answer within write_timeout_seconds.
+// peer does not take the answer within write_timeout_seconds. It counts the call in the
+// grpc_server_* metrics: started when built, handled (with its code and latency) when it responds.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -16,8 +17,8 @@ namespace terrain::server {
 
 class UnaryCall final : public grpc::ServerUnaryReactor, public Sweepable {
   public:
-    UnaryCall(grpc::CallbackServerContext* context, Housekeeper& housekeeper, Metrics& metrics,
-              std::chrono::seconds write_timeout);
+    UnaryCall(grpc::CallbackServerContext* context, Rpc rpc, Housekeeper& housekeeper,
+              Metrics& metrics, std::chrono::seconds write_timeout);
 
     // The call's slot, taken from `account` (returned in OnDone).
     void HoldSlot(std::shared_ptr<ClientAccount> account) { account_ = std::move(account); }
@@ -31,6 +32,8 @@ class UnaryCall final : public grpc::ServerUnaryReactor, public Sweepable {
 
   private:
     grpc::CallbackServerContext* const context_;
+    const Rpc rpc_;
+    const Clock::time_point started_at_ = Clock::now();
     Housekeeper& housekeeper_;
     Metrics& metrics_;
     const std::chrono::seconds write_timeout_;

@@ -1,4 +1,5 @@
 # What the server tests share: small terrains, in-process servers, channels, certificates.
+find_package(nlohmann_json CONFIG REQUIRED)
 add_library(terrain_server_testing STATIC server_test_support.cpp)
 target_include_directories(terrain_server_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terrain_server_testing PUBLIC terrain_testing terrain_server terrain::client
@@ -7,10 +8,14 @@ target_compile_definitions(terrain_server_testing PRIVATE
   TERRAIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The server in-process on a loopback port, called through the generated stubs on a real channel.
-add_executable(server_tests server_test.cpp metrics_test.cpp security_test.cpp limits_test.cpp
-               protocol_test.cpp columns_test.cpp)
+add_executable(server_tests server_test.cpp metrics_test.cpp rpc_metrics_test.cpp
+               security_test.cpp limits_test.cpp protocol_test.cpp columns_test.cpp)
 target_link_libraries(server_tests PRIVATE terrain_server_testing terrain_proto
-                      terrain::baseline GTest::gtest_main terrain::warnings)
+                      terrain::baseline GTest::gtest_main nlohmann_json::nlohmann_json
+                      terrain::warnings)
+# The Grafana dashboard whose metrics DashboardTest looks for on a live server.
+target_compile_definitions(server_tests PRIVATE
+  TERRAIN_DASHBOARD="${PROJECT_SOURCE_DIR}/docker/grafana/terrain-follow.json")
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 add_test(NAME server.help_runs COMMAND tf-server --help)
@@ -62,7 +67,6 @@ target_link_libraries(catalogue_tests PRIVATE terrain_server_testing terrain_pro
 gtest_discover_tests(catalogue_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
 
 # The OpenTopoData-compatible HTTP API: its answers on real DEM packs and the endpoint itself.
-find_package(nlohmann_json CONFIG REQUIRED)
 add_executable(http_api_tests http_api_test.cpp)
 target_link_libraries(http_api_tests PRIVATE terrain_server_testing terrain_proto terrain::prepare
                       terrain::pack GDAL::GDAL nlohmann_json::nlohmann_json GTest::gtest_main

@@ -69,10 +69,14 @@ TEST(MetricsTest, TheEndpointCountsFollowUpdatesByStatusAndGaugesStreamsAndSessi
     EXPECT_NE(scrape.find("# TYPE terrain_update_latency_seconds histogram"), std::string::npos);
     EXPECT_EQ(Sample(scrape, "terrain_messages_total"), 3);
     EXPECT_EQ(Sample(scrape, "terrain_updates_total"), 6);
-    EXPECT_EQ(Sample(scrape, "terrain_results_total{status=\"ok\"}"), 4);
-    EXPECT_EQ(Sample(scrape, "terrain_results_total{status=\"outside\"}"), 1);
-    EXPECT_EQ(Sample(scrape, "terrain_results_total{status=\"blocked\"}"), 0);
-    EXPECT_EQ(Sample(scrape, "terrain_results_total{status=\"invalid_position\"}"), 1);
+    EXPECT_EQ(Sample(scrape, "terrain_results_total{grpc_method=\"Follow\",status=\"ok\"}"), 4);
+    EXPECT_EQ(Sample(scrape, "terrain_results_total{grpc_method=\"Follow\",status=\"outside\"}"),
+              1);
+    EXPECT_EQ(Sample(scrape, "terrain_results_total{grpc_method=\"Follow\",status=\"blocked\"}"),
+              0);
+    EXPECT_EQ(
+        Sample(scrape, "terrain_results_total{grpc_method=\"Follow\",status=\"invalid_position\"}"),
+        1);
     EXPECT_GE(Sample(scrape, "terrain_point_tests_total"), 4);  // at least one per ok result
     EXPECT_EQ(Sample(scrape, "terrain_message_latency_seconds_bucket{le=\"+Inf\"}"), 3);
     EXPECT_GT(Sample(scrape, "terrain_message_latency_seconds_sum"), 0);
