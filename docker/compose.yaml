@@ -165,7 +165,7 @@ services:
       dockerfile: docker/prometheus.Dockerfile
     volumes:
       - ./prometheus/prometheus.yml:/etc/prometheus/prometheus.yml:ro
-      - prometheus:/prometheus
+      - prometheus:/var/lib/prometheus
     ports:
       - "${TERRAIN_PROMETHEUS_PORT:-9090}:9090"
     depends_on:

@@ -8,5 +8,7 @@ RUN apt-get update \
 USER prometheus
 EXPOSE 9090
 ENTRYPOINT ["/usr/bin/prometheus"]
-CMD ["--config.file=/etc/prometheus/prometheus.yml", "--storage.tsdb.path=/prometheus", \
-     "--web.listen-address=:9090"]
+# Its data in the package's own folder (owned by the prometheus user): a new volume mounted there
+# starts with that ownership.
+CMD ["--config.file=/etc/prometheus/prometheus.yml", \
+     "--storage.tsdb.path=/var/lib/prometheus/metrics2", "--web.listen-address=:9090"]

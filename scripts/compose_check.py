@@ -7,6 +7,9 @@ time is injected:
   partition  one replica is cut off the network (docker network disconnect), then reconnected
   rolling    the replicas are replaced one by one by a rebuilt image (each drains on SIGTERM)
 
+Prometheus (the compose file's monitoring profile) scrapes the replicas throughout; at the end every
+replica must be up in it and every metric docker/grafana/terrain-follow.json reads must have series.
+
 For each: updates sent and answered, lost, duplicated, out of order, heights checked, the longest
 any update waited for its answer, how long after the event answers took 10 ms or more, and the
 share of 100 ms bins that already held such an answer before the event (the host's own noise). Exits
@@ -16,10 +19,13 @@ non-zero on any loss or wrong answer; removes every container, network and volum
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import threading
 import time
+import urllib.parse
+import urllib.request
 
 import procs
 from procs import Failure
@@ -109,6 +115,51 @@ def wait_healthy(compose, services, timeout=180):
             if time.monotonic() > deadline:
                 raise Failure(f"{service} not healthy after {timeout} s (state {state})")
             time.sleep(1)
+
+
+def dashboard_metrics():
+    """The server's metric names the Grafana dashboard's expressions read (as DashboardTest
+    finds them)."""
+    with open(os.path.join(HERE, "docker", "grafana", "terrain-follow.json")) as f:
+        dashboard = json.load(f)
+    names = set()
+    for panel in dashboard["panels"]:
+        for target in panel["targets"]:
+            names.update(re.findall(r"\b(?:terrain|grpc_server|process)_[a-z0-9_]+\b",
+                                    target["expr"]))
+    return sorted(names)
+
+
+def prometheus_query(port, query):
+    url = f"http://127.0.0.1:{port}/api/v1/query?" + urllib.parse.urlencode({"query": query})
+    with urllib.request.urlopen(url, timeout=10) as response:
+        answer = json.load(response)
+    if answer.get("status") != "success":
+        raise Failure(f"Prometheus refused {query!r}: {answer}")
+    return answer["data"]["result"]
+
+
+def check_prometheus(port, timeout=90):
+    """Every replica up in Prometheus, and a series for every metric on the dashboard."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            up = {r["metric"]["instance"]: r["value"][1]
+                  for r in prometheus_query(port, 'up{job="terrain-follow"}')}
+        except OSError:
+            up = {}
+        if len(up) == 3 and set(up.values()) == {"1"}:
+            break
+        if time.monotonic() > deadline:
+            raise Failure(f"Prometheus does not see the three replicas up after {timeout} s: {up}")
+        time.sleep(2)
+    missing = [m for m in dashboard_metrics()
+               if not prometheus_query(port, f'count({{__name__="{m}",job="terrain-follow"}})')]
+    if missing:
+        raise Failure(f"no series in Prometheus for the dashboard's {', '.join(missing)}")
+    updates = prometheus_query(port, 'sum(terrain_updates_total{job="terrain-follow"})')
+    log(f"Prometheus: 3 replicas up, {len(dashboard_metrics())} dashboard metrics all there, "
+        f"{float(updates[0]['value'][1]):,.0f} Follow updates counted")
 
 
 def load(compose, seconds, entities, streams, reports):
@@ -206,15 +257,17 @@ def main():
     reports = os.path.join(options.out, "reports")  # tf-load's, written as the image's user
     os.makedirs(reports, exist_ok=True)
     os.chmod(reports, 0o777)
+    prometheus_port = procs.free_port()
     compose = Compose(project, {"TERRAIN_IMAGE_TAG": project, "TERRAIN_PORT": str(procs.free_port()),
+                                "TERRAIN_PROMETHEUS_PORT": str(prometheus_port),
                                 "DOCKER_BUILDKIT": "0", "COMPOSE_DOCKER_CLI_BUILD": "0"}, source)
     phases = []
     started = time.monotonic()
     try:
         subprocess.run([os.path.join(HERE, "scripts", "docker-base")], check=True)
         log(f"building the images and bringing {project} up")
-        compose.run("build")
-        compose.run("up", "-d")
+        compose.run("--profile", "monitoring", "build")
+        compose.run("--profile", "monitoring", "up", "-d")
         wait_healthy(compose, SERVERS)
         log(f"up in {time.monotonic() - started:.0f} s: "
             + ", ".join(f"{s} {docker('inspect', '--format', '{{.State.Health.Status}}', compose.container(s))}"
@@ -268,10 +321,12 @@ def main():
                             compose.container(s)) for s in SERVERS}
         if revisions != {"2"}:
             raise Failure(f"after the rolling update the replicas run revisions {revisions}")
+        check_prometheus(prometheus_port)
     finally:
         if not options.keep:
-            compose.run("--profile", "loadtest", "down", "-v", "--remove-orphans", check=False)
-            for suffix in ("", "-tools", "-nginx", "-certs"):
+            compose.run("--profile", "loadtest", "--profile", "monitoring", "down", "-v",
+                        "--remove-orphans", check=False)
+            for suffix in ("", "-tools", "-nginx", "-certs", "-prometheus"):
                 docker("image", "rm", f"terrain-follow{suffix}:{project}", check=False)
     with open(os.path.join(options.out, "compose-check.json"), "w") as f:
         json.dump({"phases": phases, "image_mb": round(size_mb, 1)}, f, indent=1)
