@@ -275,24 +275,20 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
     }
     // Geodesics in a geographic frame (lengths in metres), straight lines in a projected one.
     const bool geodesic = frame->geographic();
-    const geo::Ellipsoid& ellipsoid = frame->ellipsoid();
-    std::vector<geo::PathSegment> segments;
-    segments.reserve(static_cast<size_t>(vertices.size()));
-    double length = 0;
-    for (int i = 0; i < vertices.size(); ++i) {
-        if (!std::isfinite(vertices[i].x()) || !std::isfinite(vertices[i].y())) {
+    std::vector<Vec2> points;
+    points.reserve(static_cast<size_t>(vertices.size()));
+    for (const v1::Point2& v : vertices) {
+        if (!std::isfinite(v.x()) || !std::isfinite(v.y())) {
             return BadPath("a vertex has a NaN or infinite coordinate");
         }
-        if (geodesic && std::abs(vertices[i].y()) > 90) {
+        if (geodesic && std::abs(v.y()) > 90) {
             return BadPath("a vertex's latitude is beyond +-90 degrees");
         }
-        if (i > 0) {
-            segments.emplace_back(Vec2{vertices[i - 1].x(), vertices[i - 1].y()},
-                                  Vec2{vertices[i].x(), vertices[i].y()}, geodesic, ellipsoid);
-            length += segments.back().length();
-        }
+        points.push_back({v.x(), v.y()});
     }
-    const double samples = std::floor(length / spacing) + 2;
+    const geo::PathWalk path(points, geodesic, frame->ellipsoid());
+    const double length = path.length();
+    const double samples = path.MaxSamples(spacing);
     if (!std::isfinite(length) || samples > config.max_path_samples) {
         return PathTooLong(length, spacing, config.max_path_samples);
     }
@@ -302,27 +298,24 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
     }
     response.set_length(length);
 
-    // One walker along the polyline: every sample, and every interior vertex too (so that the
-    // blocked rule follows the polyline and not the chord between two samples across a corner;
-    // a vertex is reported only when the walk stops there). Positions are in the request's frame
-    // and converted one by one (the walk stops at the first blocked triangle).
+    // One session walks the path's stops (PathWalk: the samples, and the interior vertices so
+    // that the blocked rule follows the polyline). Positions are in the request's frame and
+    // converted one by one: the walk ends at the first blocked triangle, reported where it
+    // stopped.
     const Locator& locator = *served.locator;
     const double height_offset = frame->height_offset();
     Session walker;
-    Vec2 last{vertices[0].x(), vertices[0].y()};
-    double last_distance = 0;
-    // Returns false when the walk stopped at a blocked triangle.
-    auto visit = [&](Vec2 p, double distance, bool report) {
-        Vec2 source = p;
+    geo::PathStop last{points.front(), 0, true};
+    const bool walked = path.Walk(spacing, [&](const geo::PathStop& stop) {
+        Vec2 source = stop.position;
         frame->ToSource({&source, 1});
         const LocateResult located = served.WithLoneSample(locator.Follow(walker, source));
         const bool blocked = located.status == LocateStatus::kBlocked;
-        if (report || blocked) {
+        if (stop.sample || blocked) {
             v1::PathSample& sample = *response.add_samples();
-            const Vec2 at = blocked ? frame->FromSource(located.position) : p;
-            sample.set_distance(blocked ? last_distance +
-                                              geo::PathDistance(last, at, geodesic, ellipsoid)
-                                        : distance);
+            const Vec2 at = blocked ? frame->FromSource(located.position) : stop.position;
+            sample.set_distance(blocked ? last.distance + path.Distance(last.position, at)
+                                        : stop.distance);
             sample.mutable_position()->set_x(at.x);
             sample.mutable_position()->set_y(at.y);
             sample.set_status(served.StatusOf(located));
@@ -332,35 +325,10 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
                 sample.mutable_triangle()->set_triangle(located.triangle);
             }
         }
-        last = p;
-        last_distance = distance;
+        last = stop;
         return !blocked;
-    };
-
-    double segment_start = 0;  // distance at the segment's first vertex
-    if (!visit(last, 0, true)) {
-        response.set_blocked(true);
-        return grpc::Status::OK;
-    }
-    double next_sample = spacing;
-    for (size_t i = 0; i < segments.size(); ++i) {
-        const geo::PathSegment& segment = segments[i];
-        // Samples strictly inside the segment, then its end vertex.
-        while (next_sample < segment_start + segment.length()) {
-            if (!visit(segment.At(next_sample - segment_start), next_sample, true)) {
-                response.set_blocked(true);
-                return grpc::Status::OK;
-            }
-            next_sample += spacing;
-        }
-        segment_start += segment.length();
-        const auto end = static_cast<int>(i) + 1;
-        if (!visit({vertices[end].x(), vertices[end].y()}, segment_start,
-                   i + 1 == segments.size())) {
-            response.set_blocked(true);
-            return grpc::Status::OK;
-        }
-    }
+    });
+    response.set_blocked(!walked);
     return grpc::Status::OK;
 }
 

@@ -33,4 +33,13 @@ double PathDistance(Vec2 a, Vec2 b, bool geodesic, const Ellipsoid& ellipsoid) {
     return PathSegment(a, b, geodesic, ellipsoid).length();
 }
 
+PathWalk::PathWalk(std::span<const Vec2> vertices, bool geodesic, const Ellipsoid& ellipsoid)
+    : vertices_(vertices.begin(), vertices.end()), geodesic_(geodesic), ellipsoid_(ellipsoid) {
+    segments_.reserve(vertices_.empty() ? 0 : vertices_.size() - 1);
+    for (size_t i = 1; i < vertices_.size(); ++i) {
+        segments_.emplace_back(vertices_[i - 1], vertices_[i], geodesic_, ellipsoid_);
+        length_ += segments_.back().length();
+    }
+}
+
 }  // namespace terrain::geo

@@ -185,6 +185,77 @@ TEST(PathSegmentTest, GeodesicLengthsAndPositionsAreMetresOnTheEllipsoid) {
     EXPECT_EQ(plane.At(2.5).x, 1.5);
 }
 
+// The stops of a walk, with a visitor that records them and stops after `limit`.
+std::vector<PathStop> Stops(const PathWalk& path, double spacing, size_t limit, bool& finished) {
+    std::vector<PathStop> stops;
+    finished = path.Walk(spacing, [&](const PathStop& stop) {
+        stops.push_back(stop);
+        return stops.size() < limit;
+    });
+    return stops;
+}
+
+void ExpectStop(const PathStop& stop, Vec2 position, double distance, bool sample) {
+    EXPECT_NEAR(stop.position.x, position.x, 1e-12);
+    EXPECT_NEAR(stop.position.y, position.y, 1e-12);
+    EXPECT_NEAR(stop.distance, distance, 1e-12);
+    EXPECT_EQ(stop.sample, sample);
+}
+
+TEST(PathWalkTest, SamplesEverySpacingAndVisitsTheCornersBetween) {
+    const std::vector<Vec2> corner = {{0, 0}, {4, 0}, {4, 4}};
+    const PathWalk path(corner, false, Ellipsoid{});
+    EXPECT_EQ(path.length(), 8);
+    EXPECT_EQ(path.MaxSamples(3), 4);  // 0, 3, 6 and the end
+    bool finished = false;
+    const std::vector<PathStop> stops = Stops(path, 3, 100, finished);
+    EXPECT_TRUE(finished);
+    ASSERT_EQ(stops.size(), 5U);
+    ExpectStop(stops[0], {0, 0}, 0, true);
+    ExpectStop(stops[1], {3, 0}, 3, true);
+    ExpectStop(stops[2], {4, 0}, 4, false);  // the corner: walked through, not a sample
+    ExpectStop(stops[3], {4, 2}, 6, true);
+    ExpectStop(stops[4], {4, 4}, 8, true);  // the last vertex is always a sample
+}
+
+TEST(PathWalkTest, ASampleOnACornerComesAfterItAndAWalkStopsWhenTold) {
+    const std::vector<Vec2> corner = {{0, 0}, {4, 0}, {4, 4}};
+    const PathWalk path(corner, false, Ellipsoid{});
+    bool finished = true;
+    std::vector<PathStop> stops = Stops(path, 2, 100, finished);
+    EXPECT_TRUE(finished);
+    ASSERT_EQ(stops.size(), 6U);
+    ExpectStop(stops[1], {2, 0}, 2, true);
+    ExpectStop(stops[2], {4, 0}, 4, false);
+    ExpectStop(stops[3], {4, 0}, 4, true);  // the sample at 4, as the next segment's first
+    ExpectStop(stops[5], {4, 4}, 8, true);
+
+    stops = Stops(path, 2, 3, finished);
+    EXPECT_FALSE(finished);
+    EXPECT_EQ(stops.size(), 3U);
+}
+
+TEST(PathWalkTest, OneVertexIsOneSampleAndGeodesicStopsAreMetresApart) {
+    const Ellipsoid wgs84;
+    const std::vector<Vec2> point = {{7, 45}};
+    bool finished = false;
+    std::vector<PathStop> stops = Stops(PathWalk(point, true, wgs84), 10, 100, finished);
+    EXPECT_TRUE(finished);
+    ASSERT_EQ(stops.size(), 1U);
+    ExpectStop(stops[0], {7, 45}, 0, true);
+
+    // One degree of the equator (111,319.491 m) every 50 km: 0, 50 km, 100 km, the end.
+    const std::vector<Vec2> equator = {{0, 0}, {1, 0}};
+    const PathWalk path(equator, true, wgs84);
+    EXPECT_NEAR(path.length(), 111319.491, 1e-3);
+    stops = Stops(path, 50'000, 100, finished);
+    ASSERT_EQ(stops.size(), 4U);
+    EXPECT_NEAR(stops[1].position.x, 50'000 / 111319.491, 1e-9);
+    EXPECT_NEAR(stops[2].distance, 100'000, 1e-9);
+    EXPECT_NEAR(stops[3].distance, path.length(), 1e-9);
+    EXPECT_NEAR(path.Distance(stops[1].position, stops[2].position), 50'000, 1e-3);
+}
+
 }  // namespace
 }  // namespace terrain::geo
 
