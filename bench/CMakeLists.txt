@@ -4,8 +4,9 @@
 find_package(GDAL CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
-add_executable(tf-bench tf_bench.cpp bench_options.cpp synthetic_terrain.cpp dem_terrain.cpp)
-target_link_libraries(tf-bench PRIVATE terrain::baseline terrain::loader terrain::simplify
+add_executable(tf-bench tf_bench.cpp bench_options.cpp bench_terrains.cpp terrain_bench.cpp
+               locator_pass.cpp synthetic_terrain.cpp dem_terrain.cpp)
+target_link_libraries(tf-bench PRIVATE terrain::baseline terrain::loader terrain::simplify terrain::tools
                       GDAL::GDAL CLI11::CLI11 nlohmann_json::nlohmann_json terrain::warnings)
 target_compile_definitions(tf-bench PRIVATE
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")
@@ -24,7 +25,7 @@ target_compile_definitions(simplify-bench PRIVATE TERRAIN_SHARED_DATA="${TERRAIN
 add_executable(server-bench server_bench.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BENCH_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # (e): the HTTP API's client
-target_link_libraries(server-bench PRIVATE terrain_server terrain_proto PkgConfig::BENCH_HTTPLIB
+target_link_libraries(server-bench PRIVATE terrain_server terrain_proto terrain::tools PkgConfig::BENCH_HTTPLIB
                       terrain::warnings)
 target_compile_definitions(server-bench PRIVATE
   TERRAIN_BUILD_TYPE="$<CONFIG>"

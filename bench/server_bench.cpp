@@ -27,6 +27,7 @@
 
 #include "server.h"
 #include "terrain/frame.h"
+#include "terrain/tools/random_waypoint.h"
 #include "terrain/v1/terrain.grpc.pb.h"
 
 namespace {
@@ -39,36 +40,14 @@ constexpr int kEntities = 256;
 constexpr int kRuns = 5;
 constexpr double kStepEdges = 0.1;
 
-// Random-waypoint walkers: each moves `step` towards its target, a new one on arrival.
+// kEntities random-waypoint walkers, each moving `step` a call.
 struct Walkers {
-    Bounds box;
     double step;
-    std::mt19937_64 rng;
-    std::vector<Vec2> position, target;
+    std::vector<terrain::tools::RandomWaypointWalker> walkers;
 
-    Walkers(const Bounds& b, double s, uint64_t seed) : box(b), step(s), rng(seed) {
-        for (int e = 0; e < kEntities; ++e) {
-            position.push_back(Random());
-            target.push_back(Random());
-        }
-    }
-    Vec2 Random() {
-        std::uniform_real_distribution<double> ux(box.min_x, box.max_x), uy(box.min_y, box.max_y);
-        const double x = ux(rng);
-        return {x, uy(rng)};
-    }
-    Vec2 Next(size_t e) {
-        Vec2& p = position[e];
-        const double dx = target[e].x - p.x, dy = target[e].y - p.y;
-        const double d = std::hypot(dx, dy);
-        if (d <= step) {
-            p = target[e];
-            target[e] = Random();
-        } else {
-            p = {p.x + dx / d * step, p.y + dy / d * step};
-        }
-        return p;
-    }
+    Walkers(const Bounds& box, double s, uint64_t seed)
+        : step(s), walkers(terrain::tools::RandomWaypointWalkers(box, kEntities, seed)) {}
+    Vec2 Next(size_t e) { return walkers[e].Step(step); }
 };
 
 double Median(std::vector<double> v) {
@@ -398,7 +377,7 @@ int main() {
         constexpr int kRequests = 400;
         Walkers walkers(box, step * 50, 4);
         std::vector<Vec2> lonlat(kPoints);
-        for (Vec2& p : lonlat) p = walkers.Random();
+        for (size_t i = 0; i < lonlat.size(); ++i) lonlat[i] = walkers.Next(i % kEntities);
         geo::TransformFor(served->source_crs, geo::FrameSpec::Crs("EPSG:4326")).FromSource(lonlat);
         std::string locations;
         v1::QueryHeightsRequest query;

@@ -1,11 +1,10 @@
 // tf-demo: random-waypoint walkers over a terrain, each with its own session, printing the
 // ground height under each step and what finding it cost.
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -13,66 +12,34 @@
 #include "terrain/height_grid.h"
 #include "terrain/mesh_builder.h"
 #include "terrain/surface.h"
-
-namespace {
-
-void Usage(FILE* out) {
-    std::fprintf(
-        out,
-        "usage: tf-demo [--terrain FILE.asc] [--entities N] [--steps N] [--step-edges R]\n"
-        "               [--locator nas|nas-zones|grid-index|brute] [--seed N] [--quiet]\n"
-        "Walks N entities over the terrain (default: the bundled DEM), each towards random\n"
-        "targets with a step of R mean edge lengths, and prints the height under each.\n");
-}
-
-bool ParseNumber(const char* text, double& out) {
-    char* end = nullptr;
-    out = std::strtod(text, &end);
-    return end != text && *end == '\0' && std::isfinite(out);
-}
-
-}  // namespace
+#include "terrain/tools/random_waypoint.h"
 
 int main(int argc, char** argv) {
     std::string path = TERRAIN_DEFAULT_GRID;
     std::string locator_name = "nas";
-    double entities = 4, steps = 8, step_edges = 0.5, seed = 1;
+    uint32_t entities = 4;
+    uint64_t steps = 8, seed = 1;
+    double step_edges = 0.5;
     bool quiet = false;
-    for (int i = 1; i < argc; ++i) {
-        const std::string arg = argv[i];
-        auto value = [&](double& out) {
-            if (i + 1 >= argc || !ParseNumber(argv[i + 1], out)) {
-                std::fprintf(stderr, "tf-demo: %s needs a number\n", arg.c_str());
-                std::exit(2);
-            }
-            ++i;
-        };
-        if (arg == "--help" || arg == "-h") {
-            Usage(stdout);
-            return 0;
-        } else if (arg == "--terrain" && i + 1 < argc) {
-            path = argv[++i];
-        } else if (arg == "--locator" && i + 1 < argc) {
-            locator_name = argv[++i];
-        } else if (arg == "--entities") {
-            value(entities);
-        } else if (arg == "--steps") {
-            value(steps);
-        } else if (arg == "--step-edges") {
-            value(step_edges);
-        } else if (arg == "--seed") {
-            value(seed);
-        } else if (arg == "--quiet") {
-            quiet = true;
-        } else {
-            std::fprintf(stderr, "tf-demo: unknown argument '%s'\n", arg.c_str());
-            Usage(stderr);
-            return 2;
-        }
-    }
-    if (entities < 1 || entities > 1e6 || steps < 1 || steps > 1e9 || !(step_edges > 0)) {
-        std::fprintf(stderr, "tf-demo: need 1 <= entities <= 10^6, steps >= 1, step-edges > 0\n");
-        return 2;
+    CLI::App app{
+        "tf-demo: walks entities over a terrain (default: the bundled DEM), each towards random "
+        "targets with a step of R mean edge lengths, and prints the height under each step and "
+        "what finding it cost."};
+    app.add_option("--terrain", path, "ESRI ASCII grid");
+    app.add_option("--entities", entities, "Walkers, one session each")
+        ->check(CLI::Range(1U, 1'000'000U));
+    app.add_option("--steps", steps, "Steps per walker")
+        ->check(CLI::Range(uint64_t{1}, uint64_t{1'000'000'000}));
+    app.add_option("--step-edges", step_edges, "R: the step, in mean edge lengths")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--locator", locator_name, "nas, nas-zones, grid-index or brute")
+        ->check(CLI::IsMember({"nas", "nas-zones", "grid-index", "brute"}));
+    app.add_option("--seed", seed, "Seed of the walk");
+    app.add_flag("--quiet", quiet, "Only the summary");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e) == 0 ? 0 : 2;
     }
 
     const auto t0 = std::chrono::steady_clock::now();
@@ -100,32 +67,20 @@ int main(int argc, char** argv) {
                 path.c_str(), grid.grid.columns, grid.grid.rows, mesh.triangle_count(),
                 world.BytesPerTriangle(), build_ms);
     std::printf(
-        "walk: %g entities, random waypoints, step %g mean edge lengths (%.2f), seed %g, "
+        "walk: %u entities, random waypoints, step %g mean edge lengths (%.2f), seed %llu, "
         "locator %s\n",
-        entities, step_edges, step_edges * mesh.mean_edge_length(), seed, locator_name.c_str());
+        entities, step_edges, step_edges * mesh.mean_edge_length(),
+        static_cast<unsigned long long>(seed), locator_name.c_str());
 
-    std::mt19937_64 rng(static_cast<uint64_t>(seed));
-    std::uniform_real_distribution<double> ux(b.min_x, b.max_x), uy(b.min_y, b.max_y);
-    struct Walker {
-        terrain::Session session;
-        terrain::Vec2 at, target;
-    };
-    std::vector<Walker> walkers(static_cast<size_t>(entities));
-    for (auto& w : walkers) w = {{}, {ux(rng), uy(rng)}, {ux(rng), uy(rng)}};
+    std::vector<terrain::tools::RandomWaypointWalker> walkers =
+        terrain::tools::RandomWaypointWalkers(b, entities, seed);
+    std::vector<terrain::Session> sessions(walkers.size());
     const double stride = step_edges * mesh.mean_edge_length();
     uint64_t queries = 0, tests = 0, outside = 0;
-    for (int64_t s = 0; s < static_cast<int64_t>(steps); ++s) {
+    for (uint64_t s = 0; s < steps; ++s) {
         for (size_t e = 0; e < walkers.size(); ++e) {
-            Walker& w = walkers[e];
-            const double dx = w.target.x - w.at.x, dy = w.target.y - w.at.y;
-            const double dist = std::hypot(dx, dy);
-            if (dist <= stride) {
-                w.at = w.target;
-                w.target = {ux(rng), uy(rng)};
-            } else {
-                w.at = {w.at.x + dx / dist * stride, w.at.y + dy / dist * stride};
-            }
-            const terrain::LocateResult r = locator->Follow(w.session, w.at);
+            const terrain::Vec2 at = walkers[e].Step(stride);
+            const terrain::LocateResult r = locator->Follow(sessions[e], at);
             ++queries;
             tests += r.cost.triangle_tests;
             if (r.status != terrain::LocateStatus::kOk) ++outside;
@@ -134,13 +89,12 @@ int main(int argc, char** argv) {
                 std::printf(
                     "step %3lld entity %2zu  x %.2f  y %.2f  z %.3f  triangle %u  "
                     "slope %.1f deg  tests %u (%s)\n",
-                    static_cast<long long>(s), e, w.at.x, w.at.y, r.height, r.triangle,
+                    static_cast<long long>(s), e, at.x, at.y, r.height, r.triangle,
                     terrain::SlopeRadians(mesh, r.triangle) * 180 / M_PI, r.cost.triangle_tests,
                     terrain::ToString(r.cost.zone));
             } else {
                 std::printf("step %3lld entity %2zu  x %.2f  y %.2f  %s\n",
-                            static_cast<long long>(s), e, w.at.x, w.at.y,
-                            terrain::ToString(r.status));
+                            static_cast<long long>(s), e, at.x, at.y, terrain::ToString(r.status));
             }
         }
     }

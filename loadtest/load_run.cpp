@@ -16,8 +16,8 @@
 #include <thread>
 
 #include "height_checker.h"
-#include "random_waypoint.h"
 #include "terrain/client/follower.h"
+#include "terrain/tools/random_waypoint.h"
 #include "terrain/v1/terrain.grpc.pb.h"
 
 namespace terrain::load {
@@ -69,7 +69,7 @@ constexpr int kIdBits = 40;
 constexpr uint64_t kIdMask = (uint64_t{1} << kIdBits) - 1;
 
 struct Entity {
-    RandomWaypointWalker walker;
+    tools::RandomWaypointWalker walker;
     uint64_t last_sequence = 0;  // the tick of the last answer
     int32_t check_slot = -1;     // its ring of positions when its heights are checked
     uint32_t incarnation = 0;    // how often it was replaced
@@ -84,7 +84,7 @@ struct CheckedPosition {
 
 class Stream {
   public:
-    Stream(size_t index, uint64_t first_id, uint32_t entity_count, const PlanBox& box,
+    Stream(size_t index, uint64_t first_id, uint32_t entity_count, const Bounds& box,
            const LoadSpec& spec, uint64_t seed)
         : index_(index), first_id_(first_id), spec_(spec), churn_rng_(seed * 7919 + 17) {
         entities_.reserve(entity_count);
@@ -94,7 +94,7 @@ class Stream {
                 slot = static_cast<int32_t>(checked_positions_.size());
                 checked_positions_.emplace_back();
             }
-            entities_.push_back({RandomWaypointWalker(box, seed * 1'000'003 + i), 0, slot});
+            entities_.push_back({tools::RandomWaypointWalker(box, seed * 1'000'003 + i), 0, slot});
         }
     }
 
@@ -167,18 +167,18 @@ class Stream {
         updates_.clear();
         for (size_t i = 0; i < entities_.size(); ++i) {
             Entity& e = entities_[i];
-            e.walker.Step(step);
+            const Vec2 at = e.walker.Step(step);
             if (spec_.columns) {
                 ids_.push_back(Id(i, e));
-                xs_.push_back(e.walker.x());
-                ys_.push_back(e.walker.y());
+                xs_.push_back(at.x);
+                ys_.push_back(at.y);
             } else {
-                updates_.push_back({Id(i, e), e.walker.x(), e.walker.y()});
+                updates_.push_back({Id(i, e), at.x, at.y});
             }
             if (e.check_slot >= 0) {
                 std::lock_guard lock(mutex_);
                 checked_positions_[static_cast<size_t>(e.check_slot)][sequence % kCheckRing] = {
-                    sequence, e.walker.x(), e.walker.y()};
+                    sequence, at.x, at.y};
             }
         }
         const size_t count = entities_.size();
@@ -477,8 +477,8 @@ LoadReport RunLoad(const std::string& target, const LoadSpec& spec) {
     // A margin keeps walkers off the outer border, where float rounding of a client's
     // coordinates could decide between inside and outside.
     const double margin = 1e-6 * std::max(info.max_x() - info.min_x(), info.max_y() - info.min_y());
-    const PlanBox box{info.min_x() + margin, info.min_y() + margin, info.max_x() - margin,
-                      info.max_y() - margin};
+    const Bounds box{info.min_x() + margin, info.min_y() + margin, info.max_x() - margin,
+                     info.max_y() - margin};
     const double step = spec.speed / (spec.rate_hz > 0 ? spec.rate_hz : 10.0);
 
     const Clock::time_point run_started = Clock::now();

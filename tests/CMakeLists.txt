@@ -3,7 +3,7 @@ include(GoogleTest)
 # Helpers shared by the test executables: meshes, walks, the brute-force oracle, GDAL reading.
 add_library(terrain_testing STATIC testing/test_meshes.cpp testing/gdal_grid.cpp)
 target_include_directories(terrain_testing PUBLIC testing)
-target_link_libraries(terrain_testing PUBLIC terrain::core GTest::gtest GDAL::GDAL
+target_link_libraries(terrain_testing PUBLIC terrain::core terrain::tools GTest::gtest GDAL::GDAL
                       PRIVATE terrain::warnings)
 # The shared real data beside the checkout (../shared/data/terrain).
 get_filename_component(TERRAIN_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data/terrain" ABSOLUTE)
@@ -43,7 +43,7 @@ gtest_discover_tests(baseline_tests DISCOVERY_TIMEOUT 60)
 # The quick start's main job runs and fails cleanly on bad input.
 add_test(NAME demo.runs_on_the_bundled_terrain COMMAND tf-demo --quiet --entities 16 --steps 50)
 add_test(NAME demo.rejects_unknown_arguments
-         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=unknown argument .--bogus." -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-demo> --bogus)
+         COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=2 "-DMESSAGE=argument was not expected: --bogus" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-demo> --bogus)
 add_test(NAME demo.reports_a_missing_terrain
          COMMAND ${CMAKE_COMMAND} -DEXIT_CODE=1 "-DMESSAGE=missing.asc: cannot open the file" -P ${PROJECT_SOURCE_DIR}/tests/expect_failure.cmake -- $<TARGET_FILE:tf-demo> --terrain missing.asc)
 

@@ -366,14 +366,16 @@ TEST_P(GridLayoutTest, BlockedMovesStopWhereTheMeshLayoutStopsThem) {
         blocked += g.blocked(t);
     }
     EXPECT_GE(blocked, g.surface_triangle_count() / 20);
+    // Walks long enough that each raster meets blocked triangles many times.
+    const std::vector<std::vector<Vec2>> walks = Walks(l, 13, 800);
     int stops = 0;
     const auto on_mesh = MakeCoreLocator("nas", *l.terrain);
-    for (const auto& walk : Walks(l, 13)) {
+    for (const auto& walk : walks) {
         Session s;
         for (const Vec2 p : walk) stops += on_mesh->Follow(s, p).status == LocateStatus::kBlocked;
     }
     EXPECT_GT(stops, 100);
-    EXPECT_EQ(CompareBlocked(l, Walks(l, 13), c.name), 0);
+    EXPECT_EQ(CompareBlocked(l, walks, c.name), 0);
     // Stored and rebuilt, the bits stay.
     const GridSurface again = GridSurface::FromTables(g.tables());
     for (TriangleId t = 0; t < g.triangle_count(); ++t) ASSERT_EQ(again.blocked(t), g.blocked(t));

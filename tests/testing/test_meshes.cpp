@@ -8,6 +8,7 @@
 
 #include "terrain/predicates.h"
 #include "terrain/surface.h"
+#include "terrain/tools/random_waypoint.h"
 
 namespace terrain::testing {
 
@@ -119,21 +120,7 @@ MeshCase OracleMeshCase(const std::string& name) {
 
 std::vector<Vec2> RandomWaypointWalk(const Bounds& box, double step, size_t count,
                                      std::mt19937_64& rng) {
-    std::uniform_real_distribution<double> ux(box.min_x, box.max_x), uy(box.min_y, box.max_y);
-    Vec2 at{ux(rng), uy(rng)}, target{ux(rng), uy(rng)};
-    std::vector<Vec2> walk;
-    walk.reserve(count);
-    while (walk.size() < count) {
-        const double dx = target.x - at.x, dy = target.y - at.y, d = std::hypot(dx, dy);
-        if (d <= step) {
-            at = target;
-            target = {ux(rng), uy(rng)};
-        } else {
-            at = {at.x + dx / d * step, at.y + dy / d * step};
-        }
-        walk.push_back(at);
-    }
-    return walk;
+    return tools::RandomWaypointWalk(box, step, count, rng());
 }
 
 std::vector<Vec2> SpecialPoints(const TriangleMesh& mesh, size_t count, std::mt19937_64& rng) {

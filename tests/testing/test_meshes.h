@@ -50,8 +50,8 @@ std::vector<MeshCase> OracleMeshCases();
 // "grid_holes", ...
 MeshCase OracleMeshCase(const std::string& name);
 
-// Random-waypoint walk: `count` positions of one walker from a random start in `box`, each a
-// step of `step` towards a random target inside `box`, with a new target on arrival.
+// tools::RandomWaypointWalk seeded from `rng`: `count` positions of one walker from a random
+// start in `box`, each a step of `step` towards a random target, a new one on arrival.
 std::vector<Vec2> RandomWaypointWalk(const Bounds& box, double step, size_t count,
                                      std::mt19937_64& rng);
 
