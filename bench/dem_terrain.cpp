@@ -9,7 +9,7 @@
 #include <limits>
 #include <numbers>
 
-#include "synthetic_terrain.h"
+#include "terrain/tools/synthetic_terrain.h"
 #include "terrain/load_error.h"
 
 namespace terrain::bench {
@@ -91,7 +91,7 @@ DemGrid DemWindow(const DemSource& dem, uint64_t triangles, bool allow_resample,
     const HeightGrid& g = dem.raster.grid;
     const uint32_t max_x = g.columns - 1, max_y = g.rows - 1;
     uint32_t nx = 0, ny = 0;
-    GridShape(triangles, nx, ny);
+    tools::GridShape(triangles, nx, ny);
     if (max_y > max_x) std::swap(nx, ny);  // a portrait raster: a portrait window
     const uint64_t cells = std::max<uint64_t>(1, (triangles + 1) / 2);
     const auto rounded = [](double v) {

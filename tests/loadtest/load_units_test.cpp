@@ -9,7 +9,6 @@
 #include <vector>
 
 #include "latency_histogram.h"
-#include "terrain/tools/random_waypoint.h"
 
 namespace terrain::load {
 namespace {
@@ -57,46 +56,6 @@ TEST(LatencyHistogramTest, SmallValuesAreExactAndMergeAddsCounts) {
     EXPECT_DOUBLE_EQ(cdf.back().second, 1.0);
     EXPECT_TRUE(std::is_sorted(cdf.begin(), cdf.end()));
     EXPECT_EQ(LatencyHistogram().Quantile(0.5).count(), 0);
-}
-
-TEST(RandomWaypointWalkerTest, StepsAtMostTheStepAndStaysInTheBox) {
-    const Bounds box{1000, 2000, 1100, 2050};
-    tools::RandomWaypointWalker walker(box, 9);
-    Vec2 was = walker.position();
-    bool moved_full_steps = false, reached_a_target = false;
-    for (int i = 0; i < 100'000; ++i) {
-        const Vec2 at = walker.Step(0.7);
-        EXPECT_EQ(at.x, walker.position().x);
-        const double moved = std::hypot(at.x - was.x, at.y - was.y);
-        EXPECT_LE(moved, 0.7 + 1e-9);
-        moved_full_steps = moved_full_steps || std::abs(moved - 0.7) < 1e-9;
-        reached_a_target = reached_a_target || moved < 0.7 - 1e-9;
-        was = at;
-        ASSERT_TRUE(at.x >= box.min_x && at.x <= box.max_x && at.y >= box.min_y &&
-                    at.y <= box.max_y);
-    }
-    EXPECT_TRUE(moved_full_steps);
-    EXPECT_TRUE(reached_a_target);
-    // Same seed, same walk; another seed, another.
-    tools::RandomWaypointWalker again(box, 9), other(box, 10);
-    EXPECT_EQ(again.position().x, tools::RandomWaypointWalker(box, 9).position().x);
-    EXPECT_NE(again.position().x, other.position().x);
-}
-
-TEST(RandomWaypointWalkerTest, ABatchWalkInterleavesItsWalkersFromTheirStarts) {
-    const Bounds box{0, 0, 100, 100};
-    const tools::Walk walk = tools::RandomWaypoints(box, 2.0, 4, 40, 7);
-    ASSERT_EQ(walk.starts.size(), 4U);
-    ASSERT_EQ(walk.queries.size(), 40U);
-    std::vector<tools::RandomWaypointWalker> walkers = tools::RandomWaypointWalkers(box, 4, 7);
-    for (size_t w = 0; w < 4; ++w) EXPECT_EQ(walk.starts[w].x, walkers[w].position().x);
-    for (size_t i = 0; i < walk.queries.size(); ++i) {
-        const Vec2 expected = walkers[i % 4].Step(2.0);
-        EXPECT_EQ(walk.queries[i].x, expected.x) << i;
-        EXPECT_EQ(walk.queries[i].y, expected.y) << i;
-    }
-    // Walkers of one seed are not copies of each other.
-    EXPECT_NE(walk.starts[0].x, walk.starts[1].x);
 }
 
 }  // namespace

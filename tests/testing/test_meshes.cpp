@@ -9,46 +9,20 @@
 #include "terrain/predicates.h"
 #include "terrain/surface.h"
 #include "terrain/tools/random_waypoint.h"
+#include "terrain/tools/synthetic_terrain.h"
 
 namespace terrain::testing {
 
 MeshInput GridInput(int nx, int ny, double h, double x0, double y0,
                     const std::function<double(double, double)>& height, uint64_t seed) {
-    MeshInput input;
-    for (int r = 0; r <= ny; ++r)
-        for (int c = 0; c <= nx; ++c) {
-            const double x = x0 + c * h, y = y0 + r * h;
-            input.points.push_back({x, y, height(x, y)});
-        }
-    std::mt19937_64 rng(seed);
-    for (int r = 0; r < ny; ++r)
-        for (int c = 0; c < nx; ++c) {
-            const auto a = static_cast<uint32_t>(r * (nx + 1) + c), b = a + 1;
-            const auto d = a + static_cast<uint32_t>(nx + 1), e = d + 1;
-            if (seed != 0 && (rng() & 1)) {
-                input.triangles.push_back({a, b, d});
-                input.triangles.push_back({b, e, d});
-            } else {
-                input.triangles.push_back({a, b, e});
-                input.triangles.push_back({a, e, d});
-            }
-        }
-    return input;
+    return tools::GridMesh(static_cast<uint32_t>(nx), static_cast<uint32_t>(ny), h, {x0, y0},
+                           height, seed);
 }
 
 MeshInput IrregularInput(int nx, int ny, double h, double x0, double y0, double jitter,
                          uint64_t seed) {
-    MeshInput input = GridInput(nx, ny, h, x0, y0, Hills, seed);
-    std::mt19937_64 rng(seed * 7919 + 1);
-    std::uniform_real_distribution<double> u(-jitter * h, jitter * h);
-    for (int r = 1; r < ny; ++r)
-        for (int c = 1; c < nx; ++c) {
-            Vec3& p = input.points[static_cast<size_t>(r * (nx + 1) + c)];
-            p.x += u(rng);
-            p.y += u(rng);
-            p.z = Hills(p.x, p.y);
-        }
-    return input;
+    return tools::JitteredGridMesh(static_cast<uint32_t>(nx), static_cast<uint32_t>(ny), h,
+                                   {x0, y0}, jitter, Hills, seed);
 }
 
 double Hills(double x, double y) {
