@@ -22,6 +22,29 @@ std::string Utf8(const std::string& text) {
     return IsValidUtf8(text) ? text : EscapeForMessage(text);
 }
 
+// The proto's fields of each shared struct, in one place each.
+void FillCrs(const CrsInfo& crs, v1::GetTerrainInfoResponse& r) {
+    r.set_crs_wkt(Utf8(crs.wkt));
+    r.set_epsg(crs.epsg);
+    r.set_crs_name(Utf8(crs.name));
+    r.set_geographic(crs.geographic);
+    r.set_horizontal_unit(Utf8(crs.horizontal_unit));
+    r.set_vertical_unit(Utf8(crs.vertical_unit));
+    r.set_vertical_datum(Utf8(crs.vertical_datum));
+}
+
+void FillSummary(const TerrainSummary& summary, v1::GetTerrainInfoResponse& r) {
+    r.set_min_x(summary.bounds.min_x);
+    r.set_min_y(summary.bounds.min_y);
+    r.set_max_x(summary.bounds.max_x);
+    r.set_max_y(summary.bounds.max_y);
+    r.set_vertex_count(summary.vertex_count);
+    r.set_triangle_count(summary.triangle_count);
+    r.set_surface_triangle_count(summary.surface_triangle_count);
+    r.set_mean_edge_length(summary.mean_edge_length);
+    r.set_has_blocked(summary.has_blocked);
+}
+
 }  // namespace
 
 void AnswerGetTerrainInfo(const ServedTerrain& served, const ServerConfig& config,
@@ -32,24 +55,10 @@ void AnswerGetTerrainInfo(const ServedTerrain& served, const ServerConfig& confi
     r.set_pack_format_version(served.pack_format_version);
     r.set_source_name(Utf8(meta.source_name));
     r.set_source_checksum(meta.source_checksum);
-    r.set_crs_wkt(Utf8(meta.crs_wkt));
-    r.set_epsg(meta.epsg);
-    r.set_crs_name(Utf8(meta.crs_name));
-    r.set_geographic(meta.geographic);
-    r.set_horizontal_unit(Utf8(meta.horizontal_unit));
-    r.set_vertical_unit(Utf8(meta.vertical_unit));
-    r.set_vertical_datum(Utf8(meta.vertical_datum));
-    r.set_min_x(terrain.bounds().min_x);
-    r.set_min_y(terrain.bounds().min_y);
-    r.set_max_x(terrain.bounds().max_x);
-    r.set_max_y(terrain.bounds().max_y);
-    r.set_vertex_count(terrain.vertex_count());
-    r.set_triangle_count(terrain.triangle_count());
-    r.set_surface_triangle_count(terrain.surface_triangle_count());
+    FillCrs(meta.crs, r);
+    FillSummary(terrain.summary(), r);
     // A mesh built without sharding has an empty shard list: it is one shard (so is a grid).
     r.set_shard_count(static_cast<uint32_t>(std::max<size_t>(terrain.mesh.shards().size(), 1)));
-    r.set_mean_edge_length(terrain.mean_edge_length());
-    r.set_has_blocked(terrain.has_blocked());
     r.set_layout(terrain.layout_name());
     r.set_locator(std::string(served.locator_name()));
     r.set_max_batch_updates(config.max_batch_updates);
@@ -205,9 +214,9 @@ grpc::Status AnswerGetTerrainInfo(const Catalogue& catalogue, const ServerConfig
         summary.set_name(name);
         summary.set_pack_id(dataset->pack_id);
         summary.set_source_name(Utf8(dataset->metadata.source_name));
-        summary.set_epsg(dataset->metadata.epsg);
-        summary.set_crs_name(Utf8(dataset->metadata.crs_name));
-        summary.set_geographic(dataset->metadata.geographic);
+        summary.set_epsg(dataset->metadata.crs.epsg);
+        summary.set_crs_name(Utf8(dataset->metadata.crs.name));
+        summary.set_geographic(dataset->metadata.crs.geographic);
         summary.set_is_default(name == catalogue.default_name);
     }
     return grpc::Status::OK;

@@ -56,12 +56,7 @@ std::unique_ptr<ServedTerrain> LoadAsciiGrid(const std::string& path, const std:
     if (!text.empty() && IsValidUtf8(text)) {
         // The EPSG code, name and kind by PROJ, as GDAL's catalogue would give them.
         try {
-            const geo::CrsIdentity crs = geo::IdentifyCrs(text);
-            metadata.crs_wkt = text;
-            metadata.epsg = crs.epsg;
-            metadata.crs_name = crs.name;
-            metadata.geographic = crs.geographic;
-            metadata.horizontal_unit = crs.horizontal_unit;
+            metadata.crs = geo::IdentifyCrs(text);
         } catch (const geo::FrameError& error) {
             spdlog::warn("{}: the CRS is not readable ({}); serving without one",
                          EscapeForMessage(prj), error.what());
@@ -103,15 +98,15 @@ uint64_t TerrainChecksum(const Terrain& terrain) {
 
 void ServedTerrain::SetMetadata(PackMetadata m) {
     metadata = std::move(m);
-    source_crs = {pack_id, metadata.crs_wkt, metadata.geographic};
+    source_crs = {pack_id, metadata.crs.wkt, metadata.crs.geographic};
     footprint.reset();
     if (metadata.has_footprint) footprint = metadata.footprint;
     ellipsoid.reset();
-    if (!metadata.geographic) return;
+    if (!metadata.crs.geographic) return;
     ellipsoid = geo::Ellipsoid{};  // WGS 84 unless the CRS says otherwise
-    if (metadata.crs_wkt.empty()) return;
+    if (metadata.crs.wkt.empty()) return;
     try {
-        ellipsoid = geo::EllipsoidOf(metadata.crs_wkt);
+        ellipsoid = geo::EllipsoidOf(metadata.crs.wkt);
     } catch (const geo::FrameError& error) {
         spdlog::warn("the terrain's CRS gives no ellipsoid ({}): normals use WGS 84's",
                      error.what());

@@ -126,6 +126,8 @@ GridSurface GridSurface::FromTables(Tables t) {
     s.first_row_ = t.first_row;
     s.x0_ = t.x0, s.y0_ = t.y0, s.dx_ = t.dx, s.dy_ = t.dy;
     s.ccw_ = t.dx * t.dy > 0;
+    s.summary_.triangle_count = 2 * s.cells_x_ * (s.rows_ - 1);
+    s.summary_.mean_edge_length = (std::abs(t.dx) + std::abs(t.dy) + std::hypot(t.dx, t.dy)) / 3;
     s.heights_.assign(t.heights.begin(), t.heights.end());
     s.complete_ =
         std::none_of(s.heights_.begin(), s.heights_.end(), [](float h) { return std::isnan(h); });
@@ -136,15 +138,15 @@ GridSurface GridSurface::FromTables(Tables t) {
             for (uint32_t slot = 0; slot < 2; ++slot) {
                 Offset corner[3];
                 if (!s.Corners(c, r, slot, corner)) continue;
-                ++s.surface_triangles_;
+                ++s.summary_.surface_triangle_count;
                 for (const Offset o : corner) used[size_t{r + o.dr} * s.columns_ + c + o.dc] = true;
             }
         }
     }
-    if (s.surface_triangles_ == 0) {
+    if (s.summary_.surface_triangle_count == 0) {
         throw std::invalid_argument("the grid makes no triangle (too much nodata)");
     }
-    s.vertices_ = static_cast<uint32_t>(std::count(used.begin(), used.end(), true));
+    s.summary_.vertex_count = static_cast<uint32_t>(std::count(used.begin(), used.end(), true));
     if (!t.blocked.empty()) {
         const uint32_t ids = s.triangle_count();
         if (t.blocked.size() != (size_t{ids} + 63) / 64) {
@@ -162,6 +164,7 @@ GridSurface GridSurface::FromTables(Tables t) {
         if (std::any_of(t.blocked.begin(), t.blocked.end(), [](uint64_t w) { return w != 0; }))
             s.blocked_ = std::move(t.blocked);
     }
+    s.summary_.has_blocked = !s.blocked_.empty();
     // Positions as TriangulateGrid computes them, so that they snap to the same lattice points.
     auto x_of = [&](uint32_t c) { return t.x0 + (t.first_column + c) * t.dx; };
     auto y_of = [&](uint32_t r) { return t.y0 + (t.first_row + r) * t.dy; };
@@ -174,16 +177,16 @@ GridSurface GridSurface::FromTables(Tables t) {
                 "reach");
         }
     }
-    s.bounds_ = {std::min(x0, x1), std::min(y0, y1), std::max(x0, x1), std::max(y0, y1)};
-    s.frame_ = LatticeFrameFor(s.bounds_);
+    s.summary_.bounds = {std::min(x0, x1), std::min(y0, y1), std::max(x0, x1), std::max(y0, y1)};
+    s.summary_.frame = LatticeFrameFor(s.summary_.bounds);
     s.column_sign_ = t.dx > 0 ? 1 : -1;
     s.row_sign_ = t.dy > 0 ? 1 : -1;
     for (uint32_t c = 0; c < s.columns_; ++c) {
-        s.column_x_.push_back(s.frame_.Snap({x_of(c), s.frame_.origin_y}).x);
+        s.column_x_.push_back(s.summary_.frame.Snap({x_of(c), s.summary_.frame.origin_y}).x);
         s.column_key_.push_back(s.column_sign_ * s.column_x_.back());
     }
     for (uint32_t r = 0; r < s.rows_; ++r) {
-        s.row_y_.push_back(s.frame_.Snap({s.frame_.origin_x, y_of(r)}).y);
+        s.row_y_.push_back(s.summary_.frame.Snap({s.summary_.frame.origin_x, y_of(r)}).y);
         s.row_key_.push_back(s.row_sign_ * s.row_y_.back());
     }
     auto increasing = [](const std::vector<int32_t>& keys) {

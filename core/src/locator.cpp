@@ -57,27 +57,9 @@ double Terrain::BytesPerTriangle() const {
     return double(mesh.MemoryBytes() + index.MemoryBytes()) / mesh.triangle_count();
 }
 
-const Bounds& Terrain::bounds() const { return grid_only() ? grid->bounds() : mesh.bounds(); }
-
-const LatticeFrame& Terrain::frame() const { return grid_only() ? grid->frame() : mesh.frame(); }
-
-uint32_t Terrain::triangle_count() const {
-    return grid_only() ? grid->triangle_count() : mesh.triangle_count();
+const TerrainSummary& Terrain::summary() const {
+    return grid_only() ? grid->summary() : mesh.tables().summary();
 }
-
-uint32_t Terrain::surface_triangle_count() const {
-    return grid_only() ? grid->surface_triangle_count() : mesh.surface_triangle_count();
-}
-
-uint32_t Terrain::vertex_count() const {
-    return grid_only() ? grid->vertex_count() : mesh.vertex_count();
-}
-
-double Terrain::mean_edge_length() const {
-    return grid_only() ? grid->mean_edge_length() : mesh.mean_edge_length();
-}
-
-bool Terrain::has_blocked() const { return grid_only() ? grid->has_blocked() : mesh.has_blocked(); }
 
 bool Terrain::IsTriangle(TriangleId t) const {
     if (grid_only()) return grid->Exists(t);

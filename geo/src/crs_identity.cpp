@@ -17,10 +17,11 @@ int EpsgCode(const PJ* object) {
 
 }  // namespace
 
-CrsIdentity IdentifyCrs(const std::string& wkt) {
+CrsInfo IdentifyCrs(const std::string& wkt) {
     ProjContext& context = ThisThreadContext();
     const ProjObject crs = context.CreateCrs(wkt);
-    CrsIdentity identity;
+    CrsInfo identity;
+    identity.wkt = wkt;
     if (const char* name = proj_get_name(crs.get())) identity.name = name;
     const PJ_TYPE type = proj_get_type(crs.get());
     identity.geographic = type == PJ_TYPE_GEOGRAPHIC_2D_CRS || type == PJ_TYPE_GEOGRAPHIC_3D_CRS;

@@ -166,13 +166,13 @@ int Info(const std::string& dir) {
     std::printf("source      %s (xxh3 %016" PRIx64 ")\n", Safe(m.source_name).c_str(),
                 m.source_checksum);
     std::printf("built with  %s\n", Safe(m.build_options).c_str());
-    const std::string epsg = m.epsg ? " (EPSG:" + std::to_string(m.epsg) + ")" : "";
-    std::printf("CRS         %s%s%s\n", m.crs_name.empty() ? "unknown" : Safe(m.crs_name).c_str(),
-                epsg.c_str(), m.geographic ? ", geographic" : "");
+    const std::string epsg = m.crs.epsg ? " (EPSG:" + std::to_string(m.crs.epsg) + ")" : "";
+    std::printf("CRS         %s%s%s\n", m.crs.name.empty() ? "unknown" : Safe(m.crs.name).c_str(),
+                epsg.c_str(), m.crs.geographic ? ", geographic" : "");
     std::printf("heights     unit %s, datum %s, scale %g, offset %g\n",
-                m.vertical_unit.empty() ? "unstated" : Safe(m.vertical_unit).c_str(),
-                m.vertical_datum.empty() ? "unstated" : Safe(m.vertical_datum).c_str(),
-                m.vertical_scale, m.vertical_offset);
+                m.crs.vertical_unit.empty() ? "unstated" : Safe(m.crs.vertical_unit).c_str(),
+                m.crs.vertical_datum.empty() ? "unstated" : Safe(m.crs.vertical_datum).c_str(),
+                m.crs.scale, m.crs.offset);
     std::printf("bounds      x %.3f .. %.3f, y %.3f .. %.3f\n", i.bounds.min_x, i.bounds.max_x,
                 i.bounds.min_y, i.bounds.max_y);
     std::printf("counts      %u triangles (%u ids with padding), %u vertex slots, mean edge %.3f\n",

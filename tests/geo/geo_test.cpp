@@ -266,12 +266,13 @@ TEST(CrsIdentityTest, TheBundledTerrainsPrjIsNad83Utm18N) {
     std::ifstream file(TERRAIN_DEFAULT_PRJ);
     std::stringstream wkt;
     wkt << file.rdbuf();
-    const CrsIdentity identity = IdentifyCrs(wkt.str());
+    const CrsInfo identity = IdentifyCrs(wkt.str());
+    EXPECT_EQ(identity.wkt, wkt.str());
     EXPECT_EQ(identity.epsg, 26918);
     EXPECT_EQ(identity.name, "NAD83 / UTM zone 18N");  // PROJ reads ESRI names as EPSG's
     EXPECT_FALSE(identity.geographic);
     EXPECT_EQ(identity.horizontal_unit, "metre");
-    const CrsIdentity wgs84 = IdentifyCrs(Wkt(4326));
+    const CrsInfo wgs84 = IdentifyCrs(Wkt(4326));
     EXPECT_EQ(wgs84.epsg, 4326);
     EXPECT_TRUE(wgs84.geographic);
     EXPECT_THROW((void)IdentifyCrs("PROJCS[broken"), FrameError);

@@ -85,13 +85,13 @@ TEST(Pack, RoundTripsBitForBit) {
     const std::string dir = Fresh("roundtrip.pack");
     PackMetadata meta;
     meta.source_name = "synthetic";
-    meta.epsg = 3875;
-    meta.crs_name = "GK21";
+    meta.crs.epsg = 3875;
+    meta.crs.name = "GK21";
     const PackInfo written = WritePack(dir, terrain, meta);
     const OpenedPack opened = OpenPack(dir);
     EXPECT_EQ(opened.info.pack_id, written.pack_id);
-    EXPECT_EQ(opened.info.metadata.epsg, 3875);
-    EXPECT_EQ(opened.info.metadata.crs_name, "GK21");
+    EXPECT_EQ(opened.info.metadata.crs.epsg, 3875);
+    EXPECT_EQ(opened.info.metadata.crs.name, "GK21");
     ExpectSameTerrain(terrain, opened.terrain);
     EXPECT_TRUE(VerifyPack(dir).empty());
     // Without checksums (a pack larger than memory): the same tables, read as they are used.
@@ -131,7 +131,7 @@ TEST(Pack, RealDemHeightsAreTheRastersOwnAtGridPoints) {
     const std::string dir = Fresh("whitebox.pack");
     (void)WritePack(dir, prepared.terrain, prepared.metadata);
     const OpenedPack pack = OpenPack(dir);
-    EXPECT_EQ(pack.info.metadata.epsg, 26918);
+    EXPECT_EQ(pack.info.metadata.crs.epsg, 26918);
     EXPECT_EQ(pack.info.metadata.source_name, "whiteboxR_DEM.tif");
     EXPECT_EQ(pack.info.metadata.source_checksum, FileChecksum(path));
     EXPECT_EQ(prepared.report.flipped_orientation, 0u);

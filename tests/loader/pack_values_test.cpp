@@ -163,9 +163,8 @@ TEST_F(PackValues, NonFiniteOriginBoundsAndShardGridAreRefused) {
         {[](PackInfo& i) { i.mean_edge_length = std::nan(""); }, "the mean edge length is nan"},
         {[](PackInfo& i) { i.shard_size = INFINITY; }, "the shard size is inf"},
         {[](PackInfo& i) { i.shard_origin.y = std::nan(""); }, "the shard grid's origin y is nan"},
-        {[](PackInfo& i) { i.metadata.vertical_scale = std::nan(""); },
-         "the vertical scale is nan"},
-        {[](PackInfo& i) { i.metadata.epsg = -4326; }, "EPSG code -4326 is not one"},
+        {[](PackInfo& i) { i.metadata.crs.scale = std::nan(""); }, "the vertical scale is nan"},
+        {[](PackInfo& i) { i.metadata.crs.epsg = -4326; }, "EPSG code -4326 is not one"},
         {[](PackInfo& i) { i.index_file = "../index.tfp"; },
          "'../index.tfp' is not a file name in the pack's folder"},
     };
@@ -207,7 +206,7 @@ TEST_F(PackValues, ReservedHeaderBytesMustBeZero) {
 }
 
 TEST_F(PackValues, InvalidUtf8InTheManifestIsACorruptPack) {
-    EditManifest([](PackInfo& info) { info.metadata.crs_wkt = "GEOGCS[\"R\xE9seau\"]"; });
+    EditManifest([](PackInfo& info) { info.metadata.crs.wkt = "GEOGCS[\"R\xE9seau\"]"; });
     ExpectRefused("manifest.tfp", "the CRS WKT is not valid UTF-8", true);
     // The message itself stays valid UTF-8: the bad byte is shown escaped.
     try {
@@ -225,7 +224,7 @@ TEST_F(PackValues, InvalidUtf8InTheManifestIsACorruptPack) {
 TEST_F(PackValues, WritePackRefusesMetadataThatIsNotUtf8) {
     const Terrain terrain = OpenPack(dir_).terrain;
     PackMetadata meta;
-    meta.crs_name = "R\xE9seau";
+    meta.crs.name = "R\xE9seau";
     try {
         (void)WritePack(Fresh("other.pack"), terrain, meta);
         ADD_FAILURE() << "wrote a pack with a Latin-1 CRS name";
@@ -435,14 +434,14 @@ TEST(PackVersions, DatumFootprintAndLoneSamplesRoundTripAndOlderPacksStillOpen) 
     ASSERT_TRUE(built.ok()) << built.message;
     const Terrain terrain = Terrain::Make(std::move(built.mesh));
     PackMetadata meta;
-    meta.vertical_datum = "EGM2008 height";
+    meta.crs.vertical_datum = "EGM2008 height";
     meta.has_footprint = true;
     meta.footprint = {1, 2, 30, 40};
     meta.lone_samples = {1, 40, 0.5, -0.25, {{3, 1, 12.5f}, {7, 1, -4}, {2, 9, 100}}};
     (void)WritePack(dir, terrain, meta);
     const PackInfo written = ReadPackInfo(dir);
     EXPECT_EQ(written.format_version, kPackFormatVersion);
-    EXPECT_EQ(written.metadata.vertical_datum, "EGM2008 height");
+    EXPECT_EQ(written.metadata.crs.vertical_datum, "EGM2008 height");
     EXPECT_TRUE(written.metadata.has_footprint);
     EXPECT_EQ(written.metadata.footprint.max_y, 40);
     const LoneSamples& lone = written.metadata.lone_samples;
@@ -483,20 +482,20 @@ TEST(PackVersions, DatumFootprintAndLoneSamplesRoundTripAndOlderPacksStillOpen) 
     testing::RewriteManifestBytes(
         dir, [&](std::string& payload) { payload.resize(payload.size() - lone_bytes); });
     RelabelVersion(dir, 2);
-    EXPECT_EQ(ReadPackInfo(dir).metadata.vertical_datum, "EGM2008 height");
+    EXPECT_EQ(ReadPackInfo(dir).metadata.crs.vertical_datum, "EGM2008 height");
     EXPECT_TRUE(ReadPackInfo(dir).metadata.lone_samples.samples.empty());
 
     // Version 1: without version 2's fields either (the datum's u32 length and bytes, the
     // footprint's u8 and four f64).
     testing::RewriteManifestBytes(dir, [&](std::string& payload) {
         payload.resize(payload.size() - 1 - 4 * sizeof(double));  // the footprint
-        ASSERT_TRUE(payload.ends_with(meta.vertical_datum)) << "not version 2's layout";
-        payload.resize(payload.size() - meta.vertical_datum.size() - sizeof(uint32_t));
+        ASSERT_TRUE(payload.ends_with(meta.crs.vertical_datum)) << "not version 2's layout";
+        payload.resize(payload.size() - meta.crs.vertical_datum.size() - sizeof(uint32_t));
     });
     RelabelVersion(dir, 1);
     const OpenedPack opened = OpenPack(dir);
     EXPECT_EQ(opened.info.format_version, 1u);
-    EXPECT_EQ(opened.info.metadata.vertical_datum, "");
+    EXPECT_EQ(opened.info.metadata.crs.vertical_datum, "");
     EXPECT_FALSE(opened.info.metadata.has_footprint);
     EXPECT_EQ(opened.terrain.mesh.triangle_count(), terrain.mesh.triangle_count());
 

@@ -100,7 +100,7 @@ std::string LocalProj(double longitude, double latitude) {
 TEST(FrameServingTest, AProjectedDemAnswersGdalsValuesInLongitudeLatitude) {
     const std::string path = testing::SharedTerrain("dem/whiteboxR_DEM.tif");  // EPSG:26918
     const auto served = Serve(path);
-    ASSERT_EQ(served->metadata.epsg, 26918);
+    ASSERT_EQ(served->metadata.crs.epsg, 26918);
     const HeightGrid grid = testing::ReadWithGdal(path);
     const std::vector<Sample> samples = RandomSamples(grid, 400, 1);
     const GdalTransform to_lonlat("EPSG:26918", "EPSG:4326");
@@ -119,7 +119,7 @@ TEST(FrameServingTest, AProjectedDemAnswersGdalsValuesInLongitudeLatitude) {
 TEST(FrameServingTest, AGeographicDemAnswersGdalsValuesInUtmAndInALocalFrame) {
     const std::string path = testing::SharedTerrain("dem/pysheds_dem.tif");  // EPSG:4326
     const auto served = Serve(path);
-    ASSERT_TRUE(served->metadata.geographic);
+    ASSERT_TRUE(served->metadata.crs.geographic);
     const HeightGrid grid = testing::ReadWithGdal(path);
     const std::vector<Sample> samples = RandomSamples(grid, 400, 2);
 
@@ -156,7 +156,7 @@ TEST(FrameServingTest, ATerrainWithHeightsOnAGeoidConvertsByItsHorizontalCrs) {
     const char* const options[] = {"FORMAT=WKT2_2019", nullptr};
     compound.exportToWkt(&wkt, options);
     PackMetadata metadata = served->metadata;
-    metadata.crs_wkt = wkt;
+    metadata.crs.wkt = wkt;
     CPLFree(wkt);
     served->SetMetadata(metadata);
     served->source_crs.id ^= 1;  // another terrain build for the transform cache
@@ -182,7 +182,7 @@ TEST(FrameServingTest, ATerrainWithHeightsOnAGeoidConvertsByItsHorizontalCrs) {
 TEST(FrameServingTest, ALandXmlTinInLongitudeLatitudeAgreesWithTheOracle) {
     const auto served =
         Serve(testing::SharedTerrain("tin/qgis-landxml_3D_modell_underlag_skyfall_20230915.xml"));
-    ASSERT_EQ(served->metadata.epsg, 3007);
+    ASSERT_EQ(served->metadata.crs.epsg, 3007);
     const std::unique_ptr<Locator> oracle = MakeLocator("brute", served->terrain);
     const Bounds box = served->terrain.mesh.bounds();
     std::mt19937 rng(3);
@@ -280,7 +280,7 @@ TEST(FrameServingTest, FramesThatCannotBeServedAreInvalidArgumentNamingTheField)
 
     // A terrain whose CRS is unknown (landlab's grid has no .prj) takes its own coordinates only.
     const auto unknown = Serve(testing::SharedTerrain("dem/landlab_SRTMGL3_front_range.asc"));
-    ASSERT_TRUE(unknown->metadata.crs_wkt.empty());
+    ASSERT_TRUE(unknown->metadata.crs.wkt.empty());
     v1::SamplePathRequest path;
     path.add_vertices();
     path.set_spacing(1);

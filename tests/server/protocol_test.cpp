@@ -89,7 +89,7 @@ TEST(ProtocolTest, AUnaryRequestThatDoesNotParseIsInvalidArgument) {
 TEST(ProtocolTest, MetadataThatIsNotUtf8IsServedEscaped) {
     std::shared_ptr<ServedTerrain> served = testkit::MakeSmallTerrain();
     served->metadata.source_name = "h\xE4me.asc";             // Latin-1
-    served->metadata.crs_name = "bad \x1B[2J name \xC0\xAF";  // an escape and an overlong form
+    served->metadata.crs.name = "bad \x1B[2J name \xC0\xAF";  // an escape and an overlong form
     ServerConfig config;
     config.listen_address = "127.0.0.1:0";
     auto running = BuildServer(config, served);

@@ -1,4 +1,6 @@
-// CrsInfo: what a terrain file says about its plan coordinates and its height values.
+// CrsInfo: what a terrain's source says about its plan coordinates and its height values. One
+// struct from the readers (the file's CRS) through the pack's manifest (PackMetadata::crs) to
+// the server (GetTerrainInfo); geo::IdentifyCrs fills it from WKT alone.
 #pragma once
 
 #include <string>

@@ -64,23 +64,23 @@ class GridSurface {
     [[nodiscard]] uint32_t columns() const { return columns_; }
     [[nodiscard]] uint32_t rows() const { return rows_; }
     // Ids run from 0 to triangle_count() - 1; those a void removed are not triangles.
-    [[nodiscard]] uint32_t triangle_count() const { return 2 * cells_x_ * (rows_ - 1); }
-    [[nodiscard]] uint32_t surface_triangle_count() const { return surface_triangles_; }
-    // Samples on a triangle (the mesh layout's vertices).
-    [[nodiscard]] uint32_t vertex_count() const { return vertices_; }
-    // Mean plan length of the triangles' edges: each has a column step, a row step and a
-    // diagonal (the mesh layout's figure, up to rounding).
-    [[nodiscard]] double mean_edge_length() const {
-        return (std::abs(dx_) + std::abs(dy_) + std::hypot(dx_, dy_)) / 3;
+    // Its numbers, as the mesh layout of the same raster has them: vertices are the samples on a
+    // triangle, bounds theirs; the mean edge averages a column step, a row step and a diagonal
+    // (the mesh layout's figure, up to rounding).
+    [[nodiscard]] const TerrainSummary& summary() const { return summary_; }
+    [[nodiscard]] uint32_t triangle_count() const { return summary_.triangle_count; }
+    [[nodiscard]] uint32_t surface_triangle_count() const {
+        return summary_.surface_triangle_count;
     }
-    [[nodiscard]] const LatticeFrame& frame() const { return frame_; }
-    // Bounds of the samples on triangles (the mesh layout's vertex bounds).
-    [[nodiscard]] const Bounds& bounds() const { return bounds_; }
+    [[nodiscard]] uint32_t vertex_count() const { return summary_.vertex_count; }
+    [[nodiscard]] double mean_edge_length() const { return summary_.mean_edge_length; }
+    [[nodiscard]] const LatticeFrame& frame() const { return summary_.frame; }
+    [[nodiscard]] const Bounds& bounds() const { return summary_.bounds; }
     // No nodata sample: every cell holds both its triangles.
     [[nodiscard]] bool complete() const { return complete_; }
 
     [[nodiscard]] bool Exists(TriangleId t) const;
-    [[nodiscard]] bool has_blocked() const { return !blocked_.empty(); }
+    [[nodiscard]] bool has_blocked() const { return summary_.has_blocked; }
     // t must be an id below triangle_count().
     [[nodiscard]] bool blocked(TriangleId t) const {
         return !blocked_.empty() && ((blocked_[t / 64] >> (t % 64)) & 1) != 0;
@@ -137,14 +137,11 @@ class GridSurface {
                                 LatticePoint q) const;
 
     uint32_t columns_ = 0, rows_ = 0, cells_x_ = 0;
-    uint32_t surface_triangles_ = 0;
-    uint32_t vertices_ = 0;
     uint32_t first_column_ = 0, first_row_ = 0;
     double x0_ = 0, y0_ = 0, dx_ = 1, dy_ = -1;
     bool complete_ = true;
     bool ccw_ = true;  // (p, q, s) as listed; else (p, s, q), as TriangulateGrid turns them
-    LatticeFrame frame_;
-    Bounds bounds_;
+    TerrainSummary summary_;
     std::vector<int32_t> column_x_, row_y_;  // lattice line of each column and row
     // The lines as increasing keys (the lattice value times the direction), for the search.
     std::vector<int32_t> column_key_, row_key_;

@@ -40,13 +40,17 @@ struct Terrain {
     // Whether the terrain holds the grid layout alone (mesh locators need a mesh).
     [[nodiscard]] bool grid_only() const { return grid && mesh.triangle_count() == 0; }
     [[nodiscard]] const char* layout_name() const { return grid_only() ? "grid" : "mesh"; }
-    [[nodiscard]] const Bounds& bounds() const;
-    [[nodiscard]] const LatticeFrame& frame() const;
-    [[nodiscard]] uint32_t triangle_count() const;  // ids, padding or voids included
-    [[nodiscard]] uint32_t surface_triangle_count() const;
-    [[nodiscard]] uint32_t vertex_count() const;
-    [[nodiscard]] double mean_edge_length() const;
-    [[nodiscard]] bool has_blocked() const;
+    // The numbers of the layout answered from (the grid's when grid_only, else the mesh's).
+    [[nodiscard]] const TerrainSummary& summary() const;
+    [[nodiscard]] const Bounds& bounds() const { return summary().bounds; }
+    [[nodiscard]] const LatticeFrame& frame() const { return summary().frame; }
+    [[nodiscard]] uint32_t triangle_count() const { return summary().triangle_count; }
+    [[nodiscard]] uint32_t surface_triangle_count() const {
+        return summary().surface_triangle_count;
+    }
+    [[nodiscard]] uint32_t vertex_count() const { return summary().vertex_count; }
+    [[nodiscard]] double mean_edge_length() const { return summary().mean_edge_length; }
+    [[nodiscard]] bool has_blocked() const { return summary().has_blocked; }
     // Whether t names a triangle the ground can be on (false for padding ids and voids).
     [[nodiscard]] bool IsTriangle(TriangleId t) const;
     // Triangle t's corners (counter-clockwise) and their heights; t must be a triangle.

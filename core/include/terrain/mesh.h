@@ -78,17 +78,27 @@ struct TriangleRecord {
 };
 
 // The tables of a mesh, for building one from storage it does not own (a memory-mapped pack).
-struct MeshTables {
+// A terrain's numbers, whatever holds it: a mesh's tables (MeshTables), a grid layout
+// (GridSurface::summary), a pack's manifest (PackInfo), GetTerrainInfo's answer. Kept in one
+// struct, embedded as a base (so its fields read as the holder's own) and copied whole.
+struct TerrainSummary {
     LatticeFrame frame;
-    Bounds bounds;
-    const MeshVertex* vertices = nullptr;
+    Bounds bounds;  // of the vertices (the samples on triangles)
     uint32_t vertex_count = 0;
+    uint32_t triangle_count = 0;          // ids, padding or voids included
+    uint32_t surface_triangle_count = 0;  // real triangles
+    double mean_edge_length = 0;
+    bool has_blocked = false;  // any triangle blocked
+
+    // The summary part of a holder, to copy whole: `info.summary() = tables.summary()`.
+    [[nodiscard]] TerrainSummary& summary() { return *this; }
+    [[nodiscard]] const TerrainSummary& summary() const { return *this; }
+};
+
+struct MeshTables : TerrainSummary {
+    const MeshVertex* vertices = nullptr;
     const TriangleRecord* triangles = nullptr;
     const TriangleAttributes* attributes = nullptr;
-    uint32_t triangle_count = 0;          // ids, padding included
-    uint32_t surface_triangle_count = 0;  // real triangles
-    bool has_blocked = false;
-    double mean_edge_length = 0;
     double shard_size = 0;  // tile side in source-CRS units; 0: one shard
     Vec2 shard_origin;      // lower-left corner of tile (0, 0)
     std::vector<MeshShard> shards;

@@ -104,17 +104,17 @@ void CheckManifestValues(const PackInfo& info, const std::string& path) {
                        std::to_string(info.triangle_count) + " triangles: an empty terrain");
 
     const PackMetadata& m = info.metadata;
-    RequireFinite(path, "the vertical scale", m.vertical_scale);
-    RequireFinite(path, "the vertical offset", m.vertical_offset);
-    if (m.epsg < 0 || m.epsg > 999'999)
-        Fail(path, "bad manifest: EPSG code " + std::to_string(m.epsg) + " is not one");
+    RequireFinite(path, "the vertical scale", m.crs.scale);
+    RequireFinite(path, "the vertical offset", m.crs.offset);
+    if (m.crs.epsg < 0 || m.crs.epsg > 999'999)
+        Fail(path, "bad manifest: EPSG code " + std::to_string(m.crs.epsg) + " is not one");
     RequireUtf8(path, "source name", m.source_name);
     RequireUtf8(path, "build options", m.build_options);
-    RequireUtf8(path, "CRS WKT", m.crs_wkt);
-    RequireUtf8(path, "CRS name", m.crs_name);
-    RequireUtf8(path, "horizontal unit", m.horizontal_unit);
-    RequireUtf8(path, "vertical unit", m.vertical_unit);
-    RequireUtf8(path, "vertical datum", m.vertical_datum);
+    RequireUtf8(path, "CRS WKT", m.crs.wkt);
+    RequireUtf8(path, "CRS name", m.crs.name);
+    RequireUtf8(path, "horizontal unit", m.crs.horizontal_unit);
+    RequireUtf8(path, "vertical unit", m.crs.vertical_unit);
+    RequireUtf8(path, "vertical datum", m.crs.vertical_datum);
     const Bounds& fp = m.footprint;
     if (m.has_footprint &&
         !(std::isfinite(fp.min_x) && std::isfinite(fp.min_y) && std::isfinite(fp.max_x) &&

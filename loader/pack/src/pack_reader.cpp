@@ -335,16 +335,10 @@ OpenedPack OpenPack(const std::string& dir, const PackOpenOptions& options) {
     }
 
     MeshTables t;
-    t.frame = info.frame;
-    t.bounds = info.bounds;
+    t.summary() = info.summary();
     t.vertices = static_cast<const MeshVertex*>(storage->vertices.base);
-    t.vertex_count = info.vertex_count;
     t.triangles = static_cast<const TriangleRecord*>(storage->triangles.base);
     t.attributes = static_cast<const TriangleAttributes*>(storage->attributes.base);
-    t.triangle_count = info.triangle_count;
-    t.surface_triangle_count = info.surface_triangle_count;
-    t.has_blocked = info.has_blocked;
-    t.mean_edge_length = info.mean_edge_length;
     t.shard_size = info.shard_size;
     t.shard_origin = info.shard_origin;
     for (const PackShardEntry& e : info.shards) t.shards.push_back(e.shard);

@@ -53,11 +53,11 @@ void RequireUtf8Strings(const std::string& dir, const PackMetadata& metadata) {
     const std::pair<const char*, const std::string*> strings[] = {
         {"source name", &metadata.source_name},
         {"build options", &metadata.build_options},
-        {"CRS WKT", &metadata.crs_wkt},
-        {"CRS name", &metadata.crs_name},
-        {"horizontal unit", &metadata.horizontal_unit},
-        {"vertical unit", &metadata.vertical_unit},
-        {"vertical datum", &metadata.vertical_datum}};
+        {"CRS WKT", &metadata.crs.wkt},
+        {"CRS name", &metadata.crs.name},
+        {"horizontal unit", &metadata.crs.horizontal_unit},
+        {"vertical unit", &metadata.crs.vertical_unit},
+        {"vertical datum", &metadata.crs.vertical_datum}};
     for (const auto& [what, text] : strings)
         if (!IsValidUtf8(*text))
             throw PackError(dir + ": the " + what + " is not valid UTF-8: '" + *text + "'");
@@ -86,13 +86,7 @@ PackInfo WriteGridPack(const std::string& dir, const GridSurface& grid,
     PackInfo info;
     info.format_version = kPackFormatVersion;
     info.layout = PackLayout::kGrid;
-    info.vertex_count = grid.vertex_count();
-    info.triangle_count = grid.triangle_count();
-    info.surface_triangle_count = grid.surface_triangle_count();
-    info.frame = grid.frame();
-    info.bounds = grid.bounds();
-    info.mean_edge_length = grid.mean_edge_length();
-    info.has_blocked = grid.has_blocked();
+    info.summary() = grid.summary();
     info.metadata = metadata;
     PackGridEntry& g = info.grid;
     g.columns = t.columns;
@@ -143,13 +137,7 @@ PackInfo WritePack(const std::string& dir, const Terrain& terrain, const PackMet
 
     PackInfo info;
     info.format_version = kPackFormatVersion;
-    info.vertex_count = t.vertex_count;
-    info.triangle_count = t.triangle_count;
-    info.surface_triangle_count = t.surface_triangle_count;
-    info.frame = t.frame;
-    info.bounds = t.bounds;
-    info.mean_edge_length = t.mean_edge_length;
-    info.has_blocked = t.has_blocked;
+    info.summary() = t.summary();
     info.shard_size = t.shard_size;
     info.shard_origin = t.shard_origin;
     info.metadata = metadata;

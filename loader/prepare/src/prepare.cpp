@@ -183,15 +183,7 @@ PreparedTerrain PrepareTerrain(const PrepareOptions& o) {
     meta.source_name = NameOf(o.input);
     meta.source_checksum = FileChecksum(o.input);
     meta.build_options = options.str();
-    meta.crs_wkt = crs.wkt;
-    meta.epsg = crs.epsg;
-    meta.crs_name = crs.name;
-    meta.geographic = crs.geographic;
-    meta.horizontal_unit = crs.horizontal_unit;
-    meta.vertical_unit = crs.vertical_unit;
-    meta.vertical_datum = crs.vertical_datum;
-    meta.vertical_scale = crs.scale;
-    meta.vertical_offset = crs.offset;
+    meta.crs = crs;
     return prepared;
 }
 

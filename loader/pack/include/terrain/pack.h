@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "terrain/crs_info.h"
 #include "terrain/height_grid.h"
 #include "terrain/locator.h"
 #include "terrain/text_safety.h"
@@ -24,19 +25,13 @@ struct PackMetadata {
     std::string source_name;       // the input's file name
     uint64_t source_checksum = 0;  // XXH3-64 of the input file
     std::string build_options;     // how it was built, for people ("band=1 shard=1000 ...")
-    std::string crs_wkt;           // the source CRS; coordinates stay in it
-    int32_t epsg = 0;              // 0: unknown
-    std::string crs_name;
-    bool geographic = false;
-    std::string horizontal_unit, vertical_unit;
-    // The heights' datum as the source states it ("EGM96 height", "EGM2008 height",
-    // "ellipsoidal (WGS 84)"), or "" when it does not (format version 2).
-    std::string vertical_datum;
+    // The source CRS (coordinates stay in it) and the heights' unit, datum ("" in packs of
+    // format version 1), scale and offset (already applied to the heights).
+    CrsInfo crs;
     // Where the source has samples (a raster's extent, pixel centres); none for a TIN. Inside
     // it, a point without ground is a void (NODATA), beyond it OUTSIDE (format version 2).
     bool has_footprint = false;
     Bounds footprint;
-    double vertical_scale = 1, vertical_offset = 0;  // already applied to the heights
     // A raster's valid samples that no triangle touches (format version 3).
     LoneSamples lone_samples;
 };
@@ -66,14 +61,11 @@ struct PackShardEntry {
 };
 
 // The manifest: everything about a pack but its tables.
-struct PackInfo {
+// The manifest: the terrain's summary (TerrainSummary, whose fields are the manifest's), the
+// pack's id and layout, where its tables are, and its metadata.
+struct PackInfo : TerrainSummary {
     uint32_t format_version = 0;
     uint64_t pack_id = 0;  // XXH3-64 of the tables: names the pack (hints carry it)
-    uint32_t vertex_count = 0, triangle_count = 0, surface_triangle_count = 0;
-    LatticeFrame frame;
-    Bounds bounds;
-    double mean_edge_length = 0;
-    bool has_blocked = false;
     double shard_size = 0;
     Vec2 shard_origin;
     std::vector<PackShardEntry> shards;  // none in the grid layout
