@@ -20,6 +20,13 @@ target_link_libraries(simplify-bench PRIVATE terrain::loader terrain::simplify b
                       terrain::warnings)
 target_compile_definitions(simplify-bench PRIVATE TERRAIN_SHARED_DATA="${TERRAIN_SHARED_DATA}")
 
+# body-bench: a body (four wheels, a disk) against a point, per update (Google Benchmark).
+add_executable(body-bench body_bench.cpp)
+target_link_libraries(body-bench PRIVATE terrain::core terrain::tools benchmark::benchmark
+                      terrain::warnings)
+target_compile_definitions(body-bench PRIVATE
+  TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")
+
 # server-bench: per-update cost of tf-server, in process (no gRPC) and over a loopback Follow
 # stream with messages of 1, 100 and 1,000 updates.
 add_executable(server-bench server_bench.cpp)

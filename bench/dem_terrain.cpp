@@ -9,8 +9,8 @@
 #include <limits>
 #include <numbers>
 
-#include "terrain/tools/synthetic_terrain.h"
 #include "terrain/load_error.h"
+#include "terrain/tools/synthetic_terrain.h"
 
 namespace terrain::bench {
 namespace {

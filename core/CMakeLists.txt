@@ -1,6 +1,7 @@
 # terrain_core: the mesh, its tables and the locators. Standard library only: no gRPC, GDAL or
 # logging, so every other module can link it and it builds and tests fast.
 add_library(terrain_core
+  src/body.cpp
   src/core_locators.cpp
   src/grid_index.cpp
   src/grid_locator.cpp

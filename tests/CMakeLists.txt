@@ -12,6 +12,7 @@ target_compile_definitions(terrain_testing PUBLIC
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")
 
 add_executable(core_tests
+  core/body_test.cpp
   core/grid_layout_test.cpp
   core/height_grid_test.cpp
   core/locate_test.cpp

@@ -83,6 +83,14 @@ Terrain::Corners Terrain::CornersOf(TriangleId t) const {
     return out;
 }
 
+std::array<TriangleId, 3> Terrain::NeighborsOf(TriangleId t) const {
+    if (grid_only()) {
+        const GridSurface::Triangle tri = grid->Get(t);
+        return {tri.neighbor[0], tri.neighbor[1], tri.neighbor[2]};
+    }
+    return mesh.neighbors(t);
+}
+
 namespace {
 
 // Points the session at triangle t, standing at q: copies t's geometry into it.

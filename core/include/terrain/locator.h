@@ -2,6 +2,7 @@
 // search, its baselines, the oracle) answers through it, so they are compared on identical work.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <memory>
@@ -59,6 +60,9 @@ struct Terrain {
         float z[3];
     };
     [[nodiscard]] Corners CornersOf(TriangleId t) const;
+    // The triangles across t's edges (kNoTriangle on the border or a void's edge); t must be a
+    // triangle.
+    [[nodiscard]] std::array<TriangleId, 3> NeighborsOf(TriangleId t) const;
 };
 
 enum class LocateStatus : uint8_t {

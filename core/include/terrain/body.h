@@ -1,0 +1,109 @@
+// Bodies instead of points: a footprint declared once per entity (wheels or feet as contact
+// points, or a disk for an avatar's cylinder), each contact followed by its own session, the
+// body's resting pose on its contacts, and the highest ground under a disk.
+//
+// The pose model is a rigid body under gravity: it rests on the plane through three of its
+// contacts that lies lowest at its origin while no contact's ground is above it (the upper
+// convex hull of the contact points, over the origin). With four wheels on uneven ground it
+// rests on three of them, as a real chassis without suspension does; the fourth hangs above
+// its ground by `clearance`.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "terrain/locator.h"
+#include "terrain/types.h"
+
+namespace terrain {
+
+// In the body's frame: x forward along its heading, y to its left, plan units (metres).
+struct Footprint {
+    static constexpr size_t kMaxContacts = 16;
+    std::vector<Vec2> contacts;  // wheels or feet; none for a disk
+    double radius = 0;           // the disk's, when there are no contacts
+
+    // Why the footprint cannot be followed, or "" when it can: 1 to kMaxContacts finite
+    // contacts within `max_extent` of the origin, or none and a finite radius in
+    // (0, max_extent].
+    [[nodiscard]] std::string Problem(double max_extent) const;
+};
+
+// Where a body's contacts stand: origin + x * forward + y * left, forward = (cos, sin)(heading)
+// with heading in radians counter-clockwise from +x.
+void ContactPositions(const Footprint& footprint, Vec2 origin, double heading,
+                      std::vector<Vec2>& out);
+[[nodiscard]] inline std::vector<Vec2> ContactPositions(const Footprint& footprint, Vec2 origin,
+                                                        double heading) {
+    std::vector<Vec2> out;
+    ContactPositions(footprint, origin, heading, out);
+    return out;
+}
+
+struct RestingPose {
+    double height = 0;     // of the body's origin on its resting plane
+    Vec3 normal{0, 0, 1};  // the plane's, upward unit
+    // Radians: pitch > 0 nose up (the plane rises along the heading), roll > 0 when the left
+    // side is higher (the body leans to its right).
+    double pitch = 0, roll = 0;
+    std::array<uint32_t, 3> supports{};  // the contacts it rests on
+    double clearance = 0;  // the largest gap between a contact and its ground (0 on three)
+};
+
+// The pose on contact points `grounds` (plan position and ground height each) of a body whose
+// origin is `origin` and heading `heading`; none when fewer than three contacts have ground or
+// the origin is outside every triangle of three of them (the body would tip).
+[[nodiscard]] std::optional<RestingPose> RestOn(std::span<const Vec3> grounds, Vec2 origin,
+                                                double heading);
+
+struct DiskMaximum {
+    double height = 0;  // the highest ground under the disk (its triangles' planes, exactly)
+    Vec2 at;            // where
+    TriangleId triangle = kNoTriangle;
+    uint32_t triangles = 0;  // the triangles the disk covers (each visited once)
+};
+
+// The highest ground under the disk of `radius` about `centre`, from `start` (the triangle
+// under the centre): a walk over the triangles the disk overlaps, each one's maximum over its
+// part of the disk (a corner inside, an edge's crossing of the circle, or the circle's point
+// uphill). Ground beyond the terrain or in a void does not count.
+[[nodiscard]] DiskMaximum HighestUnderDisk(const Terrain& terrain, TriangleId start, Vec2 centre,
+                                           double radius);
+
+struct BodyAnswer {
+    std::vector<LocateResult> contacts;  // one per contact (a disk: its centre)
+    std::optional<RestingPose> pose;     // contacts only
+    std::optional<DiskMaximum> disk;     // a disk whose centre has ground
+    // The first contact whose move a blocked triangle stopped; the body's move is blocked.
+    std::optional<uint32_t> blocked_contact;
+    uint32_t tests = 0;  // point-in-triangle tests of all its contacts
+};
+
+// One entity's body: a session per contact, each walking from its own last triangle.
+class Body {
+  public:
+    explicit Body(Footprint footprint);
+
+    [[nodiscard]] const Footprint& footprint() const { return footprint_; }
+    // The body at `origin`, facing `heading`, on `locator`'s terrain, into `answer` (whose
+    // buffers are reused: no allocation once they have grown).
+    void Follow(const Locator& locator, Vec2 origin, double heading, BodyAnswer& answer);
+    [[nodiscard]] BodyAnswer Follow(const Locator& locator, Vec2 origin, double heading) {
+        BodyAnswer answer;
+        Follow(locator, origin, heading, answer);
+        return answer;
+    }
+
+  private:
+    Footprint footprint_;
+    std::vector<Session> sessions_;
+    std::vector<Vec2> at_;       // scratch: the contacts' positions
+    std::vector<Vec3> grounds_;  // scratch: their ground
+};
+
+}  // namespace terrain

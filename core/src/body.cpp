@@ -1,0 +1,255 @@
+#include "terrain/body.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace terrain {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double Cross(Vec2 a, Vec2 b, Vec2 c) {
+    return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+}
+
+// A plane z = a x + b y + c, kept relative to a reference point so that large eastings do not
+// cancel the slopes' digits.
+struct Plane {
+    Vec2 ref;
+    double a = 0, b = 0, c = 0;  // z = a (x - ref.x) + b (y - ref.y) + c
+    [[nodiscard]] double At(Vec2 p) const { return a * (p.x - ref.x) + b * (p.y - ref.y) + c; }
+};
+
+// The plane through three points; none when their plan positions are collinear.
+std::optional<Plane> PlaneThrough(const Vec3& p, const Vec3& q, const Vec3& r, Vec2 ref) {
+    const double x1 = q.x - p.x, y1 = q.y - p.y, z1 = q.z - p.z;
+    const double x2 = r.x - p.x, y2 = r.y - p.y, z2 = r.z - p.z;
+    const double area = x1 * y2 - x2 * y1;
+    const double scale = std::max({std::abs(x1), std::abs(y1), std::abs(x2), std::abs(y2)});
+    if (!(std::abs(area) > 1e-12 * scale * scale)) return std::nullopt;
+    Plane plane;
+    plane.ref = ref;
+    plane.a = (z1 * y2 - z2 * y1) / area;
+    plane.b = (x1 * z2 - x2 * z1) / area;
+    plane.c = p.z + plane.a * (ref.x - p.x) + plane.b * (ref.y - p.y);
+    return plane;
+}
+
+bool InTriangle(Vec2 a, Vec2 b, Vec2 c, Vec2 p) {
+    const double d1 = Cross(a, b, p), d2 = Cross(b, c, p), d3 = Cross(c, a, p);
+    const bool negative = d1 < 0 || d2 < 0 || d3<0, positive = d1> 0 || d2 > 0 || d3 > 0;
+    return !(negative && positive);
+}
+
+double Squared(double x, double y) { return x * x + y * y; }
+
+// The squared distance from p to the segment ab (squares: no hypot on this path).
+double SegmentDistance2(Vec2 a, Vec2 b, Vec2 p) {
+    const double dx = b.x - a.x, dy = b.y - a.y, length2 = Squared(dx, dy);
+    double t = length2 > 0 ? ((p.x - a.x) * dx + (p.y - a.y) * dy) / length2 : 0;
+    t = std::clamp(t, 0.0, 1.0);
+    return Squared(a.x + t * dx - p.x, a.y + t * dy - p.y);
+}
+
+// The highest point of one triangle's plane over its part of the disk, if they overlap.
+struct Highest {
+    double height = -std::numeric_limits<double>::infinity();
+    Vec2 at;
+};
+std::optional<Highest> TriangleMaximum(const Vec2 corner[3], const float z[3], Vec2 centre,
+                                       double radius) {
+    const double radius2 = radius * radius;
+    const bool centre_inside = InTriangle(corner[0], corner[1], corner[2], centre);
+    bool overlaps = centre_inside;
+    for (int i = 0; i < 3 && !overlaps; ++i) {
+        overlaps = SegmentDistance2(corner[i], corner[(i + 1) % 3], centre) <= radius2;
+    }
+    if (!overlaps) return std::nullopt;
+    const Vec3 p[3] = {{corner[0].x, corner[0].y, z[0]},
+                       {corner[1].x, corner[1].y, z[1]},
+                       {corner[2].x, corner[2].y, z[2]}};
+    const std::optional<Plane> plane = PlaneThrough(p[0], p[1], p[2], centre);
+    if (!plane) return std::nullopt;  // no area: no ground
+    Highest best;
+    auto consider = [&](Vec2 q, double h) {
+        if (h > best.height) best = {h, q};
+    };
+    for (int i = 0; i < 3; ++i) {
+        if (Squared(corner[i].x - centre.x, corner[i].y - centre.y) <= radius2) {
+            consider(corner[i], z[i]);
+        }
+        // Where edge i crosses the circle: |a + t (b - a) - centre| = radius, t in [0, 1].
+        const Vec2 a = corner[i], b = corner[(i + 1) % 3];
+        const double dx = b.x - a.x, dy = b.y - a.y, fx = a.x - centre.x, fy = a.y - centre.y;
+        const double qa = dx * dx + dy * dy, qb = 2 * (fx * dx + fy * dy);
+        const double qc = Squared(fx, fy) - radius2;
+        const double discriminant = qb * qb - 4 * qa * qc;
+        if (qa > 0 && discriminant >= 0) {
+            const double root = std::sqrt(discriminant);
+            for (const double t : {(-qb - root) / (2 * qa), (-qb + root) / (2 * qa)}) {
+                if (t < 0 || t > 1) continue;
+                const Vec2 q{a.x + t * dx, a.y + t * dy};
+                consider(q, plane->At(q));
+            }
+        }
+    }
+    // The circle's uphill point, or the centre on a level plane.
+    const double slope = std::sqrt(Squared(plane->a, plane->b));
+    const Vec2 uphill =
+        slope > 0 ? Vec2{centre.x + radius * plane->a / slope, centre.y + radius * plane->b / slope}
+                  : centre;
+    if (InTriangle(corner[0], corner[1], corner[2], uphill)) consider(uphill, plane->At(uphill));
+    if (centre_inside) consider(centre, plane->At(centre));
+    return best;
+}
+
+}  // namespace
+
+std::string Footprint::Problem(double max_extent) const {
+    if (contacts.empty()) {
+        if (!(radius > 0 && radius <= max_extent)) {
+            return "a footprint needs contact points, or a disk's radius in (0, " +
+                   std::to_string(max_extent) + "]";
+        }
+        return "";
+    }
+    if (radius != 0) return "a footprint has contact points or a disk's radius, not both";
+    if (contacts.size() > kMaxContacts) {
+        return "a footprint has at most " + std::to_string(kMaxContacts) + " contact points";
+    }
+    for (size_t i = 0; i < contacts.size(); ++i) {
+        const Vec2 c = contacts[i];
+        if (!std::isfinite(c.x) || !std::isfinite(c.y) || std::hypot(c.x, c.y) > max_extent) {
+            return "contact " + std::to_string(i) + " is not finite or farther than " +
+                   std::to_string(max_extent) + " from the body's origin";
+        }
+    }
+    return "";
+}
+
+void ContactPositions(const Footprint& footprint, Vec2 origin, double heading,
+                      std::vector<Vec2>& out) {
+    const double c = std::cos(heading), s = std::sin(heading);
+    out.clear();
+    for (const Vec2 p : footprint.contacts) {
+        out.push_back({origin.x + p.x * c - p.y * s, origin.y + p.x * s + p.y * c});
+    }
+}
+
+std::optional<RestingPose> RestOn(std::span<const Vec3> grounds, Vec2 origin, double heading) {
+    std::optional<RestingPose> best;
+    const size_t n = grounds.size();
+    auto on_ground = [&](size_t i) { return std::isfinite(grounds[i].z); };
+    for (size_t i = 0; i < n; ++i) {
+        for (size_t j = i + 1; j < n; ++j) {
+            for (size_t k = j + 1; k < n; ++k) {
+                if (!on_ground(i) || !on_ground(j) || !on_ground(k)) continue;
+                const Vec2 pi{grounds[i].x, grounds[i].y}, pj{grounds[j].x, grounds[j].y},
+                    pk{grounds[k].x, grounds[k].y};
+                if (!InTriangle(pi, pj, pk, origin)) continue;
+                const std::optional<Plane> plane =
+                    PlaneThrough(grounds[i], grounds[j], grounds[k], origin);
+                if (!plane) continue;
+                // No contact's ground above the plane (a rounding's worth allowed).
+                double clearance = 0;
+                bool feasible = true;
+                for (size_t m = 0; m < n && feasible; ++m) {
+                    if (!on_ground(m)) continue;
+                    const double gap = plane->At({grounds[m].x, grounds[m].y}) - grounds[m].z;
+                    feasible = gap >= -1e-9 * (1 + std::abs(grounds[m].z));
+                    clearance = std::max(clearance, gap);
+                }
+                if (!feasible || (best && plane->c >= best->height)) continue;
+                RestingPose pose;
+                pose.height = plane->c;
+                const double norm = std::sqrt(plane->a * plane->a + plane->b * plane->b + 1);
+                pose.normal = {-plane->a / norm, -plane->b / norm, 1 / norm};
+                const double forward = plane->a * std::cos(heading) + plane->b * std::sin(heading);
+                const double left = -plane->a * std::sin(heading) + plane->b * std::cos(heading);
+                pose.pitch = std::atan(forward);
+                pose.roll = std::atan(left);
+                pose.supports = {static_cast<uint32_t>(i), static_cast<uint32_t>(j),
+                                 static_cast<uint32_t>(k)};
+                pose.clearance = clearance;
+                best = pose;
+            }
+        }
+    }
+    return best;
+}
+
+DiskMaximum HighestUnderDisk(const Terrain& terrain, TriangleId start, Vec2 centre, double radius) {
+    DiskMaximum out;
+    out.height = kNaN;
+    if (start == kNoTriangle || !terrain.IsTriangle(start)) return out;
+    const LatticeFrame& frame = terrain.frame();
+    // The triangles reached, in visiting order: a disk covers few, so a linear search of them
+    // beats a hash set.
+    std::vector<TriangleId> queue;
+    queue.reserve(64);
+    queue.push_back(start);
+    double best = -std::numeric_limits<double>::infinity();
+    for (size_t next = 0; next < queue.size(); ++next) {
+        const TriangleId t = queue[next];
+        const Terrain::Corners c = terrain.CornersOf(t);
+        Vec2 corner[3];
+        for (int i = 0; i < 3; ++i) corner[i] = frame.ToWorld(c.xy[i].x, c.xy[i].y);
+        const std::optional<Highest> highest = TriangleMaximum(corner, c.z, centre, radius);
+        if (!highest) continue;  // beyond the disk: its neighbours are reached otherwise
+        ++out.triangles;
+        if (highest->height > best) {
+            best = highest->height;
+            out.height = highest->height;
+            out.at = highest->at;
+            out.triangle = t;
+        }
+        for (const TriangleId n : terrain.NeighborsOf(t)) {
+            if (n != kNoTriangle && std::find(queue.begin(), queue.end(), n) == queue.end() &&
+                terrain.IsTriangle(n)) {
+                queue.push_back(n);
+            }
+        }
+    }
+    return out;
+}
+
+Body::Body(Footprint footprint)
+    : footprint_(std::move(footprint)),
+      sessions_(std::max<size_t>(footprint_.contacts.size(), 1)) {}
+
+void Body::Follow(const Locator& locator, Vec2 origin, double heading, BodyAnswer& answer) {
+    answer.contacts.clear();
+    answer.pose.reset();
+    answer.disk.reset();
+    answer.blocked_contact.reset();
+    answer.tests = 0;
+    const bool disk = footprint_.contacts.empty();
+    if (disk) {
+        at_.assign(1, origin);
+    } else {
+        ContactPositions(footprint_, origin, heading, at_);
+    }
+    grounds_.clear();
+    for (size_t i = 0; i < at_.size(); ++i) {
+        const LocateResult r = locator.Follow(sessions_[i], at_[i]);
+        answer.tests += r.cost.triangle_tests;
+        if (r.status == LocateStatus::kBlocked && !answer.blocked_contact) {
+            answer.blocked_contact = static_cast<uint32_t>(i);
+        }
+        grounds_.push_back({at_[i].x, at_[i].y, r.status == LocateStatus::kOk ? r.height : kNaN});
+        answer.contacts.push_back(r);
+    }
+    if (answer.blocked_contact) return;  // the body's move is blocked: no new pose
+    if (disk) {
+        const LocateResult& centre = answer.contacts.front();
+        if (centre.status == LocateStatus::kOk) {
+            answer.disk =
+                HighestUnderDisk(locator.terrain(), centre.triangle, origin, footprint_.radius);
+        }
+    } else {
+        answer.pose = RestOn(grounds_, origin, heading);
+    }
+}
+
+}  // namespace terrain
