@@ -31,7 +31,7 @@ add_executable(tf-client
   tf_client/output.cpp
 )
 find_package(nlohmann_json CONFIG REQUIRED)
-target_link_libraries(tf-client PRIVATE terrain_client terrain::tools_connection CLI11::CLI11
+target_link_libraries(tf-client PRIVATE terrain_client terrain::tools_connection terrain::tools CLI11::CLI11
                       nlohmann_json::nlohmann_json terrain::warnings)
 
 # The package: terrain_proto's and terrain_health_proto's rules are in proto/CMakeLists.txt, in

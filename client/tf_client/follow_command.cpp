@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <mutex>
 #include <optional>
-#include <random>
 #include <thread>
 #include <vector>
 
@@ -15,6 +14,7 @@
 #include "output.h"
 #include "terrain/client/follower.h"
 #include "terrain/client/result_queue.h"
+#include "terrain/tools/random_waypoint.h"
 
 namespace tf_client {
 namespace {
@@ -24,42 +24,26 @@ using terrain::client::EntityUpdate;
 using terrain::client::Point;
 using Clock = std::chrono::steady_clock;
 
-// Random-waypoint walkers: each steps `step` towards a random target inside the box and picks a
-// new target on arrival.
+// Random-waypoint walkers (terrain::tools, the model of every benchmark and load test).
 class Walkers {
   public:
-    Walkers(int count, double min_x, double min_y, double max_x, double max_y, double step,
-            uint64_t seed)
-        : rng_(seed), ux_(min_x, max_x), uy_(min_y, max_y), step_(step) {
-        for (int i = 0; i < count; ++i) {
-            walkers_.push_back({{ux_(rng_), uy_(rng_)}, {ux_(rng_), uy_(rng_)}});
-        }
-    }
+    Walkers(int count, const terrain::Bounds& box, double step, uint64_t seed)
+        : step_(step),
+          walkers_(terrain::tools::RandomWaypointWalkers(box, static_cast<size_t>(count), seed)) {}
     // Every walker's position now, then moves them all one step.
     std::vector<Point> Step() {
         std::vector<Point> now;
-        for (Walker& w : walkers_) {
-            now.push_back(w.at);
-            const double dx = w.target.x - w.at.x, dy = w.target.y - w.at.y;
-            const double d = std::hypot(dx, dy);
-            if (d <= step_) {
-                w.at = w.target;
-                w.target = {ux_(rng_), uy_(rng_)};
-            } else {
-                w.at = {w.at.x + dx * step_ / d, w.at.y + dy * step_ / d};
-            }
+        now.reserve(walkers_.size());
+        for (terrain::tools::RandomWaypointWalker& w : walkers_) {
+            now.push_back({w.position().x, w.position().y});
+            (void)w.Step(step_);
         }
         return now;
     }
 
   private:
-    struct Walker {
-        Point at, target;
-    };
-    std::mt19937_64 rng_;
-    std::uniform_real_distribution<double> ux_, uy_;
     double step_;
-    std::vector<Walker> walkers_;
+    std::vector<terrain::tools::RandomWaypointWalker> walkers_;
 };
 
 struct Summary {
@@ -120,8 +104,9 @@ int Follow(const Global& global, const FollowArgs& args) {
     // Inside the bounds by a hair, so that a walker does not start on the border.
     const double mx = (info.max_x() - info.min_x()) * 1e-6,
                  my = (info.max_y() - info.min_y()) * 1e-6;
-    Walkers walkers(args.path.empty() ? args.entities : 0, info.min_x() + mx, info.min_y() + my,
-                    info.max_x() - mx, info.max_y() - my, step, args.seed);
+    Walkers walkers(args.path.empty() ? args.entities : 0,
+                    {info.min_x() + mx, info.min_y() + my, info.max_x() - mx, info.max_y() - my},
+                    step, args.seed);
     const size_t steps = args.path.empty() ? static_cast<size_t>(args.steps) : path.size();
 
     terrain::client::ResultQueue queue;
