@@ -23,14 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A new folder for this test alone: ctest runs tests in parallel, so names carry the test's.
-std::string Fresh(const std::string& name) {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    const fs::path dir = fs::path(::testing::TempDir()) /
-                         (std::string(test->test_suite_name()) + "." + test->name() + "." + name);
-    fs::remove_all(dir);
-    return dir.string();
-}
+using testing::Fresh;
 
 Terrain ShardedTerrain(MeshInput input, double shard_size) {
     BuildResult built = BuildMesh(input, {.reorder = true, .shard_size = shard_size});

@@ -1,5 +1,7 @@
 #include "pack_test_support.h"
 
+#include <gtest/gtest.h>
+
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +11,15 @@
 #include "pack_format.h"
 
 namespace terrain::testing {
+
+std::string Fresh(const std::string& name) {
+    namespace fs = std::filesystem;
+    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+    const fs::path dir = fs::path(::testing::TempDir()) /
+                         (std::string(test->test_suite_name()) + "." + test->name() + "." + name);
+    fs::remove_all(dir);
+    return dir.string();
+}
 namespace {
 
 namespace fs = std::filesystem;

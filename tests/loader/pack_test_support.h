@@ -11,6 +11,10 @@
 
 namespace terrain::testing {
 
+// A new folder path for this test alone (removed if it exists; not created): ctest runs tests in
+// parallel, so the name carries the test's.
+[[nodiscard]] std::string Fresh(const std::string& name);
+
 // Parses the manifest of the pack in `dir`, lets `edit` change its fields, and writes it back
 // with a fresh payload checksum (the pack id stays).
 void RewriteManifest(const std::string& dir, const std::function<void(PackInfo&)>& edit);

@@ -27,13 +27,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Fresh(const std::string& name) {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    const fs::path dir = fs::path(::testing::TempDir()) /
-                         (std::string(test->test_suite_name()) + "." + test->name() + "." + name);
-    fs::remove_all(dir);
-    return dir.string();
-}
+using testing::Fresh;
 
 bool Contains(const std::string& text, const std::string& part) {
     return text.find(part) != std::string::npos;
