@@ -32,7 +32,7 @@ target_compile_definitions(body-bench PRIVATE
 add_executable(server-bench server_bench.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BENCH_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # (e): the HTTP API's client
-target_link_libraries(server-bench PRIVATE terrain_server terrain_proto terrain::tools PkgConfig::BENCH_HTTPLIB
+target_link_libraries(server-bench PRIVATE terrain_server terrain_proto terrain::tools CLI11::CLI11 PkgConfig::BENCH_HTTPLIB
                       terrain::warnings)
 target_compile_definitions(server-bench PRIVATE
   TERRAIN_BUILD_TYPE="$<CONFIG>"

@@ -16,6 +16,7 @@
 #include <sched.h>
 #include <spdlog/spdlog.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -64,9 +65,17 @@ int AvailableCpus() {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
     using namespace terrain;
     using namespace terrain::server;
+    CLI::App app{
+        "server-bench: what one entity update costs in tf-server, in process and over "
+        "loopback (no options; a few seconds)"};
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e) == 0 ? 0 : 2;
+    }
     spdlog::set_level(spdlog::level::warn);  // no stream open/close lines in the table
 
     ServerConfig config;
