@@ -157,9 +157,14 @@ def check_prometheus(port, timeout=90):
                if not prometheus_query(port, f'count({{__name__="{m}",job="terrain-follow"}})')]
     if missing:
         raise Failure(f"no series in Prometheus for the dashboard's {', '.join(missing)}")
-    updates = prometheus_query(port, 'sum(terrain_updates_total{job="terrain-follow"})')
+    # Over the whole run, restarts included (increase() sees a replaced replica's counter
+    # start again): the loads' updates were scraped.
+    updates = prometheus_query(port, 'sum(increase(terrain_updates_total{job="terrain-follow"}[2h]))')
+    counted = float(updates[0]["value"][1]) if updates else 0.0
+    if counted <= 0:
+        raise Failure("Prometheus counted no Follow updates over the run's loads")
     log(f"Prometheus: 3 replicas up, {len(dashboard_metrics())} dashboard metrics all there, "
-        f"{float(updates[0]['value'][1]):,.0f} Follow updates counted")
+        f"about {counted:,.0f} Follow updates counted over the run")
 
 
 def load(compose, seconds, entities, streams, reports):
