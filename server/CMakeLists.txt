@@ -43,7 +43,7 @@ add_library(terrain::server ALIAS terrain_server)
 target_include_directories(terrain_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terrain_server
   PUBLIC terrain_proto terrain::core terrain::geo terrain::pack spdlog::spdlog prometheus-cpp::core
-  PRIVATE terrain::baseline gRPC::grpc++_reflection prometheus-cpp::pull
+  PRIVATE terrain::baseline gRPC::grpc++_reflection prometheus-cpp::pull absl::status
           OpenSSL::SSL OpenSSL::Crypto PkgConfig::HTTPLIB nlohmann_json::nlohmann_json PkgConfig::XXHASH ${CMAKE_DL_LIBS} terrain::warnings)
 if(TERRAIN_SERVER_READERS)
   target_link_libraries(terrain_server PRIVATE terrain::prepare)

@@ -1,5 +1,6 @@
 #include "metrics.h"
 
+#include <absl/status/status.h>
 #include <prometheus/exposer.h>
 #include <prometheus/text_serializer.h>
 #include <spdlog/fmt/fmt.h>
@@ -73,26 +74,10 @@ RpcName NameOf(Rpc rpc) {
     return {"unknown", "unknown", "unknown"};
 }
 
-const char* StatusCodeName(grpc::StatusCode code) {
-    constexpr std::array<const char*, 17> kNames = {"OK",
-                                                    "CANCELLED",
-                                                    "UNKNOWN",
-                                                    "INVALID_ARGUMENT",
-                                                    "DEADLINE_EXCEEDED",
-                                                    "NOT_FOUND",
-                                                    "ALREADY_EXISTS",
-                                                    "PERMISSION_DENIED",
-                                                    "RESOURCE_EXHAUSTED",
-                                                    "FAILED_PRECONDITION",
-                                                    "ABORTED",
-                                                    "OUT_OF_RANGE",
-                                                    "UNIMPLEMENTED",
-                                                    "INTERNAL",
-                                                    "UNAVAILABLE",
-                                                    "DATA_LOSS",
-                                                    "UNAUTHENTICATED"};
-    const auto i = static_cast<size_t>(code);
-    return i < kNames.size() ? kNames[i] : "UNKNOWN";
+std::string StatusCodeName(grpc::StatusCode code) {
+    // gRPC's codes are absl's (both follow doc/statuscodes.md), and absl names them.
+    std::string name = absl::StatusCodeToString(static_cast<absl::StatusCode>(code));
+    return name.empty() ? "UNKNOWN" : name;
 }
 
 std::string StatusLabel(v1::LocateStatus status) {

@@ -88,7 +88,7 @@ struct ResultCounts {
 
 // gRPC's name for `code` (its doc/statuscodes.md: "OK", "NOT_FOUND", ...), as grpc_code
 // labels carry it; "UNKNOWN" for a code gRPC does not define.
-[[nodiscard]] const char* StatusCodeName(grpc::StatusCode code);
+[[nodiscard]] std::string StatusCodeName(grpc::StatusCode code);
 
 // One Follow message's counts, gathered without any shared state.
 struct MessageCounts {

@@ -140,6 +140,7 @@ void ContactPositions(const Footprint& footprint, Vec2 origin, double heading,
 std::optional<RestingPose> RestOn(std::span<const Vec3> grounds, Vec2 origin, double heading) {
     std::optional<RestingPose> best;
     const size_t n = grounds.size();
+    const double cos_h = std::cos(heading), sin_h = std::sin(heading);
     auto on_ground = [&](size_t i) { return std::isfinite(grounds[i].z); };
     for (size_t i = 0; i < n; ++i) {
         for (size_t j = i + 1; j < n; ++j) {
@@ -165,8 +166,8 @@ std::optional<RestingPose> RestOn(std::span<const Vec3> grounds, Vec2 origin, do
                 pose.height = plane->c;
                 const double norm = std::sqrt(plane->a * plane->a + plane->b * plane->b + 1);
                 pose.normal = {-plane->a / norm, -plane->b / norm, 1 / norm};
-                const double forward = plane->a * std::cos(heading) + plane->b * std::sin(heading);
-                const double left = -plane->a * std::sin(heading) + plane->b * std::cos(heading);
+                const double forward = plane->a * cos_h + plane->b * sin_h;
+                const double left = -plane->a * sin_h + plane->b * cos_h;
                 pose.pitch = std::atan(forward);
                 pose.roll = std::atan(left);
                 pose.supports = {static_cast<uint32_t>(i), static_cast<uint32_t>(j),
