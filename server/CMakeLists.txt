@@ -16,6 +16,7 @@ add_library(terrain_server
   accept_guard.cpp
   admin_service.cpp
   auth.cpp
+  body_answers.cpp
   catalogue.cpp
   client_accounts.cpp
   cpu_pinning.cpp

@@ -4,6 +4,7 @@
 #include <span>
 #include <string>
 
+#include "body_answers.h"
 #include "frames.h"
 #include "ground_columns.h"
 #include "status_mapping.h"
@@ -36,13 +37,14 @@ grpc::Status FollowStream::ResolveTerrain(const v1::FollowRequest& request) {
         // A reload replaced the terrain: the sessions' triangles belong to the old mesh, so each
         // entity is located afresh on the new one at its next update.
         for (auto& [id, entity] : entities_) entity.session = Session{};
+        for (auto& [id, body] : bodies_) body = Body(body.footprint());
         ++totals_.terrain_switches;
     }
     served_ = std::move(current);
     return grpc::Status::OK;
 }
 
-FollowStream::~FollowStream() { account_->ReleaseSessions(entities_.size()); }
+FollowStream::~FollowStream() { account_->ReleaseSessions(entities_.size() + body_units_); }
 
 namespace {
 
@@ -146,7 +148,9 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
     // Every update's session, new entities' made (and seeded from their hints) first. The
     // locator answers runs of distinct entities at once; an entity updated twice in one message
     // starts a new run, so that it is answered twice, in order.
+    // A body's row is a run of its own, answered by its Body rather than the batch.
     sessions_.resize(count);
+    body_rows_.assign(count, nullptr);
     run_starts_.clear();
     run_starts_.push_back(0);
     ++run_mark_;
@@ -154,6 +158,7 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
         const int row = static_cast<int>(i);
         const uint64_t id = rows.entity_id(row);
         auto it = entities_.find(id);
+        const uint32_t mark = run_mark_ & kRunMarkMask;
         if (it == entities_.end()) {
             if (entities_.size() >= config_.max_entities_per_stream) {
                 return TooManyEntities(config_.max_entities_per_stream);
@@ -165,18 +170,40 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
                 SeedFromHint(hint->first, hint->second, it->second.session);
             }
             totals_.peak_entities = std::max(totals_.peak_entities, entities_.size());
-        } else if (it->second.run_mark == run_mark_) {
+        } else if (it->second.run_mark == mark && !it->second.is_body) {
             run_starts_.push_back(i);
             ++run_mark_;
         }
-        it->second.run_mark = run_mark_;
-        it->second.last_update_s = now_s;
-        sessions_[i] = &it->second.session;  // node-based map: stays valid through rehashes
+        Entity& entity = it->second;
+        entity.last_update_s = now_s;
+        if (!rows.columnar() && request.updates(row).has_footprint()) {
+            if (grpc::Status status =
+                    DeclareBody(id, entity, request.updates(row).footprint(), row, refusal);
+                !status.ok()) {
+                return status;
+            }
+        }
+        if (entity.is_body) {
+            if (rows.columnar()) {
+                return {grpc::StatusCode::INVALID_ARGUMENT,
+                        "FollowRequest.columns: entity " + std::to_string(id) +
+                            " is a body; bodies update in rows (FollowRequest.updates)"};
+            }
+            if (run_starts_.back() != i) run_starts_.push_back(i);
+            run_starts_.push_back(i + 1);
+            ++run_mark_;
+            body_rows_[i] = &bodies_.at(id);
+            sessions_[i] = nullptr;
+            continue;
+        }
+        entity.run_mark = run_mark_ & kRunMarkMask;
+        sessions_[i] = &entity.session;  // node-based map: stays valid through rehashes
     }
-    run_starts_.push_back(count);
+    if (run_starts_.back() != count) run_starts_.push_back(count);
     located_.resize(count);
     for (size_t r = 0; r + 1 < run_starts_.size(); ++r) {
         const size_t begin = run_starts_[r], n = run_starts_[r + 1] - begin;
+        if (body_rows_[begin] != nullptr) continue;  // answered below, with its result
         served.FollowBatch(std::span(sessions_).subspan(begin, n),
                            std::span<const Vec2>(positions_).subspan(begin, n),
                            std::span(located_).subspan(begin, n));
@@ -204,10 +231,14 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
         response.mutable_results()->Reserve(static_cast<int>(count));
         for (size_t i = 0; i < count; ++i) {
             const v1::EntityUpdate& update = request.updates(static_cast<int>(i));
-            const LocateResult& located = located_[i];
             v1::EntityResult& result = *response.add_results();
             result.set_entity_id(update.entity_id());
             result.set_sequence(update.sequence());
+            if (body_rows_[i] != nullptr) {
+                FollowBody(update, *body_rows_[i], frame, height_offset, result, located_[i]);
+                continue;
+            }
+            const LocateResult& located = located_[i];
             FillGround(served, located, result, sessions_[i], height_offset);
             // The queried position as the client gave it, or where a blocked move stopped.
             const Vec2 at = located.status == LocateStatus::kBlocked ? stopped_at(located)
@@ -223,10 +254,12 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
     }
     counts.updates += count;
     for (const uint64_t id : request.released_entity_ids()) {
-        if (entities_.erase(id) != 0) {
-            account_->ReleaseSessions(1);
-            ++totals_.released;
-        }
+        const auto it = entities_.find(id);
+        if (it == entities_.end()) continue;
+        if (it->second.is_body) ForgetBody(id);
+        entities_.erase(it);
+        account_->ReleaseSessions(1);
+        ++totals_.released;
     }
 
     totals_.results.Add(counts.results);
@@ -237,9 +270,65 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
 
 template <typename Predicate>
 size_t FollowStream::EraseIf(Predicate drop) {
-    const size_t erased = std::erase_if(entities_, drop);
+    const size_t erased = std::erase_if(entities_, [&](const auto& entry) {
+        if (!drop(entry)) return false;
+        if (entry.second.is_body) ForgetBody(entry.first);
+        return true;
+    });
     account_->ReleaseSessions(erased);
     return erased;
+}
+
+grpc::Status FollowStream::DeclareBody(uint64_t id, Entity& entity, const v1::Footprint& proto,
+                                       int row, std::optional<Refusal>& refusal) {
+    Footprint footprint;
+    if (grpc::Status status = ReadFootprint(
+            proto, *served_, config_.max_body_extent,
+            "FollowRequest.updates[" + std::to_string(row) + "].footprint", footprint);
+        !status.ok()) {
+        return status;
+    }
+    if (entity.is_body) {
+        const Footprint& now = bodies_.at(id).footprint();
+        if (now.radius == footprint.radius && now.contacts.size() == footprint.contacts.size() &&
+            std::equal(now.contacts.begin(), now.contacts.end(), footprint.contacts.begin(),
+                       [](Vec2 a, Vec2 b) { return a.x == b.x && a.y == b.y; })) {
+            return grpc::Status::OK;  // the same footprint again: the body goes on
+        }
+        ForgetBody(id);
+        entity.is_body = 0;
+    }
+    Body body(std::move(footprint));
+    const uint32_t extra = BodyExtraUnits(body, kSessionBytes);
+    refusal = account_->TryAddSessions(extra);
+    if (refusal) return Refused(*refusal, account_->identity());
+    body_units_ += extra;
+    bodies_.emplace(id, std::move(body));
+    entity.is_body = 1;
+    return grpc::Status::OK;
+}
+
+void FollowStream::ForgetBody(uint64_t id) {
+    const auto it = bodies_.find(id);
+    if (it == bodies_.end()) return;
+    const uint32_t extra = BodyExtraUnits(it->second, kSessionBytes);
+    account_->ReleaseSessions(extra);
+    body_units_ -= extra;
+    bodies_.erase(it);
+}
+
+void FollowStream::FollowBody(const v1::EntityUpdate& update, Body& body,
+                              const geo::FrameTransform* frame, double height_offset,
+                              v1::EntityResult& result, LocateResult& summary) {
+    const ServedTerrain& served = *served_;
+    PlaceContacts(body.footprint(), {update.x(), update.y()}, update.heading(), frame, served,
+                  contacts_in_frame_, contacts_in_source_);
+    body.FollowAt(*served.locator, contacts_in_source_, update.heading(), body_answer_);
+    FillBody(served, body, body_answer_, contacts_in_frame_, frame, height_offset,
+             BodyExtraUnits(body, kSessionBytes), result, summary);
+    result.mutable_position()->set_x(update.x());
+    result.mutable_position()->set_y(update.y());
+    ++totals_.body_updates;
 }
 
 size_t FollowStream::ExpireIdle(uint32_t now_s) {

@@ -18,6 +18,7 @@
 #include "metrics.h"
 #include "served_terrain.h"
 #include "server_config.h"
+#include "terrain/body.h"
 #include "terrain/frame.h"
 #include "terrain/v1/terrain.pb.h"
 
@@ -29,8 +30,10 @@ class FollowStream {
     struct Entity {
         Session session;
         uint32_t last_update_s = 0;
-        uint32_t run_mark = 0;  // the run of a message that last updated it (Process)
+        uint32_t run_mark : 31 = 0;  // the run of a message that last updated it (Process)
+        uint32_t is_body : 1 = 0;    // its Body is in bodies_ (a bit: points pay no byte)
     };
+    static constexpr uint32_t kRunMarkMask = (1u << 31) - 1;
 
   public:
     // Memory of one entity's session, estimated: the unordered_map node (key, Entity and the
@@ -67,6 +70,7 @@ class FollowStream {
     struct Totals {
         uint64_t messages = 0, updates = 0, tests = 0, released = 0, expired = 0;
         uint64_t terrain_switches = 0;  // a reload replaced the stream's terrain
+        uint64_t body_updates = 0;
         ResultCounts results;
         size_t peak_entities = 0;
     };
@@ -81,6 +85,15 @@ class FollowStream {
     // Erases entities for which `drop` holds, returning their sessions to the account.
     template <typename Predicate>
     size_t EraseIf(Predicate drop);
+    // Makes entity `id` the body `footprint` declares (row `row`), charging the account for it.
+    [[nodiscard]] grpc::Status DeclareBody(uint64_t id, Entity& entity,
+                                           const v1::Footprint& footprint, int row,
+                                           std::optional<Refusal>& refusal);
+    // Forgets entity `id`'s body, returning its memory to the account.
+    void ForgetBody(uint64_t id);
+    // Answers body update `row` into `result`, and what the metrics count into `summary`.
+    void FollowBody(const v1::EntityUpdate& update, Body& body, const geo::FrameTransform* frame,
+                    double height_offset, v1::EntityResult& result, LocateResult& summary);
 
     const LiveCatalogue& catalogue_;
     std::shared_ptr<const ServedTerrain> served_;  // null until the first request
@@ -88,13 +101,20 @@ class FollowStream {
     const ServerConfig& config_;
     const std::shared_ptr<ClientAccount> account_;
     std::unordered_map<uint64_t, Entity> entities_;
+    // Entities that are bodies, and the sessions' worth of memory they hold beyond their
+    // entities (charged to the account).
+    std::unordered_map<uint64_t, Body> bodies_;
+    uint64_t body_units_ = 0;
     geo::FrameSpec frame_;  // the stream's frame: the last one a request set
     // A request's positions (source CRS), sessions and answers, kept for reuse.
     std::vector<Vec2> positions_;
     std::vector<Session*> sessions_;
     std::vector<LocateResult> located_;
     std::vector<size_t> run_starts_;  // rows where a run of distinct entities starts
-    uint32_t run_mark_ = 0;           // numbers runs; wraps harmlessly (a spare split at most)
+    std::vector<Body*> body_rows_;    // row i's body, or null for a point
+    BodyAnswer body_answer_;          // a body update's, reused
+    std::vector<Vec2> contacts_in_frame_, contacts_in_source_;
+    uint32_t run_mark_ = 0;  // numbers runs; wraps harmlessly (a spare split at most)
     uint32_t last_sweep_s_ = 0;
     Totals totals_;
 };

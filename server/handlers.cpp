@@ -10,6 +10,7 @@
 #include "frames.h"
 #include "ground_columns.h"
 #include "status_mapping.h"
+#include "terrain/body.h"
 #include "terrain/geodesic_path.h"
 #include "terrain/text_safety.h"
 
@@ -66,6 +67,8 @@ void AnswerGetTerrainInfo(const ServedTerrain& served, const ServerConfig& confi
     r.set_max_message_bytes(config.max_message_bytes);
     r.set_idle_session_seconds(config.idle_session_seconds);
     r.set_max_path_samples(config.max_path_samples);
+    r.set_max_body_contacts(Footprint::kMaxContacts);
+    r.set_max_body_extent(config.max_body_extent);
     r.set_session_bytes(static_cast<uint32_t>(FollowStream::kSessionBytes));
     const ClientLimits& l = config.limits;
     r.set_idle_stream_seconds(config.idle_stream_seconds);

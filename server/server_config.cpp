@@ -124,6 +124,10 @@ std::vector<std::string> Validate(const ServerConfig& config) {
                                        config.max_message_bytes));
     }
     if (config.max_path_samples < 2) problems.emplace_back("--max-path-samples must be >= 2");
+    if (!(config.max_body_extent > 0 && config.max_body_extent <= 10'000)) {
+        problems.push_back(
+            fmt::format("--max-body-extent {} is out of range (0, 10000]", config.max_body_extent));
+    }
     if (config.cpus > 4096) problems.emplace_back("--cpus must be at most 4096");
     if (spdlog::level::from_str(config.log_level) == spdlog::level::off &&
         config.log_level != "off") {
@@ -154,7 +158,8 @@ std::string Describe(const ServerConfig& config) {
     return fmt::format(
         "{}, listen {} ({}{}), locator {}, max batch {}, max entities/stream {}, max streams {} "
         "({} per client), max message {} B, idle session {} s, idle stream {} s, write timeout "
-        "{} s, max path samples {}, sessions {} B ({} B per client), updates/s {} per client "
+        "{} s, max path samples {}, max body extent {} m, sessions {} B ({} B per client), "
+        "updates/s {} per client "
         "({} in all), unary calls {} per client ({} in all), answers {} B, pending answers {} B "
         "per client ({} B in all), handshake {} s, connection idle {} s, age {} s, keepalive {} "
         "s, descriptors {}, cpus {}, reflection {}, metrics {}",
@@ -162,11 +167,11 @@ std::string Describe(const ServerConfig& config) {
         config.locator, config.max_batch_updates, config.max_entities_per_stream,
         config.max_streams, l.max_client_streams, config.max_message_bytes,
         config.idle_session_seconds, config.idle_stream_seconds, config.write_timeout_seconds,
-        config.max_path_samples, l.max_session_bytes, l.max_client_session_bytes,
-        l.max_client_updates_per_second, l.max_updates_per_second, l.max_client_unary_calls,
-        l.max_unary_calls, l.max_answer_bytes, l.max_client_pending_bytes, l.max_pending_bytes,
-        c.handshake_timeout_seconds, c.max_connection_idle_seconds, c.max_connection_age_seconds,
-        c.keepalive_seconds,
+        config.max_path_samples, config.max_body_extent, l.max_session_bytes,
+        l.max_client_session_bytes, l.max_client_updates_per_second, l.max_updates_per_second,
+        l.max_client_unary_calls, l.max_unary_calls, l.max_answer_bytes, l.max_client_pending_bytes,
+        l.max_pending_bytes, c.handshake_timeout_seconds, c.max_connection_idle_seconds,
+        c.max_connection_age_seconds, c.keepalive_seconds,
         c.max_descriptors == 0 ? std::string("auto") : std::to_string(c.max_descriptors),
         config.cpus == 0 ? std::string("all") : std::to_string(config.cpus),
         config.reflection ? "on" : "off",

@@ -84,6 +84,7 @@ struct ServerConfig {
     uint32_t idle_stream_seconds = 600;          // a Follow stream silent this long is closed
     uint32_t write_timeout_seconds = 30;         // an answer the peer does not take: cancelled
     uint32_t max_path_samples = 100'000;         // samples of one SamplePath
+    double max_body_extent = 50;                 // metres: a body's contacts or disk radius
     uint32_t cpus = 0;                           // tf-server runs on this many CPUs; 0: all
     std::string log_level = "info";              // trace, debug, info, warn, error, critical, off
     bool reflection = true;                      // server reflection (grpcurl)

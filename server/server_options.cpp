@@ -105,6 +105,8 @@ void AddServerOptions(CLI::App& app, ServerConfig& config) {
     Add(app, "--write-timeout-seconds", config.write_timeout_seconds,
         "Cancel a call whose peer does not take its answer for this long", kLimits);
     Add(app, "--max-path-samples", config.max_path_samples, "Samples of one SamplePath", kLimits);
+    Add(app, "--max-body-extent", config.max_body_extent,
+        "Metres from a body's origin to its farthest contact, or its disk's radius", kLimits);
     ClientLimits& l = config.limits;
     Add(app, "--max-client-streams", l.max_client_streams, "Open Follow streams of one client",
         kLimits);

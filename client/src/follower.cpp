@@ -82,6 +82,7 @@ void Follower::Impl::Send(std::span<const EntityUpdate> updates) {
         out.set_entity_id(u.entity_id);
         out.set_x(u.x);
         out.set_y(u.y);
+        out.set_heading(u.heading);
     }
     Enqueue(std::move(message), updates.size());
 }
@@ -147,11 +148,21 @@ void Follower::Impl::Release(std::span<const uint64_t> entity_ids) {
             if (auto it = entities_.find(id); it != entities_.end()) {
                 it->second.hint.reset();
                 it->second.stream = 0;
+                it->second.footprint.reset();
+                it->second.declare = false;
             }
         }
         if (stream_ != nullptr) op = NextWriteLocked(*stream_);
     }
     Issue(op);
+}
+
+void Follower::Impl::DeclareBody(uint64_t entity_id, const v1::Footprint& footprint) {
+    auto shared = std::make_shared<const v1::Footprint>(footprint);
+    std::lock_guard lock(mu_);
+    Entity& entity = entities_[entity_id];
+    entity.footprint = std::move(shared);
+    entity.declare = true;
 }
 
 bool Follower::Impl::Flush(Clock::time_point deadline) {
@@ -200,14 +211,22 @@ Follower::Impl::WriteOp Follower::Impl::NextWriteLocked(Stream& stream) {
 
 // The server seeds a new session from the hint only when the stream has none for the entity:
 // so the hint goes with each entity's first update on a stream (after a reconnect, the first
-// re-sent one), and nowhere else.
+// re-sent one), and nowhere else. A body's footprint goes there too (a new stream knows no
+// bodies), and with the first update written after it was declared.
 void Follower::Impl::PrepareHintsLocked(v1::FollowRequest& message, uint64_t stream_id) {
     for (v1::EntityUpdate& update : *message.mutable_updates()) {
         Entity& entity = entities_[update.entity_id()];
-        if (entity.stream != stream_id && entity.hint) {
+        const bool first_on_stream = entity.stream != stream_id;
+        if (first_on_stream && entity.hint) {
             *update.mutable_hint() = *entity.hint;
         } else {
             update.clear_hint();
+        }
+        if (entity.footprint && (first_on_stream || entity.declare)) {
+            *update.mutable_footprint() = *entity.footprint;
+            entity.declare = false;
+        } else {
+            update.clear_footprint();
         }
         entity.stream = stream_id;
     }
@@ -539,6 +558,10 @@ void Follower::SendColumns(std::span<const uint64_t> entity_ids, std::span<const
 }
 
 void Follower::Release(std::span<const uint64_t> entity_ids) { impl_->Release(entity_ids); }
+
+void Follower::DeclareBody(uint64_t entity_id, const v1::Footprint& footprint) {
+    impl_->DeclareBody(entity_id, footprint);
+}
 
 bool Follower::Flush(std::chrono::steady_clock::time_point deadline) {
     return impl_->Flush(deadline);

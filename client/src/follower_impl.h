@@ -35,6 +35,7 @@ class Follower::Impl {
     void SendColumns(std::span<const uint64_t> entity_ids, std::span<const double> x,
                      std::span<const double> y, bool with_normals);
     void Release(std::span<const uint64_t> entity_ids);
+    void DeclareBody(uint64_t entity_id, const v1::Footprint& footprint);
     bool Flush(Clock::time_point deadline);
     // How often the supervisor looks for a stalled stream, and the look itself.
     [[nodiscard]] std::chrono::milliseconds StallCheckPeriod() const;
@@ -55,6 +56,10 @@ class Follower::Impl {
         uint64_t last_delivered = 0;  // sequence of the last result delivered; 0: none yet
         std::optional<v1::TriangleRef> hint;
         uint64_t stream = 0;  // the stream this entity's last written update went on
+        // A body's footprint, and whether its next written update must carry it (declared or
+        // re-declared since); it goes again with the first update on every new stream.
+        std::shared_ptr<const v1::Footprint> footprint;
+        bool declare = false;
     };
     // A request and, for a columnar one, its rows' sequence numbers (the wire does not carry
     // them: the answer's rows are the request's).

@@ -125,6 +125,43 @@ std::string Footprint::Problem(double max_extent) const {
                    std::to_string(max_extent) + " from the body's origin";
         }
     }
+    if (contacts.size() == 1) return "";
+    if (contacts.size() == 2) {
+        return "two contacts cannot hold a rigid body up; give one, or three or more around "
+               "the origin";
+    }
+    // The origin strictly inside the contacts' convex hull (a car's centre lies on a diagonal
+    // of its wheels: inside the hull, on the edge of two of their triangles), with a margin of
+    // a millionth of the footprint's size. Then RestOn always finds a plane.
+    double size = 0;
+    for (const Vec2 c : contacts) size = std::max({size, std::abs(c.x), std::abs(c.y)});
+    const double margin = 1e-6 * size * size;
+    const Vec2 origin{0, 0};
+    const size_t n = contacts.size();
+    bool area = false;
+    for (size_t i = 0; i < n && !area; ++i) {
+        for (size_t j = i + 1; j < n && !area; ++j) {
+            for (size_t k = j + 1; k < n && !area; ++k) {
+                area = std::abs(Cross(contacts[i], contacts[j], contacts[k])) > margin;
+            }
+        }
+    }
+    if (!area) return "the contacts are on one line (the body would tip)";
+    // Every edge of the hull (counter-clockwise: no contact to its right) has the origin
+    // strictly to its left.
+    for (size_t i = 0; i < n; ++i) {
+        for (size_t j = 0; j < n; ++j) {
+            const Vec2 a = contacts[i], b = contacts[j];
+            if (i == j || Squared(b.x - a.x, b.y - a.y) <= margin * 1e-6) continue;
+            bool hull_edge = true;
+            for (size_t k = 0; k < n && hull_edge; ++k) {
+                hull_edge = Cross(a, b, contacts[k]) >= -margin;
+            }
+            if (hull_edge && Cross(a, b, origin) <= margin) {
+                return "the body's origin is not inside its contacts' convex hull (it would tip)";
+            }
+        }
+    }
     return "";
 }
 
@@ -139,6 +176,7 @@ void ContactPositions(const Footprint& footprint, Vec2 origin, double heading,
 
 std::optional<RestingPose> RestOn(std::span<const Vec3> grounds, Vec2 origin, double heading) {
     std::optional<RestingPose> best;
+    double best_slope2 = 0;
     const size_t n = grounds.size();
     const double cos_h = std::cos(heading), sin_h = std::sin(heading);
     auto on_ground = [&](size_t i) { return std::isfinite(grounds[i].z); };
@@ -161,7 +199,17 @@ std::optional<RestingPose> RestOn(std::span<const Vec3> grounds, Vec2 origin, do
                     feasible = gap >= -1e-9 * (1 + std::abs(grounds[m].z));
                     clearance = std::max(clearance, gap);
                 }
-                if (!feasible || (best && plane->c >= best->height)) continue;
+                if (!feasible) continue;
+                // The lowest at the origin. Where two planes tie (the origin on the edge they
+                // share: a car's centre on its wheels' diagonal, the body balanced on it), the
+                // less tilted, so that the answer does not flip with rounding.
+                const double slope2 = plane->a * plane->a + plane->b * plane->b;
+                if (best) {
+                    const double tie = 1e-9 * (1 + std::abs(best->height));
+                    if (plane->c > best->height + tie) continue;
+                    if (plane->c >= best->height - tie && slope2 >= best_slope2) continue;
+                }
+                best_slope2 = slope2;
                 RestingPose pose;
                 pose.height = plane->c;
                 const double norm = std::sqrt(plane->a * plane->a + plane->b * plane->b + 1);
@@ -216,29 +264,45 @@ DiskMaximum HighestUnderDisk(const Terrain& terrain, TriangleId start, Vec2 cent
 }
 
 Body::Body(Footprint footprint)
-    : footprint_(std::move(footprint)),
-      sessions_(std::max<size_t>(footprint_.contacts.size(), 1)) {}
+    : footprint_(std::move(footprint)), sessions_(std::max<size_t>(footprint_.contacts.size(), 1)) {
+    footprint_.contacts.shrink_to_fit();
+    at_.reserve(sessions_.size());
+    grounds_.reserve(sessions_.size());
+}
+
+size_t Body::memory_bytes() const {
+    return sizeof(Body) + footprint_.contacts.capacity() * sizeof(Vec2) +
+           sessions_.capacity() * sizeof(Session) + at_.capacity() * sizeof(Vec2) +
+           grounds_.capacity() * sizeof(Vec3);
+}
 
 void Body::Follow(const Locator& locator, Vec2 origin, double heading, BodyAnswer& answer) {
+    if (footprint_.contacts.empty()) {
+        at_.assign(1, origin);
+    } else {
+        ContactPositions(footprint_, origin, heading, at_);
+    }
+    FollowAt(locator, at_, heading, answer);
+}
+
+void Body::FollowAt(const Locator& locator, std::span<const Vec2> at, double heading,
+                    BodyAnswer& answer) {
     answer.contacts.clear();
     answer.pose.reset();
     answer.disk.reset();
     answer.blocked_contact.reset();
     answer.tests = 0;
     const bool disk = footprint_.contacts.empty();
-    if (disk) {
-        at_.assign(1, origin);
-    } else {
-        ContactPositions(footprint_, origin, heading, at_);
-    }
     grounds_.clear();
-    for (size_t i = 0; i < at_.size(); ++i) {
-        const LocateResult r = locator.Follow(sessions_[i], at_[i]);
+    for (size_t i = 0; i < sessions_.size(); ++i) {
+        const LocateResult r = locator.Follow(sessions_[i], at[i]);
         answer.tests += r.cost.triangle_tests;
         if (r.status == LocateStatus::kBlocked && !answer.blocked_contact) {
             answer.blocked_contact = static_cast<uint32_t>(i);
         }
-        grounds_.push_back({at_[i].x, at_[i].y, r.status == LocateStatus::kOk ? r.height : kNaN});
+        // The body's frame: the contact's offset, and its ground.
+        const Vec2 offset = disk ? Vec2{0, 0} : footprint_.contacts[i];
+        grounds_.push_back({offset.x, offset.y, r.status == LocateStatus::kOk ? r.height : kNaN});
         answer.contacts.push_back(r);
     }
     if (answer.blocked_contact) return;  // the body's move is blocked: no new pose
@@ -246,10 +310,16 @@ void Body::Follow(const Locator& locator, Vec2 origin, double heading, BodyAnswe
         const LocateResult& centre = answer.contacts.front();
         if (centre.status == LocateStatus::kOk) {
             answer.disk =
-                HighestUnderDisk(locator.terrain(), centre.triangle, origin, footprint_.radius);
+                HighestUnderDisk(locator.terrain(), centre.triangle, at[0], footprint_.radius);
         }
-    } else {
-        answer.pose = RestOn(grounds_, origin, heading);
+        return;
+    }
+    answer.pose = RestOn(grounds_, {0, 0}, 0);
+    if (answer.pose) {
+        // The normal from the body's frame into the one whose x is the heading's zero.
+        const double c = std::cos(heading), s = std::sin(heading);
+        const Vec3 n = answer.pose->normal;
+        answer.pose->normal = {n.x * c - n.y * s, n.x * s + n.y * c, n.z};
     }
 }
 

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <future>
 #include <map>
 #include <mutex>
@@ -227,6 +228,62 @@ TEST(FollowerRestart, HintsResumeEachEntityOnTheNewServerAtOneTest) {
         }
     }
     EXPECT_GT(same_triangle, 20);
+}
+
+// A body's footprint goes with its first update on every stream: after the server restarts,
+// every answer is still a body's, each contact with the oracle's ground where it stands.
+TEST(FollowerRestart, BodiesAreDeclaredAgainOnTheNewServer) {
+    const int port = testing::FreePort();
+    auto server = testing::StartServer(port);
+    ResultQueue queue;
+    Follower follower(MakeChannel(testing::Target(port)), queue.Callback(), FastOptions());
+    v1::Footprint car;
+    for (const auto& [x, y] : {std::pair{3.0, 1.5}, {3.0, -1.5}, {-3.0, 1.5}, {-3.0, -1.5}}) {
+        v1::Point2& c = *car.add_contacts();
+        c.set_x(x);
+        c.set_y(y);
+    }
+    constexpr uint64_t kCars = 10;
+    for (uint64_t e = 1; e <= kCars; ++e) follower.DeclareBody(e, car);
+    std::mt19937_64 rng(15);
+    const Bounds b = testing::Inner(10);
+    std::uniform_real_distribution<double> ux(b.min_x, b.max_x), uy(b.min_y, b.max_y);
+    std::vector<EntityUpdate> sent;
+    auto send_round = [&] {
+        std::vector<EntityUpdate> round;
+        for (uint64_t e = 1; e <= kCars; ++e)
+            round.push_back({e, ux(rng), uy(rng), 0.1 * static_cast<double>(e)});
+        follower.Send(round);
+        sent.insert(sent.end(), round.begin(), round.end());
+    };
+    send_round();
+    send_round();
+    ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+    server->Shutdown(0ms);
+    server.reset();
+    server = testing::StartServer(port);
+    send_round();
+    ASSERT_TRUE(follower.Flush(Clock::now() + 30s));
+    EXPECT_GE(follower.stats().reconnects, 1u);
+
+    for (size_t i = 0; i < sent.size(); ++i) {
+        const std::optional<v1::EntityResult> r = queue.TryPop();
+        ASSERT_TRUE(r.has_value());
+        ASSERT_TRUE(r->has_body()) << "entity " << r->entity_id() << " update " << r->sequence();
+        ASSERT_EQ(r->body().contacts_size(), 4);
+        const EntityUpdate& u = sent[(r->sequence() - 1) * kCars + r->entity_id() - 1];
+        const double c = std::cos(u.heading), s = std::sin(u.heading);
+        for (int k = 0; k < 4; ++k) {
+            const v1::Point2& offset = car.contacts(k);
+            const Vec2 at{u.x + offset.x() * c - offset.y() * s,
+                          u.y + offset.x() * s + offset.y() * c};
+            const LocateResult truth = testing::Oracle().Locate(at);
+            ASSERT_EQ(r->body().contacts(k).status(), v1::LOCATE_STATUS_OK);
+            EXPECT_EQ(r->body().contacts(k).height(), truth.height);
+        }
+        EXPECT_EQ(r->status(), v1::LOCATE_STATUS_OK);
+        EXPECT_TRUE(r->body().has_pose());
+    }
 }
 
 TEST_F(FollowerTest, ABatchOverTheLimitIsPermanentAndFlushFails) {

@@ -54,6 +54,14 @@ TEST(BodyTest, AFootprintIsContactsOrADisk) {
     EXPECT_NE(Contacts({{std::nan(""), 0}}).Problem(10), "");
     EXPECT_NE(Contacts({{20, 0}}).Problem(10), "");
     EXPECT_NE(Contacts(std::vector<Vec2>(17, Vec2{1, 1})).Problem(10), "");
+    // One contact is a point offset from the origin; two cannot hold a body up; three or more
+    // must surround the origin, or the body would tip whatever the ground.
+    EXPECT_EQ(Contacts({{1, 0}}).Problem(10), "");
+    EXPECT_NE(Contacts({{1, 0}, {-1, 0}}).Problem(10), "");
+    EXPECT_EQ(Contacts({{1, 0}, {-1, 1}, {-1, -1}}).Problem(10), "");
+    EXPECT_NE(Contacts({{1, 0}, {2, 1}, {2, -1}}).Problem(10), "");
+    EXPECT_NE(Contacts({{1, 0}, {0, 0}, {-1, 0}}).Problem(10), "");  // collinear
+    EXPECT_NE(Contacts({{1, 1}, {1, -1}, {0, 0}}).Problem(10), "");  // the origin on a contact
 }
 
 TEST(BodyTest, OnAPlaneTheBodyLiesOnThePlane) {
@@ -155,7 +163,14 @@ TEST(BodyTest, EveryContactAnswersAsTheOracleDoesOnItsOwnWalk) {
         const std::optional<RestingPose> want = RestOn(grounds, p, heading);
         ASSERT_EQ(answer.pose.has_value(), want.has_value());
         if (want) {
-            EXPECT_EQ(answer.pose->height, want->height);
+            // The body computes its pose in its own frame: the same plane, to rounding.
+            EXPECT_NEAR(answer.pose->height, want->height, 1e-9 * (1 + std::abs(want->height)));
+            EXPECT_EQ(answer.pose->supports, want->supports);
+            EXPECT_NEAR(answer.pose->pitch, want->pitch, 1e-9);
+            EXPECT_NEAR(answer.pose->roll, want->roll, 1e-9);
+            EXPECT_NEAR(answer.pose->normal.x, want->normal.x, 1e-9);
+            EXPECT_NEAR(answer.pose->normal.y, want->normal.y, 1e-9);
+            EXPECT_NEAR(answer.pose->normal.z, want->normal.z, 1e-9);
             ++poses;
         }
         body_tests += answer.tests;

@@ -36,6 +36,12 @@ add_test(NAME server.cpus_pins_every_thread
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cpus_pins_threads.sh $<TARGET_FILE:tf-server>)
 set_tests_properties(server.cpus_pins_every_thread PROPERTIES TIMEOUT 60)
 
+# Bodies (EntityUpdate.footprint) through FollowStream, against the core's Body and the oracle.
+add_executable(body_serving_tests body_serving_test.cpp)
+target_link_libraries(body_serving_tests PRIVATE terrain_server_testing terrain_proto
+                      GTest::gtest_main terrain::warnings)
+gtest_discover_tests(body_serving_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
 # More integration tests: a real DEM pack against the oracle, reflection, SIGTERM draining a real
 # tf-server process, idle session expiry, SamplePath stopping at a blocked strip.
 add_executable(server_more_tests server_more_test.cpp)

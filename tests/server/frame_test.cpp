@@ -22,6 +22,8 @@
 #include "handlers.h"
 #include "metrics.h"
 #include "served_terrain.h"
+#include "terrain/body.h"
+#include "terrain/core_locators.h"
 #include "terrain/geodesic_path.h"
 #include "terrain/locators.h"
 #include "terrain/prepare.h"
@@ -264,6 +266,104 @@ TEST(FrameServingTest, AFollowStreamAnswersInItsFrameUntilItChangesIt) {
     EXPECT_EQ(refused.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
     EXPECT_NE(refused.error_message().find("FollowRequest.frame"), std::string::npos);
     EXPECT_EQ(response.results_size(), 0);
+}
+
+// A body's footprint is metres whatever the frame: on a geographic DEM its contacts stand at
+// their offsets' distances on the ground (measured in UTM), each on the oracle's ground; in a
+// local frame they stand at the offsets themselves; a disk, which would be an ellipse in
+// degrees, is refused.
+TEST(FrameServingTest, ABodyOnGeographicTerrainStandsOnItsFootprintInMetres) {
+    const std::string path = testing::SharedTerrain("dem/pysheds_dem.tif");  // EPSG:4326
+    const auto served = Serve(path);
+    const auto brute = MakeCoreLocator("brute", served->terrain);
+    const HeightGrid grid = testing::ReadWithGdal(path);
+    const std::vector<Sample> samples = RandomSamples(grid, 40, 8);
+    const GdalTransform to_utm("EPSG:4326", "EPSG:32614");
+    ServerConfig config;
+    Metrics metrics;
+    ClientAccounts accounts(config, metrics, FollowStream::kSessionBytes);
+    const LiveCatalogue catalogue(SingleDatasetCatalogue(served));
+    MessageCounts counts;
+    std::optional<Refusal> refusal;
+    const std::vector<Vec2> offsets = {{40, 20}, {40, -20}, {-40, 20}, {-40, -20}};
+    v1::Footprint car;
+    for (const Vec2 o : offsets) {
+        car.add_contacts()->set_x(o.x);
+        car.mutable_contacts()->rbegin()->set_y(o.y);
+    }
+    const double heading = 0.7;
+    auto follow = [&](FollowStream& stream, Vec2 origin, const v1::Frame* frame) {
+        v1::FollowRequest request;
+        if (frame != nullptr) *request.mutable_frame() = *frame;
+        v1::EntityUpdate& u = *request.add_updates();
+        u.set_entity_id(1);
+        u.set_x(origin.x);
+        u.set_y(origin.y);
+        u.set_heading(heading);
+        *u.mutable_footprint() = car;
+        v1::FollowResponse response;
+        const grpc::Status status = stream.Process(request, response, 0, counts, refusal);
+        EXPECT_TRUE(status.ok()) << status.error_message();
+        return response.results(0);
+    };
+    size_t checked = 0;
+    for (const Sample& sample : samples) {
+        FollowStream in_degrees(catalogue, config, accounts.Get("degrees"));
+        const v1::EntityResult r = follow(in_degrees, sample.at, nullptr);
+        ASSERT_EQ(r.body().contacts_size(), 4);
+        const Vec2 centre = to_utm(sample.at);
+        std::vector<Vec2> utm;
+        for (int k = 0; k < 4; ++k) {
+            const v1::ContactGround& c = r.body().contacts(k);
+            const Vec2 at{c.position().x(), c.position().y()};
+            utm.push_back(to_utm(at));
+            const Vec2 offset = offsets[static_cast<size_t>(k)];
+            const double metres = std::hypot(utm.back().x - centre.x, utm.back().y - centre.y);
+            const double want = std::hypot(offset.x, offset.y);
+            EXPECT_NEAR(metres, want, 2e-3 * want) << k;  // UTM's scale, within 0.1 %
+            Session fresh;
+            const LocateResult truth = brute->Follow(fresh, at);
+            ASSERT_EQ(c.status(), served->StatusOf(truth));
+            if (truth.status == LocateStatus::kOk) {
+                EXPECT_EQ(c.height(), truth.height);
+                ++checked;
+            }
+        }
+        // Across the car (40 m between the left and right wheels) and along it (80 m).
+        EXPECT_NEAR(std::hypot(utm[0].x - utm[1].x, utm[0].y - utm[1].y), 40, 0.08);
+        EXPECT_NEAR(std::hypot(utm[0].x - utm[2].x, utm[0].y - utm[2].y), 80, 0.16);
+
+        // The same body in a local frame about its origin: contacts at their offsets, turned.
+        FollowStream in_local(catalogue, config, accounts.Get("local"));
+        const v1::Frame local = LocalFrame(sample.at.x, sample.at.y, 100);
+        const v1::EntityResult l = follow(in_local, {0, 0}, &local);
+        const std::vector<Vec2> want = ContactPositions(Footprint{offsets, 0}, {0, 0}, heading);
+        for (int k = 0; k < 4; ++k) {
+            const v1::ContactGround& c = l.body().contacts(k);
+            EXPECT_EQ(c.position().x(), want[static_cast<size_t>(k)].x);
+            EXPECT_EQ(c.position().y(), want[static_cast<size_t>(k)].y);
+            if (c.status() == v1::LOCATE_STATUS_OK && r.body().contacts(k).status() == c.status()) {
+                EXPECT_NEAR(c.height(), r.body().contacts(k).height() - 100, 0.05);
+            }
+        }
+        if (r.body().has_pose() && l.body().has_pose()) {
+            EXPECT_NEAR(l.height(), r.height() - 100, 0.05);
+            EXPECT_NEAR(l.body().pose().pitch(), r.body().pose().pitch(), 1e-3);
+        }
+    }
+    EXPECT_GT(checked, 100U);
+
+    FollowStream disk_stream(catalogue, config, accounts.Get("disk"));
+    v1::FollowRequest request;
+    v1::EntityUpdate& u = *request.add_updates();
+    u.set_x(samples[0].at.x);
+    u.set_y(samples[0].at.y);
+    u.mutable_footprint()->set_radius(1);
+    v1::FollowResponse response;
+    const grpc::Status status = disk_stream.Process(request, response, 0, counts, refusal);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(status.error_message().find("projected terrain"), std::string::npos)
+        << status.error_message();
 }
 
 TEST(FrameServingTest, FramesThatCannotBeServedAreInvalidArgumentNamingTheField) {

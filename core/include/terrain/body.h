@@ -28,9 +28,11 @@ struct Footprint {
     std::vector<Vec2> contacts;  // wheels or feet; none for a disk
     double radius = 0;           // the disk's, when there are no contacts
 
-    // Why the footprint cannot be followed, or "" when it can: 1 to kMaxContacts finite
-    // contacts within `max_extent` of the origin, or none and a finite radius in
-    // (0, max_extent].
+    // Why the footprint cannot be followed, or "" when it can: one contact (a point offset
+    // from the origin), or 3 to kMaxContacts around the origin (strictly inside their convex
+    // hull, so that a body on ground under every contact always has a pose), all
+    // finite and within `max_extent` of the origin; or none and a finite radius in
+    // (0, max_extent]. Two contacts are refused: they cannot hold a rigid body up.
     [[nodiscard]] std::string Problem(double max_extent) const;
 };
 
@@ -90,9 +92,21 @@ class Body {
     explicit Body(Footprint footprint);
 
     [[nodiscard]] const Footprint& footprint() const { return footprint_; }
+    // What the body holds, bytes (for session budgets): the object and its buffers, which
+    // never grow after construction.
+    [[nodiscard]] size_t memory_bytes() const;
+
     // The body at `origin`, facing `heading`, on `locator`'s terrain, into `answer` (whose
-    // buffers are reused: no allocation once they have grown).
+    // buffers are reused: no allocation once they have grown). The terrain's plan units are
+    // the footprint's (a projected terrain).
     void Follow(const Locator& locator, Vec2 origin, double heading, BodyAnswer& answer);
+    // The same with the contacts' positions given, in the terrain's units (one per contact; a
+    // disk's centre): for a caller that placed them in another frame (degrees, a local frame).
+    // The pose is computed in the body's own frame, from the footprint's metric offsets, so it
+    // does not depend on the terrain's plan units; its normal is turned by `heading` into the
+    // frame where x is the heading's zero.
+    void FollowAt(const Locator& locator, std::span<const Vec2> at, double heading,
+                  BodyAnswer& answer);
     [[nodiscard]] BodyAnswer Follow(const Locator& locator, Vec2 origin, double heading) {
         BodyAnswer answer;
         Follow(locator, origin, heading, answer);

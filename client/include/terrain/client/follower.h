@@ -24,6 +24,8 @@ struct EntityUpdate {
     uint64_t entity_id = 0;
     double x = 0;
     double y = 0;
+    // A body's heading (DeclareBody): radians counter-clockwise from +x. Ignored for a point.
+    double heading = 0;
 };
 
 // One answered columnar message (Follower::SendColumns): row i answers entity_ids[i]'s update
@@ -114,9 +116,15 @@ class Follower {
     // one length, and a follower made with a ColumnCallback, else std::invalid_argument]
     void SendColumns(std::span<const uint64_t> entity_ids, std::span<const double> x,
                      std::span<const double> y, bool with_normals = false);
+    // Makes the entity a body with `footprint` (contact points or a disk, metres in the body's
+    // frame: terrain.proto's Footprint): it goes with the entity's next update, and again with
+    // its first update on every new stream (after a reconnect), so the body outlives the
+    // stream. Its answers carry EntityResult.body. Thread-safe. [Limit: rows only (Send); a
+    // footprint the server cannot follow fails the follower with INVALID_ARGUMENT]
+    void DeclareBody(uint64_t entity_id, const v1::Footprint& footprint);
     // Frees the entities' sessions on the server after every update sent before (sent with the
-    // next message) and forgets their hints; their numbering goes on (the follower keeps about
-    // 100 bytes for every entity it has seen). Thread-safe.
+    // next message) and forgets their hints and footprints; their numbering goes on (the follower
+    // keeps about 100 bytes for every entity it has seen). Thread-safe.
     void Release(std::span<const uint64_t> entity_ids);
     // Blocks until every update sent so far has been answered (true), the deadline passes
     // (false) or the follower failed (false).
