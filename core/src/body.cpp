@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 namespace terrain {
@@ -43,6 +44,12 @@ bool InTriangle(Vec2 a, Vec2 b, Vec2 c, Vec2 p) {
 }
 
 double Squared(double x, double y) { return x * x + y * y; }
+
+std::string Number(double x) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", x);
+    return text;
+}
 
 // The squared distance from p to the segment ab (squares: no hypot on this path).
 double SegmentDistance2(Vec2 a, Vec2 b, Vec2 p) {
@@ -110,7 +117,7 @@ std::string Footprint::Problem(double max_extent) const {
     if (contacts.empty()) {
         if (!(radius > 0 && radius <= max_extent)) {
             return "a footprint needs contact points, or a disk's radius in (0, " +
-                   std::to_string(max_extent) + "]";
+                   Number(max_extent) + "] metres";
         }
         return "";
     }
@@ -122,7 +129,7 @@ std::string Footprint::Problem(double max_extent) const {
         const Vec2 c = contacts[i];
         if (!std::isfinite(c.x) || !std::isfinite(c.y) || std::hypot(c.x, c.y) > max_extent) {
             return "contact " + std::to_string(i) + " is not finite or farther than " +
-                   std::to_string(max_extent) + " from the body's origin";
+                   Number(max_extent) + " metres from the body's origin";
         }
     }
     if (contacts.size() == 1) return "";

@@ -17,8 +17,8 @@ from typing import Dict, List, Tuple
 
 import grpc
 
-from terrain_follow import (EntityResult, HealthStatus, LocalFrame, LocateStatus, TerrainClient,
-                            TerrainError, TriangleRef)
+from terrain_follow import (EntityResult, Footprint, HealthStatus, LocalFrame, LocateStatus,
+                            TerrainClient, TerrainError, TriangleRef)
 from terrain_follow._stubs import terrain_pb2
 from terrain_follow.follower import _Request
 from tfserver import SOURCE_DIR, AsciiGrid, TfServer, free_port
@@ -454,15 +454,16 @@ class FollowerTest(ClientTestCase):
             follower = client.follower()
             follower._hints[1] = TriangleRef(99, 7)
             stream = _Stream()
-            first = follower._message(_Request([(1, 4, 0, 0), (1, 5, 0, 0), (2, 1, 0, 0)], []),
-                                      stream)
+            first = follower._message(
+                _Request([(1, 4, 0, 0, 0, False), (1, 5, 0, 0, 0, False), (2, 1, 0, 0, 0, False)],
+                         []), stream)
             self.assertEqual([u.HasField("hint") for u in first.updates], [True, False, False])
             self.assertEqual((first.updates[0].hint.pack_id, first.updates[0].hint.triangle),
                              (99, 7))
-            later = follower._message(_Request([(1, 6, 0, 0)], [1]), stream)
+            later = follower._message(_Request([(1, 6, 0, 0, 0, False)], [1]), stream)
             self.assertFalse(later.updates[0].HasField("hint"))
             self.assertEqual(list(later.released_entity_ids), [1])
-            again = follower._message(_Request([(1, 7, 0, 0)], []), stream)  # released: anew
+            again = follower._message(_Request([(1, 7, 0, 0, 0, False)], []), stream)  # anew
             self.assertTrue(again.updates[0].HasField("hint"))
             follower.close(timeout=1)
 
@@ -506,6 +507,74 @@ class FollowerRestartTest(unittest.TestCase):
         finally:
             first.close()
             second.close()
+
+
+class BodyFollowerTest(unittest.TestCase):
+    def test_a_body_is_declared_again_on_the_new_server_after_a_restart(self) -> None:
+        first = TfServer().start()
+        second = TfServer(port=first.port)
+        try:
+            with TerrainClient(first.address) as client:
+                info = client.info()
+                size = min(info.max_x - info.min_x, info.max_y - info.min_y)
+                half_length = min(size / 40, 0.8 * info.max_body_extent)
+                half_width = half_length / 2
+                car = Footprint(contacts=((half_length, half_width), (half_length, -half_width),
+                                          (-half_length, half_width), (-half_length, -half_width)))
+                rng = random.Random(3)
+                results: List[EntityResult] = []
+                follower = client.follower(on_result=results.append, reconnect_timeout=20)
+                follower.declare_body(7, car)
+                sent = []
+
+                def drive(steps: int) -> None:
+                    for _ in range(steps):
+                        x = rng.uniform(info.min_x + size / 10, info.max_x - size / 10)
+                        y = rng.uniform(info.min_y + size / 10, info.max_y - size / 10)
+                        heading = rng.uniform(-math.pi, math.pi)
+                        follower.send([(7, x, y, heading)])
+                        sent.append((x, y, heading))
+
+                drive(5)
+                follower.flush(timeout=10)
+                first.kill()
+                second.start()
+                drive(5)
+                follower.flush(timeout=30)
+                self.assertGreaterEqual(follower.reconnects, 1)
+                follower.close()
+                self.assertEqual(len(results), len(sent))
+                for result, (x, y, heading) in zip(results, sent):
+                    self.assertIsNotNone(result.body, f"update {result.sequence}")
+                    assert result.body is not None
+                    self.assertEqual(len(result.body.contacts), 4)
+                    c, s = math.cos(heading), math.sin(heading)
+                    wheels = [(x + cx * c - cy * s, y + cx * s + cy * c) for cx, cy in car.contacts]
+                    truth = client.query_heights(wheels)
+                    for contact, want in zip(result.body.contacts, truth):
+                        self.assertEqual(contact.status, LocateStatus.OK)
+                        self.assertEqual(contact.height, want.height)
+                    self.assertEqual(result.status, LocateStatus.OK)
+                    self.assertIsNotNone(result.body.pose)
+                    assert result.body.pose is not None
+                    self.assertEqual(result.height, result.body.pose.height)
+                    self.assertGreater(result.body.session_units, 1)
+        finally:
+            first.close()
+            second.close()
+
+    def test_a_footprint_that_cannot_be_followed_raises_invalid_argument(self) -> None:
+        with TerrainClient(SERVER.address) as client:
+            info = client.info()
+            self.assertEqual(info.max_body_contacts, 16)
+            follower = client.follower()
+            follower.declare_body(1, Footprint(contacts=((1.0, 0.0), (-1.0, 0.0))))
+            follower.send([(1, info.min_x, info.min_y)])
+            with self.assertRaises(TerrainError) as raised:
+                follower.flush(timeout=10)
+            self.assertEqual(raised.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+            self.assertIn("two contacts", str(raised.exception))
+            follower.close(timeout=1)
 
 
 class ColumnFollowerTest(unittest.TestCase):

@@ -21,8 +21,9 @@ Every failed call raises TerrainError (gRPC status code and message).
 from .client import DEFAULT_CHANNEL_OPTIONS, DEFAULT_TARGET, SERVICE_NAME, TerrainClient
 from .errors import TerrainError
 from .follower import DEFAULT_RETRY_CODES, ColumnResults, Follower, Update
-from .model import (EntityResult, Frame, HealthStatus, HeightResult, LocalFrame, LocateStatus,
-                    PathSample, Point, SampledPath, TerrainInfo, TriangleRef, Vector3)
+from .model import (BodyPose, BodyResult, ContactGround, DiskGround, EntityResult, Footprint,
+                    Frame, HealthStatus, HeightResult, LocalFrame, LocateStatus, PathSample,
+                    Point, SampledPath, TerrainInfo, TriangleRef, Vector3)
 from .retry import advise_retry, retry_pushback
 from .security import tls_credentials
 
@@ -30,7 +31,8 @@ __version__ = "0.1.0"
 
 __all__ = [
     "DEFAULT_CHANNEL_OPTIONS", "DEFAULT_RETRY_CODES", "DEFAULT_TARGET", "SERVICE_NAME",
-    "ColumnResults", "EntityResult", "Follower", "Frame", "HealthStatus", "HeightResult", "LocalFrame",
+    "BodyPose", "BodyResult", "ColumnResults", "ContactGround", "DiskGround", "EntityResult",
+    "Footprint", "Follower", "Frame", "HealthStatus", "HeightResult", "LocalFrame",
     "LocateStatus", "PathSample",
     "Point", "SampledPath", "TerrainClient", "TerrainError", "TerrainInfo", "TriangleRef",
     "Update", "Vector3", "advise_retry", "retry_pushback", "tls_credentials",

@@ -22,14 +22,14 @@ import time
 from collections import deque
 from dataclasses import dataclass, field
 from typing import (TYPE_CHECKING, Any, Callable, Deque, Dict, FrozenSet, Iterable, Iterator,
-                    List, Optional, Set, Tuple)
+                    List, Optional, Set, Tuple, Union)
 
 import grpc
 
 from ._stubs import terrain_pb2
 from .columns import NO_TRIANGLE, ColumnResults, _Columns, decode, encode  # noqa: F401
 from .errors import TerrainError
-from .model import EntityResult, Frame, TriangleRef, frame_proto
+from .model import EntityResult, Footprint, Frame, TriangleRef, frame_proto
 from .retry import RETRIED_CODES, advise_retry, retry_pushback
 
 if TYPE_CHECKING:
@@ -37,8 +37,9 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
-Update = Tuple[int, float, float]
-"""(entity_id, x, y): an entity's new plan position."""
+Update = Union[Tuple[int, float, float], Tuple[int, float, float, float]]
+"""(entity_id, x, y), or (entity_id, x, y, heading) for a body (heading in radians
+counter-clockwise from +x): an entity's new plan position."""
 
 # Statuses after which the follower reconnects and resends (retry.py, the same table as the C++
 # Follower's); RESOURCE_EXHAUSTED is retried when the server sent a pushback.
@@ -58,7 +59,8 @@ _END = object()  # ends a stream's request iterator (half-close)
 class _Request:
     """One FollowRequest as the caller made it; resent as is on a new stream."""
 
-    updates: List[Tuple[int, int, float, float]]  # (entity_id, sequence, x, y)
+    # (entity_id, sequence, x, y, heading, declare: the update carries the entity's footprint)
+    updates: List[Tuple[int, int, float, float, float, bool]]
     released: List[int]
     columns: Optional[_Columns] = None
 
@@ -136,6 +138,10 @@ class Follower:
         self._last_sent: Dict[int, int] = {}  # entity -> last sequence assigned
         self._last_delivered: Dict[int, int] = {}  # entity -> last sequence delivered
         self._hints: Dict[int, TriangleRef] = {}  # entity -> last triangle reported
+        # A body's footprint; it goes with the entity's first update on every stream, and with
+        # the first one sent after it was declared (_declare).
+        self._footprints: Dict[int, "terrain_pb2.Footprint"] = {}
+        self._declare: Set[int] = set()
         self._pending: Deque[_Request] = deque()  # sent, not yet answered, in order
         self._results: Deque[EntityResult] = deque()  # delivered, for results()
         self._column_results: Deque[ColumnResults] = deque()  # for column_results()
@@ -169,15 +175,30 @@ class Follower:
         with self._cond:
             self._check_usable()
             batch = []
-            for entity_id, x, y in updates:
+            for update in updates:
+                entity_id, x, y = update[0], update[1], update[2]
+                heading = float(update[3]) if len(update) > 3 else 0.0  # type: ignore[misc]
                 entity = int(entity_id)
                 if entity < 0:
                     raise ValueError(f"entity id {entity_id} is negative (ids are uint64)")
                 sequence = self._last_sent.get(entity, 0) + 1
                 self._last_sent[entity] = sequence
-                batch.append((entity, sequence, float(x), float(y)))
+                declare = entity in self._declare
+                self._declare.discard(entity)
+                batch.append((entity, sequence, float(x), float(y), heading, declare))
             self._submit(_Request(batch, []))
             return [u[1] for u in batch]
+
+    def declare_body(self, entity_id: int, footprint: Footprint) -> None:
+        """Makes the entity a body with `footprint`: its next update declares it, and its first
+        update on every new stream again (after a reconnect), so the body outlives the stream.
+        Its results carry ``EntityResult.body``. Bodies update through send() only (rows); a
+        footprint the server cannot follow ends the follower with INVALID_ARGUMENT."""
+        with self._cond:
+            self._check_usable()
+            entity = int(entity_id)
+            self._footprints[entity] = footprint.to_proto()
+            self._declare.add(entity)
 
     def send_array(self, entity_ids: Any, xy: Any, *, normals: bool = False) -> Any:
         """Sends one FollowRequest as packed columns (EntityColumns): entity entity_ids[i]
@@ -229,12 +250,15 @@ class Follower:
 
     def release(self, entity_ids: Iterable[int]) -> None:
         """Tells the server to free these entities' sessions (after the updates sent so far)
-        and forgets their hints. Sequence numbers keep counting if an id is used again."""
+        and forgets their hints and footprints. Sequence numbers keep counting if an id is used
+        again."""
         with self._cond:
             self._check_usable()
             ids = [int(e) for e in entity_ids]
             for entity in ids:
                 self._hints.pop(entity, None)
+                self._footprints.pop(entity, None)
+                self._declare.discard(entity)
             self._submit(_Request([], ids))
 
     def flush(self, timeout: Optional[float] = None) -> None:
@@ -339,9 +363,14 @@ class Follower:
             message.frame.CopyFrom(self._frame)
         if request.columns is not None:
             self._columns_message(request.columns, message.columns, stream)
-        for entity, sequence, x, y in request.updates:
-            update = message.updates.add(entity_id=entity, sequence=sequence, x=x, y=y)
-            if entity not in stream.entities:
+        for entity, sequence, x, y, heading, declare in request.updates:
+            update = message.updates.add(entity_id=entity, sequence=sequence, x=x, y=y,
+                                         heading=heading)
+            footprint = self._footprints.get(entity)
+            first_on_stream = entity not in stream.entities
+            if footprint is not None and (first_on_stream or declare):
+                update.footprint.CopyFrom(footprint)
+            if first_on_stream:
                 stream.entities.add(entity)
                 hint = self._hints.get(entity)
                 if hint is not None:

@@ -98,6 +98,84 @@ class HeightResult:
 
 
 @dataclass(frozen=True)
+class Footprint:
+    """Where a body touches the ground, metres in its own frame (x forward along its heading, y
+    to its left): contact points (wheels, feet: one, or three to TerrainInfo.max_body_contacts
+    around the origin), or a disk's radius (an avatar's cylinder; projected terrain only)."""
+
+    contacts: Tuple[Point, ...] = ()
+    radius: float = 0.0
+
+    def to_proto(self) -> "terrain_pb2.Footprint":
+        message = terrain_pb2.Footprint(radius=self.radius)
+        for x, y in self.contacts:
+            message.contacts.add(x=x, y=y)
+        return message
+
+
+@dataclass(frozen=True)
+class ContactGround:
+    """The ground under one contact of a body (a disk: under its centre)."""
+
+    status: LocateStatus
+    height: float  # NaN without ground
+    triangle: Optional[TriangleRef]
+    position: Point  # where it stands (BLOCKED: where its path stopped), in the stream's frame
+    tests: int
+
+
+@dataclass(frozen=True)
+class BodyPose:
+    """How a rigid body rests: on the plane through three contacts lowest at its origin."""
+
+    height: float  # of the origin
+    normal: Vector3
+    pitch: float  # radians, > 0 nose up
+    roll: float  # radians, > 0 left side higher
+    supports: Tuple[int, int, int]  # the contacts it rests on
+    clearance: float  # metres under the contact that hangs highest
+
+
+@dataclass(frozen=True)
+class DiskGround:
+    """The highest ground under a disk, and where."""
+
+    height: float
+    position: Point
+    triangle: Optional[TriangleRef]
+    triangles: int  # the triangles the disk overlaps
+
+
+@dataclass(frozen=True)
+class BodyResult:
+    """What a body's update answers beside EntityResult's fields."""
+
+    contacts: Tuple[ContactGround, ...]
+    pose: Optional[BodyPose]
+    highest: Optional[DiskGround]
+    blocked_contact: Optional[int]  # BLOCKED: the first contact whose path met one
+    session_units: int  # sessions' worth of memory the body holds on the server
+
+    @classmethod
+    def from_proto(cls, m: "terrain_pb2.BodyResult") -> "BodyResult":
+        contacts = tuple(
+            ContactGround(_status(c.status), c.height, _triangle(c), (c.position.x, c.position.y),
+                          c.tests) for c in m.contacts)
+        pose = None
+        if m.HasField("pose"):
+            p = m.pose
+            pose = BodyPose(p.height, Vector3(p.normal.x, p.normal.y, p.normal.z), p.pitch,
+                            p.roll, tuple(p.supports), p.clearance)  # type: ignore[arg-type]
+        highest = None
+        if m.HasField("highest"):
+            d = m.highest
+            highest = DiskGround(d.height, (d.position.x, d.position.y), _triangle(d),
+                                 d.triangles)
+        blocked = m.blocked_contact if m.HasField("blocked_contact") else None
+        return cls(contacts, pose, highest, blocked, m.session_units)
+
+
+@dataclass(frozen=True)
 class EntityResult:
     """The ground under one entity after one update (Follow).
 
@@ -115,6 +193,9 @@ class EntityResult:
     slope_degrees: float
     tests: int
     position: Point
+    # A body's update (Follower.declare_body): its contacts, pose and highest ground; the fields
+    # above then describe the body (OK: its pose's height and normal).
+    body: Optional[BodyResult] = None
 
     @property
     def ok(self) -> bool:
@@ -122,8 +203,9 @@ class EntityResult:
 
     @classmethod
     def from_proto(cls, m: "terrain_pb2.EntityResult") -> "EntityResult":
+        body = BodyResult.from_proto(m.body) if m.HasField("body") else None
         return cls(m.entity_id, m.sequence, _status(m.status), m.height, _triangle(m),
-                   _normal(m), m.slope_degrees, m.tests, (m.position.x, m.position.y))
+                   _normal(m), m.slope_degrees, m.tests, (m.position.x, m.position.y), body)
 
 
 @dataclass(frozen=True)
@@ -192,6 +274,8 @@ class TerrainInfo:
     catalogue_generation: int = 0  # one more per reload that changed something
     vertical_datum: str = ""  # "EGM96 height", ...; "" when the source does not say
     layout: str = ""  # "mesh" or "grid" (a raster's samples alone; triangle ids from cells)
+    max_body_contacts: int = 0  # a body's footprint (Follower.declare_body): contacts at most
+    max_body_extent: float = 0.0  # metres from its origin to a contact, or its disk's radius
 
     @property
     def bounds(self) -> Tuple[float, float, float, float]:
