@@ -20,7 +20,7 @@ grpc::Status ReadFootprint(const v1::Footprint& proto, const ServedTerrain& serv
     for (const v1::Point2& c : proto.contacts()) out.contacts.push_back({c.x(), c.y()});
     out.radius = proto.radius();
     if (const std::string problem = out.Problem(max_extent); !problem.empty()) {
-        return invalid(problem + " (the server's max_body_extent)");
+        return invalid(problem);
     }
     // A disk's radius is in plan units; in degrees it would be an ellipse.
     if (out.contacts.empty() && served.ellipsoid) {

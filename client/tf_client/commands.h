@@ -55,6 +55,10 @@ struct FollowArgs {
     std::string path;        // one entity along this file's points instead of random walks
     bool summary = false;
     uint64_t seed = 1;
+    // Bodies instead of points: contact points "X Y X Y ..." (metres, x forward, y left), or a
+    // disk's radius. The heading is the direction of travel.
+    std::vector<std::string> contacts;
+    double radius = 0;
 };
 int Follow(const Global& global, const FollowArgs& args);
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <mutex>
 #include <optional>
+#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -58,6 +59,38 @@ struct Summary {
     }
 };
 
+JsonObject BodyJson(const v1::BodyResult& body) {
+    JsonObject o;
+    std::vector<JsonObject> contacts;
+    for (const v1::ContactGround& c : body.contacts()) {
+        JsonObject contact;
+        contact.Add("x", c.position().x())
+            .Add("y", c.position().y())
+            .Add("status", StatusName(c.status()))
+            .Add("height", c.height());
+        contacts.push_back(std::move(contact));
+    }
+    o.Add("contacts", contacts);
+    if (body.has_pose()) {
+        JsonObject pose;
+        pose.Add("height", body.pose().height())
+            .Add("pitch_degrees", body.pose().pitch() * (180 / M_PI))
+            .Add("roll_degrees", body.pose().roll() * (180 / M_PI))
+            .Add("clearance", body.pose().clearance());
+        o.Add("pose", pose);
+    }
+    if (body.has_highest()) {
+        JsonObject highest;
+        highest.Add("x", body.highest().position().x())
+            .Add("y", body.highest().position().y())
+            .Add("height", body.highest().height())
+            .Add("triangles", body.highest().triangles());
+        o.Add("highest", highest);
+    }
+    if (body.has_blocked_contact()) o.Add("blocked_contact", body.blocked_contact());
+    return o;
+}
+
 void PrintResult(const v1::EntityResult& r, bool json) {
     if (json) {
         JsonObject o;
@@ -69,6 +102,7 @@ void PrintResult(const v1::EntityResult& r, bool json) {
             .Add("height", r.height());
         if (r.has_triangle()) o.Add("triangle", r.triangle().triangle());
         o.Add("slope_degrees", r.slope_degrees()).Add("tests", r.tests());
+        if (r.has_body()) o.Add("body", BodyJson(r.body()));
         std::printf("%s\n", o.Render().c_str());
         return;
     }
@@ -96,6 +130,25 @@ int Follow(const Global& global, const FollowArgs& args) {
         throw InputError("--frame and --local apply to --path: random walks are in the source CRS");
     }
     if (global.datasets.size() > 1) throw InputError("follow takes one --dataset");
+    std::optional<v1::Footprint> footprint;
+    if (!args.contacts.empty() || args.radius != 0) {
+        if (!args.contacts.empty() && args.radius != 0) {
+            throw InputError("--contacts or --radius: a body stands on one or the other");
+        }
+        footprint.emplace();
+        // "X Y X Y ..." in one argument or several ("-1" is not an option inside quotes).
+        std::vector<std::string> words;
+        for (const std::string& arg : args.contacts) {
+            std::istringstream in(arg);
+            for (std::string w; in >> w;) words.push_back(w);
+        }
+        for (const Point c : ParsePairs(words)) {
+            v1::Point2& p = *footprint->add_contacts();
+            p.set_x(c.x);
+            p.set_y(c.y);
+        }
+        footprint->set_radius(args.radius);
+    }
 
     const terrain::client::TerrainClient client(global.Channel());
     const v1::GetTerrainInfoResponse info = client.Info(global.Call());
@@ -108,6 +161,20 @@ int Follow(const Global& global, const FollowArgs& args) {
                     {info.min_x() + mx, info.min_y() + my, info.max_x() - mx, info.max_y() - my},
                     step, args.seed);
     const size_t steps = args.path.empty() ? static_cast<size_t>(args.steps) : path.size();
+    // The heading of a body: the direction it last travelled (east before it has moved).
+    std::vector<Point> last;
+    std::vector<double> headings;
+    auto heading_of = [&](size_t e, Point now) {
+        if (e >= last.size()) {
+            last.resize(e + 1, now);
+            headings.resize(e + 1, 0);
+        }
+        if (now.x != last[e].x || now.y != last[e].y) {
+            headings[e] = std::atan2(now.y - last[e].y, now.x - last[e].x);
+        }
+        last[e] = now;
+        return headings[e];
+    };
 
     terrain::client::ResultQueue queue;
     std::mutex error_mu;
@@ -150,9 +217,14 @@ int Follow(const Global& global, const FollowArgs& args) {
         updates.clear();
         if (args.path.empty()) {
             const std::vector<Point> now = walkers.Step();
-            for (size_t e = 0; e < now.size(); ++e) updates.push_back({e + 1, now[e].x, now[e].y});
+            for (size_t e = 0; e < now.size(); ++e) {
+                updates.push_back({e + 1, now[e].x, now[e].y, heading_of(e, now[e])});
+            }
         } else {
-            updates.push_back({1, path[s].x, path[s].y});
+            updates.push_back({1, path[s].x, path[s].y, heading_of(0, path[s])});
+        }
+        if (footprint && s == 0) {
+            for (const EntityUpdate& u : updates) follower.DeclareBody(u.entity_id, *footprint);
         }
         for (size_t i = 0; i < updates.size(); i += batch) {
             follower.Send(std::span(updates).subspan(i, std::min(batch, updates.size() - i)));

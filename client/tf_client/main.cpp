@@ -88,6 +88,11 @@ int main(int argc, char** argv) {
     follow->add_flag("--summary", follow_args.summary,
                      "Only counts: statuses, tests per update, answers, reconnects");
     follow->add_option("--seed", follow_args.seed, "Seed of the walks")->capture_default_str();
+    follow->add_option("--contacts", follow_args.contacts,
+                       "Each entity a body on these contact points: X Y X Y ... in metres, x "
+                       "forward along its travel, y to its left (wheels, feet)");
+    follow->add_option("--radius", follow_args.radius,
+                       "Each entity a body on a disk of this radius, metres (an avatar)");
 
     try {
         app.parse(argc, argv);

@@ -48,6 +48,18 @@ JsonObject& JsonObject::Add(std::string_view key, bool value) {
     return *this;
 }
 
+JsonObject& JsonObject::Add(std::string_view key, const JsonObject& value) {
+    body_[std::string(key)] = value.body_;
+    return *this;
+}
+
+JsonObject& JsonObject::Add(std::string_view key, const std::vector<JsonObject>& values) {
+    nlohmann::ordered_json array = nlohmann::ordered_json::array();
+    for (const JsonObject& v : values) array.push_back(v.body_);
+    body_[std::string(key)] = std::move(array);
+    return *this;
+}
+
 std::string JsonObject::Render() const {
     return body_.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }

@@ -29,6 +29,8 @@ class JsonObject {
         return Add(key, static_cast<int64_t>(value));
     }
     JsonObject& Add(std::string_view key, bool value);
+    JsonObject& Add(std::string_view key, const JsonObject& value);                // nested
+    JsonObject& Add(std::string_view key, const std::vector<JsonObject>& values);  // an array
     [[nodiscard]] std::string Render() const;
 
   private:

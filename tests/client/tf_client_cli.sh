@@ -65,6 +65,13 @@ expect 0 '"answered":500,"ok":500,.*"reconnects":0' --json follow --entities 5 -
 expect 0 '^ +1 +2 +[0-9.]+ +[0-9.]+ +OK' follow --entities 2 --steps 3
 printf '670000,4880000\n670010,4880000\n670020,4880000\n' >"$work/path.csv"
 expect 0 '"sequence":3,' --json follow --path "$work/path.csv"
+# Bodies: a car's four wheels and its pose (heading east along the path), an avatar's disk.
+expect 0 '"sequence":2,.*"body":\{"contacts":\[\{"x":670012,"y":4880001,"status":"OK".*"pose":\{"height"' \
+    --json follow --path "$work/path.csv" --contacts "2 1 2 -1 -2 1 -2 -1"
+expect 0 '"highest":\{"x":[0-9.]+,"y":[0-9.]+,"height":[0-9.]+,"triangles":[0-9]+' \
+    --json follow --path "$work/path.csv" --radius 3
+expect 1 'INVALID_ARGUMENT: FollowRequest.updates\[0\].footprint: two contacts' \
+    follow --entities 1 --steps 1 --contacts "2 1 2 -1"
 
 # Frames and datasets: longitude/latitude in and out, a local frame's heights about its origin,
 # metres along a geodesic, the dataset listed and an unknown one refused, a reload from here.
@@ -86,6 +93,8 @@ expect 2 'bad.csv:2: expected' query --csv "$work/bad.csv"
 expect 2 'spacing must be > 0' sample 670000 4880000 670300 4880000 --spacing 0
 expect 2 'spacing' sample 670000 4880000
 expect 2 'must be at least 1' follow --entities 0
+expect 2 'odd number of coordinates' follow --entities 1 --steps 1 --contacts "2 1 2"
+expect 2 'one or the other' follow --entities 1 --steps 1 --contacts "2 1" --radius 1
 expect 2 '' --timeout -1 info
 expect 2 '' nonsense
 
