@@ -75,10 +75,9 @@ void SetNormal(v1::Vector3& out, Vec3 n) {
 
 }  // namespace
 
-void FillBody(const ServedTerrain& served, const Body& body, const BodyAnswer& answer,
-              std::span<const Vec2> in_frame, const geo::FrameTransform* frame,
-              double height_offset, uint32_t extra_units, v1::EntityResult& result,
-              LocateResult& summary) {
+void FillBody(const ServedTerrain& served, const BodyAnswer& answer, std::span<const Vec2> in_frame,
+              const geo::FrameTransform* frame, double height_offset, uint32_t extra_units,
+              v1::EntityResult& result, LocateResult& summary) {
     v1::BodyResult& out = *result.mutable_body();
     out.set_session_units(1 + extra_units);
     const LocateResult* first_not_ok = nullptr;
@@ -99,7 +98,6 @@ void FillBody(const ServedTerrain& served, const Body& body, const BodyAnswer& a
     // The body's own ground: what the fields of a point's answer mean for it.
     summary = first_not_ok != nullptr ? *first_not_ok : answer.contacts.front();
     summary.cost.triangle_tests = answer.tests;
-    const bool one_contact = body.footprint().contacts.size() == 1;
     if (answer.blocked_contact) {
         out.set_blocked_contact(*answer.blocked_contact);
         summary = answer.contacts[*answer.blocked_contact];
@@ -135,7 +133,9 @@ void FillBody(const ServedTerrain& served, const Body& body, const BodyAnswer& a
         at_top.position = disk.at;
         at_top.height = disk.height;
         FillGround(served, at_top, result, nullptr, height_offset);
-    } else if (one_contact && first_not_ok == nullptr) {
+    } else if (first_not_ok == nullptr) {
+        // One contact; or a disk whose centre has ground but no triangle to walk from (a lone
+        // raster sample, the null service's fixed answer): the first contact's ground.
         FillGround(served, answer.contacts.front(), result, nullptr, height_offset);
     } else {
         // No pose: a contact (or a disk's centre) has no ground.

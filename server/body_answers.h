@@ -34,9 +34,8 @@ void PlaceContacts(const Footprint& footprint, Vec2 origin, double heading,
 
 // The body's answer into `result` (its ground fields and BodyResult), and into `summary` what
 // the metrics count: the body's status and all its contacts' tests.
-void FillBody(const ServedTerrain& served, const Body& body, const BodyAnswer& answer,
-              std::span<const Vec2> in_frame, const geo::FrameTransform* frame,
-              double height_offset, uint32_t extra_units, v1::EntityResult& result,
-              LocateResult& summary);
+void FillBody(const ServedTerrain& served, const BodyAnswer& answer, std::span<const Vec2> in_frame,
+              const geo::FrameTransform* frame, double height_offset, uint32_t extra_units,
+              v1::EntityResult& result, LocateResult& summary);
 
 }  // namespace terrain::server

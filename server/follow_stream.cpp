@@ -323,8 +323,10 @@ void FollowStream::FollowBody(const v1::EntityUpdate& update, Body& body,
     const ServedTerrain& served = *served_;
     PlaceContacts(body.footprint(), {update.x(), update.y()}, update.heading(), frame, served,
                   contacts_in_frame_, contacts_in_source_);
-    body.FollowAt(*served.locator, contacts_in_source_, update.heading(), body_answer_);
-    FillBody(served, body, body_answer_, contacts_in_frame_, frame, height_offset,
+    // Through the served terrain's Follow: lone raster samples and the null service too.
+    body.FollowWith([&](Session& s, Vec2 p) { return served.Follow(s, p); }, served.terrain,
+                    contacts_in_source_, update.heading(), body_answer_);
+    FillBody(served, body_answer_, contacts_in_frame_, frame, height_offset,
              BodyExtraUnits(body, kSessionBytes), result, summary);
     result.mutable_position()->set_x(update.x());
     result.mutable_position()->set_y(update.y());

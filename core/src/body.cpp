@@ -292,32 +292,33 @@ void Body::Follow(const Locator& locator, Vec2 origin, double heading, BodyAnswe
     FollowAt(locator, at_, heading, answer);
 }
 
-void Body::FollowAt(const Locator& locator, std::span<const Vec2> at, double heading,
-                    BodyAnswer& answer) {
+void Body::Begin(BodyAnswer& answer) {
     answer.contacts.clear();
     answer.pose.reset();
     answer.disk.reset();
     answer.blocked_contact.reset();
     answer.tests = 0;
-    const bool disk = footprint_.contacts.empty();
     grounds_.clear();
-    for (size_t i = 0; i < sessions_.size(); ++i) {
-        const LocateResult r = locator.Follow(sessions_[i], at[i]);
-        answer.tests += r.cost.triangle_tests;
-        if (r.status == LocateStatus::kBlocked && !answer.blocked_contact) {
-            answer.blocked_contact = static_cast<uint32_t>(i);
-        }
-        // The body's frame: the contact's offset, and its ground.
-        const Vec2 offset = disk ? Vec2{0, 0} : footprint_.contacts[i];
-        grounds_.push_back({offset.x, offset.y, r.status == LocateStatus::kOk ? r.height : kNaN});
-        answer.contacts.push_back(r);
+}
+
+void Body::AddContact(size_t i, const LocateResult& r, BodyAnswer& answer) {
+    answer.tests += r.cost.triangle_tests;
+    if (r.status == LocateStatus::kBlocked && !answer.blocked_contact) {
+        answer.blocked_contact = static_cast<uint32_t>(i);
     }
+    // The body's frame: the contact's offset, and its ground.
+    const Vec2 offset = footprint_.contacts.empty() ? Vec2{0, 0} : footprint_.contacts[i];
+    grounds_.push_back({offset.x, offset.y, r.status == LocateStatus::kOk ? r.height : kNaN});
+    answer.contacts.push_back(r);
+}
+
+void Body::Finish(const Terrain& terrain, std::span<const Vec2> at, double heading,
+                  BodyAnswer& answer) const {
     if (answer.blocked_contact) return;  // the body's move is blocked: no new pose
-    if (disk) {
+    if (footprint_.contacts.empty()) {
         const LocateResult& centre = answer.contacts.front();
-        if (centre.status == LocateStatus::kOk) {
-            answer.disk =
-                HighestUnderDisk(locator.terrain(), centre.triangle, at[0], footprint_.radius);
+        if (centre.status == LocateStatus::kOk && centre.triangle != kNoTriangle) {
+            answer.disk = HighestUnderDisk(terrain, centre.triangle, at[0], footprint_.radius);
         }
         return;
     }

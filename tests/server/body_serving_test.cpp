@@ -308,6 +308,29 @@ TEST_F(BodyServingTest, BodiesUpdateInRowsOnly) {
         << status.error_message();
 }
 
+// The null service (the load tests' ceiling) answers bodies too, with its fixed ground: every
+// contact OK at height 0, a level pose, a disk on its centre's.
+TEST_F(BodyServingTest, TheNullServiceAnswersBodiesWithItsFixedGround) {
+    MeshInput input = testing::GridInput(10, 10, 10.0, 0.0, 0.0, testing::Hills, 5);
+    const LiveCatalogue null_catalogue(SingleDatasetCatalogue(
+        MakeServedTerrain(Terrain::Make(testing::MustBuild(input)), kNullLocator)));
+    FollowStream stream(null_catalogue, config_, accounts_.Get("null"));
+    const Footprint car = Car();
+    Footprint disk;
+    disk.radius = 3;
+    v1::FollowRequest request;
+    *request.add_updates() = BodyUpdate(1, {50, 50}, 0.5, &car);
+    *request.add_updates() = BodyUpdate(2, {50, 50}, 0, &disk);
+    const v1::FollowResponse response = MustSend(stream, request);
+    for (const v1::EntityResult& r : response.results()) {
+        EXPECT_EQ(r.status(), v1::LOCATE_STATUS_OK) << r.entity_id();
+        EXPECT_EQ(r.height(), 0) << r.entity_id();
+        for (const v1::ContactGround& c : r.body().contacts()) EXPECT_EQ(c.height(), 0);
+    }
+    EXPECT_TRUE(response.results(0).body().has_pose());
+    EXPECT_EQ(response.results(0).body().pose().pitch(), 0);
+}
+
 class BlockedBodyTest : public BodyServingTest {
   protected:
     BlockedBodyTest() : BodyServingTest(0.08) {}

@@ -106,7 +106,21 @@ class Body {
     // does not depend on the terrain's plan units; its normal is turned by `heading` into the
     // frame where x is the heading's zero.
     void FollowAt(const Locator& locator, std::span<const Vec2> at, double heading,
-                  BodyAnswer& answer);
+                  BodyAnswer& answer) {
+        FollowWith([&](Session& s, Vec2 p) { return locator.Follow(s, p); }, locator.terrain(), at,
+                   heading, answer);
+    }
+    // The same with each contact located by `follow(session, position)` (a server's wrapper of
+    // its locator: lone raster samples, the null service), on `terrain`.
+    template <typename FollowFn>
+    void FollowWith(FollowFn&& follow, const Terrain& terrain, std::span<const Vec2> at,
+                    double heading, BodyAnswer& answer) {
+        Begin(answer);
+        for (size_t i = 0; i < sessions_.size(); ++i) {
+            AddContact(i, follow(sessions_[i], at[i]), answer);
+        }
+        Finish(terrain, at, heading, answer);
+    }
     [[nodiscard]] BodyAnswer Follow(const Locator& locator, Vec2 origin, double heading) {
         BodyAnswer answer;
         Follow(locator, origin, heading, answer);
@@ -114,6 +128,12 @@ class Body {
     }
 
   private:
+    void Begin(BodyAnswer& answer);
+    void AddContact(size_t i, const LocateResult& located, BodyAnswer& answer);
+    // The pose (contacts) or the highest ground (a disk), unless a contact was blocked.
+    void Finish(const Terrain& terrain, std::span<const Vec2> at, double heading,
+                BodyAnswer& answer) const;
+
     Footprint footprint_;
     std::vector<Session> sessions_;
     std::vector<Vec2> at_;       // scratch: the contacts' positions
