@@ -1,10 +1,12 @@
 // body-bench: what a body costs against a point (Google Benchmark), on the bundled terrain's
 // mesh and grid layouts: one entity walking random waypoints at 0.1 mean edge lengths a step,
-// as a point, as a car of four wheels (2 x 1 mean edge lengths, turning 0.05 rad a step) and as
-// a disk of 1 mean edge length. Counters: tests per update and, for the disk, the triangles it
-// covers.
+// as a point, as a car of four wheels (2 x 1 mean edge lengths) turning 0.05 rad a step on the
+// spot, as the same car heading where it drives (as a vehicle does: its wheels then run beside
+// the centre's path), and as a disk of 1 mean edge length. Counters: tests per update and, for
+// the disk, the triangles it covers.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <vector>
@@ -44,7 +46,7 @@ const World& Bundled() {
     return world;
 }
 
-enum Shape { kPoint, kCar, kDisk };
+enum Shape { kPoint, kCar, kDisk, kDrivingCar };
 
 void Follow(benchmark::State& state) {
     const auto shape = static_cast<Shape>(state.range(0));
@@ -54,7 +56,7 @@ void Follow(benchmark::State& state) {
     const double edge = terrain.mean_edge_length();
     Footprint footprint;
     if (shape == kPoint) footprint.contacts = {{0, 0}};
-    if (shape == kCar) {
+    if (shape == kCar || shape == kDrivingCar) {
         footprint.contacts = {
             {edge, edge / 2}, {edge, -edge / 2}, {-edge, edge / 2}, {-edge, -edge / 2}};
     }
@@ -69,7 +71,14 @@ void Follow(benchmark::State& state) {
     size_t i = 0;
     double heading = 0;
     for (auto _ : state) {
-        heading += 0.05;
+        if (shape == kDrivingCar) {
+            const Vec2 to = walk[(i + 1) % walk.size()];
+            if (to.x != walk[i].x || to.y != walk[i].y) {
+                heading = std::atan2(to.y - walk[i].y, to.x - walk[i].x);
+            }
+        } else {
+            heading += 0.05;
+        }
         body.Follow(*locator, walk[i], heading, answer);
         tests += answer.tests;
         if (answer.disk) covered += answer.disk->triangles;
@@ -81,7 +90,9 @@ void Follow(benchmark::State& state) {
     if (shape == kDisk) state.counters["disk_triangles"] = double(covered) / double(updates);
 }
 
-BENCHMARK(Follow)->ArgsProduct({{kPoint, kCar, kDisk}, {0, 1}})->ArgNames({"shape", "grid"});
+BENCHMARK(Follow)
+    ->ArgsProduct({{kPoint, kCar, kDrivingCar, kDisk}, {0, 1}})
+    ->ArgNames({"shape", "grid"});
 
 }  // namespace
 

@@ -1,7 +1,10 @@
 #include "height_checker.h"
 
+#include <cmath>
 #include <stdexcept>
+#include <vector>
 
+#include "terrain/body.h"
 #include "terrain/core_locators.h"
 
 namespace terrain::load {
@@ -30,6 +33,46 @@ std::string HeightChecker::Compare(const Answer& answer, double x, double y) con
         return "height " + std::to_string(answer.height) + " on triangle " +
                std::to_string(answer.triangle) + " where the pack says " +
                std::to_string(local.height) + " on " + std::to_string(local.triangle);
+    }
+    return {};
+}
+
+std::string HeightChecker::CompareBody(const Answer& answer, std::span<const Vec2> contacts,
+                                       double x, double y, double heading) const {
+    if (answer.body == nullptr) return "no body in the answer of a body's update";
+    const v1::BodyResult& body = *answer.body;
+    if (static_cast<size_t>(body.contacts_size()) != contacts.size()) {
+        return std::to_string(body.contacts_size()) + " contacts answered for " +
+               std::to_string(contacts.size());
+    }
+    if (answer.status == v1::LOCATE_STATUS_BLOCKED) return {};  // depends on the paths
+    const Footprint footprint{{contacts.begin(), contacts.end()}, 0};
+    const std::vector<Vec2> at = ContactPositions(footprint, {x, y}, heading);
+    std::vector<Vec3> grounds;
+    for (size_t i = 0; i < at.size(); ++i) {
+        const v1::ContactGround& c = body.contacts(static_cast<int>(i));
+        if (c.position().x() != at[i].x || c.position().y() != at[i].y) {
+            return "contact " + std::to_string(i) + " stands elsewhere";
+        }
+        Answer contact{answer.entity_id, answer.sequence,
+                       c.status(),       c.height(),
+                       c.has_triangle() ? c.triangle().triangle() : client::kNoTriangleColumn,
+                       c.tests()};
+        if (std::string problem = Compare(contact, at[i].x, at[i].y); !problem.empty()) {
+            return "contact " + std::to_string(i) + ": " + problem;
+        }
+        const Vec2 offset = contacts[i];
+        grounds.push_back(
+            {offset.x, offset.y, c.status() == v1::LOCATE_STATUS_OK ? c.height() : std::nan("")});
+    }
+    // The pose from the checked grounds, in the body's frame as the server computes it.
+    const std::optional<RestingPose> pose = RestOn(grounds, {0, 0}, 0);
+    if (pose.has_value() != body.has_pose()) {
+        return body.has_pose() ? "a pose where the contacts give none" : "no pose";
+    }
+    if (pose && std::abs(pose->height - body.pose().height()) > 1e-9 * (1 + std::abs(pose->height))) {
+        return "pose height " + std::to_string(body.pose().height()) + " where the pack gives " +
+               std::to_string(pose->height);
     }
     return {};
 }

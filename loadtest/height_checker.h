@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 
 #include "terrain/client/terrain_client.h"
@@ -20,6 +21,8 @@ struct Answer {
     double height = 0;
     uint32_t triangle = client::kNoTriangleColumn;
     uint32_t tests = 0;
+    // A body's contacts and pose: valid while the result it came from is (the callback).
+    const v1::BodyResult* body = nullptr;
 
     static Answer Of(const v1::EntityResult& r) {
         return {r.entity_id(),
@@ -27,7 +30,8 @@ struct Answer {
                 r.status(),
                 r.height(),
                 r.has_triangle() ? r.triangle().triangle() : client::kNoTriangleColumn,
-                r.tests()};
+                r.tests(),
+                r.has_body() ? &r.body() : nullptr};
     }
 };
 
@@ -38,6 +42,10 @@ class HeightChecker {
     HeightChecker(const std::string& pack, uint64_t served_pack_id);
     // An empty string when the answer agrees with the local terrain, else what differs.
     [[nodiscard]] std::string Compare(const Answer& answer, double x, double y) const;
+    // The same for a body on `contacts` (metres, its frame) at (x, y) facing `heading`: every
+    // contact where it should stand with the pack's ground there, and the pose on them.
+    [[nodiscard]] std::string CompareBody(const Answer& answer, std::span<const Vec2> contacts,
+                                          double x, double y, double heading) const;
 
   private:
     OpenedPack pack_;

@@ -109,9 +109,12 @@ void TableRow(std::string& out, const char* what, const LoadReport& r) {
 std::string FormatTable(const std::string& label, const LoadSpec& spec, const LoadReport& service,
                         const std::optional<LoadReport>& ceiling) {
     std::string out = fmt::format(
-        "{}: {} entities over {} streams, {} Hz, {} updates per message as {}, {} loop, {:.1f} s "
+        "{}: {} {} over {} streams, {} Hz, {} updates per message as {}, {} loop, {:.1f} s "
         "measured after {:.1f} s warm-up\n",
-        label, spec.entities, spec.streams, spec.rate_hz,
+        label, spec.entities,
+        spec.contacts.empty() ? std::string("entities")
+                              : fmt::format("bodies on {} contacts", spec.contacts.size()),
+        spec.streams, spec.rate_hz,
         spec.batch == 0 ? std::string("a tick") : std::to_string(spec.batch),
         spec.columns ? "columns" : "rows", spec.closed_loop ? "closed" : "open", service.seconds,
         spec.warmup_s);
@@ -155,7 +158,8 @@ std::string FormatJson(const std::string& label, const LoadSpec& spec, const Loa
           {"mode", spec.closed_loop ? "closed" : "open"},
           {"max_updates", spec.max_updates},
           {"stream_lifetime_s", spec.stream_lifetime_s},
-          {"entity_churn_per_s", spec.entity_churn_per_s}}},
+          {"entity_churn_per_s", spec.entity_churn_per_s},
+          {"body_contacts", spec.contacts.size()}}},
         {"service", ReportJson(service)},
     };
     if (ceiling) {

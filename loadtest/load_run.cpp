@@ -75,11 +75,13 @@ struct Entity {
     uint32_t incarnation = 0;    // how often it was replaced
     uint64_t sequence_base = 0;  // tick = follower sequence + this (its current id's start)
     uint64_t previous_base = 0;  // the same for the id before (answers to it may still come)
+    double heading = 0;          // a body's: where it last went
+    bool declared = false;       // a body declared on the present follower, under its id
 };
 
 struct CheckedPosition {
     uint64_t sequence = 0;
-    double x = 0, y = 0;
+    double x = 0, y = 0, heading = 0;
 };
 
 class Stream {
@@ -87,6 +89,11 @@ class Stream {
     Stream(size_t index, uint64_t first_id, uint32_t entity_count, const Bounds& box,
            const LoadSpec& spec, uint64_t seed)
         : index_(index), first_id_(first_id), spec_(spec), churn_rng_(seed * 7919 + 17) {
+        for (const Vec2 c : spec.contacts) {
+            v1::Point2& p = *footprint_.add_contacts();
+            p.set_x(c.x);
+            p.set_y(c.y);
+        }
         entities_.reserve(entity_count);
         for (uint32_t i = 0; i < entity_count; ++i) {
             int32_t slot = -1;
@@ -155,6 +162,7 @@ class Stream {
                 ++e.incarnation;
                 e.previous_base = e.sequence_base;
                 e.sequence_base = ticks_;  // the new id's first update is the next tick
+                e.declared = false;
                 ++replaced_;
             }
         }
@@ -167,18 +175,28 @@ class Stream {
         updates_.clear();
         for (size_t i = 0; i < entities_.size(); ++i) {
             Entity& e = entities_[i];
+            const Vec2 from = e.walker.position();
             const Vec2 at = e.walker.Step(step);
             if (spec_.columns) {
                 ids_.push_back(Id(i, e));
                 xs_.push_back(at.x);
                 ys_.push_back(at.y);
             } else {
-                updates_.push_back({Id(i, e), at.x, at.y});
+                if (!spec_.contacts.empty()) {
+                    if (at.x != from.x || at.y != from.y) {
+                        e.heading = std::atan2(at.y - from.y, at.x - from.x);
+                    }
+                    if (!e.declared) {
+                        follower_->DeclareBody(Id(i, e), footprint_);
+                        e.declared = true;
+                    }
+                }
+                updates_.push_back({Id(i, e), at.x, at.y, e.heading});
             }
             if (e.check_slot >= 0) {
                 std::lock_guard lock(mutex_);
                 checked_positions_[static_cast<size_t>(e.check_slot)][sequence % kCheckRing] = {
-                    sequence, at.x, at.y};
+                    sequence, at.x, at.y, e.heading};
             }
         }
         const size_t count = entities_.size();
@@ -281,7 +299,10 @@ class Stream {
         Close();
         {
             std::lock_guard lock(mutex_);
-            for (Entity& e : entities_) e.sequence_base = ticks_;
+            for (Entity& e : entities_) {
+                e.sequence_base = ticks_;
+                e.declared = false;  // a new follower: declared again
+            }
             ++reopened_;
         }
         Open(target_, on_tick_answered_);
@@ -311,7 +332,10 @@ class Stream {
             }
         }
         for (const auto& [answer, at] : to_check_) {
-            const std::string problem = checker_->Compare(answer, at.x, at.y);
+            const std::string problem =
+                spec_.contacts.empty()
+                    ? checker_->Compare(answer, at.x, at.y)
+                    : checker_->CompareBody(answer, spec_.contacts, at.x, at.y, at.heading);
             std::lock_guard lock(mutex_);
             ++checked_;
             if (!problem.empty()) {
@@ -400,6 +424,7 @@ class Stream {
     std::vector<client::EntityUpdate> updates_;
     std::vector<uint64_t> ids_;  // a columnar tick's columns
     std::vector<double> xs_, ys_;
+    v1::Footprint footprint_;  // spec_.contacts, declared for every entity when there are some
     // The callback's (one at a time per follower): answers of a message and those to check.
     std::vector<Answer> answers_;
     std::vector<std::pair<Answer, CheckedPosition>> to_check_;

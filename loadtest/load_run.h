@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "latency_histogram.h"
+#include "terrain/types.h"
 #include "terrain/client/channel.h"
 
 namespace terrain::load {
@@ -30,6 +31,9 @@ struct LoadSpec {
     // The wire shape of Follow messages: EntityColumns (packed columns) instead of EntityUpdate
     // rows.
     bool columns = false;
+    // Bodies (rows only): every entity a body on these contact points (metres, x forward along
+    // its travel, y to its left), heading where it goes. Empty: points.
+    std::vector<Vec2> contacts{};
     double duration_s = 10;    // sending time, warm-up included ...
     uint64_t max_updates = 0;  // ... or stop after this many updates sent (0: no count)
     double warmup_s = 1;       // ticks scheduled in the first seconds count for correctness only

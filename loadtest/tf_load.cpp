@@ -45,6 +45,12 @@ int main(int argc, char** argv) {
     app.add_option("--wire", wire, "Follow messages as rows (EntityUpdate) or packed columns")
         ->check(CLI::IsMember({"rows", "columns"}))
         ->capture_default_str();
+    std::vector<double> contacts;
+    app.add_option("--contacts", contacts,
+                   "Every entity a body (a vehicle) on these contact points, X Y X Y ... in "
+                   "metres, x forward along its travel, y to its left (rows only)")
+        ->delimiter(' ')
+        ->allow_extra_args(false);
     app.add_option("--duration", spec.duration_s, "Seconds of sending, warm-up included")
         ->capture_default_str();
     app.add_option("--count", count, "Stop after this many updates sent (instead of --duration)");
@@ -80,6 +86,18 @@ int main(int argc, char** argv) {
     absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
     spec.closed_loop = mode == "closed";
     spec.columns = wire == "columns";
+    if (contacts.size() % 2 != 0) {
+        std::fprintf(stderr, "tf-load: --contacts takes X Y pairs, not %zu numbers\n",
+                     contacts.size());
+        return 2;
+    }
+    for (size_t i = 0; i + 1 < contacts.size(); i += 2) {
+        spec.contacts.push_back({contacts[i], contacts[i + 1]});
+    }
+    if (!spec.contacts.empty() && spec.columns) {
+        std::fprintf(stderr, "tf-load: bodies (--contacts) update in rows, not --wire columns\n");
+        return 2;
+    }
     if (count > 0) {
         spec.max_updates = static_cast<uint64_t>(count);
         if (app.count("--duration") == 0) spec.duration_s = 1e6;  // the count decides

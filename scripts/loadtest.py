@@ -7,6 +7,8 @@ Scenarios (each run by tf-load against the null service first, then against the 
   sim-host    one stream, 100,000 entities at 10 Hz, messages of 1,000 updates
   sim-host-columns
               the same host at 40 Hz (4M updates/s) with its messages as packed columns
+  vehicles    2,000 cars at 30 Hz over 20 streams, each a body on 4 wheels (every wheel's
+              ground and the resting pose checked)
   crowd-mtls  the crowd against the same service over TLS with client certificates and a
               token (plaintext first, then secure, in one run: the price of security)
   saturation  the crowd's shape (rows) and the simulation host's (packed columns) at rising
@@ -43,6 +45,10 @@ SCENARIOS = [
     ("sim-host-columns", "Simulation host as packed columns (EntityColumns), at 40 Hz",
      ["--entities", "100000", "--streams", "1", "--rate", "40", "--batch", "1000",
       "--speed", "15", "--wire", "columns"]),
+    # A car's wheels: a 2.7 m wheelbase and a 1.6 m track about its centre.
+    ("vehicles", "Vehicles: 2,000 cars on 4 wheels at 30 Hz over 20 streams",
+     ["--entities", "2000", "--streams", "20", "--rate", "30", "--batch", "100",
+      "--speed", "15", "--contacts", "1.35 0.8 1.35 -0.8 -1.35 0.8 -1.35 -0.8"]),
 ]
 # The saturation ramps: name, what, tf-load arguments, the first rate (Hz per entity), and the
 # p99 a step must stay under (with 95% of the offered rate answered and every answer right). A
@@ -345,7 +351,8 @@ def main():
     parser.add_argument("--quick", action="store_true",
                         help="3 s runs and a short ramp (about 2 minutes)")
     parser.add_argument("--only", help="comma-separated scenario names (vr-room, crowd, "
-                                       "sim-host, sim-host-columns, crowd-mtls, saturation)")
+                                       "sim-host, sim-host-columns, vehicles, crowd-mtls, "
+                                       "saturation)")
     parser.add_argument("--time-limit", type=float, default=1800,
                         help="stop everything after this many seconds (default 1800)")
     options = parser.parse_args()

@@ -181,11 +181,55 @@ void ContactPositions(const Footprint& footprint, Vec2 origin, double heading,
     }
 }
 
-std::optional<RestingPose> RestOn(std::span<const Vec3> grounds, Vec2 origin, double heading) {
-    std::optional<RestingPose> best;
-    double best_slope2 = 0;
-    const size_t n = grounds.size();
+namespace {
+
+// A resting plane z = a (x - origin.x) + b (y - origin.y) + c through contacts i, j and k.
+struct RestPlane {
+    double a = 0, b = 0, c = 0, clearance = 0;
+    uint32_t i = 0, j = 0, k = 0;
+};
+
+// Whether `plane` beats `best`: lower at the origin; where two planes tie (the origin on the
+// edge they share: a car's centre on its wheels' diagonal, the body balanced on it), the less
+// tilted, so that the answer does not flip with rounding.
+bool Beats(double a, double b, double c, const std::optional<RestPlane>& best) {
+    if (!best) return true;
+    const double tie = 1e-9 * (1 + std::abs(best->c));
+    if (c > best->c + tie) return false;
+    return c < best->c - tie || a * a + b * b < best->a * best->a + best->b * best->b;
+}
+
+// No contact's ground above the plane (a rounding's worth allowed); the largest gap under one.
+bool Feasible(std::span<const Vec3> grounds, Vec2 origin, double a, double b, double c,
+              double& clearance) {
+    clearance = 0;
+    for (const Vec3& g : grounds) {
+        if (!std::isfinite(g.z)) continue;
+        const double gap = a * (g.x - origin.x) + b * (g.y - origin.y) + c - g.z;
+        if (gap < -1e-9 * (1 + std::abs(g.z))) return false;
+        clearance = std::max(clearance, gap);
+    }
+    return true;
+}
+
+RestingPose PoseOf(const RestPlane& r, double heading) {
+    RestingPose pose;
+    pose.height = r.c;
+    const double norm = std::sqrt(r.a * r.a + r.b * r.b + 1);
+    pose.normal = {-r.a / norm, -r.b / norm, 1 / norm};
     const double cos_h = std::cos(heading), sin_h = std::sin(heading);
+    pose.pitch = std::atan(r.a * cos_h + r.b * sin_h);
+    pose.roll = std::atan(-r.a * sin_h + r.b * cos_h);
+    pose.supports = {r.i, r.j, r.k};
+    pose.clearance = r.clearance;
+    return pose;
+}
+
+}  // namespace
+
+std::optional<RestingPose> RestOn(std::span<const Vec3> grounds, Vec2 origin, double heading) {
+    std::optional<RestPlane> best;
+    const size_t n = grounds.size();
     auto on_ground = [&](size_t i) { return std::isfinite(grounds[i].z); };
     for (size_t i = 0; i < n; ++i) {
         for (size_t j = i + 1; j < n; ++j) {
@@ -196,43 +240,23 @@ std::optional<RestingPose> RestOn(std::span<const Vec3> grounds, Vec2 origin, do
                 if (!InTriangle(pi, pj, pk, origin)) continue;
                 const std::optional<Plane> plane =
                     PlaneThrough(grounds[i], grounds[j], grounds[k], origin);
-                if (!plane) continue;
-                // No contact's ground above the plane (a rounding's worth allowed).
                 double clearance = 0;
-                bool feasible = true;
-                for (size_t m = 0; m < n && feasible; ++m) {
-                    if (!on_ground(m)) continue;
-                    const double gap = plane->At({grounds[m].x, grounds[m].y}) - grounds[m].z;
-                    feasible = gap >= -1e-9 * (1 + std::abs(grounds[m].z));
-                    clearance = std::max(clearance, gap);
+                if (!plane || !Beats(plane->a, plane->b, plane->c, best) ||
+                    !Feasible(grounds, origin, plane->a, plane->b, plane->c, clearance)) {
+                    continue;
                 }
-                if (!feasible) continue;
-                // The lowest at the origin. Where two planes tie (the origin on the edge they
-                // share: a car's centre on its wheels' diagonal, the body balanced on it), the
-                // less tilted, so that the answer does not flip with rounding.
-                const double slope2 = plane->a * plane->a + plane->b * plane->b;
-                if (best) {
-                    const double tie = 1e-9 * (1 + std::abs(best->height));
-                    if (plane->c > best->height + tie) continue;
-                    if (plane->c >= best->height - tie && slope2 >= best_slope2) continue;
-                }
-                best_slope2 = slope2;
-                RestingPose pose;
-                pose.height = plane->c;
-                const double norm = std::sqrt(plane->a * plane->a + plane->b * plane->b + 1);
-                pose.normal = {-plane->a / norm, -plane->b / norm, 1 / norm};
-                const double forward = plane->a * cos_h + plane->b * sin_h;
-                const double left = -plane->a * sin_h + plane->b * cos_h;
-                pose.pitch = std::atan(forward);
-                pose.roll = std::atan(left);
-                pose.supports = {static_cast<uint32_t>(i), static_cast<uint32_t>(j),
+                best = RestPlane{plane->a,
+                                 plane->b,
+                                 plane->c,
+                                 clearance,
+                                 static_cast<uint32_t>(i),
+                                 static_cast<uint32_t>(j),
                                  static_cast<uint32_t>(k)};
-                pose.clearance = clearance;
-                best = pose;
             }
         }
     }
-    return best;
+    if (!best) return std::nullopt;
+    return PoseOf(*best, heading);
 }
 
 DiskMaximum HighestUnderDisk(const Terrain& terrain, TriangleId start, Vec2 centre, double radius) {
@@ -275,12 +299,61 @@ Body::Body(Footprint footprint)
     footprint_.contacts.shrink_to_fit();
     at_.reserve(sessions_.size());
     grounds_.reserve(sessions_.size());
+    // The triples the body can rest on are those whose plan triangle (in its own frame, where
+    // the contacts never move) holds its origin: found once, each with the weights that turn
+    // its three grounds into the plane (Cramer's rule, as PlaneThrough), so that an update only
+    // weighs heights. Many contacts have many triples: then RestOn searches at each update.
+    const std::vector<Vec2>& p = footprint_.contacts;
+    const size_t n = p.size();
+    for (size_t i = 0; i < n; ++i) {
+        for (size_t j = i + 1; j < n; ++j) {
+            for (size_t k = j + 1; k < n; ++k) {
+                if (!InTriangle(p[i], p[j], p[k], {0, 0})) continue;
+                const double x1 = p[j].x - p[i].x, y1 = p[j].y - p[i].y;
+                const double x2 = p[k].x - p[i].x, y2 = p[k].y - p[i].y;
+                const double area = x1 * y2 - x2 * y1;
+                const double scale =
+                    std::max({std::abs(x1), std::abs(y1), std::abs(x2), std::abs(y2)});
+                if (!(std::abs(area) > 1e-12 * scale * scale)) continue;
+                Support s;
+                s.contact = {static_cast<uint8_t>(i), static_cast<uint8_t>(j),
+                             static_cast<uint8_t>(k)};
+                s.wa = {(y1 - y2) / area, y2 / area, -y1 / area};
+                s.wb = {(x2 - x1) / area, -x2 / area, x1 / area};
+                for (size_t m = 0; m < 3; ++m) {
+                    s.wc[m] = (m == 0 ? 1.0 : 0.0) - p[i].x * s.wa[m] - p[i].y * s.wb[m];
+                }
+                supports_.push_back(s);
+            }
+        }
+    }
+    if (supports_.size() > kMaxSupports) supports_.clear();
+    supports_.shrink_to_fit();
+}
+
+std::optional<RestingPose> Body::Rest(double heading) const {
+    if (supports_.empty()) return RestOn(grounds_, {0, 0}, heading);
+    std::optional<RestPlane> best;
+    for (const Support& s : supports_) {
+        const double z[3] = {grounds_[s.contact[0]].z, grounds_[s.contact[1]].z,
+                             grounds_[s.contact[2]].z};
+        if (!std::isfinite(z[0]) || !std::isfinite(z[1]) || !std::isfinite(z[2])) continue;
+        const double c = s.wc[0] * z[0] + s.wc[1] * z[1] + s.wc[2] * z[2];
+        if (best && c > best->c + 1e-9 * (1 + std::abs(best->c))) continue;  // before a and b
+        const double a = s.wa[0] * z[0] + s.wa[1] * z[1] + s.wa[2] * z[2];
+        const double b = s.wb[0] * z[0] + s.wb[1] * z[1] + s.wb[2] * z[2];
+        double clearance = 0;
+        if (!Beats(a, b, c, best) || !Feasible(grounds_, {0, 0}, a, b, c, clearance)) continue;
+        best = RestPlane{a, b, c, clearance, s.contact[0], s.contact[1], s.contact[2]};
+    }
+    if (!best) return std::nullopt;
+    return PoseOf(*best, heading);
 }
 
 size_t Body::memory_bytes() const {
     return sizeof(Body) + footprint_.contacts.capacity() * sizeof(Vec2) +
            sessions_.capacity() * sizeof(Session) + at_.capacity() * sizeof(Vec2) +
-           grounds_.capacity() * sizeof(Vec3);
+           grounds_.capacity() * sizeof(Vec3) + supports_.capacity() * sizeof(Support);
 }
 
 void Body::Follow(const Locator& locator, Vec2 origin, double heading, BodyAnswer& answer) {
@@ -322,7 +395,7 @@ void Body::Finish(const Terrain& terrain, std::span<const Vec2> at, double headi
         }
         return;
     }
-    answer.pose = RestOn(grounds_, {0, 0}, 0);
+    answer.pose = Rest(0);  // in the body's frame: x forward, y left
     if (answer.pose) {
         // The normal from the body's frame into the one whose x is the heading's zero.
         const double c = std::cos(heading), s = std::sin(heading);

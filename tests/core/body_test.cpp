@@ -111,6 +111,59 @@ TEST(BodyTest, WithoutThreeGroundsAroundItsOriginTheBodyHasNoPose) {
     EXPECT_FALSE(RestOn(std::vector<Vec3>{{1, 1, 0}, {1, -1, 0}, {3, 0, 0}}, {0, 0}, 0));
 }
 
+// A body's pose from its precomputed supports (or RestOn's search, for many contacts) is the
+// plane RestOn finds in the world, on random grounds: rings of 3 to 16 contacts, some without
+// ground, at random headings.
+TEST(BodyTest, APosesSupportsFindWhatRestOnFindsForEveryShape) {
+    std::mt19937_64 rng(21);
+    std::uniform_real_distribution<double> height(-2, 2), unit(0, 1);
+    const MeshInput input = testing::GridInput(4, 4, 10.0, 0.0, 0.0, testing::Hills, 1);
+    const Terrain terrain = Terrain::Make(testing::MustBuild(input));  // for disks only: unused
+    size_t poses = 0;
+    for (const size_t n : {3UL, 4UL, 5UL, 8UL, 12UL, 16UL}) {
+        Footprint ring;
+        for (size_t i = 0; i < n; ++i) {
+            const double angle = 2 * std::numbers::pi * (static_cast<double>(i) + 0.3 * unit(rng)) /
+                                 static_cast<double>(n);
+            const double radius = 1 + unit(rng);
+            ring.contacts.push_back({radius * std::cos(angle), radius * std::sin(angle)});
+        }
+        ASSERT_EQ(ring.Problem(10), "") << n;
+        Body body(ring);
+        for (int trial = 0; trial < 300; ++trial) {
+            const Vec2 origin{100 * unit(rng), 100 * unit(rng)};
+            const double heading = 6 * unit(rng);
+            const std::vector<Vec2> at = ContactPositions(ring, origin, heading);
+            std::vector<Vec3> grounds;
+            for (const Vec2 p : at) {
+                grounds.push_back({p.x, p.y, unit(rng) < 0.1 ? std::nan("") : height(rng)});
+            }
+            size_t next = 0;
+            BodyAnswer answer;
+            body.FollowWith(
+                [&](Session&, Vec2 p) {
+                    const double z = grounds[next++].z;
+                    LocateResult r;
+                    r.status = std::isfinite(z) ? LocateStatus::kOk : LocateStatus::kOutside;
+                    r.height = z;
+                    r.position = p;
+                    return r;
+                },
+                terrain, at, heading, answer);
+            const std::optional<RestingPose> want = RestOn(grounds, origin, heading);
+            ASSERT_EQ(answer.pose.has_value(), want.has_value()) << n << " " << trial;
+            if (!want) continue;
+            ++poses;
+            EXPECT_EQ(answer.pose->supports, want->supports) << n << " " << trial;
+            EXPECT_NEAR(answer.pose->height, want->height, 1e-9);
+            EXPECT_NEAR(answer.pose->pitch, want->pitch, 1e-9);
+            EXPECT_NEAR(answer.pose->roll, want->roll, 1e-9);
+            EXPECT_NEAR(answer.pose->clearance, want->clearance, 1e-9);
+        }
+    }
+    EXPECT_GT(poses, 1000U);
+}
+
 struct Layouts {
     std::unique_ptr<Terrain> mesh, grid;
 };

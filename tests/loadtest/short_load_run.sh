@@ -2,7 +2,8 @@
 # The short load test of the suite, correctness only (no timings): tf-server on a pack of the
 # bundled DEM and the null service beside it; tf-load against both, open loop and closed loop,
 # must find every update answered once, in order, and the sampled heights equal to the pack's.
-# The same with columnar messages (--wire columns). Then tf-load's own errors: an unreachable server and a check pack that is not the served one.
+# The same with columnar messages (--wire columns), and vehicles (bodies on four wheels) with churn.
+# Then tf-load's own errors: an unreachable server and a check pack that is not the served one.
 set -u
 tf_server=$1 tf_pack=$2 tf_load=$3 terrain=$4
 work=$(mktemp -d)
@@ -55,6 +56,21 @@ sys.exit(not (d["spec"]["wire"] == "columns" and d["service"]["correct"] and
 "$tf_load" --server 127.0.0.1:"$service" --wire columns --entities 2000 --streams 2 --batch 500 \
   --mode closed --rate 0 --count 40000 --warmup 0 --check-pack "$work/pack" ||
   fail "columns, closed loop"
+
+# Vehicles (bodies on 4 wheels), their streams reopened and entities replaced all the while (each
+# new stream and id declares the body again): every wheel's ground and the pose checked.
+"$tf_load" --server 127.0.0.1:"$service" --null-server 127.0.0.1:"$ceiling" \
+  --contacts "2 0.8 2 -0.8 -2 0.8 -2 -0.8" --entities 400 --streams 4 --rate 30 --batch 50 \
+  --speed 10 --count 24000 --warmup 0 --stream-lifetime 1 --entity-churn 0.2 \
+  --check-pack "$work/pack" --check-every 5 --json >"$work/vehicles.json" ||
+  fail "vehicles: $(cat "$work/vehicles.json")"
+/usr/bin/python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); s = d["service"]
+sys.exit(not (d["spec"]["body_contacts"] == 4 and s["correct"] and d["ceiling"]["correct"] and
+              s["checked"] > 1000 and s["streams_reopened"] > 0 and s["entities_replaced"] > 0))' \
+  "$work/vehicles.json" || fail "vehicles: not correct, unchecked or no churn: $(cat "$work/vehicles.json")"
+out=$("$tf_load" --server 127.0.0.1:"$service" --contacts "2 1 2 -1" --entities 4 --streams 1 \
+  --count 8 2>&1) && fail "a two-wheeled body passed"
+echo "$out" | grep -q 'two contacts' || fail "two contacts: $out"
 
 out=$("$tf_load" --server 127.0.0.1:1 --entities 4 --streams 1 --count 4 2>&1) &&
   fail "an unreachable server passed"

@@ -128,6 +128,16 @@ class Body {
     }
 
   private:
+    // A triple of contacts the body may rest on (its plan triangle holds the origin), with the
+    // weights of its grounds' heights that give the plane z = a x + b y + c in the body's frame.
+    struct Support {
+        std::array<uint8_t, 3> contact{};
+        std::array<double, 3> wa{}, wb{}, wc{};
+    };
+    static constexpr size_t kMaxSupports = 64;  // more: RestOn's search at each update
+
+    // The pose on grounds_, in the body's frame, as RestOn finds it (the same plane).
+    [[nodiscard]] std::optional<RestingPose> Rest(double heading) const;
     void Begin(BodyAnswer& answer);
     void AddContact(size_t i, const LocateResult& located, BodyAnswer& answer);
     // The pose (contacts) or the highest ground (a disk), unless a contact was blocked.
@@ -137,7 +147,8 @@ class Body {
     Footprint footprint_;
     std::vector<Session> sessions_;
     std::vector<Vec2> at_;       // scratch: the contacts' positions
-    std::vector<Vec3> grounds_;  // scratch: their ground
+    std::vector<Vec3> grounds_;  // scratch: their ground, in the body's frame
+    std::vector<Support> supports_;
 };
 
 }  // namespace terrain
