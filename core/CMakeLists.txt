@@ -3,6 +3,7 @@
 add_library(terrain_core
   src/body.cpp
   src/core_locators.cpp
+  src/edit.cpp
   src/grid_index.cpp
   src/grid_locator.cpp
   src/grid_surface.cpp

@@ -13,6 +13,7 @@ target_compile_definitions(terrain_testing PUBLIC
 
 add_executable(core_tests
   core/body_test.cpp
+  core/edit_test.cpp
   core/grid_layout_test.cpp
   core/height_grid_test.cpp
   core/locate_test.cpp
