@@ -20,6 +20,7 @@ add_library(terrain_server
   catalogue.cpp
   client_accounts.cpp
   cpu_pinning.cpp
+  edit_log.cpp
   elevation_api.cpp
   follow_reactor.cpp
   follow_stream.cpp
@@ -36,6 +37,7 @@ add_library(terrain_server
   server.cpp
   server_config.cpp
   status_mapping.cpp
+  terrain_edits.cpp
   terrain_service.cpp
   transport.cpp
   unary_call.cpp

@@ -4,11 +4,42 @@
 
 #include <chrono>
 
+#include "terrain_edits.h"
+
 namespace terrain::server {
 
 bool IsLocalPeer(const std::string& peer) {
     return peer.starts_with("ipv4:127.") || peer.starts_with("ipv6:[::1]") ||
            peer.starts_with("ipv6:[::ffff:127.") || peer.starts_with("unix:");
+}
+
+grpc::Status AdminServiceImpl::Authorize(grpc::CallbackServerContext& context, const char* rpc,
+                                         Caller& caller) const {
+    grpc::Status status = authenticator_.Authenticate(context, Scope::kAdmin, caller);
+    if (status.ok() && !authenticator_.requires_tokens() && !IsLocalPeer(context.peer())) {
+        status = {grpc::StatusCode::PERMISSION_DENIED,
+                  std::string("TerrainAdmin.") + rpc +
+                      ": a server without tokens (--tokens-file) takes it from this machine only"};
+    }
+    return status;
+}
+
+grpc::ServerUnaryReactor* AdminServiceImpl::EditTerrain(grpc::CallbackServerContext* context,
+                                                        const v1::EditTerrainRequest* request,
+                                                        v1::EditTerrainResponse* response) {
+    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+    const auto started = std::chrono::steady_clock::now();
+    metrics_->Started(Rpc::kEditTerrain);
+    Caller caller;
+    grpc::Status status = Authorize(*context, "EditTerrain", caller);
+    if (status.ok()) status = EditDataset(live_, *request, *response);
+    if (status.ok() && !response->repeated_edit()) {
+        spdlog::info("edit to version {} by {}", response->terrain_version(), caller.identity);
+    }
+    metrics_->Handled(Rpc::kEditTerrain, status.error_code());
+    metrics_->ObserveHandling(Rpc::kEditTerrain, std::chrono::steady_clock::now() - started);
+    reactor->Finish(status);
+    return reactor;
 }
 
 grpc::ServerUnaryReactor* AdminServiceImpl::Reload(grpc::CallbackServerContext* context,
@@ -24,12 +55,7 @@ grpc::ServerUnaryReactor* AdminServiceImpl::Reload(grpc::CallbackServerContext* 
         reactor->Finish(status);
     };
     Caller caller;
-    grpc::Status status = authenticator_.Authenticate(*context, Scope::kAdmin, caller);
-    if (status.ok() && !authenticator_.requires_tokens() && !IsLocalPeer(context->peer())) {
-        status = {grpc::StatusCode::PERMISSION_DENIED,
-                  "TerrainAdmin.Reload: a server without tokens (--tokens-file) takes it from "
-                  "this machine only"};
-    }
+    const grpc::Status status = Authorize(*context, "Reload", caller);
     if (!status.ok()) {
         finish(status);
         return reactor;

@@ -16,17 +16,30 @@ class AdminServiceImpl final : public v1::TerrainAdmin::CallbackService {
   public:
     // Both outlive the service. Reload calls are counted in `metrics` (a reload's answer may
     // come after the service is gone, from the reloader's thread, hence shared).
-    AdminServiceImpl(const Authenticator& authenticator, Reloader& reloader,
+    AdminServiceImpl(const Authenticator& authenticator, Reloader& reloader, LiveCatalogue& live,
                      std::shared_ptr<Metrics> metrics)
-        : authenticator_(authenticator), reloader_(reloader), metrics_(std::move(metrics)) {}
+        : authenticator_(authenticator),
+          reloader_(reloader),
+          live_(live),
+          metrics_(std::move(metrics)) {}
 
     grpc::ServerUnaryReactor* Reload(grpc::CallbackServerContext* context,
                                      const v1::ReloadRequest* request,
                                      v1::ReloadResponse* response) override;
+    // Applied on the calling thread: an edit takes milliseconds (a copy of the changed tables
+    // and an fsync), and edits are one at a time anyway.
+    grpc::ServerUnaryReactor* EditTerrain(grpc::CallbackServerContext* context,
+                                          const v1::EditTerrainRequest* request,
+                                          v1::EditTerrainResponse* response) override;
 
   private:
+    // The admin scope's check (a token with it, or a local peer when there are no tokens).
+    [[nodiscard]] grpc::Status Authorize(grpc::CallbackServerContext& context, const char* rpc,
+                                         Caller& caller) const;
+
     const Authenticator& authenticator_;
     Reloader& reloader_;
+    LiveCatalogue& live_;
     const std::shared_ptr<Metrics> metrics_;
 };
 

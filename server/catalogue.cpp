@@ -95,6 +95,13 @@ std::vector<DatasetSource> DatasetSources(const ServerConfig& config) {
             }
         }
     }
+    for (DatasetSource& source : sources) {
+        if (!config.edits_dir.empty()) {
+            source.edit_log = config.edits_dir + "/" + source.name + ".edits";
+        } else if (!source.pack_path.empty()) {
+            source.edit_log = source.pack_path + "/edits.log";
+        }
+    }
     return sources;
 }
 

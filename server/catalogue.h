@@ -24,6 +24,9 @@ struct DatasetSource {
     std::string name;
     std::string pack_path;
     std::string terrain_path;
+    // Its edit log: PACK/edits.log, or --edits-dir/NAME.edits; empty: no edits (a terrain
+    // prepared at start without --edits-dir).
+    std::string edit_log{};
 };
 
 // The datasets `config` names: each --pack [NAME=]PATH, each pack folder under --catalogue (named
@@ -83,8 +86,12 @@ class LiveCatalogue {
         std::lock_guard lock(mutex_);
         current_ = std::move(catalogue);
     }
+    // Held by whoever makes the next catalogue from the current one (a reload, an edit) from
+    // its Get to its Set, so that neither loses the other's change. Readers never take it.
+    [[nodiscard]] std::unique_lock<std::mutex> LockWriters() { return std::unique_lock(writers_); }
 
   private:
+    std::mutex writers_;
     mutable std::mutex mutex_;
     std::shared_ptr<const Catalogue> current_;
 };

@@ -196,15 +196,16 @@ void FollowReactor::OnDone() {
     spdlog::info(
         "follow stream closed: peer={} client={} seconds={:.1f} messages={} updates={} ok={} "
         "outside={} blocked={} invalid={} nodata={} tests_per_update={:.2f} released={} expired={} "
-        "entities={} peak_entities={} dataset={} terrain_switches={} status=\"{}\"",
+        "entities={} peak_entities={} dataset={} terrain_switches={} edit_switches={} "
+        "sessions_edited={} stale_hints={} body_updates={} status=\"{}\"",
         context_->peer(), EscapeForMessage(account_->identity()), seconds, t.messages, t.updates,
         t.results[v1::LOCATE_STATUS_OK], t.results[v1::LOCATE_STATUS_OUTSIDE],
         t.results[v1::LOCATE_STATUS_BLOCKED], t.results[v1::LOCATE_STATUS_INVALID_POSITION],
         t.results[v1::LOCATE_STATUS_NODATA],
         t.updates == 0 ? 0.0 : static_cast<double>(t.tests) / static_cast<double>(t.updates),
         t.released, t.expired, stream_.entity_count(), t.peak_entities,
-        stream_.dataset().empty() ? "-" : stream_.dataset(), t.terrain_switches,
-        EscapeForMessage(end_status_));
+        stream_.dataset().empty() ? "-" : stream_.dataset(), t.terrain_switches, t.edit_switches,
+        t.sessions_edited, t.stale_hints, t.body_updates, EscapeForMessage(end_status_));
     for (const Outgoing& out : outgoing_) {
         if (out.held_bytes != 0) account_->ReleaseAnswer(out.held_bytes);
     }

@@ -34,11 +34,26 @@ grpc::Status FollowStream::ResolveTerrain(const v1::FollowRequest& request) {
     }
     if (!served_) dataset_ = wanted;
     if (served_ && current != served_) {
-        // A reload replaced the terrain: the sessions' triangles belong to the old mesh, so each
-        // entity is located afresh on the new one at its next update.
-        for (auto& [id, entity] : entities_) entity.session = Session{};
+        if (current->pack_id == served_->pack_id && current->changed_at &&
+            current->terrain_version > served_->terrain_version) {
+            // Edits since the stream's version: only the sessions on a triangle they changed
+            // hold stale corners; those start afresh at their next update, the rest go on.
+            const uint64_t since = served_->terrain_version;
+            for (auto& [id, entity] : entities_) {
+                if (entity.session.triangle != kNoTriangle &&
+                    current->ChangedSince(entity.session.triangle, since)) {
+                    entity.session = Session{};
+                    ++totals_.sessions_edited;
+                }
+            }
+            ++totals_.edit_switches;
+        } else {
+            // A reload replaced the terrain: the sessions' triangles belong to the old mesh, so
+            // each entity is located afresh on the new one at its next update.
+            for (auto& [id, entity] : entities_) entity.session = Session{};
+            ++totals_.terrain_switches;
+        }
         for (auto& [id, body] : bodies_) body = Body(body.footprint());
-        ++totals_.terrain_switches;
     }
     served_ = std::move(current);
     return grpc::Status::OK;
@@ -66,17 +81,21 @@ class UpdateRows {
         const v1::EntityUpdate& u = request_.updates(i);
         return {u.x(), u.y()};
     }
-    // Row i's hint, if it has one: {pack id, triangle}.
-    [[nodiscard]] std::optional<std::pair<uint64_t, uint32_t>> hint(int i) const {
+    // Row i's hint, if it has one.
+    [[nodiscard]] std::optional<v1::TriangleRef> hint(int i) const {
+        v1::TriangleRef ref;
         if (columnar_) {
             if (columns_.hint_triangle_size() == 0) return std::nullopt;
             const uint32_t triangle = columns_.hint_triangle(i);
             if (triangle == kNoTriangleColumn) return std::nullopt;
-            return std::pair{columns_.hint_pack_id(), triangle};
+            ref.set_pack_id(columns_.hint_pack_id());
+            ref.set_triangle(triangle);
+            ref.set_terrain_version(columns_.hint_terrain_version());
+            return ref;
         }
         const v1::EntityUpdate& u = request_.updates(i);
         if (!u.has_hint()) return std::nullopt;
-        return std::pair{u.hint().pack_id(), u.hint().triangle()};
+        return u.hint();
     }
 
     // INVALID_ARGUMENT for both shapes at once, or columns of different lengths.
@@ -124,6 +143,7 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
     // The terrain and the frame before any update: if either cannot be served, no update is.
     if (grpc::Status status = ResolveTerrain(request); !status.ok()) return status;
     const ServedTerrain& served = *served_;
+    response.set_terrain_version(served.terrain_version);
     // A frame that cannot be served ends the stream, so the stream may take it at once.
     if (request.has_frame()) frame_ = ToFrameSpec(request.frame());
     const geo::FrameTransform* frame = nullptr;
@@ -166,9 +186,7 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
             refusal = account_->TryAddSessions(1);
             if (refusal) return Refused(*refusal, account_->identity());
             it = entities_.emplace(id, Entity{}).first;
-            if (const auto hint = rows.hint(row)) {
-                SeedFromHint(hint->first, hint->second, it->second.session);
-            }
+            if (const auto hint = rows.hint(row)) SeedFromHint(*hint, it->second.session);
             totals_.peak_entities = std::max(totals_.peak_entities, entities_.size());
         } else if (it->second.run_mark == mark && !it->second.is_body) {
             run_starts_.push_back(i);
@@ -346,9 +364,17 @@ size_t FollowStream::ExpireIdle(uint32_t now_s) {
     return expired;
 }
 
-void FollowStream::SeedFromHint(uint64_t pack_id, uint32_t triangle, Session& session) const {
+void FollowStream::SeedFromHint(const v1::TriangleRef& hint, Session& session) {
     const Terrain& terrain = served_->terrain;
-    if (pack_id != served_->pack_id || !terrain.IsTriangle(triangle)) return;
+    const uint32_t triangle = hint.triangle();
+    if (hint.pack_id() != served_->pack_id || !terrain.IsTriangle(triangle)) return;
+    // A salted reference: refused when an edit changed its triangle after the hint's version
+    // (or the hint names a version this terrain has not reached: another replica's).
+    if (hint.terrain_version() > served_->terrain_version ||
+        served_->ChangedSince(triangle, hint.terrain_version())) {
+        ++totals_.stale_hints;
+        return;
+    }
     // A session on the triangle through the public API: locate its centroid from scratch, and
     // keep it only if it landed on the hinted triangle.
     const Terrain::Corners corners = terrain.CornersOf(triangle);

@@ -70,6 +70,9 @@ class FollowStream {
     struct Totals {
         uint64_t messages = 0, updates = 0, tests = 0, released = 0, expired = 0;
         uint64_t terrain_switches = 0;  // a reload replaced the stream's terrain
+        uint64_t edit_switches = 0;     // edits made a new version of it
+        uint64_t sessions_edited = 0;   // sessions an edit's change sent to be located afresh
+        uint64_t stale_hints = 0;       // hints refused: their triangle changed since
         uint64_t body_updates = 0;
         ResultCounts results;
         size_t peak_entities = 0;
@@ -80,8 +83,9 @@ class FollowStream {
     // The terrain of the stream's dataset now, into served_ (sessions start afresh when a reload
     // replaced it), or why not (the dataset changed or was removed).
     [[nodiscard]] grpc::Status ResolveTerrain(const v1::FollowRequest& request);
-    // Starts a new entity's session on the hint's triangle, when the hint names one of ours.
-    void SeedFromHint(uint64_t pack_id, uint32_t triangle, Session& session) const;
+    // Starts a new entity's session on the hint's triangle, when the hint names one of ours
+    // that no edit changed since the hint's version.
+    void SeedFromHint(const v1::TriangleRef& hint, Session& session);
     // Erases entities for which `drop` holds, returning their sessions to the account.
     template <typename Predicate>
     size_t EraseIf(Predicate drop);

@@ -61,6 +61,7 @@ void AnswerGetTerrainInfo(const ServedTerrain& served, const ServerConfig& confi
     // A mesh built without sharding has an empty shard list: it is one shard (so is a grid).
     r.set_shard_count(static_cast<uint32_t>(std::max<size_t>(terrain.mesh.shards().size(), 1)));
     r.set_layout(terrain.layout_name());
+    r.set_terrain_version(served.terrain_version);
     r.set_locator(std::string(served.locator_name()));
     r.set_max_batch_updates(config.max_batch_updates);
     r.set_max_entities_per_stream(config.max_entities_per_stream);
@@ -133,6 +134,7 @@ grpc::Status QueryDatasets(const std::vector<NamedTerrain>& datasets, const Serv
             config.max_batch_updates);
     }
     if (grpc::Status status = rows.CheckShape(); !status.ok()) return status;
+    response.set_terrain_version(datasets.front().served->terrain_version);
     const geo::FrameSpec spec = ToFrameSpec(request.frame());
     std::optional<GroundColumnsWriter> columns;
     const bool named = datasets.front().name != nullptr;  // the answers name their dataset
@@ -309,6 +311,7 @@ grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& c
                               config.limits.max_answer_bytes);
     }
     response.set_length(length);
+    response.set_terrain_version(served.terrain_version);
 
     // One session walks the path's stops (PathWalk: the samples, and the interior vertices so
     // that the blocked rule follows the polyline). Positions are in the request's frame and

@@ -70,6 +70,8 @@ RpcName NameOf(Rpc rpc) {
             return {kService, "Follow", "bidi_stream"};
         case Rpc::kReload:
             return {"terrain.v1.TerrainAdmin", "Reload", "unary"};
+        case Rpc::kEditTerrain:
+            return {"terrain.v1.TerrainAdmin", "EditTerrain", "unary"};
     }
     return {"unknown", "unknown", "unknown"};
 }
@@ -223,7 +225,9 @@ void Metrics::CollectRpcs(std::vector<prometheus::MetricFamily>& out) const {
             m.counter.value = Value(c.handled[code]);
         }
         if (rpc != Rpc::kFollow) handling.metric.push_back(c.handling.Metric(labels));
-        if (rpc == Rpc::kGetTerrainInfo || rpc == Rpc::kReload) continue;  // no positions
+        if (rpc == Rpc::kGetTerrainInfo || rpc == Rpc::kReload || rpc == Rpc::kEditTerrain) {
+            continue;  // no positions
+        }
         for (size_t s = 1; s < ResultCounts::kStatuses; ++s) {  // UNSPECIFIED is never sent
             prometheus::ClientMetric& m = results.metric.emplace_back();
             m.label = {{"grpc_method", name.method},

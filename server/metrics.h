@@ -55,8 +55,15 @@ inline constexpr size_t kLimitCount = static_cast<size_t>(Limit::kDescriptors) +
 [[nodiscard]] const char* LimitName(Limit limit);
 
 // The RPCs the server serves, as the grpc_server_* metrics label them.
-enum class Rpc : uint8_t { kGetTerrainInfo, kQueryHeights, kSamplePath, kFollow, kReload };
-inline constexpr size_t kRpcCount = static_cast<size_t>(Rpc::kReload) + 1;
+enum class Rpc : uint8_t {
+    kGetTerrainInfo,
+    kQueryHeights,
+    kSamplePath,
+    kFollow,
+    kReload,
+    kEditTerrain
+};
+inline constexpr size_t kRpcCount = static_cast<size_t>(Rpc::kEditTerrain) + 1;
 
 struct RpcName {
     const char* service;  // "terrain.v1.TerrainService"

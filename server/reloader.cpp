@@ -40,6 +40,8 @@ bool Reloader::Start(Done done) {
 
 void Reloader::Run(const Done& done) {
     const auto start = std::chrono::steady_clock::now();
+    // Edits wait for the reload (and it for them): each makes the next catalogue from the last.
+    std::unique_lock writers = live_.LockWriters();
     const std::shared_ptr<const Catalogue> before = live_.Get();
     v1::ReloadResponse response;
     std::shared_ptr<const Catalogue> after;

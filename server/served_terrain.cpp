@@ -20,6 +20,7 @@
 
 #if TERRAIN_SERVER_READERS
 #include "terrain/prepare.h"
+#include "terrain_edits.h"
 #endif
 
 namespace terrain::server {
@@ -175,6 +176,7 @@ std::unique_ptr<ServedTerrain> LoadServedTerrain(const DatasetSource& source,
                      EscapeForMessage(input), SecondsSince(start));
     }
     served->source_path = !source.pack_path.empty() ? source.pack_path : source.terrain_path;
+    if (!source.edit_log.empty()) served = OpenEdits(std::move(served), source.edit_log);
     const Terrain& terrain = served->terrain;
     spdlog::info(
         "dataset {}: {} triangles ({} vertices, {} layout, {:.1f} B/triangle), pack id {:016x}, "

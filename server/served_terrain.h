@@ -8,6 +8,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "server_config.h"
 #include "status_mapping.h"
@@ -19,6 +20,8 @@
 #include "terrain/v1/terrain.pb.h"
 
 namespace terrain::server {
+
+struct DatasetEdits;  // terrain_edits.h
 
 struct ServedTerrain {
     Terrain terrain;
@@ -37,6 +40,18 @@ struct ServedTerrain {
     // --locator null: Follow and QueryHeights answer without terrain work (see kNullLocator);
     // `locator` is then nas, for SamplePath.
     bool null_answers = false;
+    // Edits (TerrainAdmin.EditTerrain): this terrain's version (0: the pack as built), the
+    // version at which each triangle last changed (null before the first edit), and the
+    // dataset's edit log and applied ids, shared by all its versions (null: edits refused).
+    uint64_t terrain_version = 0;
+    std::shared_ptr<const std::vector<uint32_t>> changed_at;
+    std::shared_ptr<DatasetEdits> edits;
+
+    // Whether triangle t changed after version `since` (a session or hint of that version on
+    // it is stale).
+    [[nodiscard]] bool ChangedSince(TriangleId t, uint64_t since) const {
+        return changed_at && t < changed_at->size() && (*changed_at)[t] > since;
+    }
 
     [[nodiscard]] std::string_view locator_name() const {
         return null_answers ? std::string_view(kNullLocator) : locator->name();
@@ -153,6 +168,7 @@ void FillGround(const ServedTerrain& served, const LocateResult& located, Result
     v1::TriangleRef& ref = *out.mutable_triangle();
     ref.set_pack_id(served.pack_id);
     ref.set_triangle(located.triangle);
+    ref.set_terrain_version(served.terrain_version);
     const Vec3 n = GroundNormal(served, located, session);
     v1::Vector3& normal = *out.mutable_normal();
     normal.set_x(n.x);

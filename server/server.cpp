@@ -131,7 +131,8 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
                                                             std::move(authenticator));
     running->reloader = std::make_unique<Reloader>(config, running->service->catalogue());
     running->admin = std::make_unique<AdminServiceImpl>(
-        running->service->authenticator(), *running->reloader, running->service->metrics());
+        running->service->authenticator(), *running->reloader, running->service->catalogue(),
+        running->service->metrics());
     grpc::ServerBuilder builder;
     builder.AddListeningPort(config.listen_address, credentials, &running->port);
     builder.RegisterService(running->service.get());

@@ -85,9 +85,12 @@ struct ServerConfig {
     uint32_t write_timeout_seconds = 30;         // an answer the peer does not take: cancelled
     uint32_t max_path_samples = 100'000;         // samples of one SamplePath
     double max_body_extent = 50;                 // metres: a body's contacts or disk radius
-    uint32_t cpus = 0;                           // tf-server runs on this many CPUs; 0: all
-    std::string log_level = "info";              // trace, debug, info, warn, error, critical, off
-    bool reflection = true;                      // server reflection (grpcurl)
+    // --edits-dir: every dataset's edit log there, as NAME.edits; "": in each pack folder
+    // (edits.log), and no edits of a terrain prepared at start.
+    std::string edits_dir{};
+    uint32_t cpus = 0;               // tf-server runs on this many CPUs; 0: all
+    std::string log_level = "info";  // trace, debug, info, warn, error, critical, off
+    bool reflection = true;          // server reflection (grpcurl)
     // Prometheus GET /metrics, host:port (port 0 picks one); "" or "off": no endpoint. Off in
     // the struct so that in-process servers (tests) never contend for one fixed port; tf-server
     // starts from kDefaultMetricsListen.

@@ -105,6 +105,9 @@ void AddServerOptions(CLI::App& app, ServerConfig& config) {
     Add(app, "--write-timeout-seconds", config.write_timeout_seconds,
         "Cancel a call whose peer does not take its answer for this long", kLimits);
     Add(app, "--max-path-samples", config.max_path_samples, "Samples of one SamplePath", kLimits);
+    Add(app, "--edits-dir", config.edits_dir,
+        "Folder of the datasets' edit logs (NAME.edits); default: edits.log in each pack folder",
+        kService);
     Add(app, "--max-body-extent", config.max_body_extent,
         "Metres from a body's origin to its farthest contact, or its disk's radius", kLimits);
     ClientLimits& l = config.limits;
