@@ -113,6 +113,15 @@ v1::ReloadResponse TerrainClient::Reload(const CallOptions& options) const {
     return response;
 }
 
+v1::EditTerrainResponse TerrainClient::EditTerrain(const v1::EditTerrainRequest& request,
+                                                   const CallOptions& options) const {
+    grpc::ClientContext context;
+    Prepare(context, options);
+    v1::EditTerrainResponse response;
+    Check("EditTerrain", admin_->EditTerrain(&context, request, &response));
+    return response;
+}
+
 HealthStatus TerrainClient::Health(const std::string& service, const CallOptions& options) const {
     grpc::health::v1::HealthCheckRequest request;
     request.set_service(service);

@@ -53,8 +53,11 @@ int Info(const Global& global) {
             .Add("idle_session_seconds", info.idle_session_seconds())
             .Add("max_path_samples", info.max_path_samples())
             .Add("session_bytes", info.session_bytes())
+            .Add("max_body_contacts", info.max_body_contacts())
+            .Add("max_body_extent", info.max_body_extent())
             .Add("dataset", info.dataset())
-            .Add("catalogue_generation", info.catalogue_generation());
+            .Add("catalogue_generation", info.catalogue_generation())
+            .Add("terrain_version", info.terrain_version());
         std::printf("%s\n", o.Render().c_str());
         return kOk;
     }
@@ -91,6 +94,9 @@ int Info(const Global& global) {
     t.Add({"idle_session_seconds", std::to_string(info.idle_session_seconds())});
     t.Add({"max_path_samples", std::to_string(info.max_path_samples())});
     t.Add({"session_bytes", std::to_string(info.session_bytes())});
+    t.Add({"max_body_contacts", std::to_string(info.max_body_contacts())});
+    t.Add({"max_body_extent", Fixed(info.max_body_extent(), 1)});
+    t.Add({"terrain_version", std::to_string(info.terrain_version())});
     t.Print(stdout);
     return kOk;
 }
@@ -118,6 +124,61 @@ int Reload(const Global& global) {
                 static_cast<unsigned long long>(r.generation()), r.seconds(),
                 names(r.added()).c_str(), names(r.removed()).c_str(), names(r.replaced()).c_str(),
                 names(r.unchanged()).c_str());
+    return kOk;
+}
+
+int Edit(const Global& global, const EditArgs& args) {
+    v1::EditTerrainRequest request;
+    const int operations = int(args.raise_given) + int(args.lower_given) + int(args.set_given) +
+                           int(args.block) + int(args.unblock);
+    if (operations != 1) {
+        throw InputError("edit takes one of --raise, --lower, --set, --block and --unblock");
+    }
+    if (args.raise_given) request.set_operation(v1::EditTerrainRequest::RAISE);
+    if (args.lower_given) request.set_operation(v1::EditTerrainRequest::LOWER);
+    if (args.set_given) request.set_operation(v1::EditTerrainRequest::SET);
+    if (args.block) request.set_operation(v1::EditTerrainRequest::BLOCK);
+    if (args.unblock) request.set_operation(v1::EditTerrainRequest::UNBLOCK);
+    request.set_amount(args.raise_given ? args.raise : args.lower_given ? args.lower : args.set);
+    if (args.disk.empty() == args.polygon.empty()) {
+        throw InputError("edit takes one region: --disk X Y RADIUS or --polygon X Y X Y ...");
+    }
+    if (!args.disk.empty()) {
+        const std::vector<std::string> disk = Words(args.disk);
+        if (disk.size() != 3) throw InputError("--disk takes X Y RADIUS");
+        request.mutable_centre()->set_x(ParseNumber(disk[0], "--disk x"));
+        request.mutable_centre()->set_y(ParseNumber(disk[1], "--disk y"));
+        request.set_radius(ParseNumber(disk[2], "--disk radius"));
+        request.set_falloff(args.falloff);
+    } else {
+        for (const terrain::client::Point p : ParsePairs(Words(args.polygon))) {
+            v1::Point2& v = *request.add_polygon();
+            v.set_x(p.x);
+            v.set_y(p.y);
+        }
+    }
+    if (!global.datasets.empty()) request.set_dataset(global.datasets.front());
+    request.set_edit_id(args.id);
+    const terrain::client::TerrainClient client(global.Channel());
+    const v1::EditTerrainResponse r = client.EditTerrain(request, global.Call());
+    if (global.json) {
+        JsonObject o;
+        o.Add("terrain_version", r.terrain_version())
+            .Add("triangles", r.triangles())
+            .Add("heights", r.heights())
+            .Add("seconds", r.seconds())
+            .Add("repeated_edit", r.repeated_edit());
+        std::printf("%s\n", o.Render().c_str());
+        return kOk;
+    }
+    if (r.repeated_edit()) {
+        std::printf("terrain version %llu: edit %s was applied before\n",
+                    static_cast<unsigned long long>(r.terrain_version()), args.id.c_str());
+    } else {
+        std::printf("terrain version %llu: %u triangles changed (%llu heights) in %.1f ms\n",
+                    static_cast<unsigned long long>(r.terrain_version()), r.triangles(),
+                    static_cast<unsigned long long>(r.heights()), r.seconds() * 1e3);
+    }
     return kOk;
 }
 

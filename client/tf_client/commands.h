@@ -40,6 +40,18 @@ struct Global {
 int Info(const Global& global);
 // TerrainAdmin.Reload: prints what changed.
 int Reload(const Global& global);
+
+// TerrainAdmin.EditTerrain: one edit of the dataset (--dataset, else the default).
+struct EditArgs {
+    double raise = 0, lower = 0, set = 0;  // which one: the option given
+    bool raise_given = false, lower_given = false, set_given = false;
+    bool block = false, unblock = false;
+    std::vector<std::string> disk;     // X Y RADIUS
+    std::vector<std::string> polygon;  // X Y X Y ...
+    double falloff = 0;
+    std::string id;
+};
+int Edit(const Global& global, const EditArgs& args);
 // Exit 0 only when `service` ("" for the whole server) is SERVING.
 int Health(const Global& global, const std::string& service);
 // Points from `coordinates` (X Y pairs) or else `csv` (a file, "-" for stdin).

@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <mutex>
 #include <optional>
-#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -136,13 +135,7 @@ int Follow(const Global& global, const FollowArgs& args) {
             throw InputError("--contacts or --radius: a body stands on one or the other");
         }
         footprint.emplace();
-        // "X Y X Y ..." in one argument or several ("-1" is not an option inside quotes).
-        std::vector<std::string> words;
-        for (const std::string& arg : args.contacts) {
-            std::istringstream in(arg);
-            for (std::string w; in >> w;) words.push_back(w);
-        }
-        for (const Point c : ParsePairs(words)) {
+        for (const Point c : ParsePairs(Words(args.contacts))) {
             v1::Point2& p = *footprint->add_contacts();
             p.set_x(c.x);
             p.set_y(c.y);

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <istream>
 #include <optional>
+#include <sstream>
 
 namespace tf_client {
 namespace {
@@ -78,6 +79,15 @@ std::vector<terrain::client::Point> ReadPoints(const std::string& path) {
     std::ifstream in(path);
     if (!in) throw InputError("cannot open " + path + ": " + std::strerror(errno));
     return ReadStream(in, path);
+}
+
+std::vector<std::string> Words(const std::vector<std::string>& args) {
+    std::vector<std::string> words;
+    for (const std::string& arg : args) {
+        std::istringstream in(arg);
+        for (std::string w; in >> w;) words.push_back(w);
+    }
+    return words;
 }
 
 }  // namespace tf_client

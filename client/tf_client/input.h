@@ -19,6 +19,10 @@ class InputError : public std::runtime_error {
 // naming `what` and the text.
 [[nodiscard]] double ParseNumber(const std::string& text, const std::string& what);
 
+// Every whitespace-separated word of `args`: "X Y X Y" in one quoted argument or several (a
+// quoted "-1" is not taken for an option).
+[[nodiscard]] std::vector<std::string> Words(const std::vector<std::string>& args);
+
 // Coordinates "X Y X Y ..." as points. Throws InputError for an odd count or a bad number.
 [[nodiscard]] std::vector<terrain::client::Point> ParsePairs(const std::vector<std::string>& args);
 

@@ -72,6 +72,27 @@ int main(int argc, char** argv) {
                      "Distance between samples: metres in a geographic frame, else plan units")
         ->required();
 
+    EditArgs edit_args;
+    CLI::App* edit = app.add_subcommand(
+        "edit", "TerrainAdmin.EditTerrain: change the ground of a dataset (an admin token)");
+    edit->add_option("--raise", edit_args.raise, "Raise heights by this much")
+        ->each([&](const std::string&) { edit_args.raise_given = true; });
+    edit->add_option("--lower", edit_args.lower, "Lower heights by this much")
+        ->each([&](const std::string&) { edit_args.lower_given = true; });
+    edit->add_option("--set", edit_args.set, "Set heights to this")->each([&](const std::string&) {
+        edit_args.set_given = true;
+    });
+    edit->add_flag("--block", edit_args.block, "Block the triangles of the region");
+    edit->add_flag("--unblock", edit_args.unblock, "Unblock the triangles of the region");
+    edit->add_option("--disk", edit_args.disk, "The region: a disk, \"X Y RADIUS\" (source CRS)")
+        ->allow_extra_args(false);
+    edit->add_option("--polygon", edit_args.polygon, "The region: a polygon, \"X Y X Y ...\"")
+        ->allow_extra_args(false);
+    edit->add_option("--falloff", edit_args.falloff,
+                     "A disk's change fades to nothing over this distance beyond its radius");
+    edit->add_option("--id", edit_args.id,
+                     "The edit's id: sent again after a failure, it is applied once");
+
     FollowArgs follow_args;
     CLI::App* follow = app.add_subcommand(
         "follow", "Entities walking over the terrain on one Follow stream (random waypoints)");
@@ -116,6 +137,7 @@ int main(int argc, char** argv) {
         if (app.got_subcommand(query)) return Query(global, coordinates, csv);
         if (app.got_subcommand(sample)) return Sample(global, coordinates, spacing);
         if (app.got_subcommand(follow)) return Follow(global, follow_args);
+        if (app.got_subcommand(edit)) return Edit(global, edit_args);
     } catch (const InputError& e) {
         std::fprintf(stderr, "tf-client: %s\n", e.what());
         return kUsageError;

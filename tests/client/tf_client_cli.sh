@@ -1,14 +1,16 @@
 #!/bin/sh
 # tf-client against a tf-server process on the bundled terrain: info, health, query (arguments,
-# CSV file, stdin, frames, datasets), sample, follow --summary and reload answer with exit 0 and
-# the expected output; bad
+# CSV file, stdin, frames, datasets), sample, follow --summary, reload and edit answer with exit 0
+# and the expected output; bad
 # input exits 2 with a one-line message. Usage: tf_client_cli.sh TF_SERVER TF_CLIENT
 set -u
 server=$1
 client=$2
 work=$(mktemp -d)
 log=$work/server.log
-"$server" --listen 127.0.0.1:0 --metrics-listen off --port-file "$work/port" >"$log" 2>&1 &
+mkdir "$work/edits"
+"$server" --listen 127.0.0.1:0 --metrics-listen off --port-file "$work/port" \
+  --edits-dir "$work/edits" >"$log" 2>&1 &
 pid=$!
 cleanup() {
   kill -TERM "$pid" 2>/dev/null
@@ -97,6 +99,23 @@ expect 2 'odd number of coordinates' follow --entities 1 --steps 1 --contacts "2
 expect 2 'one or the other' follow --entities 1 --steps 1 --contacts "2 1" --radius 1
 expect 2 '' --timeout -1 info
 expect 2 '' nonsense
+
+# Edits (last: they change the ground the checks above read): a crater raised, its retry by id
+# applied once, the version in info, a wall blocked; bad edits refused.
+expect 0 '^670000 +4880000 +OK +[0-9.]+' query 670000 4880000
+before=$(awk 'NR == 2 { print $4 }' "$work/out")
+expect 0 '^terrain version 1: [0-9]+ triangles changed' edit --raise 25 --disk "670000 4880000 300" --id crater
+expect 0 '^terrain version 1: edit crater was applied before' edit --raise 25 --disk "670000 4880000 300" --id crater
+expect 0 '^670000 +4880000 +OK +[0-9.]+' query 670000 4880000
+after=$(awk 'NR == 2 { print $4 }' "$work/out")
+awk -v a="$after" -v b="$before" 'BEGIN { exit !(a - b == 25) }' || fail "raised by $after - $before, not 25"
+expect 0 '"terrain_version":2,"triangles":[1-9]' --json edit --block --polygon "669000 4879000 671000 4879000 670000 4881000"
+expect 0 'terrain_version +2' info
+expect 2 'one region' edit --raise 1
+expect 2 'one of --raise' edit --raise 1 --block --disk "0 0 1"
+expect 2 'X Y RADIUS' edit --raise 1 --disk "0 0"
+expect 1 'INVALID_ARGUMENT: EditTerrainRequest: raise and lower take an amount >= 0' edit --raise -1 --disk "670000 4880000 10"
+expect 1 "NOT_FOUND: EditTerrainRequest.dataset: no dataset 'mars'" --dataset mars edit --raise 1 --disk "0 0 1"
 
 [ "$failures" -eq 0 ] && exit 0
 echo "$failures failures; server log:" >&2

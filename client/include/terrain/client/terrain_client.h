@@ -78,6 +78,12 @@ class TerrainClient {
     // TerrainAdmin.Reload: the server rereads its datasets. [Limit: an admin token, or a
     // server without tokens on this machine, else PERMISSION_DENIED]
     [[nodiscard]] v1::ReloadResponse Reload(const CallOptions& options = {}) const;
+    // TerrainAdmin.EditTerrain: changes a dataset's ground; answered once the edit is on disk
+    // and served. Not retried here: give the request an edit_id and send it again after a
+    // failure (an edit id applied before is answered with its version, not applied twice).
+    // [Limit: as Reload; a dataset with an edit log, else FAILED_PRECONDITION]
+    [[nodiscard]] v1::EditTerrainResponse EditTerrain(const v1::EditTerrainRequest& request,
+                                                      const CallOptions& options = {}) const;
     // grpc.health.v1.Health/Check for `service` ("" is the whole server). A service the
     // server does not know throws ClientError NOT_FOUND.
     [[nodiscard]] HealthStatus Health(const std::string& service = "",
