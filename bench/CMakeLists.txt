@@ -27,6 +27,14 @@ target_link_libraries(body-bench PRIVATE terrain::core terrain::tools benchmark:
 target_compile_definitions(body-bench PRIVATE
   TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc")
 
+# edit-bench: a live edit's cost from request to answer, logged and swapped in (Google Benchmark).
+add_executable(edit-bench edit_bench.cpp)
+target_link_libraries(edit-bench PRIVATE terrain_server terrain::prepare terrain::pack
+                      benchmark::benchmark terrain::warnings)
+target_compile_definitions(edit-bench PRIVATE
+  TERRAIN_DEFAULT_GRID="${PROJECT_SOURCE_DIR}/data/default_terrain.asc"
+  TERRAIN_SHARED_DATA="${TERRAIN_SHARED_DATA}")
+
 # server-bench: per-update cost of tf-server, in process (no gRPC) and over a loopback Follow
 # stream with messages of 1, 100 and 1,000 updates.
 add_executable(server-bench server_bench.cpp)

@@ -54,8 +54,10 @@ std::string HeightChecker::CompareBody(const Answer& answer, std::span<const Vec
         if (c.position().x() != at[i].x || c.position().y() != at[i].y) {
             return "contact " + std::to_string(i) + " stands elsewhere";
         }
-        Answer contact{answer.entity_id, answer.sequence,
-                       c.status(),       c.height(),
+        Answer contact{answer.entity_id,
+                       answer.sequence,
+                       c.status(),
+                       c.height(),
                        c.has_triangle() ? c.triangle().triangle() : client::kNoTriangleColumn,
                        c.tests()};
         if (std::string problem = Compare(contact, at[i].x, at[i].y); !problem.empty()) {
@@ -70,7 +72,8 @@ std::string HeightChecker::CompareBody(const Answer& answer, std::span<const Vec
     if (pose.has_value() != body.has_pose()) {
         return body.has_pose() ? "a pose where the contacts give none" : "no pose";
     }
-    if (pose && std::abs(pose->height - body.pose().height()) > 1e-9 * (1 + std::abs(pose->height))) {
+    if (pose &&
+        std::abs(pose->height - body.pose().height()) > 1e-9 * (1 + std::abs(pose->height))) {
         return "pose height " + std::to_string(body.pose().height()) + " where the pack gives " +
                std::to_string(pose->height);
     }

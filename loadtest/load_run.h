@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "latency_histogram.h"
-#include "terrain/types.h"
 #include "terrain/client/channel.h"
+#include "terrain/types.h"
 
 namespace terrain::load {
 

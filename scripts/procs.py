@@ -119,7 +119,8 @@ def build_pack(tf_pack, source, pack):
 
 def binaries(build_dir, names):
     paths = {"tf-server": "server/tf-server", "tf-pack": "loader/tf_pack/tf-pack",
-             "tf-load": "loadtest/tf-load", "tf-bench": "bench/tf-bench"}
+             "tf-load": "loadtest/tf-load", "tf-bench": "bench/tf-bench",
+             "tf-client": "client/tf-client"}
     found = {name: os.path.join(build_dir, paths[name]) for name in names}
     for name, path in found.items():
         if not os.access(path, os.X_OK):

@@ -27,3 +27,10 @@ add_test(NAME soak.quick_run_with_churn_answers_everything_once_in_order
                  --build-dir ${CMAKE_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/soak-quick)
 set_tests_properties(soak.quick_run_with_churn_answers_everything_once_in_order
                      PROPERTIES TIMEOUT 240)
+
+# scripts/edit-kill-loop --short: tf-server killed with SIGKILL 5 times while a client edits its
+# terrain; every answered edit in the replayed terrain, applied once, the log never damaged.
+add_test(NAME edits.kill_loop_loses_no_answered_edit
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/edit_kill_loop.py --short
+                 --build-dir ${CMAKE_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/edit-kill-loop)
+set_tests_properties(edits.kill_loop_loses_no_answered_edit PROPERTIES TIMEOUT 180)
