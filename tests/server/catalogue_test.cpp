@@ -38,19 +38,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct TempFolder {
-    std::string path;
-    explicit TempFolder(
-        const std::string& name = ::testing::UnitTest::GetInstance()->current_test_info()->name()) {
-        path = (fs::temp_directory_path() / ("catalogue_" + name + "_" + std::to_string(getpid())))
-                   .string();
-        fs::remove_all(path);
-        fs::create_directories(path);
-    }
-    ~TempFolder() {
-        std::error_code ignored;
-        fs::remove_all(path, ignored);
-    }
+// A folder of the test's own.
+struct TempFolder : testkit::TempFolder {
+    explicit TempFolder(const std::string& name = "") : testkit::TempFolder("catalogue", name) {}
 };
 
 // A pack of a real DEM, its heights raised by `raise` metres (so that two builds differ).

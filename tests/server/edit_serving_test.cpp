@@ -28,23 +28,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Folder {
-    std::string path;
-    Folder() {
-        path = (fs::temp_directory_path() /
-                ("edits_" +
-                 std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
-                 "_" + std::to_string(getpid())))
-                   .string();
-        fs::remove_all(path);
-        fs::create_directories(path);
-    }
-    ~Folder() {
-        std::error_code ignored;
-        fs::remove_all(path, ignored);
-    }
-};
-
 // The bundled raster as a pack (its mesh layout) in `dir`.
 PreparedTerrain PackOfBundled(const std::string& dir) {
     PrepareOptions options;
@@ -87,13 +70,26 @@ TerrainEdit CoreEdit(const v1::EditTerrainRequest& r) {
     return e;
 }
 
-TEST(EditServingTest, AStreamSeesAnEditFromItsNextAnswerAndANewServerReplaysIt) {
-    Folder folder;
-    const std::string pack = folder.path + "/bundled";
-    const PreparedTerrain base = PackOfBundled(pack);
-    const Bounds b = base.terrain.bounds();
-    const double edge = base.terrain.mean_edge_length();
-    const Vec2 centre{(b.min_x + b.max_x) / 2, (b.min_y + b.max_y) / 2};
+// A pack of the bundled raster in a folder of the test's own, and where its middle is.
+class EditServingTest : public ::testing::Test {
+  protected:
+    EditServingTest()
+        : folder_("edits"),
+          pack(folder_.path + "/bundled"),
+          base(PackOfBundled(pack)),
+          b(base.terrain.bounds()),
+          edge(base.terrain.mean_edge_length()),
+          centre{(b.min_x + b.max_x) / 2, (b.min_y + b.max_y) / 2} {}
+
+    testkit::TempFolder folder_;
+    const std::string pack;
+    const PreparedTerrain base;
+    const Bounds b;
+    const double edge;
+    const Vec2 centre;
+};
+
+TEST_F(EditServingTest, AStreamSeesAnEditFromItsNextAnswerAndANewServerReplaysIt) {
     const v1::EditTerrainRequest raise = Raise(centre, 5 * edge, 30, "crater-1");
     const EditedTerrain want = ApplyEdit(base.terrain, CoreEdit(raise));
     const auto oracle = MakeCoreLocator("brute", want.terrain);
@@ -178,13 +174,7 @@ TEST(EditServingTest, AStreamSeesAnEditFromItsNextAnswerAndANewServerReplaysIt) 
     EXPECT_TRUE(again.repeated_edit()) << "the replayed log keeps the edit ids";
 }
 
-TEST(EditServingTest, AHintFromBeforeAnEditOfItsTriangleIsRefusedAndOthersAreKept) {
-    Folder folder;
-    const std::string pack = folder.path + "/bundled";
-    const PreparedTerrain base = PackOfBundled(pack);
-    const Bounds b = base.terrain.bounds();
-    const double edge = base.terrain.mean_edge_length();
-    const Vec2 centre{(b.min_x + b.max_x) / 2, (b.min_y + b.max_y) / 2};
+TEST_F(EditServingTest, AHintFromBeforeAnEditOfItsTriangleIsRefusedAndOthersAreKept) {
     const Vec2 far{b.min_x + 5 * edge, b.min_y + 5 * edge};
     auto running = Serve(pack);
     auto stub = testkit::StubFor(running->port);
@@ -232,12 +222,7 @@ TEST(EditServingTest, AHintFromBeforeAnEditOfItsTriangleIsRefusedAndOthersAreKep
     EXPECT_EQ(ahead.totals().stale_hints, 2U);
 }
 
-TEST(EditServingTest, ALogsTornTailIsCutOffAndDamageBeforeItIsRefused) {
-    Folder folder;
-    const std::string pack = folder.path + "/bundled";
-    const PreparedTerrain base = PackOfBundled(pack);
-    const Bounds b = base.terrain.bounds();
-    const Vec2 centre{(b.min_x + b.max_x) / 2, (b.min_y + b.max_y) / 2};
+TEST_F(EditServingTest, ALogsTornTailIsCutOffAndDamageBeforeItIsRefused) {
     {
         auto running = Serve(pack);
         v1::EditTerrainResponse r;
@@ -279,7 +264,7 @@ TEST(EditServingTest, ALogsTornTailIsCutOffAndDamageBeforeItIsRefused) {
     }
 }
 
-TEST(EditServingTest, EditsThatCannotBeMadeAreRefusedSayingWhy) {
+TEST(EditRefusalTest, EditsThatCannotBeMadeAreRefusedSayingWhy) {
     // The bundled default terrain prepared at start: no pack, so no log.
     ServerConfig config;
     config.listen_address = "127.0.0.1:0";
@@ -299,7 +284,7 @@ TEST(EditServingTest, EditsThatCannotBeMadeAreRefusedSayingWhy) {
     bad.set_dataset("mars");
     EXPECT_EQ(Edit(running->port, bad, r).error_code(), grpc::StatusCode::NOT_FOUND);
     // With --edits-dir the same terrain takes edits, logged there.
-    Folder folder;
+    const testkit::TempFolder folder("edits");
     config.edits_dir = folder.path;
     auto with_log = BuildServer(config, LoadCatalogue(config));
     const Bounds b = with_log->service->catalogue().Get()->Find("")->terrain.bounds();

@@ -51,20 +51,9 @@ std::shared_ptr<grpc::Channel> Connect(int port) {
 
 using testkit::Update;
 
-// A folder under the test temp dir, unique to the running test and process, removed at the end.
-struct TempFolder {
-    std::string path;
-    TempFolder() {
-        const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        path = ::testing::TempDir() + "server_more_" + info->test_suite_name() + "_" +
-               info->name() + "_" + std::to_string(getpid());
-        std::filesystem::remove_all(path);
-        std::filesystem::create_directories(path);
-    }
-    ~TempFolder() {
-        std::error_code ignored;
-        std::filesystem::remove_all(path, ignored);
-    }
+// A folder of the test's own.
+struct TempFolder : testkit::TempFolder {
+    TempFolder() : testkit::TempFolder("server_more") {}
 };
 
 bool SameBits(double a, double b) {

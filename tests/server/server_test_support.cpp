@@ -1,6 +1,7 @@
 #include "server_test_support.h"
 
 #include <arpa/inet.h>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -120,6 +121,23 @@ const std::string& TestCertificates() {
         return folder;
     }();
     return dir;
+}
+
+TempFolder::TempFolder(const std::string& prefix, const std::string& name) {
+    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    const std::string test =
+        !name.empty() ? name
+                      : std::string(info->test_suite_name()) + "_" + std::string(info->name());
+    path = (std::filesystem::temp_directory_path() /
+            (prefix + "_" + test + "_" + std::to_string(::getpid())))
+               .string();
+    std::filesystem::remove_all(path);
+    std::filesystem::create_directories(path);
+}
+
+TempFolder::~TempFolder() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path, ignored);
 }
 
 std::string TempFile(const std::string& name, const std::string& text) {

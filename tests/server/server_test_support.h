@@ -52,4 +52,14 @@ namespace terrain::server::testkit {
 // Writes `text` to a new temporary file; returns its path.
 [[nodiscard]] std::string TempFile(const std::string& name, const std::string& text);
 
+// A fresh folder in the temp dir, named by `prefix`, the running test (or `name`) and the
+// process, removed with everything in it at the end.
+struct TempFolder {
+    std::string path;
+    explicit TempFolder(const std::string& prefix, const std::string& name = "");
+    ~TempFolder();
+    TempFolder(const TempFolder&) = delete;
+    TempFolder& operator=(const TempFolder&) = delete;
+};
+
 }  // namespace terrain::server::testkit
