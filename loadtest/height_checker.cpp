@@ -9,19 +9,54 @@
 
 namespace terrain::load {
 
-HeightChecker::HeightChecker(const std::string& pack, uint64_t served_pack_id)
+HeightChecker::HeightChecker(const std::string& pack, uint64_t served_pack_id,
+                             uint64_t served_version)
     : pack_(OpenPack(pack)) {
     if (pack_.info.pack_id != served_pack_id) {
         throw std::runtime_error("--check-pack " + pack + " is not the served pack (its id " +
                                  std::to_string(pack_.info.pack_id) + ", served " +
                                  std::to_string(served_pack_id) + ")");
     }
-    locator_ = MakeCoreLocator(NasFor(pack_.terrain), pack_.terrain);
+    if (served_version != 0) {
+        throw std::runtime_error("--check-pack " + pack +
+                                 " holds terrain version 0, and the served dataset has been "
+                                 "edited (version " +
+                                 std::to_string(served_version) +
+                                 "): check against a server on a fresh pack");
+    }
+    auto first = std::make_shared<Version>();
+    first->terrain = pack_.terrain;
+    first->locator = MakeCoreLocator(NasFor(first->terrain), first->terrain);
+    versions_.push_back(std::move(first));
+}
+
+uint64_t HeightChecker::AddEdit(const TerrainEdit& edit) {
+    std::shared_ptr<const Version> latest;
+    {
+        std::lock_guard lock(mutex_);
+        latest = versions_.back();
+    }
+    auto next = std::make_shared<Version>();
+    next->terrain = ApplyEdit(latest->terrain, edit).terrain;
+    next->locator = MakeCoreLocator(NasFor(next->terrain), next->terrain);
+    std::lock_guard lock(mutex_);
+    versions_.push_back(std::move(next));
+    return versions_.size() - 1;
+}
+
+std::shared_ptr<const HeightChecker::Version> HeightChecker::VersionOf(uint64_t version) const {
+    std::lock_guard lock(mutex_);
+    return version < versions_.size() ? versions_[version] : nullptr;
 }
 
 std::string HeightChecker::Compare(const Answer& answer, double x, double y) const {
     if (answer.status == v1::LOCATE_STATUS_BLOCKED) return {};  // depends on the path
-    const LocateResult local = locator_->Locate({x, y});
+    const std::shared_ptr<const Version> version = VersionOf(answer.terrain_version);
+    if (!version) {
+        return "the answer names terrain version " + std::to_string(answer.terrain_version) +
+               ", which no edit made";
+    }
+    const LocateResult local = version->locator->Locate({x, y});
     const bool ok = local.status == LocateStatus::kOk;
     const bool no_ground =
         answer.status == v1::LOCATE_STATUS_OUTSIDE || answer.status == v1::LOCATE_STATUS_NODATA;
@@ -59,7 +94,9 @@ std::string HeightChecker::CompareBody(const Answer& answer, std::span<const Vec
                        c.status(),
                        c.height(),
                        c.has_triangle() ? c.triangle().triangle() : client::kNoTriangleColumn,
-                       c.tests()};
+                       c.tests(),
+                       nullptr,
+                       c.has_triangle() ? c.triangle().terrain_version() : 0};
         if (std::string problem = Compare(contact, at[i].x, at[i].y); !problem.empty()) {
             return "contact " + std::to_string(i) + ": " + problem;
         }

@@ -90,6 +90,13 @@ nlohmann::json ReportJson(const LoadReport& r) {
           {"bin_s", kTimelineBinSeconds},
           {"answers", answers},
           {"max_latency_us", max_latency}}},
+        {"edits",
+         {{"count", r.edits},
+          {"answer_p50_ms", Rounded(Micros(r.edit_answer.Quantile(0.5)) / 1e3, 1e-3)},
+          {"answer_max_ms", Rounded(Micros(r.edit_answer.max()) / 1e3, 1e-3)},
+          {"visible_p50_ms", Rounded(Micros(r.edit_visible.Quantile(0.5)) / 1e3, 1e-3)},
+          {"visible_max_ms", Rounded(Micros(r.edit_visible.max()) / 1e3, 1e-3)},
+          {"never_seen", r.edits_never_seen}}},
         {"correct", r.Correct()},
     };
 }
@@ -132,6 +139,15 @@ std::string FormatTable(const std::string& label, const LoadSpec& spec, const Lo
         out += fmt::format(
             "reconnects {}, updates resent {}, duplicate answers dropped {}, stalled streams {}\n",
             service.reconnects, service.resent, service.dropped_duplicates, service.stalls);
+    }
+    if (service.edits > 0) {
+        out += fmt::format(
+            "edits: {}, answered in p50 {:.2f} ms (max {:.2f}), visible on every stream p50 "
+            "{:.2f} ms (max {:.2f}) after the answer, {} not seen by every stream\n",
+            service.edits, Micros(service.edit_answer.Quantile(0.5)) / 1e3,
+            Micros(service.edit_answer.max()) / 1e3,
+            Micros(service.edit_visible.Quantile(0.5)) / 1e3,
+            Micros(service.edit_visible.max()) / 1e3, service.edits_never_seen);
     }
     if (service.streams_reopened + service.entities_replaced > 0) {
         out += fmt::format("churn: streams reopened {}, entities replaced {}\n",

@@ -17,6 +17,8 @@
 
 #include "height_checker.h"
 #include "terrain/client/follower.h"
+#include "terrain/client/terrain_client.h"
+#include "terrain/edit.h"
 #include "terrain/tools/random_waypoint.h"
 #include "terrain/v1/terrain.grpc.pb.h"
 
@@ -237,6 +239,14 @@ class Stream {
         window_to_ = to;
     }
     void SetChecker(const HeightChecker* checker) { checker_ = checker; }
+    // When this stream first answered from terrain version v or a later one; none if never.
+    [[nodiscard]] std::optional<Clock::time_point> FirstSeen(uint64_t version) {
+        std::lock_guard lock(mutex_);
+        for (const auto& [v, t] : versions_seen_) {
+            if (v >= version) return t;
+        }
+        return std::nullopt;
+    }
     void SetTimelineOrigin(Clock::time_point origin) { timeline_origin_ = origin; }
 
     void AddTo(LoadReport& report) {
@@ -327,6 +337,10 @@ class Stream {
         {
             std::lock_guard lock(mutex_);
             for (const Answer& answer : answers) {
+                if (answer.terrain_version > seen_version_) {
+                    seen_version_ = answer.terrain_version;
+                    versions_seen_.emplace_back(seen_version_, now);
+                }
                 if (const auto p = Record(answer, now, ticks_done))
                     to_check_.push_back({answer, *p});
             }
@@ -452,6 +466,90 @@ class Stream {
     Clock::time_point timeline_origin_ = Clock::time_point::max();
     std::vector<TimelineBin> timeline_;
     std::vector<std::string> mismatch_examples_, error_messages_;
+    uint64_t seen_version_ = 0;  // the newest terrain version answers named
+    std::vector<std::pair<uint64_t, Clock::time_point>> versions_seen_;  // each first seen
+};
+
+// Live edits during a run: every `every_s` an EditTerrain raising or lowering a disk of 20 mean
+// edge lengths at a random place of `box`, each applied to the checker first (so that it knows
+// the version before any answer names it).
+class Editor {
+  public:
+    Editor(const std::string& target, const LoadSpec& spec, const Bounds& box, double edge,
+           HeightChecker& checker, Clock::time_point from, Clock::time_point to)
+        : spec_(spec), box_(box), edge_(edge), checker_(checker) {
+        client::ChannelOptions options;
+        options.security = spec.security;
+        client_ = std::make_unique<client::TerrainClient>(client::MakeChannel(target, options));
+        thread_ = std::thread([this, from, to] { Run(from, to); });
+    }
+    ~Editor() { Join(); }
+    void Join() {
+        if (thread_.joinable()) thread_.join();
+    }
+    // Each edit's version and when its answer came.
+    [[nodiscard]] const std::vector<std::pair<uint64_t, Clock::time_point>>& acks() const {
+        return acks_;
+    }
+    [[nodiscard]] const LatencyHistogram& answer() const { return answer_; }
+    [[nodiscard]] const std::vector<std::string>& errors() const { return errors_; }
+
+  private:
+    void Run(Clock::time_point from, Clock::time_point to) {
+        std::mt19937_64 rng(spec_.seed * 31 + 7);
+        std::uniform_real_distribution<double> ux(box_.min_x, box_.max_x),
+            uy(box_.min_y, box_.max_y);
+        Clock::time_point next = from;
+        for (int k = 0;; ++k) {
+            next += std::chrono::duration_cast<Clock::duration>(
+                std::chrono::duration<double>(spec_.edit_every_s));
+            if (next >= to) return;
+            std::this_thread::sleep_until(next);
+            TerrainEdit edit;
+            edit.operation =
+                k % 2 == 0 ? TerrainEdit::Operation::kRaise : TerrainEdit::Operation::kLower;
+            edit.centre = {ux(rng), uy(rng)};
+            edit.radius = 20 * edge_;
+            edit.falloff = 10 * edge_;
+            edit.amount = 3;
+            const uint64_t version = checker_.AddEdit(edit);
+            v1::EditTerrainRequest request;
+            request.set_operation(k % 2 == 0 ? v1::EditTerrainRequest::RAISE
+                                             : v1::EditTerrainRequest::LOWER);
+            request.mutable_centre()->set_x(edit.centre.x);
+            request.mutable_centre()->set_y(edit.centre.y);
+            request.set_radius(edit.radius);
+            request.set_falloff(edit.falloff);
+            request.set_amount(edit.amount);
+            request.set_edit_id("tf-load-" + std::to_string(spec_.seed) + "-" + std::to_string(k));
+            const Clock::time_point sent = Clock::now();
+            try {
+                const v1::EditTerrainResponse r = client_->EditTerrain(request);
+                const Clock::time_point answered = Clock::now();
+                answer_.Record(answered - sent);
+                acks_.emplace_back(version, answered);
+                if (r.terrain_version() != version) {
+                    errors_.push_back("edit " + std::to_string(k) + " made version " +
+                                      std::to_string(r.terrain_version()) + ", not " +
+                                      std::to_string(version) + " (another client edits?)");
+                    return;
+                }
+            } catch (const std::exception& error) {
+                errors_.push_back(std::string("EditTerrain: ") + error.what());
+                return;
+            }
+        }
+    }
+
+    const LoadSpec& spec_;
+    const Bounds box_;
+    const double edge_;
+    HeightChecker& checker_;
+    std::unique_ptr<client::TerrainClient> client_;
+    std::vector<std::pair<uint64_t, Clock::time_point>> acks_;
+    LatencyHistogram answer_;
+    std::vector<std::string> errors_;
+    std::thread thread_;
 };
 
 v1::GetTerrainInfoResponse AskInfo(const std::string& target,
@@ -496,7 +594,13 @@ LoadReport RunLoad(const std::string& target, const LoadSpec& spec) {
     }
     std::unique_ptr<HeightChecker> checker;
     if (!spec.check_pack.empty() && info.locator() != "null") {
-        checker = std::make_unique<HeightChecker>(spec.check_pack, info.pack_id());
+        checker = std::make_unique<HeightChecker>(spec.check_pack, info.pack_id(),
+                                                  info.terrain_version());
+    }
+    // The null service (the ceiling) has no terrain to edit.
+    const bool editing = spec.edit_every_s > 0 && info.locator() != "null";
+    if (editing && (spec.columns || !checker)) {
+        throw std::runtime_error("edits during a run (--edit-every) need rows and --check-pack");
     }
 
     // A margin keeps walkers off the outer border, where float rounding of a client's
@@ -553,6 +657,11 @@ LoadReport RunLoad(const std::string& target, const LoadSpec& spec) {
         due.emplace(at(phase), s);
     }
     std::vector<Clock::time_point> next_planned(streams.size());
+    std::unique_ptr<Editor> editor;
+    if (editing) {
+        editor = std::make_unique<Editor>(target, spec, box, info.mean_edge_length(), *checker,
+                                          start, window_to);
+    }
     const double cpu_before = CpuSeconds();
     uint64_t sent = 0;
     while (true) {
@@ -594,12 +703,39 @@ LoadReport RunLoad(const std::string& target, const LoadSpec& spec) {
     const Clock::time_point flush_deadline =
         sending_ended + std::chrono::duration_cast<Clock::duration>(
                             std::chrono::duration<double>(spec.flush_timeout_s));
+    if (editor) editor->Join();
     for (auto& s : streams) (void)s->Flush(flush_deadline);
     report.client_cpu_s = CpuSeconds() - cpu_before;
     report.run_s = std::chrono::duration<double>(Clock::now() - run_started).count();
     report.seconds = std::chrono::duration<double>(measured_to - window_from).count();
     for (auto& s : streams) s->Close();  // every callback has run
     for (auto& s : streams) s->AddTo(report);
+    if (editor) {
+        // An edit is visible once every stream has answered from its version or a later one.
+        report.edits = editor->acks().size();
+        report.edit_answer = editor->answer();
+        for (const auto& [version, answered] : editor->acks()) {
+            Clock::time_point last = answered;
+            bool everywhere = true;
+            for (auto& s : streams) {
+                const std::optional<Clock::time_point> seen = s->FirstSeen(version);
+                if (!seen) {
+                    everywhere = false;
+                    break;
+                }
+                last = std::max(last, *seen);
+            }
+            if (everywhere) {
+                report.edit_visible.Record(last - answered);
+            } else {
+                ++report.edits_never_seen;
+            }
+        }
+        for (const std::string& e : editor->errors()) {
+            ++report.errors;
+            report.error_messages.push_back(e);
+        }
+    }
     const uint64_t delivered = report.answered - report.duplicates - report.unknown_entities;
     report.lost = report.sent - std::min(report.sent, delivered);
     report.throughput_per_s =

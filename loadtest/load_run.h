@@ -34,6 +34,10 @@ struct LoadSpec {
     // Bodies (rows only): every entity a body on these contact points (metres, x forward along
     // its travel, y to its left), heading where it goes. Empty: points.
     std::vector<Vec2> contacts{};
+    // Live edits during the run (rows and a check pack): every this many seconds an EditTerrain
+    // raises or lowers a disk at a random place; the checker applies each edit too and checks
+    // every answer against the terrain version it names. 0: none.
+    double edit_every_s = 0;
     double duration_s = 10;    // sending time, warm-up included ...
     uint64_t max_updates = 0;  // ... or stop after this many updates sent (0: no count)
     double warmup_s = 1;       // ticks scheduled in the first seconds count for correctness only
@@ -85,6 +89,11 @@ struct LoadReport {
     double run_s = 0;          // wall time of the run: streams opened to last answer
     double origin_unix_s = 0;  // when bin 0 of the timeline starts (the sending's start)
     std::vector<TimelineBin> timeline;
+    // Live edits: how many, each one's round trip (sent to answered), and from its answer until
+    // every stream had answered from its version or a later one.
+    uint64_t edits = 0;
+    LatencyHistogram edit_answer, edit_visible;
+    uint64_t edits_never_seen = 0;  // by some stream before the run ended
 
     [[nodiscard]] bool Correct() const {
         return lost == 0 && duplicates == 0 && out_of_order == 0 && unknown_entities == 0 &&

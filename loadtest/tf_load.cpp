@@ -51,6 +51,9 @@ int main(int argc, char** argv) {
                    "metres, x forward along its travel, y to its left (rows only)")
         ->delimiter(' ')
         ->allow_extra_args(false);
+    app.add_option("--edit-every", spec.edit_every_s,
+                   "Edit the terrain every this many seconds (EditTerrain, an admin token): each "
+                   "answer is checked against the version it names (rows, --check-pack)");
     app.add_option("--duration", spec.duration_s, "Seconds of sending, warm-up included")
         ->capture_default_str();
     app.add_option("--count", count, "Stop after this many updates sent (instead of --duration)");

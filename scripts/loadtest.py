@@ -9,6 +9,9 @@ Scenarios (each run by tf-load against the null service first, then against the 
               the same host at 40 Hz (4M updates/s) with its messages as packed columns
   vehicles    2,000 cars at 30 Hz over 20 streams, each a body on 4 wheels (every wheel's
               ground and the resting pose checked)
+  crowd-edits the crowd with an edit of the terrain every second (a disk raised or lowered),
+              every checked answer against the terrain version it names; the edits' answer
+              time and how long until every stream answered from them
   crowd-mtls  the crowd against the same service over TLS with client certificates and a
               token (plaintext first, then secure, in one run: the price of security)
   saturation  the crowd's shape (rows) and the simulation host's (packed columns) at rising
@@ -49,6 +52,9 @@ SCENARIOS = [
     ("vehicles", "Vehicles: 2,000 cars on 4 wheels at 30 Hz over 20 streams",
      ["--entities", "2000", "--streams", "20", "--rate", "30", "--batch", "100",
       "--speed", "15", "--contacts", "1.35 0.8 1.35 -0.8 -1.35 0.8 -1.35 -0.8"]),
+    ("crowd-edits", "Crowd with a terrain edit every second, answers checked by version",
+     ["--entities", "10000", "--streams", "100", "--rate", "30", "--batch", "100",
+      "--speed", "1.5", "--edit-every", "1"]),
 ]
 # The saturation ramps: name, what, tf-load arguments, the first rate (Hz per entity), and the
 # p99 a step must stay under (with 95% of the offered rate answered and every answer right). A
@@ -351,8 +357,8 @@ def main():
     parser.add_argument("--quick", action="store_true",
                         help="3 s runs and a short ramp (about 2 minutes)")
     parser.add_argument("--only", help="comma-separated scenario names (vr-room, crowd, "
-                                       "sim-host, sim-host-columns, vehicles, crowd-mtls, "
-                                       "saturation)")
+                                       "sim-host, sim-host-columns, vehicles, crowd-edits, "
+                                       "crowd-mtls, saturation)")
     parser.add_argument("--time-limit", type=float, default=1800,
                         help="stop everything after this many seconds (default 1800)")
     options = parser.parse_args()

@@ -2,7 +2,8 @@
 # The short load test of the suite, correctness only (no timings): tf-server on a pack of the
 # bundled DEM and the null service beside it; tf-load against both, open loop and closed loop,
 # must find every update answered once, in order, and the sampled heights equal to the pack's.
-# The same with columnar messages (--wire columns), and vehicles (bodies on four wheels) with churn.
+# The same with columnar messages (--wire columns), vehicles (bodies on four wheels) with churn,
+# and edits of the terrain during a run.
 # Then tf-load's own errors: an unreachable server and a check pack that is not the served one.
 set -u
 tf_server=$1 tf_pack=$2 tf_load=$3 terrain=$4
@@ -68,6 +69,14 @@ sys.exit(not (d["spec"]["wire"] == "columns" and d["service"]["correct"] and
 sys.exit(not (d["spec"]["body_contacts"] == 4 and s["correct"] and d["ceiling"]["correct"] and
               s["checked"] > 1000 and s["streams_reopened"] > 0 and s["entities_replaced"] > 0))' \
   "$work/vehicles.json" || fail "vehicles: not correct, unchecked or no churn: $(cat "$work/vehicles.json")"
+# Edits every half second during a run: every checked answer against the version it names.
+"$tf_load" --server 127.0.0.1:"$service" --entities 300 --streams 6 --rate 30 --batch 50 \
+  --duration 3 --warmup 0 --edit-every 0.5 --check-pack "$work/pack" --check-every 3 \
+  --json >"$work/edits.json" || fail "edits: $(cat "$work/edits.json")"
+/usr/bin/python3 -c 'import json, sys; s = json.load(open(sys.argv[1]))["service"]
+sys.exit(not (s["correct"] and s["checked"] > 1000 and s["edits"]["count"] >= 4 and
+              s["edits"]["never_seen"] <= 1))' "$work/edits.json" ||
+  fail "edits: not correct, unchecked or unseen: $(cat "$work/edits.json")"
 out=$("$tf_load" --server 127.0.0.1:"$service" --contacts "2 1 2 -1" --entities 4 --streams 1 \
   --count 8 2>&1) && fail "a two-wheeled body passed"
 echo "$out" | grep -q 'two contacts' || fail "two contacts: $out"
