@@ -233,11 +233,14 @@ void Follower::Impl::PrepareHintsLocked(v1::FollowRequest& message, uint64_t str
 }
 
 // As PrepareHintsLocked; one pack id per message, so a hint of another terrain than the first
-// hint's (a reload between two answers) is left out: the server would refuse it anyway.
+// hint's (a reload between two answers) is left out: the server would refuse it anyway. One
+// terrain version per message too: the oldest of its hints' (an older salt is only stricter).
 void Follower::Impl::PrepareColumnHintsLocked(Outgoing& message, uint64_t stream_id) {
     v1::EntityColumns& columns = *message.request.mutable_columns();
     columns.clear_hint_triangle();
     columns.clear_hint_pack_id();
+    columns.clear_hint_terrain_version();
+    bool versioned = false;
     const int rows = columns.entity_id_size();
     for (int i = 0; i < rows; ++i) {
         Entity& entity = *message.entities[static_cast<size_t>(i)];
@@ -248,6 +251,11 @@ void Follower::Impl::PrepareColumnHintsLocked(Outgoing& message, uint64_t stream
             }
             if (entity.hint->pack_id() == columns.hint_pack_id()) {
                 columns.set_hint_triangle(i, entity.hint->triangle());
+                const uint64_t version = entity.hint->terrain_version();
+                if (!versioned || version < columns.hint_terrain_version()) {
+                    columns.set_hint_terrain_version(version);
+                    versioned = true;
+                }
             }
         }
         entity.stream = stream_id;
@@ -346,6 +354,7 @@ void Follower::Impl::OnColumnResponse(const v1::FollowResponse& response) {
                     if (!entity.hint) entity.hint.emplace();
                     entity.hint->set_pack_id(ground.pack_id());
                     entity.hint->set_triangle(ground.triangle(i));
+                    entity.hint->set_terrain_version(response.terrain_version());
                 }
             }
             delivered = static_cast<uint64_t>(rows) - stale.size();

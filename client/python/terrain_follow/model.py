@@ -37,17 +37,21 @@ class HealthStatus(enum.IntEnum):
 
 
 class TriangleRef(NamedTuple):
-    """One triangle of one terrain build (pack_id is TerrainInfo.pack_id)."""
+    """One triangle of one terrain build (pack_id is TerrainInfo.pack_id), named by an answer of
+    terrain version `terrain_version` (the hint's salt: an edit of the triangle after it makes
+    the server locate the entity afresh instead)."""
 
     pack_id: int
     triangle: int
+    terrain_version: int = 0
 
     @classmethod
     def from_proto(cls, m: "terrain_pb2.TriangleRef") -> "TriangleRef":
-        return cls(m.pack_id, m.triangle)
+        return cls(m.pack_id, m.triangle, m.terrain_version)
 
     def to_proto(self) -> "terrain_pb2.TriangleRef":
-        return terrain_pb2.TriangleRef(pack_id=self.pack_id, triangle=self.triangle)
+        return terrain_pb2.TriangleRef(pack_id=self.pack_id, triangle=self.triangle,
+                                       terrain_version=self.terrain_version)
 
 
 class Vector3(NamedTuple):
