@@ -12,7 +12,8 @@ namespace terrain::server {
 namespace {
 
 constexpr size_t kMaxEditId = 128;
-constexpr size_t kMaxPolygonVertices = 10'000;
+// A polygon's vertices are tested against every vertex in its reach: a bound on an edit's CPU.
+constexpr size_t kMaxPolygonVertices = 1'000;
 
 grpc::Status Invalid(const std::string& why) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "EditTerrainRequest: " + why};

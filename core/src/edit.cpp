@@ -24,6 +24,10 @@ bool InPolygon(const std::vector<Vec2>& polygon, Vec2 p) {
 
 bool Finite(Vec2 p) { return std::isfinite(p.x) && std::isfinite(p.y); }
 
+bool Within(const Bounds& b, Vec2 p) {
+    return p.x >= b.min_x && p.x <= b.max_x && p.y >= b.min_y && p.y <= b.max_y;
+}
+
 bool ChangesHeights(TerrainEdit::Operation op) {
     return op == TerrainEdit::Operation::kSet || op == TerrainEdit::Operation::kRaise ||
            op == TerrainEdit::Operation::kLower;
@@ -61,9 +65,12 @@ void EditMesh(const Terrain& base, const TerrainEdit& edit, EditedTerrain& out,
     if (ChangesHeights(edit.operation)) {
         storage->vertices.assign(old.vertices, old.vertices + old.vertex_count);
         std::vector<bool> changed(old.vertex_count, false);
+        const Bounds reach = edit.Reach();
         for (uint32_t v = 0; v < old.vertex_count; ++v) {
             MeshVertex& vertex = storage->vertices[v];
-            const double w = edit.Weight(frame.ToWorld(vertex.xy.x, vertex.xy.y));
+            const Vec2 p = frame.ToWorld(vertex.xy.x, vertex.xy.y);
+            if (!Within(reach, p)) continue;  // a compare before the region's own test
+            const double w = edit.Weight(p);
             if (!(w > 0)) continue;
             const float z = Edited(edit, vertex.z, w);
             if (z == vertex.z) continue;
@@ -79,6 +86,7 @@ void EditMesh(const Terrain& base, const TerrainEdit& edit, EditedTerrain& out,
         tables.vertices = storage->vertices.data();
     } else {
         const bool block = edit.operation == TerrainEdit::Operation::kBlock;
+        const Bounds reach = edit.Reach();
         storage->attributes.assign(old.attributes, old.attributes + old.triangle_count);
         bool any_blocked = false;
         for (TriangleId t = 0; t < old.triangle_count; ++t) {
@@ -88,7 +96,7 @@ void EditMesh(const Terrain& base, const TerrainEdit& edit, EditedTerrain& out,
                 for (int i = 0; i < 3; ++i) c[i] = mesh.corner(t, i);
                 const Vec2 centroid = frame.ToWorld((double(c[0].x) + c[1].x + c[2].x) / 3,
                                                     (double(c[0].y) + c[1].y + c[2].y) / 3);
-                if (a.blocked() != block && edit.Weight(centroid) > 0) {
+                if (a.blocked() != block && Within(reach, centroid) && edit.Weight(centroid) > 0) {
                     a = TriangleAttributes::Make(block, a.material());
                     touched.push_back(t);
                 }
@@ -117,9 +125,22 @@ void EditGrid(const GridSurface& grid, const TerrainEdit& edit, EditedTerrain& o
         }
     };
     if (ChangesHeights(edit.operation)) {
-        for (uint32_t r = 0; r < t.rows; ++r) {
+        // Only the samples in the region's reach (a margin of a sample for rounding).
+        const Bounds reach = edit.Reach();
+        auto span = [](double lo, double hi, double origin, double first, double step,
+                       uint32_t count) {
+            double a = (lo - origin) / step - first, b = (hi - origin) / step - first;
+            if (a > b) std::swap(a, b);
+            const double last = double(count) - 1;
+            return std::pair<uint32_t, uint32_t>(
+                static_cast<uint32_t>(std::clamp(std::floor(a) - 1, 0.0, last)),
+                static_cast<uint32_t>(std::clamp(std::ceil(b) + 1, 0.0, last)));
+        };
+        const auto [c0, c1] = span(reach.min_x, reach.max_x, t.x0, t.first_column, t.dx, t.columns);
+        const auto [r0, r1] = span(reach.min_y, reach.max_y, t.y0, t.first_row, t.dy, t.rows);
+        for (uint32_t r = r0; r <= r1; ++r) {
             const double y = t.y0 + double(t.first_row + r) * t.dy;
-            for (uint32_t c = 0; c < t.columns; ++c) {
+            for (uint32_t c = c0; c <= c1; ++c) {
                 float& z = t.heights[size_t{r} * t.columns + c];
                 if (std::isnan(z)) continue;  // a void stays a void
                 const double w = edit.Weight({t.x0 + double(t.first_column + c) * t.dx, y});
@@ -192,6 +213,21 @@ std::string TerrainEdit::Problem() const {
         return "raise and lower take an amount >= 0";
     }
     return "";
+}
+
+Bounds TerrainEdit::Reach() const {
+    if (polygon.empty()) {
+        const double r = radius + falloff;
+        return {centre.x - r, centre.y - r, centre.x + r, centre.y + r};
+    }
+    Bounds b{polygon[0].x, polygon[0].y, polygon[0].x, polygon[0].y};
+    for (const Vec2 p : polygon) {
+        b.min_x = std::min(b.min_x, p.x);
+        b.min_y = std::min(b.min_y, p.y);
+        b.max_x = std::max(b.max_x, p.x);
+        b.max_y = std::max(b.max_y, p.y);
+    }
+    return b;
 }
 
 double TerrainEdit::Weight(Vec2 p) const {

@@ -31,6 +31,8 @@ struct TerrainEdit {
     // How much of the change applies at p: 1 inside the region, fading to 0 across a disk's
     // falloff, 0 beyond.
     [[nodiscard]] double Weight(Vec2 p) const;
+    // The rectangle outside which Weight is 0.
+    [[nodiscard]] Bounds Reach() const;
 };
 
 struct EditedTerrain {
