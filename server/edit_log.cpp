@@ -111,6 +111,7 @@ EditLog::EditLog(std::string path, uint64_t pack_id, std::vector<v1::LoggedEdit>
         at += kRecordHeaderBytes + length;
     }
     bytes_ = at;
+    exists_ = true;
     fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
     if (fd_ >= 0 && at < data.size()) {
         // Cut the torn record off, so that the next append follows the last whole one.
@@ -150,7 +151,12 @@ void EditLog::Create() {
 }
 
 void EditLog::Append(const v1::LoggedEdit& record) {
-    if (fd_ < 0) Create();
+    if (fd_ < 0) {
+        // A log that exists and cannot be opened for writing is never replaced: its records
+        // are edits already answered.
+        if (exists_) throw EditLogError(Errno("cannot open for appending", path_));
+        Create();
+    }
     std::string payload;
     if (!record.SerializeToString(&payload) || payload.size() > kMaxRecordBytes) {
         throw EditLogError("edit log " + path_ + ": an edit too large to log");

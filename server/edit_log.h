@@ -45,7 +45,8 @@ class EditLog {
     const std::string path_;
     const uint64_t pack_id_;
     int fd_ = -1;
-    uint64_t bytes_ = 0;  // the file's length after its last whole record
+    bool exists_ = false;  // the file was there at open (Create must not replace it)
+    uint64_t bytes_ = 0;   // the file's length after its last whole record
 };
 
 }  // namespace terrain::server
