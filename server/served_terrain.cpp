@@ -17,10 +17,10 @@
 #include "terrain/locators.h"
 #include "terrain/mesh_builder.h"
 #include "terrain/text_safety.h"
+#include "terrain_edits.h"
 
 #if TERRAIN_SERVER_READERS
 #include "terrain/prepare.h"
-#include "terrain_edits.h"
 #endif
 
 namespace terrain::server {
