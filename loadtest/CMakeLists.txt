@@ -3,7 +3,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(spdlog CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 
-add_library(terrain_load STATIC height_checker.cpp latency_histogram.cpp load_run.cpp
+add_library(terrain_load STATIC height_checker.cpp latency_histogram.cpp load_editor.cpp load_run.cpp
             load_report_format.cpp)
 target_include_directories(terrain_load PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terrain_load PUBLIC terrain::client terrain::core terrain::tools terrain::pack

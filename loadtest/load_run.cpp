@@ -16,9 +16,8 @@
 #include <thread>
 
 #include "height_checker.h"
+#include "load_editor.h"
 #include "terrain/client/follower.h"
-#include "terrain/client/terrain_client.h"
-#include "terrain/edit.h"
 #include "terrain/tools/random_waypoint.h"
 #include "terrain/v1/terrain.grpc.pb.h"
 
@@ -468,88 +467,6 @@ class Stream {
     std::vector<std::string> mismatch_examples_, error_messages_;
     uint64_t seen_version_ = 0;  // the newest terrain version answers named
     std::vector<std::pair<uint64_t, Clock::time_point>> versions_seen_;  // each first seen
-};
-
-// Live edits during a run: every `every_s` an EditTerrain raising or lowering a disk of 20 mean
-// edge lengths at a random place of `box`, each applied to the checker first (so that it knows
-// the version before any answer names it).
-class Editor {
-  public:
-    Editor(const std::string& target, const LoadSpec& spec, const Bounds& box, double edge,
-           HeightChecker& checker, Clock::time_point from, Clock::time_point to)
-        : spec_(spec), box_(box), edge_(edge), checker_(checker) {
-        client::ChannelOptions options;
-        options.security = spec.security;
-        client_ = std::make_unique<client::TerrainClient>(client::MakeChannel(target, options));
-        thread_ = std::thread([this, from, to] { Run(from, to); });
-    }
-    ~Editor() { Join(); }
-    void Join() {
-        if (thread_.joinable()) thread_.join();
-    }
-    // Each edit's version and when its answer came.
-    [[nodiscard]] const std::vector<std::pair<uint64_t, Clock::time_point>>& acks() const {
-        return acks_;
-    }
-    [[nodiscard]] const LatencyHistogram& answer() const { return answer_; }
-    [[nodiscard]] const std::vector<std::string>& errors() const { return errors_; }
-
-  private:
-    void Run(Clock::time_point from, Clock::time_point to) {
-        std::mt19937_64 rng(spec_.seed * 31 + 7);
-        std::uniform_real_distribution<double> ux(box_.min_x, box_.max_x),
-            uy(box_.min_y, box_.max_y);
-        Clock::time_point next = from;
-        for (int k = 0;; ++k) {
-            next += std::chrono::duration_cast<Clock::duration>(
-                std::chrono::duration<double>(spec_.edit_every_s));
-            if (next >= to) return;
-            std::this_thread::sleep_until(next);
-            TerrainEdit edit;
-            edit.operation =
-                k % 2 == 0 ? TerrainEdit::Operation::kRaise : TerrainEdit::Operation::kLower;
-            edit.centre = {ux(rng), uy(rng)};
-            edit.radius = 20 * edge_;
-            edit.falloff = 10 * edge_;
-            edit.amount = 3;
-            const uint64_t version = checker_.AddEdit(edit);
-            v1::EditTerrainRequest request;
-            request.set_operation(k % 2 == 0 ? v1::EditTerrainRequest::RAISE
-                                             : v1::EditTerrainRequest::LOWER);
-            request.mutable_centre()->set_x(edit.centre.x);
-            request.mutable_centre()->set_y(edit.centre.y);
-            request.set_radius(edit.radius);
-            request.set_falloff(edit.falloff);
-            request.set_amount(edit.amount);
-            request.set_edit_id("tf-load-" + std::to_string(spec_.seed) + "-" + std::to_string(k));
-            const Clock::time_point sent = Clock::now();
-            try {
-                const v1::EditTerrainResponse r = client_->EditTerrain(request);
-                const Clock::time_point answered = Clock::now();
-                answer_.Record(answered - sent);
-                acks_.emplace_back(version, answered);
-                if (r.terrain_version() != version) {
-                    errors_.push_back("edit " + std::to_string(k) + " made version " +
-                                      std::to_string(r.terrain_version()) + ", not " +
-                                      std::to_string(version) + " (another client edits?)");
-                    return;
-                }
-            } catch (const std::exception& error) {
-                errors_.push_back(std::string("EditTerrain: ") + error.what());
-                return;
-            }
-        }
-    }
-
-    const LoadSpec& spec_;
-    const Bounds box_;
-    const double edge_;
-    HeightChecker& checker_;
-    std::unique_ptr<client::TerrainClient> client_;
-    std::vector<std::pair<uint64_t, Clock::time_point>> acks_;
-    LatencyHistogram answer_;
-    std::vector<std::string> errors_;
-    std::thread thread_;
 };
 
 v1::GetTerrainInfoResponse AskInfo(const std::string& target,
