@@ -61,7 +61,7 @@ RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libabsl20220623 libbullet3.24 libembree3-3 libfmt9 libgmp10 libgrpc++1.51 libgrpc29 \
       libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libprotobuf32 libspdlog1.10 \
-      libcpp-httplib0.11 libproj25 libssl3 libstdc++6 libxxhash0 \
+      libcpp-httplib0.11 libhiredis0.14 libproj25 libssl3 libstdc++6 libxxhash0 \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /var/log/*
 
 RUN groupadd --system --gid 10001 terrain \

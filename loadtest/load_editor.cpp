@@ -1,10 +1,29 @@
 #include "load_editor.h"
 
 #include <random>
+#include <thread>
 
+#include "terrain/client/client_error.h"
 #include "terrain/edit.h"
 
 namespace terrain::load {
+
+v1::EditTerrainResponse Editor::Send(const v1::EditTerrainRequest& request) {
+    // A replica killed or behind: the same edit id again, through the balancer to another
+    // replica; the id makes the retry apply once.
+    constexpr int kAttempts = 50;
+    for (int attempt = 1;; ++attempt) {
+        try {
+            return client_->EditTerrain(request);
+        } catch (const client::ClientError& error) {
+            const bool transient = error.code() == grpc::StatusCode::UNAVAILABLE ||
+                                   error.code() == grpc::StatusCode::DEADLINE_EXCEEDED;
+            if (!transient || attempt == kAttempts) throw;
+            ++retries_;
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+    }
+}
 
 void Editor::Run(Clock::time_point from, Clock::time_point to) {
     std::mt19937_64 rng(spec_.seed * 31 + 7);
@@ -34,7 +53,7 @@ void Editor::Run(Clock::time_point from, Clock::time_point to) {
         request.set_edit_id("tf-load-" + std::to_string(spec_.seed) + "-" + std::to_string(k));
         const Clock::time_point sent = Clock::now();
         try {
-            const v1::EditTerrainResponse r = client_->EditTerrain(request);
+            const v1::EditTerrainResponse r = Send(request);
             const Clock::time_point answered = Clock::now();
             answer_.Record(answered - sent);
             acks_.emplace_back(version, answered);

@@ -42,9 +42,12 @@ class Editor {
     }
     [[nodiscard]] const LatencyHistogram& answer() const { return answer_; }
     [[nodiscard]] const std::vector<std::string>& errors() const { return errors_; }
+    // Edits sent again under their id after UNAVAILABLE or DEADLINE_EXCEEDED (a replica gone).
+    [[nodiscard]] uint64_t retries() const { return retries_; }
 
   private:
     void Run(Clock::time_point from, Clock::time_point to);
+    [[nodiscard]] v1::EditTerrainResponse Send(const v1::EditTerrainRequest& request);
 
     const LoadSpec& spec_;
     const Bounds box_;
@@ -54,6 +57,7 @@ class Editor {
     std::vector<std::pair<uint64_t, Clock::time_point>> acks_;
     LatencyHistogram answer_;
     std::vector<std::string> errors_;
+    uint64_t retries_ = 0;
     std::thread thread_;
 };
 

@@ -77,6 +77,7 @@ nlohmann::json ReportJson(const LoadReport& r) {
         {"checked", r.checked},
         {"mismatches", r.mismatches},
         {"mismatch_examples", r.mismatch_examples},
+        {"version_regressions", r.version_regressions},
         {"reconnects", r.reconnects},
         {"resent", r.resent},
         {"dropped_duplicates", r.dropped_duplicates},
@@ -96,7 +97,8 @@ nlohmann::json ReportJson(const LoadReport& r) {
           {"answer_max_ms", Rounded(Micros(r.edit_answer.max()) / 1e3, 1e-3)},
           {"visible_p50_ms", Rounded(Micros(r.edit_visible.Quantile(0.5)) / 1e3, 1e-3)},
           {"visible_max_ms", Rounded(Micros(r.edit_visible.max()) / 1e3, 1e-3)},
-          {"never_seen", r.edits_never_seen}}},
+          {"never_seen", r.edits_never_seen},
+          {"retries", r.edit_retries}}},
         {"correct", r.Correct()},
     };
 }

@@ -114,11 +114,16 @@ class Stream {
             ++errors_;
             error_messages_.push_back(status.error_message());
         };
+        // A reopened stream starts from the newest version this one saw.
+        client::FollowerOptions options = FollowerOptionsOf(spec_);
+        {
+            std::lock_guard lock(mutex_);
+            options.min_terrain_version = seen_version_;
+        }
         if (spec_.columns) {
             follower_ = std::make_unique<client::Follower>(
                 OwnConnection(target, spec_.security),
-                [this](const client::ColumnAnswer& a) { OnColumns(a); }, FollowerOptionsOf(spec_),
-                on_error);
+                [this](const client::ColumnAnswer& a) { OnColumns(a); }, options, on_error);
         } else {
             follower_ = std::make_unique<client::Follower>(
                 OwnConnection(target, spec_.security),
@@ -126,7 +131,7 @@ class Stream {
                     const Answer answer = Answer::Of(r);
                     OnAnswers(std::span(&answer, 1));
                 },
-                FollowerOptionsOf(spec_), on_error);
+                options, on_error);
         }
         if (spec_.stream_lifetime_s > 0) {
             std::exponential_distribution<double> lifetime(1.0 / spec_.stream_lifetime_s);
@@ -269,6 +274,7 @@ class Stream {
         }
         report.checked += checked_;
         report.mismatches += mismatches_;
+        report.version_regressions += version_regressions_;
         for (const std::string& m : mismatch_examples_) {
             if (report.mismatch_examples.size() < 5) report.mismatch_examples.push_back(m);
         }
@@ -339,6 +345,9 @@ class Stream {
                 if (answer.terrain_version > seen_version_) {
                     seen_version_ = answer.terrain_version;
                     versions_seen_.emplace_back(seen_version_, now);
+                } else if (answer.terrain_version < seen_version_) {
+                    // Older ground than this stream was answered from (a replica behind).
+                    ++version_regressions_;
                 }
                 if (const auto p = Record(answer, now, ticks_done))
                     to_check_.push_back({answer, *p});
@@ -465,7 +474,8 @@ class Stream {
     Clock::time_point timeline_origin_ = Clock::time_point::max();
     std::vector<TimelineBin> timeline_;
     std::vector<std::string> mismatch_examples_, error_messages_;
-    uint64_t seen_version_ = 0;  // the newest terrain version answers named
+    uint64_t seen_version_ = 0;         // the newest terrain version answers named
+    uint64_t version_regressions_ = 0;  // answers naming an older one after it
     std::vector<std::pair<uint64_t, Clock::time_point>> versions_seen_;  // each first seen
 };
 
@@ -631,6 +641,7 @@ LoadReport RunLoad(const std::string& target, const LoadSpec& spec) {
         // An edit is visible once every stream has answered from its version or a later one.
         report.edits = editor->acks().size();
         report.edit_answer = editor->answer();
+        report.edit_retries = editor->retries();
         for (const auto& [version, answered] : editor->acks()) {
             Clock::time_point last = answered;
             bool everywhere = true;

@@ -81,6 +81,9 @@ struct LoadReport {
     uint64_t stalls = 0;                                   // streams cancelled for answer_timeout_s
     uint64_t tests = 0;  // point-in-triangle tests reported by the answers
     uint64_t checked = 0, mismatches = 0;
+    // Answers from an older terrain version than their stream was answered from before (a
+    // failover to a replica behind the edit feed, had the floor not refused it).
+    uint64_t version_regressions = 0;
     std::vector<std::string> mismatch_examples;
     uint64_t errors = 0;  // streams failed (follower gave up) and invalid positions
     std::vector<std::string> error_messages;
@@ -94,10 +97,11 @@ struct LoadReport {
     uint64_t edits = 0;
     LatencyHistogram edit_answer, edit_visible;
     uint64_t edits_never_seen = 0;  // by some stream before the run ended
+    uint64_t edit_retries = 0;      // edits sent again under their id (a replica gone)
 
     [[nodiscard]] bool Correct() const {
         return lost == 0 && duplicates == 0 && out_of_order == 0 && unknown_entities == 0 &&
-               mismatches == 0 && errors == 0;
+               mismatches == 0 && errors == 0 && version_regressions == 0;
     }
 };
 

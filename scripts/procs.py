@@ -42,10 +42,10 @@ def log(prefix, message):
 
 
 class Server:
-    """A tf-server process on 127.0.0.1, port 0: the port it bound is read from its port file
-    (--port-file, written once it listens)."""
+    """A tf-server process on `listen` (127.0.0.1, port 0 by default): the port it bound is read
+    from its port file (--port-file, written once it listens)."""
 
-    def __init__(self, binary, pack, log_path, locator="nas", extra=()):
+    def __init__(self, binary, pack, log_path, locator="nas", extra=(), listen="127.0.0.1:0"):
         self.log_path = log_path
         self.log = open(log_path, "w")
         self.locator = locator
@@ -53,7 +53,7 @@ class Server:
         if os.path.exists(port_file):
             os.unlink(port_file)
         self.process = subprocess.Popen(
-            [binary, "--pack", pack, "--locator", locator, "--listen", "127.0.0.1:0",
+            [binary, "--pack", pack, "--locator", locator, "--listen", listen,
              "--port-file", port_file, "--metrics-listen", "off", "--log-level", "info", *extra],
             stdout=self.log, stderr=subprocess.STDOUT)
         self.port = None
@@ -159,3 +159,43 @@ def git_commit(repo):
         return short, bool(status.strip())
     except (OSError, subprocess.CalledProcessError):
         return "unknown", False
+
+
+class Redis:
+    """A redis-server of the caller's on a free loopback port, its files in `work`, every write
+    fsync'd (appendfsync always): the edit feed of replicas (tf-server --edit-feed)."""
+
+    def __init__(self, work, binary=None):
+        import shutil
+        import socket
+        binary = binary or shutil.which("redis-server") or "/usr/bin/redis-server"
+        if not os.access(binary, os.X_OK):
+            raise Failure(f"redis-server not found ({binary}); scripts/setup installs it")
+        os.makedirs(work, exist_ok=True)
+        self.port = free_port()
+        self.process = subprocess.Popen(
+            [binary, "--port", str(self.port), "--bind", "127.0.0.1", "--dir", work,
+             "--appendonly", "yes", "--appendfsync", "always", "--save", "",
+             "--logfile", os.path.join(work, "redis.log")],
+            stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise Failure(f"redis-server exited {self.process.returncode}")
+            try:
+                socket.create_connection(("127.0.0.1", self.port), timeout=0.2).close()
+                break
+            except OSError:
+                time.sleep(0.05)
+        else:
+            raise Failure("redis-server did not listen")
+        self.url = f"redis://127.0.0.1:{self.port}"
+
+    def stop(self):
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()

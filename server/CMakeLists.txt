@@ -8,6 +8,7 @@ find_package(absl CONFIG REQUIRED)  # gRPC's own: its mutexes' settings
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # the HTTP API
+pkg_check_modules(HIREDIS REQUIRED IMPORTED_TARGET hiredis)  # --edit-feed (Redis streams)
 # Off: tf-server reads packs and ESRI ASCII grids only, without GDAL (the container image, whose
 # packs tf-pack builds); --terrain of any other input then says so.
 option(TERRAIN_SERVER_READERS "tf-server prepares any tf-pack input at start (links GDAL)" ON)
@@ -20,6 +21,7 @@ add_library(terrain_server
   catalogue.cpp
   client_accounts.cpp
   cpu_pinning.cpp
+  edit_feed.cpp
   edit_log.cpp
   elevation_api.cpp
   follow_reactor.cpp
@@ -47,7 +49,7 @@ target_include_directories(terrain_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terrain_server
   PUBLIC terrain_proto terrain::core terrain::geo terrain::pack spdlog::spdlog prometheus-cpp::core
   PRIVATE terrain::baseline gRPC::grpc++_reflection prometheus-cpp::pull absl::status
-          OpenSSL::SSL OpenSSL::Crypto PkgConfig::HTTPLIB nlohmann_json::nlohmann_json PkgConfig::XXHASH ${CMAKE_DL_LIBS} terrain::warnings)
+          OpenSSL::SSL OpenSSL::Crypto PkgConfig::HTTPLIB nlohmann_json::nlohmann_json PkgConfig::XXHASH PkgConfig::HIREDIS ${CMAKE_DL_LIBS} terrain::warnings)
 if(TERRAIN_SERVER_READERS)
   target_link_libraries(terrain_server PRIVATE terrain::prepare)
   target_compile_definitions(terrain_server PRIVATE TERRAIN_SERVER_READERS=1)

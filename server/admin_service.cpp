@@ -28,17 +28,36 @@ grpc::ServerUnaryReactor* AdminServiceImpl::EditTerrain(grpc::CallbackServerCont
                                                         const v1::EditTerrainRequest* request,
                                                         v1::EditTerrainResponse* response) {
     grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-    const auto started = std::chrono::steady_clock::now();
     metrics_->Started(Rpc::kEditTerrain);
     Caller caller;
     grpc::Status status = Authorize(*context, "EditTerrain", caller);
-    if (status.ok()) status = EditDataset(live_, *request, *response);
-    if (status.ok() && !response->repeated_edit()) {
-        spdlog::info("edit to version {} by {}", response->terrain_version(), caller.identity);
+    // Every answer goes through here: now, or from the edit feed's thread once applied.
+    auto finish = [reactor, response, metrics = metrics_, identity = caller.identity,
+                   started = std::chrono::steady_clock::now()](const grpc::Status& outcome) {
+        if (outcome.ok() && !response->repeated_edit()) {
+            spdlog::info("edit to version {} by {}", response->terrain_version(), identity);
+        }
+        metrics->Handled(Rpc::kEditTerrain, outcome.error_code());
+        metrics->ObserveHandling(Rpc::kEditTerrain, std::chrono::steady_clock::now() - started);
+        reactor->Finish(outcome);
+    };
+    if (status.ok() && feed_ != nullptr) {
+        FeedDataset dataset;
+        bool answered = false;
+        status = CheckFeedEdit(live_, *request, dataset, answered, *response);
+        if (status.ok() && !answered) {
+            feed_->Publish(dataset.name, dataset.pack_id, *request,
+                           [finish, response](const grpc::Status& outcome,
+                                              const v1::EditTerrainResponse& answer) {
+                               *response = answer;
+                               finish(outcome);
+                           });
+            return reactor;
+        }
+    } else if (status.ok()) {
+        status = EditDataset(live_, *request, *response);
     }
-    metrics_->Handled(Rpc::kEditTerrain, status.error_code());
-    metrics_->ObserveHandling(Rpc::kEditTerrain, std::chrono::steady_clock::now() - started);
-    reactor->Finish(status);
+    finish(status);
     return reactor;
 }
 

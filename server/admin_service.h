@@ -1,4 +1,5 @@
-// terrain.v1.TerrainAdmin: Reload, behind the admin scope (or, without tokens, a local peer).
+// terrain.v1.TerrainAdmin: Reload and EditTerrain, behind the admin scope (or, without tokens, a
+// local peer).
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -6,6 +7,7 @@
 #include <memory>
 
 #include "auth.h"
+#include "edit_feed.h"
 #include "metrics.h"
 #include "reloader.h"
 #include "terrain/v1/terrain.grpc.pb.h"
@@ -16,18 +18,21 @@ class AdminServiceImpl final : public v1::TerrainAdmin::CallbackService {
   public:
     // Both outlive the service. Reload calls are counted in `metrics` (a reload's answer may
     // come after the service is gone, from the reloader's thread, hence shared).
+    // With `feed` (may be null), edits are published to it and answered once applied from it.
     AdminServiceImpl(const Authenticator& authenticator, Reloader& reloader, LiveCatalogue& live,
-                     std::shared_ptr<Metrics> metrics)
+                     std::shared_ptr<Metrics> metrics, EditFeed* feed = nullptr)
         : authenticator_(authenticator),
           reloader_(reloader),
           live_(live),
-          metrics_(std::move(metrics)) {}
+          metrics_(std::move(metrics)),
+          feed_(feed) {}
 
     grpc::ServerUnaryReactor* Reload(grpc::CallbackServerContext* context,
                                      const v1::ReloadRequest* request,
                                      v1::ReloadResponse* response) override;
     // Applied on the calling thread: an edit takes milliseconds (a copy of the changed tables
-    // and an fsync), and edits are one at a time anyway.
+    // and an fsync), and edits are one at a time anyway. With an edit feed, published and
+    // answered from the feed's thread once this replica applied it in the feed's order.
     grpc::ServerUnaryReactor* EditTerrain(grpc::CallbackServerContext* context,
                                           const v1::EditTerrainRequest* request,
                                           v1::EditTerrainResponse* response) override;
@@ -41,6 +46,7 @@ class AdminServiceImpl final : public v1::TerrainAdmin::CallbackService {
     Reloader& reloader_;
     LiveCatalogue& live_;
     const std::shared_ptr<Metrics> metrics_;
+    EditFeed* const feed_;
 };
 
 // Whether a gRPC peer ("ipv4:127.0.0.1:5678", "ipv6:[::1]:5678", "unix:...") is this machine.

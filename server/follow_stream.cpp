@@ -143,6 +143,11 @@ grpc::Status FollowStream::Process(const v1::FollowRequest& request, v1::FollowR
     // The terrain and the frame before any update: if either cannot be served, no update is.
     if (grpc::Status status = ResolveTerrain(request); !status.ok()) return status;
     const ServedTerrain& served = *served_;
+    if (grpc::Status status = VersionReached(served.terrain_version, request.min_terrain_version(),
+                                             "FollowRequest.min_terrain_version");
+        !status.ok()) {
+        return status;
+    }
     response.set_terrain_version(served.terrain_version);
     // A frame that cannot be served ends the stream, so the stream may take it at once.
     if (request.has_frame()) frame_ = ToFrameSpec(request.frame());

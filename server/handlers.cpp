@@ -134,6 +134,12 @@ grpc::Status QueryDatasets(const std::vector<NamedTerrain>& datasets, const Serv
             config.max_batch_updates);
     }
     if (grpc::Status status = rows.CheckShape(); !status.ok()) return status;
+    if (grpc::Status status =
+            VersionReached(datasets.front().served->terrain_version, request.min_terrain_version(),
+                           "QueryHeightsRequest.min_terrain_version");
+        !status.ok()) {
+        return status;
+    }
     response.set_terrain_version(datasets.front().served->terrain_version);
     const geo::FrameSpec spec = ToFrameSpec(request.frame());
     std::optional<GroundColumnsWriter> columns;
@@ -274,6 +280,11 @@ grpc::Status AnswerSamplePath(const Catalogue& catalogue, const ServerConfig& co
 grpc::Status AnswerSamplePath(const ServedTerrain& served, const ServerConfig& config,
                               const v1::SamplePathRequest& request,
                               v1::SamplePathResponse& response) {
+    if (grpc::Status status = VersionReached(served.terrain_version, request.min_terrain_version(),
+                                             "SamplePathRequest.min_terrain_version");
+        !status.ok()) {
+        return status;
+    }
     const auto& vertices = request.vertices();
     if (vertices.empty()) return BadPath("vertices is empty");
     if (static_cast<size_t>(vertices.size()) > config.max_path_samples) {

@@ -97,6 +97,7 @@ bool WritePortFile(const std::string& path, int port) {
 RunningServer::~RunningServer() { Shutdown(std::chrono::milliseconds(0)); }
 
 void RunningServer::Shutdown(std::chrono::milliseconds deadline) {
+    if (feed) feed->Stop();
     if (server) {
         if (grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService()) {
             health->SetServingStatus(false);  // load balancers stop sending before we stop taking
@@ -130,9 +131,14 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
     running->service = std::make_unique<TerrainServiceImpl>(std::move(catalogue), config,
                                                             std::move(authenticator));
     running->reloader = std::make_unique<Reloader>(config, running->service->catalogue());
+    if (!config.edit_feed.empty()) {
+        // Caught up before serving: a replica starts at the feed's version, not its log's.
+        running->feed = std::make_unique<EditFeed>(running->service->catalogue(), config.edit_feed);
+        running->feed->Start();
+    }
     running->admin = std::make_unique<AdminServiceImpl>(
         running->service->authenticator(), *running->reloader, running->service->catalogue(),
-        running->service->metrics());
+        running->service->metrics(), running->feed.get());
     grpc::ServerBuilder builder;
     builder.AddListeningPort(config.listen_address, credentials, &running->port);
     builder.RegisterService(running->service.get());

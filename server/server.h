@@ -23,6 +23,9 @@ struct RunningServer {
     // (and a reload's thread, which answers a Reload call, before the catalogue it swaps).
     std::unique_ptr<TerrainServiceImpl> service;
     std::unique_ptr<Reloader> reloader;
+    // --edit-feed: edits shared with the other replicas; null without one. Stopped before the
+    // server, so that edits waiting for it are answered.
+    std::unique_ptr<EditFeed> feed;
     std::unique_ptr<AdminServiceImpl> admin;
     // The HTTP API on config.http.listen; null when that is off. Answers from `service`'s
     // catalogue and accounts, so it stops before them.

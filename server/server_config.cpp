@@ -5,6 +5,7 @@
 
 #include <algorithm>
 
+#include "edit_feed.h"
 #include "metrics.h"
 #include "terrain/locators.h"
 
@@ -98,6 +99,11 @@ std::vector<std::string> Validate(const ServerConfig& config) {
         problems.emplace_back("give --pack or --catalogue, or --terrain, not both");
     }
     if (config.listen_address.empty()) problems.emplace_back("--listen is empty");
+    if (!config.edit_feed.empty()) {
+        if (std::string problem = EditFeed::ProblemWith(config.edit_feed); !problem.empty()) {
+            problems.push_back(std::move(problem));
+        }
+    }
     const std::vector<std::string> names = ServedLocatorNames();
     if (std::find(names.begin(), names.end(), config.locator) == names.end()) {
         std::string known;
@@ -150,6 +156,7 @@ std::string Describe(const ServerConfig& config) {
                                               : std::string("default terrain");
     }
     if (!config.default_dataset.empty()) source += " (default " + config.default_dataset + ")";
+    if (!config.edit_feed.empty()) source += ", edit feed " + config.edit_feed;
     const ClientLimits& l = config.limits;
     const ConnectionLimits& c = config.connections;
     const std::string transport = !config.tls.enabled()               ? std::string("plaintext")

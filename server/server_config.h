@@ -88,6 +88,9 @@ struct ServerConfig {
     // --edits-dir: every dataset's edit log there, as NAME.edits; "": in each pack folder
     // (edits.log), and no edits of a terrain prepared at start.
     std::string edits_dir{};
+    // --edit-feed redis://HOST:PORT: replicas share their edits through Redis streams, applied
+    // in the streams' order (edit_feed.h); "": each server's edits are its own.
+    std::string edit_feed{};
     uint32_t cpus = 0;               // tf-server runs on this many CPUs; 0: all
     std::string log_level = "info";  // trace, debug, info, warn, error, critical, off
     bool reflection = true;          // server reflection (grpcurl)

@@ -108,6 +108,10 @@ void AddServerOptions(CLI::App& app, ServerConfig& config) {
     Add(app, "--edits-dir", config.edits_dir,
         "Folder of the datasets' edit logs (NAME.edits); default: edits.log in each pack folder",
         kService);
+    Add(app, "--edit-feed", config.edit_feed,
+        "redis://HOST:PORT: share edits with the other replicas through Redis streams, applied "
+        "in their order (docs/bodies-and-edits.md)",
+        kService);
     Add(app, "--max-body-extent", config.max_body_extent,
         "Metres from a body's origin to its farthest contact, or its disk's radius", kLimits);
     ClientLimits& l = config.limits;

@@ -154,4 +154,13 @@ grpc::Status PathTooLong(double length, double spacing, uint32_t limit) {
                             length, spacing, limit));
 }
 
+grpc::Status VersionReached(uint64_t version, uint64_t min_version, const char* field) {
+    if (version >= min_version) return grpc::Status::OK;
+    return Make(grpc::StatusCode::UNAVAILABLE,
+                fmt::format("terrain service: {}: this replica serves terrain version {}, older "
+                            "than the version {} the client has seen; it is catching up with "
+                            "the edit feed: retry (another replica, or this one shortly)",
+                            field, version, min_version));
+}
+
 }  // namespace terrain::server

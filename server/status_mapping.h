@@ -54,4 +54,10 @@ void AddRetryHint(grpc::ServerContextBase& context, const Refusal& refusal);
 // A path of `length` plan units at `spacing` would take more than `limit` samples.
 [[nodiscard]] grpc::Status PathTooLong(double length, double spacing, uint32_t limit);
 
+// OK when the served terrain's `version` has reached the client's floor `min_version`
+// (`field`, e.g. "FollowRequest.min_terrain_version"); else UNAVAILABLE: this replica is behind
+// the edit feed, and a retry (another replica, or this one a moment later) will be answered.
+[[nodiscard]] grpc::Status VersionReached(uint64_t version, uint64_t min_version,
+                                          const char* field);
+
 }  // namespace terrain::server

@@ -4,7 +4,9 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <utility>
 
 #include "terrain/text_safety.h"
 
@@ -116,6 +118,12 @@ std::unique_ptr<ServedTerrain> OpenEdits(std::unique_ptr<ServedTerrain> served,
         if (!record.edit().edit_id().empty()) {
             edits->versions_by_id[record.edit().edit_id()] = record.terrain_version();
         }
+        if (record.feed_position().empty()) {
+            edits->unfed_edits = true;
+        } else {
+            edits->feed_position = record.feed_position();
+            edits->unfed_edits = false;
+        }
     }
     spdlog::info("edit log {}: {} edits replayed in {:.2f} s, terrain version {}",
                  EscapeForMessage(log_path), records.size(),
@@ -124,44 +132,52 @@ std::unique_ptr<ServedTerrain> OpenEdits(std::unique_ptr<ServedTerrain> served,
     return current;
 }
 
-grpc::Status EditDataset(LiveCatalogue& live, const v1::EditTerrainRequest& request,
-                         v1::EditTerrainResponse& response) {
-    const auto start = std::chrono::steady_clock::now();
-    TerrainEdit edit;
-    if (grpc::Status status = ReadEdit(request, edit); !status.ok()) return status;
-    const std::unique_lock writers = live.LockWriters();
-    const std::shared_ptr<const Catalogue> catalogue = live.Get();
-    std::shared_ptr<const ServedTerrain> served;
-    if (grpc::Status status =
-            catalogue->Lookup(request.dataset(), "EditTerrainRequest.dataset", served);
+namespace {
+
+// The served dataset `name` (empty: the default) with an edit log, or why not.
+grpc::Status FindEditable(const Catalogue& catalogue, const std::string& requested,
+                          std::shared_ptr<const ServedTerrain>& served, std::string& name) {
+    if (grpc::Status status = catalogue.Lookup(requested, "EditTerrainRequest.dataset", served);
         !status.ok()) {
         return status;
     }
-    const std::string name =
-        request.dataset().empty() ? catalogue->default_name : request.dataset();
+    name = requested.empty() ? catalogue.default_name : requested;
     if (!served->edits) {
         return {grpc::StatusCode::FAILED_PRECONDITION,
                 "EditTerrainRequest.dataset: dataset '" + name +
                     "' has no edit log, so its edits could not be durable: serve it from a pack "
                     "(tf-pack build, --pack) or give tf-server --edits-dir"};
     }
-    DatasetEdits& edits = *served->edits;
-    if (!request.edit_id().empty()) {
-        if (const auto it = edits.versions_by_id.find(request.edit_id());
-            it != edits.versions_by_id.end()) {
-            response.set_terrain_version(it->second);
-            response.set_repeated_edit(true);
-            return grpc::Status::OK;
-        }
-    }
+    return grpc::Status::OK;
+}
+
+// Answered from the ids applied before, if `request`'s is one of them.
+bool AnswerRepeated(const DatasetEdits& edits, const v1::EditTerrainRequest& request,
+                    v1::EditTerrainResponse& response) {
+    if (request.edit_id().empty()) return false;
+    const auto it = edits.versions_by_id.find(request.edit_id());
+    if (it == edits.versions_by_id.end()) return false;
+    response.set_terrain_version(it->second);
+    response.set_repeated_edit(true);
+    return true;
+}
+
+// `edit` applied to `served` (dataset `name` of `catalogue`, the live one), logged (with its
+// feed position, if any) and swapped in. The caller holds the writer lock.
+grpc::Status ApplyLocked(LiveCatalogue& live, const Catalogue& catalogue, const std::string& name,
+                         const ServedTerrain& served, const TerrainEdit& edit,
+                         const v1::EditTerrainRequest& request, const std::string& feed_position,
+                         std::chrono::steady_clock::time_point start,
+                         v1::EditTerrainResponse& response) {
+    DatasetEdits& edits = *served.edits;
     std::unique_ptr<ServedTerrain> next;
     size_t triangles = 0;
     uint64_t heights = 0;
     try {
-        EditedTerrain edited = ApplyEdit(served->terrain, edit);
+        EditedTerrain edited = ApplyEdit(served.terrain, edit);
         triangles = edited.touched.size();
         heights = edited.changed_heights;
-        next = NextVersion(*served, std::move(edited));
+        next = NextVersion(served, std::move(edited));
     } catch (const std::exception& error) {
         return {grpc::StatusCode::INTERNAL, std::string("EditTerrain: ") + error.what()};
     }
@@ -169,6 +185,7 @@ grpc::Status EditDataset(LiveCatalogue& live, const v1::EditTerrainRequest& requ
     v1::LoggedEdit record;
     record.set_terrain_version(next->terrain_version);
     *record.mutable_edit() = request;
+    record.set_feed_position(feed_position);
     try {
         edits.log->Append(record);
     } catch (const EditLogError& error) {
@@ -179,7 +196,7 @@ grpc::Status EditDataset(LiveCatalogue& live, const v1::EditTerrainRequest& requ
     }
     if (!request.edit_id().empty()) edits.versions_by_id[request.edit_id()] = next->terrain_version;
     const uint64_t version = next->terrain_version;
-    auto after = std::make_shared<Catalogue>(*catalogue);
+    auto after = std::make_shared<Catalogue>(catalogue);
     after->datasets[name] = std::move(next);
     live.Set(std::move(after));
     const double seconds =
@@ -188,9 +205,100 @@ grpc::Status EditDataset(LiveCatalogue& live, const v1::EditTerrainRequest& requ
     response.set_triangles(static_cast<uint32_t>(triangles));
     response.set_heights(heights);
     response.set_seconds(seconds);
-    spdlog::info("dataset {}: edit to version {} ({} triangles, {} heights) in {:.1f} ms", name,
-                 version, triangles, heights, seconds * 1e3);
+    response.set_feed_position(feed_position);
+    spdlog::info("dataset {}: edit to version {} ({} triangles, {} heights) in {:.1f} ms{}", name,
+                 version, triangles, heights, seconds * 1e3,
+                 feed_position.empty() ? "" : ", feed entry " + feed_position);
     return grpc::Status::OK;
+}
+
+// A feed position's two numbers; {0, 0} for "" (before every entry).
+std::pair<uint64_t, uint64_t> ParsePosition(const std::string& position) {
+    if (position.empty()) return {0, 0};
+    const size_t dash = position.find('-');
+    const uint64_t ms = std::strtoull(position.c_str(), nullptr, 10);
+    const uint64_t seq =
+        dash == std::string::npos ? 0 : std::strtoull(position.c_str() + dash + 1, nullptr, 10);
+    return {ms, seq};
+}
+
+}  // namespace
+
+bool FeedPositionBefore(const std::string& a, const std::string& b) {
+    return ParsePosition(a) < ParsePosition(b);
+}
+
+grpc::Status EditDataset(LiveCatalogue& live, const v1::EditTerrainRequest& request,
+                         v1::EditTerrainResponse& response) {
+    const auto start = std::chrono::steady_clock::now();
+    TerrainEdit edit;
+    if (grpc::Status status = ReadEdit(request, edit); !status.ok()) return status;
+    const std::unique_lock writers = live.LockWriters();
+    const std::shared_ptr<const Catalogue> catalogue = live.Get();
+    std::shared_ptr<const ServedTerrain> served;
+    std::string name;
+    if (grpc::Status status = FindEditable(*catalogue, request.dataset(), served, name);
+        !status.ok()) {
+        return status;
+    }
+    if (AnswerRepeated(*served->edits, request, response)) return grpc::Status::OK;
+    return ApplyLocked(live, *catalogue, name, *served, edit, request, "", start, response);
+}
+
+grpc::Status CheckFeedEdit(LiveCatalogue& live, const v1::EditTerrainRequest& request,
+                           FeedDataset& dataset, bool& answered,
+                           v1::EditTerrainResponse& response) {
+    answered = false;
+    TerrainEdit edit;
+    if (grpc::Status status = ReadEdit(request, edit); !status.ok()) return status;
+    const std::unique_lock writers = live.LockWriters();
+    std::shared_ptr<const ServedTerrain> served;
+    if (grpc::Status status = FindEditable(*live.Get(), request.dataset(), served, dataset.name);
+        !status.ok()) {
+        return status;
+    }
+    dataset.pack_id = served->pack_id;
+    answered = AnswerRepeated(*served->edits, request, response);
+    return grpc::Status::OK;
+}
+
+grpc::Status ApplyFeedEdit(LiveCatalogue& live, const FeedDataset& dataset,
+                           const std::string& position, const v1::EditTerrainRequest& request,
+                           v1::EditTerrainResponse& response) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::unique_lock writers = live.LockWriters();
+    const std::shared_ptr<const Catalogue> catalogue = live.Get();
+    std::shared_ptr<const ServedTerrain> served;
+    std::string name;
+    if (grpc::Status status = FindEditable(*catalogue, dataset.name, served, name); !status.ok()) {
+        return status;
+    }
+    if (served->pack_id != dataset.pack_id) {
+        return {grpc::StatusCode::FAILED_PRECONDITION,
+                "EditTerrain: dataset '" + name +
+                    "' was reloaded from another pack before the "
+                    "edit was applied; edit the new pack"};
+    }
+    DatasetEdits& edits = *served->edits;
+    if (!FeedPositionBefore(edits.feed_position, position)) {
+        return {grpc::StatusCode::ALREADY_EXISTS, "EditTerrain: feed entry " + position +
+                                                      " was applied before (at or before " +
+                                                      edits.feed_position + ")"};
+    }
+    // Every replica skips what this one skips: the position moves on whatever the outcome,
+    // but for a log that cannot be written (the entry is tried again).
+    const std::string before = edits.feed_position;
+    edits.feed_position = position;
+    TerrainEdit edit;
+    if (grpc::Status status = ReadEdit(request, edit); !status.ok()) return status;
+    if (AnswerRepeated(edits, request, response)) {
+        response.set_feed_position(position);
+        return grpc::Status::OK;
+    }
+    grpc::Status status =
+        ApplyLocked(live, *catalogue, name, *served, edit, request, position, start, response);
+    if (status.error_code() == grpc::StatusCode::UNAVAILABLE) edits.feed_position = before;
+    return status;
 }
 
 }  // namespace terrain::server

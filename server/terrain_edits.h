@@ -22,6 +22,12 @@ namespace terrain::server {
 struct DatasetEdits {
     std::unique_ptr<EditLog> log;
     std::unordered_map<std::string, uint64_t> versions_by_id;
+    // With an edit feed (edit_feed.h): the last feed entry this dataset applied or skipped
+    // ("" before the first); the log's last record's at open.
+    std::string feed_position;
+    // The log holds edits made without the feed after its last fed one: a feed cannot continue
+    // this dataset (the replicas would disagree).
+    bool unfed_edits = false;
 };
 
 // `request` as a core edit, or INVALID_ARGUMENT naming what is wrong.
@@ -38,5 +44,30 @@ struct DatasetEdits {
 // so that reloads and other edits wait). The answer names the new version.
 [[nodiscard]] grpc::Status EditDataset(LiveCatalogue& live, const v1::EditTerrainRequest& request,
                                        v1::EditTerrainResponse& response);
+
+// What a dataset's edit feed is keyed by: the dataset's name and the pack it serves.
+struct FeedDataset {
+    std::string name;
+    uint64_t pack_id = 0;
+};
+
+// EditDataset's checks before an edit is published to an edit feed: the request reads as an
+// edit, its dataset is served with a log. `answered` when the dataset applied its edit_id
+// before (`response` says so); else `dataset` names what to publish to.
+[[nodiscard]] grpc::Status CheckFeedEdit(LiveCatalogue& live, const v1::EditTerrainRequest& request,
+                                         FeedDataset& dataset, bool& answered,
+                                         v1::EditTerrainResponse& response);
+
+// The feed's entry at `position` applied to `dataset`, in the feed's order: logged with its
+// position and swapped in, or answered as repeated when its edit_id was applied before. Entries
+// at or before the dataset's feed position are ALREADY_EXISTS; an entry for a pack no longer
+// served FAILED_PRECONDITION; an unreadable one INVALID_ARGUMENT (skipped by every replica).
+[[nodiscard]] grpc::Status ApplyFeedEdit(LiveCatalogue& live, const FeedDataset& dataset,
+                                         const std::string& position,
+                                         const v1::EditTerrainRequest& request,
+                                         v1::EditTerrainResponse& response);
+
+// Whether feed position `a` ("MS-SEQ", a Redis stream id; "" is before all) precedes `b`.
+[[nodiscard]] bool FeedPositionBefore(const std::string& a, const std::string& b);
 
 }  // namespace terrain::server

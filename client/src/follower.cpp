@@ -35,6 +35,7 @@ Follower::Impl::Impl(std::shared_ptr<grpc::Channel> channel, ResultCallback on_r
       on_columns_(std::move(on_columns)),
       on_error_(std::move(on_error)),
       options_(options) {
+    stats_.terrain_version = options_.min_terrain_version;
     supervisor_ = std::thread([this] { Supervise(); });
 }
 
@@ -195,6 +196,7 @@ Follower::Impl::WriteOp Follower::Impl::NextWriteLocked(Stream& stream) {
         } else {
             PrepareHintsLocked(message->request, stream.id);
         }
+        message->request.set_min_terrain_version(stats_.terrain_version);
         if (in_flight_.empty()) progress_at_ = Clock::now();  // the answer clock starts here
         in_flight_.push_back(message);
         stream.write_busy = true;
@@ -302,6 +304,7 @@ void Follower::Impl::OnResponse(const v1::FollowResponse& response) {
             if (result.has_triangle()) it->second.hint = result.triangle();
             deliver.push_back(i);
         }
+        stats_.terrain_version = std::max(stats_.terrain_version, response.terrain_version());
         outage_since_.reset();
         answered_since_open_ = true;
         progress_at_ = Clock::now();
@@ -360,6 +363,7 @@ void Follower::Impl::OnColumnResponse(const v1::FollowResponse& response) {
             delivered = static_cast<uint64_t>(rows) - stale.size();
         }
         stats_.duplicates_dropped += stale.size();
+        stats_.terrain_version = std::max(stats_.terrain_version, response.terrain_version());
         outage_since_.reset();
         answered_since_open_ = true;
         progress_at_ = Clock::now();

@@ -2,6 +2,7 @@
 
 #include <grpcpp/client_context.h>
 
+#include <algorithm>
 #include <utility>
 
 #include "grpc/health/v1/health.grpc.pb.h"
@@ -62,11 +63,27 @@ v1::QueryHeightsResponse TerrainClient::Query(v1::QueryHeightsRequest& request,
     if (options.frame.kind_case() != v1::Frame::KIND_NOT_SET)
         *request.mutable_frame() = options.frame;
     for (const std::string& name : options.datasets) request.add_datasets(name);
+    request.set_min_terrain_version(VersionFloor(options));
     grpc::ClientContext context;
     Prepare(context, options);
     v1::QueryHeightsResponse response;
     Check("QueryHeights", stub_->QueryHeights(&context, request, &response));
+    Answered(options, response.terrain_version());
     return response;
+}
+
+uint64_t TerrainClient::VersionFloor(const CallOptions& options) const {
+    const std::string& dataset = options.datasets.empty() ? "" : options.datasets.front();
+    std::lock_guard lock(versions_mutex_);
+    const auto it = versions_.find(dataset);
+    return std::max(options.min_terrain_version, it == versions_.end() ? 0 : it->second);
+}
+
+void TerrainClient::Answered(const CallOptions& options, uint64_t version) const {
+    const std::string& dataset = options.datasets.empty() ? "" : options.datasets.front();
+    std::lock_guard lock(versions_mutex_);
+    uint64_t& seen = versions_[dataset];
+    seen = std::max(seen, version);
 }
 
 v1::QueryHeightsResponse TerrainClient::QueryHeights(std::span<const Point> points,
@@ -98,10 +115,12 @@ v1::SamplePathResponse TerrainClient::SamplePath(std::span<const Point> polyline
     if (options.frame.kind_case() != v1::Frame::KIND_NOT_SET)
         *request.mutable_frame() = options.frame;
     if (!options.datasets.empty()) request.set_dataset(options.datasets.front());
+    request.set_min_terrain_version(VersionFloor(options));
     grpc::ClientContext context;
     Prepare(context, options);
     v1::SamplePathResponse response;
     Check("SamplePath", stub_->SamplePath(&context, request, &response));
+    Answered(options, response.terrain_version());
     return response;
 }
 

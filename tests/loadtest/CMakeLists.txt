@@ -18,6 +18,14 @@ add_test(NAME scaleout.short_run_survives_a_killed_replica
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/scaleout_check.py --short
                  --build-dir ${CMAKE_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/scaleout-short)
 set_tests_properties(scaleout.short_run_survives_a_killed_replica PROPERTIES TIMEOUT 240)
+# The same with edits every 0.5 s shared through a redis-server (--edit-feed): three replicas,
+# one killed and restarted, another then killed for good; the live ones agree on the version and
+# the heights, and no stream sees an older version after a failover.
+add_test(NAME scaleout.edits_across_replicas_agree_after_kills
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/scaleout_check.py --short
+                 --edit-every 0.5 --build-dir ${CMAKE_BINARY_DIR}
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/scaleout-edits-short)
+set_tests_properties(scaleout.edits_across_replicas_agree_after_kills PROPERTIES TIMEOUT 240)
 
 # scripts/soak --quick: the soak's shape for 20 s, streams reopened and entities replaced all the
 # while; every answer once, in order, heights right (the memory verdict needs the full run).

@@ -48,6 +48,12 @@ target_link_libraries(edit_serving_tests PRIVATE terrain_server_testing terrain_
                       terrain::prepare terrain::pack GTest::gtest_main terrain::warnings)
 gtest_discover_tests(edit_serving_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
+# Edits across replicas: in-process replicas sharing a redis-server the test starts.
+add_executable(edit_feed_tests edit_feed_test.cpp)
+target_link_libraries(edit_feed_tests PRIVATE terrain_server_testing terrain_proto
+                      terrain::prepare terrain::pack GTest::gtest_main terrain::warnings)
+gtest_discover_tests(edit_feed_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
 # More integration tests: a real DEM pack against the oracle, reflection, SIGTERM draining a real
 # tf-server process, idle session expiry, SamplePath stopping at a blocked strip.
 add_executable(server_more_tests server_more_test.cpp)

@@ -14,6 +14,7 @@
 #include "catalogue.h"
 #include "client_accounts.h"
 #include "edit_log.h"
+#include "edit_test_support.h"
 #include "follow_stream.h"
 #include "server.h"
 #include "server_test_support.h"
@@ -27,48 +28,11 @@ namespace terrain::server {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The bundled raster as a pack (its mesh layout) in `dir`.
-PreparedTerrain PackOfBundled(const std::string& dir) {
-    PrepareOptions options;
-    options.input = TERRAIN_DEFAULT_GRID;
-    PreparedTerrain prepared = PrepareTerrain(options);
-    (void)WritePack(dir, prepared.terrain, prepared.metadata);
-    return prepared;
-}
-
-std::unique_ptr<RunningServer> Serve(const std::string& pack) {
-    ServerConfig config;
-    config.packs = {pack};
-    config.listen_address = "127.0.0.1:0";
-    return BuildServer(config, LoadCatalogue(config));
-}
-
-v1::EditTerrainRequest Raise(Vec2 centre, double radius, double amount, std::string id = "") {
-    v1::EditTerrainRequest r;
-    r.set_operation(v1::EditTerrainRequest::RAISE);
-    r.mutable_centre()->set_x(centre.x);
-    r.mutable_centre()->set_y(centre.y);
-    r.set_radius(radius);
-    r.set_falloff(radius);
-    r.set_amount(amount);
-    r.set_edit_id(std::move(id));
-    return r;
-}
-
-grpc::Status Edit(int port, const v1::EditTerrainRequest& request,
-                  v1::EditTerrainResponse& response) {
-    auto admin = v1::TerrainAdmin::NewStub(testkit::ChannelTo(port));
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
-    return admin->EditTerrain(&context, request, &response);
-}
-
-TerrainEdit CoreEdit(const v1::EditTerrainRequest& r) {
-    TerrainEdit e;
-    EXPECT_TRUE(ReadEdit(r, e).ok());
-    return e;
-}
+using testkit::CoreEdit;
+using testkit::Edit;
+using testkit::PackOfBundled;
+using testkit::Raise;
+using testkit::Serve;
 
 // A pack of the bundled raster in a folder of the test's own, and where its middle is.
 class EditServingTest : public ::testing::Test {

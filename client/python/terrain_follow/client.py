@@ -77,6 +77,9 @@ class TerrainClient:
         self._admin = terrain_pb2_grpc.TerrainAdminStub(channel)
         self._health = health_pb2_grpc.HealthStub(channel)
         self._max_batch: Optional[int] = None  # the server's max_batch_updates, once asked
+        # The highest terrain version answered, by dataset (a call's first; "" the default):
+        # sent as min_terrain_version, so another replica never answers from older ground.
+        self.terrain_versions: Dict[str, int] = {}
         self._followers: "weakref.WeakSet[Follower]" = weakref.WeakSet()
 
     @property
@@ -90,11 +93,20 @@ class TerrainClient:
 
     def _call(self, method: str, fn: Callable[..., T], request: Any,
               timeout: Optional[float] = None, wait_for_ready: bool = False) -> T:
+        versioned = hasattr(request, "min_terrain_version")
+        if versioned:  # a replica behind the client's floor answers UNAVAILABLE
+            dataset = request.dataset if hasattr(request, "dataset") else (
+                request.datasets[0] if request.datasets else "")
+            request.min_terrain_version = self.terrain_versions.get(dataset, 0)
         try:
-            return fn(request, timeout=self.timeout if timeout is None else timeout,
-                      wait_for_ready=wait_for_ready)
+            response = fn(request, timeout=self.timeout if timeout is None else timeout,
+                          wait_for_ready=wait_for_ready)
         except grpc.RpcError as error:
             raise TerrainError.from_rpc_error(error, method) from None
+        if versioned:
+            self.terrain_versions[dataset] = max(self.terrain_versions.get(dataset, 0),
+                                                 response.terrain_version)
+        return response
 
     def info(self, dataset: Optional[str] = None) -> TerrainInfo:
         """GetTerrainInfo of `dataset` (None: the server's default): bounds, CRS, counts, the

@@ -152,6 +152,10 @@ class Follower:
         self.reconnects = 0  # reconnect attempts after broken streams
         self.duplicates_dropped = 0  # results dropped as already delivered
         self.delivered = 0  # results delivered
+        # The highest terrain version answered: every message carries it as
+        # min_terrain_version, so a replica behind it (a failover) refuses and the message is
+        # resent, never answered from older ground.
+        self.terrain_version = 0
         self.stalls = 0  # streams cancelled for answer_timeout
         self._answer_timeout = answer_timeout
         self._progress_at = time.monotonic()  # the last answer, or a send into an empty queue
@@ -358,7 +362,8 @@ class Follower:
     def _message(self, request: _Request, stream: _Stream) -> terrain_pb2.FollowRequest:  # held
         """The wire form of `request` on `stream`: an entity's first update on a stream
         carries the entity's last triangle as the hint (the stream has no session yet)."""
-        message = terrain_pb2.FollowRequest(dataset=self._dataset)
+        message = terrain_pb2.FollowRequest(dataset=self._dataset,
+                                            min_terrain_version=self.terrain_version)
         if self._frame is not None:
             message.frame.CopyFrom(self._frame)
         if request.columns is not None:
@@ -414,6 +419,7 @@ class Follower:
         columns: Optional[ColumnResults] = None
         with self._cond:
             self._progress_at = time.monotonic()
+            self.terrain_version = max(self.terrain_version, response.terrain_version)
             request = self._pending.popleft() if self._pending else None
             if request is not None and request.columns is not None:
                 columns = self._deliver_columns(request, response.columns)

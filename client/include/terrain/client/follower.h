@@ -69,6 +69,9 @@ struct FollowerOptions {
     v1::Frame frame{};
     // The dataset followed; empty: the server's default.
     std::string dataset{};
+    // The lowest terrain version to be answered from (FollowerStats::terrain_version starts
+    // here): a new follower for a client that has seen newer ground elsewhere.
+    uint64_t min_terrain_version = 0;
 };
 
 struct FollowerStats {
@@ -78,6 +81,10 @@ struct FollowerStats {
     uint64_t resent_updates = 0;      // updates written again after their stream broke
     uint64_t duplicates_dropped = 0;  // results not newer than their entity's last delivered one
     uint64_t stalls = 0;              // streams cancelled for answer_timeout
+    // The highest terrain version answered. Every message carries it as min_terrain_version,
+    // so a replica behind it (a failover to one still catching up with the edit feed) refuses
+    // with UNAVAILABLE and the message is resent, never answered from older ground.
+    uint64_t terrain_version = 0;
 };
 
 class Follower {

@@ -6,7 +6,9 @@
 
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <span>
 #include <string>
 #include <vector>
@@ -36,6 +38,11 @@ struct CallOptions {
     // and SamplePath ask the first. Empty: the server's default. [Limit: an unknown name is
     // NOT_FOUND; at most 16 for QueryHeights]
     std::vector<std::string> datasets{};
+    // The lowest terrain version the answer may come from (QueryHeights, SamplePath), besides
+    // the highest this client was answered from for the call's first dataset (the client keeps
+    // it). A replica behind it answers UNAVAILABLE: retry, and another replica (or this one,
+    // caught up with the edit feed) answers from ground at least as new.
+    uint64_t min_terrain_version = 0;
 };
 
 // The value of GroundColumns.triangle (and EntityColumns.hint_triangle) for "no triangle".
@@ -95,10 +102,15 @@ class TerrainClient {
     // `request` with the options' frame and datasets, sent; throws ClientError.
     [[nodiscard]] v1::QueryHeightsResponse Query(v1::QueryHeightsRequest& request,
                                                  const CallOptions& options) const;
+    // The version floor of a call with `options`; and a version it was answered from.
+    [[nodiscard]] uint64_t VersionFloor(const CallOptions& options) const;
+    void Answered(const CallOptions& options, uint64_t version) const;
 
     std::shared_ptr<grpc::Channel> channel_;
     std::unique_ptr<v1::TerrainService::Stub> stub_;
     std::unique_ptr<v1::TerrainAdmin::Stub> admin_;
+    mutable std::mutex versions_mutex_;
+    mutable std::map<std::string, uint64_t> versions_;  // by the call's first dataset name
 };
 
 }  // namespace terrain::client
