@@ -509,6 +509,61 @@ class FollowerRestartTest(unittest.TestCase):
             second.close()
 
 
+class VersionFloorTest(unittest.TestCase):
+    """A client never takes an answer from older ground than it was answered from before: a
+    server behind that version (a replica still catching up with the edit feed) is refused
+    with UNAVAILABLE, and a follower's updates wait, resent, until the server has the edit."""
+
+    @staticmethod
+    def edit(client: TerrainClient, at: Tuple[float, float]) -> int:
+        request = terrain_pb2.EditTerrainRequest(
+            operation=terrain_pb2.EditTerrainRequest.RAISE, radius=500, falloff=500, amount=20,
+            edit_id="raise-1", centre=terrain_pb2.Point2(x=at[0], y=at[1]))
+        return client._call("EditTerrain", client._admin.EditTerrain, request).terrain_version
+
+    def test_older_ground_is_refused_and_a_follower_waits_for_the_edit(self) -> None:
+        import tempfile
+        with tempfile.TemporaryDirectory() as first_log, \
+                tempfile.TemporaryDirectory() as second_log:
+            first = TfServer(["--edits-dir", first_log]).start()
+            second = TfServer(["--edits-dir", second_log], port=first.port)
+            try:
+                with TerrainClient(first.address) as client:
+                    info = client.info()
+                    middle = ((info.min_x + info.max_x) / 2, (info.min_y + info.max_y) / 2)
+                    results: List[EntityResult] = []
+                    follower = client.follower(on_result=results.append, reconnect_timeout=30)
+                    follower.send([(1, *middle)])
+                    follower.flush(timeout=10)
+                    self.assertEqual(follower.terrain_version, 0)
+                    self.assertEqual(self.edit(client, middle), 1)
+                    raised = client.query_heights([middle])[0].height
+                    self.assertEqual(client.terrain_versions[""], 1)
+                    follower.send([(1, *middle)])
+                    follower.flush(timeout=10)
+                    self.assertEqual(follower.terrain_version, 1)
+                    # The server is replaced by one at version 0: behind what the client saw.
+                    first.kill()
+                    second.start()
+                    with self.assertRaises(TerrainError) as caught:
+                        client.query_heights([middle])
+                    self.assertEqual(caught.exception.code, grpc.StatusCode.UNAVAILABLE)
+                    self.assertIn("older than the version 1", caught.exception.message)
+                    follower.send([(1, *middle)])
+                    time.sleep(1.0)
+                    self.assertEqual(len(results), 2, "answered from older ground")
+                    # The same edit reaches it (as the feed would bring it): answered now.
+                    self.assertEqual(self.edit(client, middle), 1)
+                    follower.flush(timeout=20)
+                    self.assertEqual(len(results), 3)
+                    self.assertEqual(results[-1].height, raised)
+                    self.assertGreaterEqual(follower.reconnects, 1)
+                    follower.close()
+            finally:
+                first.close()
+                second.close()
+
+
 class BodyFollowerTest(unittest.TestCase):
     def test_a_body_is_declared_again_on_the_new_server_after_a_restart(self) -> None:
         first = TfServer().start()

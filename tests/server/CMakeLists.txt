@@ -50,7 +50,7 @@ gtest_discover_tests(edit_serving_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 
 
 # Edits across replicas: in-process replicas sharing a redis-server the test starts.
 add_executable(edit_feed_tests edit_feed_test.cpp)
-target_link_libraries(edit_feed_tests PRIVATE terrain_server_testing terrain_proto
+target_link_libraries(edit_feed_tests PRIVATE terrain_server_testing terrain_proto terrain::client
                       terrain::prepare terrain::pack GTest::gtest_main terrain::warnings)
 gtest_discover_tests(edit_feed_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 

@@ -12,11 +12,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <thread>
 
 #include "edit_log.h"
 #include "edit_test_support.h"
+#include "terrain/client/follower.h"
 #include "terrain/core_locators.h"
 
 extern char** environ;
@@ -324,6 +326,37 @@ TEST_F(EditFeedTest, AReplicaBehindTheVersionAClientHasSeenRefusesWithUnavailabl
         }
         EXPECT_EQ(stream->Finish().error_code(), want);
     }
+}
+
+TEST_F(EditFeedTest, AFollowersUpdatesWaitForAServerBehindItsVersionAndAreAnsweredOnceItHasIt) {
+    auto running = Serve(pack, Dir("waits"));
+    client::FollowerOptions options;
+    options.min_terrain_version = 1;  // seen elsewhere; this server is at 0
+    options.initial_backoff = std::chrono::milliseconds(20);
+    options.max_backoff = std::chrono::milliseconds(100);
+    std::atomic<uint64_t> answered{0};
+    std::atomic<double> height{0};
+    client::Follower follower(
+        testkit::ChannelTo(running->port),
+        [&](const v1::EntityResult& r) {
+            height = r.height();
+            ++answered;
+        },
+        options);
+    const Vec2 at = Place(5);
+    const client::EntityUpdate update{7, at.x, at.y};
+    follower.Send(std::span(&update, 1));
+    EXPECT_FALSE(follower.Flush(std::chrono::steady_clock::now() + std::chrono::seconds(1)));
+    EXPECT_EQ(answered.load(), 0U) << "answered from older ground than the client has seen";
+    const v1::EditTerrainRequest raise = Raise(at, 4 * edge, 25);
+    v1::EditTerrainResponse r;
+    ASSERT_TRUE(Edit(running->port, raise, r).ok());
+    ASSERT_TRUE(follower.Flush(std::chrono::steady_clock::now() + std::chrono::seconds(20)));
+    EXPECT_EQ(answered.load(), 1U);
+    EXPECT_EQ(follower.stats().terrain_version, 1U);
+    EXPECT_GE(follower.stats().reconnects, 1U);
+    const EditedTerrain want = ApplyEdit(base.terrain, CoreEdit(raise));
+    EXPECT_EQ(height.load(), MakeCoreLocator("brute", want.terrain)->Locate(at).height);
 }
 
 }  // namespace
