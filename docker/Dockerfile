@@ -67,7 +67,7 @@ RUN apt-get update \
 RUN groupadd --system --gid 10001 terrain \
  && useradd --system --uid 10001 --gid terrain --no-create-home --home-dir /nonexistent \
             --shell /usr/sbin/nologin terrain \
- && install -d -o terrain -g terrain -m 0755 /packs
+ && install -d -o terrain -g terrain -m 0755 /packs /edits
 
 COPY --from=build /out/runtime/ /usr/local/bin/
 # The bundled terrain as its source (with its origin and licence) and as a pack made from it at

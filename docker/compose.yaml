@@ -2,7 +2,9 @@
 # base images of scripts/docker-base (no registry):
 #   certs     (one-shot) a throwaway CA, certificates for nginx and the replicas, a load-test token
 #   pack      (one-shot) tf-pack builds /packs/terrain.pack from the bundled terrain or your DEM
-#   server-N  three tf-server replicas serving it over TLS with tokens, locked down
+#   redis     the edit feed: the replicas order their live edits through its streams
+#   server-N  three tf-server replicas serving it over TLS with tokens, locked down, each with
+#             its own edit log (volume edits-N) and the feed
 #   nginx     the balancer on host port 50051 (TLS), sending new streams to serving replicas
 #   loadtest  (profile loadtest) tf-load through nginx, heights checked against the pack
 #   prometheus (profile monitoring) scraping the replicas' /metrics, on host port 9090
@@ -41,6 +43,10 @@ x-server: &server
     TERRAIN_TLS_CA: /certs/ca.crt  # what the image's health check trusts
     TERRAIN_TOKENS: /certs/tokens
     TERRAIN_LOG_LEVEL: ${TERRAIN_LOG_LEVEL:-info}
+    # Edits (TerrainAdmin.EditTerrain, admin scope): each replica's log in its own volume,
+    # every replica applying every edit in the feed's order.
+    TERRAIN_EDITS_DIR: /edits
+    TERRAIN_EDIT_FEED: redis://redis:6379
   volumes:
     - packs:/packs:ro
     - certs:/certs:ro
@@ -49,6 +55,8 @@ x-server: &server
       condition: service_completed_successfully
     pack:
       condition: service_completed_successfully
+    redis:
+      condition: service_healthy
   # Locked down: nothing to write but /tmp, no capabilities, no privilege gained by exec.
   read_only: true
   tmpfs:
@@ -95,12 +103,27 @@ services:
       disable: true
     restart: "no"
 
+  redis:
+    image: terrain-follow-redis:${TERRAIN_IMAGE_TAG:-latest}
+    build:
+      context: ..
+      dockerfile: docker/redis.Dockerfile
+    volumes:
+      - feed:/data
+    read_only: true
+    cap_drop: [ALL]
+    security_opt: ["no-new-privileges:true"]
+    restart: unless-stopped
+
   server-1:
     <<: *server
+    volumes: [packs:/packs:ro, certs:/certs:ro, edits-1:/edits]
   server-2:
     <<: *server
+    volumes: [packs:/packs:ro, certs:/certs:ro, edits-2:/edits]
   server-3:
     <<: *server
+    volumes: [packs:/packs:ro, certs:/certs:ro, edits-3:/edits]
 
   nginx:
     image: terrain-follow-nginx:${TERRAIN_IMAGE_TAG:-latest}
@@ -182,4 +205,8 @@ services:
 volumes:
   packs: {}
   certs: {}
+  feed: {}
+  edits-1: {}
+  edits-2: {}
+  edits-3: {}
   prometheus: {}

@@ -6,6 +6,11 @@ time is injected:
   kill       one replica container is killed (docker kill: SIGKILL), started again afterwards
   partition  one replica is cut off the network (docker network disconnect), then reconnected
   rolling    the replicas are replaced one by one by a rebuilt image (each drains on SIGTERM)
+  edits      tf-load edits the terrain every 2 s through nginx (the replicas share edits through
+             the compose file's redis, --edit-feed) while one replica is killed and started
+             again; every checked answer is compared with the version it names, and at the end
+             the three replicas must report the same version, the number of edits made, and
+             answer a grid of probes alike
 
 Prometheus (the compose file's monitoring profile) scrapes the replicas throughout; at the end every
 replica must be up in it and every metric docker/grafana/terrain-follow.json reads must have series.
@@ -167,7 +172,7 @@ def check_prometheus(port, timeout=90):
         f"about {counted:,.0f} Follow updates counted over the run")
 
 
-def load(compose, seconds, entities, streams, reports):
+def load(compose, seconds, entities, streams, reports, extra=(), token="/certs/loadtest.token"):
     """tf-load through nginx in a container on the compose network; returns its JSON report.
 
     tf-load writes the report into `reports` (a host folder mounted into the container): output
@@ -175,10 +180,10 @@ def load(compose, seconds, entities, streams, reports):
     4 KiB here (docker/compose#658, moby/moby#49655), and the report is one long line."""
     name = f"load-{int(time.time() * 1000)}.json"
     command = ["tf-load", "--server", "nginx:50051", "--tls-ca", "/certs/ca.crt",
-               "--token-file", "/certs/loadtest.token", "--entities", str(entities),
+               "--token-file", token, "--entities", str(entities),
                "--streams", str(streams), "--rate", "30", "--batch", "50", "--duration",
                str(seconds), "--warmup", "2", "--answer-timeout", "2", "--flush-timeout", "60",
-               "--check-pack", "/packs/terrain.pack", "--json"]
+               "--check-pack", "/packs/terrain.pack", "--json", *extra]
     done = compose.run("--profile", "loadtest", "run", "--rm", "--no-deps", "-T", "-v",
                        f"{reports}:/reports", "loadtest", "sh", "-c",
                        f'exec "$@" > /reports/{name}', "sh", *command,
@@ -221,14 +226,14 @@ def record(phases, phase):
     phases.append(phase)
 
 
-def during_load(compose, seconds, entities, streams, reports, at_s, action):
+def during_load(compose, seconds, entities, streams, reports, at_s, action, **load_options):
     """Runs tf-load for `seconds` and `action()` `at_s` seconds into it; returns the report and
     the wall-clock time of the action."""
     result = {}
 
     def run():
         try:
-            result["report"] = load(compose, seconds, entities, streams, reports)
+            result["report"] = load(compose, seconds, entities, streams, reports, **load_options)
         except Exception as e:  # re-raised below, in the caller's thread
             result["error"] = e
 
@@ -241,6 +246,24 @@ def during_load(compose, seconds, entities, streams, reports, at_s, action):
     if "error" in result:
         raise result["error"]
     return result["report"], result["event"]
+
+
+def replica_answers(container):
+    """`container`'s terrain version and its heights on a 20 x 20 grid of probes (tf-client in
+    the replica's own container, over TLS to its own port)."""
+    def client(*args):
+        out = docker("exec", container, "tf-client", "--server", "127.0.0.1:50051", "--tls-ca",
+                     "/certs/ca.crt", "--tls-server-name", "localhost", "--token-file",
+                     "/certs/editor.token", "--json", *args)
+        return [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+
+    info = client("info")[0]
+    probes = []
+    for i in range(400):
+        u, v = (i % 20 + 0.5) / 20, (i // 20 + 0.5) / 20
+        probes += [f"{info['min_x'] + u * (info['max_x'] - info['min_x']):.6f}",
+                   f"{info['min_y'] + v * (info['max_y'] - info['min_y']):.6f}"]
+    return info["terrain_version"], [line["height"] for line in client("query", "--", *probes)]
 
 
 def main():
@@ -327,11 +350,46 @@ def main():
         if revisions != {"2"}:
             raise Failure(f"after the rolling update the replicas run revisions {revisions}")
         check_prometheus(prometheus_port)
+
+        # (d) live edits, shared through redis, while a replica is killed and started again.
+        # Last: the edits stay, and the other phases check against the pack as built.
+        bounced = compose.container("server-3")
+
+        def bounce():
+            docker("kill", bounced)
+            time.sleep(2)
+            docker("start", bounced)
+
+        report, event = during_load(compose, options.seconds, options.entities, options.streams,
+                                    reports, at, bounce, extra=("--edit-every", "2"),
+                                    token="/certs/editor.token")
+        edits = report["edits"]
+        phase = summarise("edits, server-3 killed", report, event)
+        wait_healthy(compose, SERVERS)
+        answers = {s: replica_answers(compose.container(s)) for s in SERVERS}
+        for _ in range(50):  # the last edit reaches every replica within milliseconds
+            if len({version for version, _ in answers.values()}) == 1:
+                break
+            time.sleep(0.1)
+            answers = {s: replica_answers(compose.container(s)) for s in SERVERS}
+        versions = {s: version for s, (version, _) in answers.items()}
+        alike = len({tuple(heights) for _, heights in answers.values()}) == 1
+        log(f"edits: {edits['count']} made (answered p50 {edits['answer_p50_ms']} ms, on every "
+            f"stream p50 {edits['visible_p50_ms']} ms later, {edits['retries']} retried); "
+            f"replica versions {versions}; probes alike: {alike}; "
+            f"{report['version_regressions']} answers from an older version than seen")
+        phase.update({"edits": edits["count"], "edit_answer_p50_ms": edits["answer_p50_ms"],
+                      "edit_visible_p50_ms": edits["visible_p50_ms"],
+                      "version_regressions": report["version_regressions"],
+                      "replica_versions": versions, "probes_alike": alike})
+        if edits["count"] == 0 or set(versions.values()) != {edits["count"]} or not alike:
+            phase["correct"] = False
+        record(phases, phase)
     finally:
         if not options.keep:
             compose.run("--profile", "loadtest", "--profile", "monitoring", "down", "-v",
                         "--remove-orphans", check=False)
-            for suffix in ("", "-tools", "-nginx", "-certs", "-prometheus"):
+            for suffix in ("", "-tools", "-nginx", "-certs", "-prometheus", "-redis"):
                 docker("image", "rm", f"terrain-follow{suffix}:{project}", check=False)
     with open(os.path.join(options.out, "compose-check.json"), "w") as f:
         json.dump({"phases": phases, "image_mb": round(size_mb, 1)}, f, indent=1)

@@ -69,6 +69,8 @@ constexpr std::chrono::milliseconds kConnectTimeout{1000};
 constexpr std::chrono::milliseconds kCommandTimeout{3000};  // above the tail's block
 constexpr int kBlockMs = 200;
 constexpr const char* kReadCount = "64";
+// An edit is at most a few KiB (1,000 polygon vertices); a larger entry is not ours: skipped.
+constexpr size_t kMaxEntryBytes = 1 << 20;
 
 bool ParseUrl(const std::string& url, std::string& host, int& port) {
     constexpr std::string_view scheme = "redis://";
@@ -279,7 +281,8 @@ bool EditFeed::ReadOnce(int block_ms, bool& got_any) {
             for (size_t f = 0; f + 1 < fields.elements; f += 2) {
                 if (std::string_view(Field(*fields.element[f])) == "edit") {
                     const redisReply& value = *fields.element[f + 1];
-                    if (!request.ParseFromArray(value.str, static_cast<int>(value.len))) {
+                    if (value.len > kMaxEntryBytes ||
+                        !request.ParseFromArray(value.str, static_cast<int>(value.len))) {
                         request.Clear();
                     }
                 }

@@ -43,7 +43,16 @@ std::vector<prometheus::MetricFamily> InfoMetrics::Collect() const {
                                        "Triangles of each dataset served now.",
                                        MetricType::Gauge,
                                        {}};
+    prometheus::MetricFamily versions{
+        "terrain_dataset_version",
+        "The terrain version each dataset serves now (0: its pack as built; one more per edit): "
+        "replicas on an edit feed agree on it once caught up.",
+        MetricType::Gauge,
+        {}};
     for (const auto& [name, served] : catalogue->datasets) {
+        prometheus::ClientMetric& v = versions.metric.emplace_back();
+        v.label = {{"dataset", name}};
+        v.gauge.value = static_cast<double>(served->terrain_version);
         prometheus::ClientMetric& m = info.metric.emplace_back();
         m.label = {{"dataset", name},
                    {"pack_id", fmt::format("{:016x}", served->pack_id)},
@@ -57,6 +66,7 @@ std::vector<prometheus::MetricFamily> InfoMetrics::Collect() const {
     }
     out.push_back(std::move(info));
     out.push_back(std::move(triangles));
+    out.push_back(std::move(versions));
     out.push_back(prometheus::MetricFamily{
         "terrain_catalogue_generation",
         "The catalogue's generation: one more for every reload that changed something.",

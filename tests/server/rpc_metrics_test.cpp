@@ -229,6 +229,7 @@ TEST(RpcMetricsTest, TheProcessBuildAndDatasetsAreThere) {
     EXPECT_EQ(Sample(scrape, info), 1) << scrape;
     EXPECT_EQ(Sample(scrape, "terrain_dataset_triangles{dataset=\"default\"}"),
               served.terrain.surface_triangle_count());
+    EXPECT_EQ(Sample(scrape, "terrain_dataset_version{dataset=\"default\"}"), 0) << scrape;
     EXPECT_EQ(Sample(scrape, "terrain_catalogue_generation"), 1);
 }
 
