@@ -31,19 +31,24 @@ bool Reloader::Start(Done done) {
     running_ = true;
     if (thread_.joinable()) thread_.join();  // the last reload, finished
     thread_ = std::thread([this, done = std::move(done)] {
-        Run(done);
-        std::lock_guard finished(mutex_);
-        running_ = false;
+        v1::ReloadResponse response;
+        const grpc::Status status = Run(response);
+        {
+            // Done before it is answered: a client that reloads again on the answer is not
+            // refused as if this one still ran.
+            std::lock_guard finished(mutex_);
+            running_ = false;
+        }
+        done(status, response);
     });
     return true;
 }
 
-void Reloader::Run(const Done& done) {
+grpc::Status Reloader::Run(v1::ReloadResponse& response) {
     const auto start = std::chrono::steady_clock::now();
     // Edits wait for the reload (and it for them): each makes the next catalogue from the last.
     std::unique_lock writers = live_.LockWriters();
     const std::shared_ptr<const Catalogue> before = live_.Get();
-    v1::ReloadResponse response;
     std::shared_ptr<const Catalogue> after;
     try {
         after = LoadCatalogue(config_, before.get());
@@ -51,10 +56,8 @@ void Reloader::Run(const Done& done) {
         spdlog::error("reload failed, still serving generation {}: {}", before->generation,
                       error.what());
         response.set_generation(before->generation);
-        done({grpc::StatusCode::FAILED_PRECONDITION,
-              std::string("reload failed, nothing changed: ") + error.what()},
-             response);
-        return;
+        return {grpc::StatusCode::FAILED_PRECONDITION,
+                std::string("reload failed, nothing changed: ") + error.what()};
     }
     live_.Set(after);
     const CatalogueChanges changes = CompareCatalogues(*before, *after);
@@ -70,7 +73,7 @@ void Reloader::Run(const Done& done) {
     for (const std::string& name : changes.replaced) response.add_replaced(name);
     for (const std::string& name : changes.unchanged) response.add_unchanged(name);
     response.set_seconds(seconds);
-    done(grpc::Status::OK, response);
+    return grpc::Status::OK;
 }
 
 }  // namespace terrain::server

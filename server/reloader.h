@@ -31,7 +31,8 @@ class Reloader {
     bool Start(Done done);
 
   private:
-    void Run(const Done& done);
+    // The reload itself: its outcome, and what changed in `response`.
+    [[nodiscard]] grpc::Status Run(v1::ReloadResponse& response);
 
     const ServerConfig config_;
     LiveCatalogue& live_;
