@@ -39,21 +39,24 @@ grpc::Status FollowStream::ResolveTerrain(const v1::FollowRequest& request) {
             // Edits since the stream's version: only the sessions on a triangle they changed
             // hold stale corners; those start afresh at their next update, the rest go on.
             const uint64_t since = served_->terrain_version;
+            const auto changed = [&](TriangleId t) { return current->ChangedSince(t, since); };
             for (auto& [id, entity] : entities_) {
-                if (entity.session.triangle != kNoTriangle &&
-                    current->ChangedSince(entity.session.triangle, since)) {
+                if (entity.session.triangle != kNoTriangle && changed(entity.session.triangle)) {
                     entity.session = Session{};
                     ++totals_.sessions_edited;
                 }
             }
+            // A body's contacts likewise, each on its own.
+            for (auto& [id, body] : bodies_)
+                totals_.sessions_edited += body.ForgetSessions(changed);
             ++totals_.edit_switches;
         } else {
             // A reload replaced the terrain: the sessions' triangles belong to the old mesh, so
             // each entity is located afresh on the new one at its next update.
             for (auto& [id, entity] : entities_) entity.session = Session{};
+            for (auto& [id, body] : bodies_) body = Body(body.footprint());
             ++totals_.terrain_switches;
         }
-        for (auto& [id, body] : bodies_) body = Body(body.footprint());
     }
     served_ = std::move(current);
     return grpc::Status::OK;

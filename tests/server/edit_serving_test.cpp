@@ -186,6 +186,59 @@ TEST_F(EditServingTest, AHintFromBeforeAnEditOfItsTriangleIsRefusedAndOthersAreK
     EXPECT_EQ(ahead.totals().stale_hints, 2U);
 }
 
+TEST_F(EditServingTest, AnEditRelocatesOnlyTheBodyContactsOnTrianglesItChanged) {
+    auto running = Serve(pack);
+    auto stub = testkit::StubFor(running->port);
+    grpc::ClientContext context;
+    auto stream = stub->Follow(&context);
+    // Two cars on four wheels standing still: one over the edit, one far from it.
+    v1::Footprint car;
+    for (const auto& [x, y] : {std::pair{2.0, 1.0}, {-2.0, 1.0}, {-2.0, -1.0}, {2.0, -1.0}}) {
+        v1::Point2& wheel = *car.add_contacts();
+        wheel.set_x(x);
+        wheel.set_y(y);
+    }
+    const Vec2 far{b.min_x + 12 * edge, b.min_y + 12 * edge};
+    auto send = [&](uint64_t sequence) {
+        v1::FollowRequest request;
+        *request.add_updates() = testkit::Update(1, sequence, centre.x, centre.y);
+        *request.add_updates() = testkit::Update(2, sequence, far.x, far.y);
+        if (sequence == 1) {
+            for (v1::EntityUpdate& u : *request.mutable_updates()) *u.mutable_footprint() = car;
+        }
+        EXPECT_TRUE(stream->Write(request));
+        v1::FollowResponse response;
+        EXPECT_TRUE(stream->Read(&response));
+        return response;
+    };
+    (void)send(1);
+    (void)send(2);  // every wheel on its triangle
+    const v1::EditTerrainRequest raise = Raise(centre, 5 * edge, 30);
+    v1::EditTerrainResponse edited;
+    ASSERT_TRUE(Edit(running->port, raise, edited).ok());
+    const EditedTerrain want = ApplyEdit(base.terrain, CoreEdit(raise));
+    const auto oracle = MakeCoreLocator("brute", want.terrain);
+    const v1::FollowResponse after = send(3);
+    EXPECT_EQ(after.terrain_version(), 1U);
+    ASSERT_EQ(after.results_size(), 2);
+    for (int e = 0; e < 2; ++e) {
+        const v1::BodyResult& body = after.results(e).body();
+        ASSERT_EQ(body.contacts_size(), 4);
+        const Vec2 origin = e == 0 ? centre : far;
+        for (int c = 0; c < 4; ++c) {
+            const v1::ContactGround& wheel = body.contacts(c);
+            // Heading 0: the body's x is the terrain's.
+            const Vec2 at{origin.x + car.contacts(c).x(), origin.y + car.contacts(c).y()};
+            EXPECT_EQ(wheel.height(), oracle->Locate(at).height) << "car " << e << " wheel " << c;
+            // The far car's wheels keep their sessions: one test each, as before the edit.
+            if (e == 1) {
+                EXPECT_EQ(wheel.tests(), 1U);
+            }
+        }
+    }
+    EXPECT_GT(after.results(0).body().pose().height(), 0);
+}
+
 TEST_F(EditServingTest, ALogsTornTailIsCutOffAndDamageBeforeItIsRefused) {
     {
         auto running = Serve(pack);

@@ -121,6 +121,20 @@ class Body {
         }
         Finish(terrain, at, heading, answer);
     }
+    // Forgets the contacts' sessions on a triangle `stale(triangle)` says changed (an edit of
+    // the terrain): those contacts are located afresh at the next update, the others walk on
+    // from their triangles. Returns how many were forgotten.
+    template <typename StaleFn>
+    size_t ForgetSessions(StaleFn&& stale) {
+        size_t forgotten = 0;
+        for (Session& session : sessions_) {
+            if (session.triangle != kNoTriangle && stale(session.triangle)) {
+                session = Session{};
+                ++forgotten;
+            }
+        }
+        return forgotten;
+    }
     [[nodiscard]] BodyAnswer Follow(const Locator& locator, Vec2 origin, double heading) {
         BodyAnswer answer;
         Follow(locator, origin, heading, answer);
