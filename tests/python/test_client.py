@@ -698,13 +698,16 @@ class ColumnFollowerTest(unittest.TestCase):
                 follower.send_array([1, 2], np.zeros((3, 2)))
             # White box: an entity's first row on a stream carries its last triangle.
             from terrain_follow.follower import NO_TRIANGLE, _Columns, _Stream
-            follower._hints[7] = TriangleRef(99, 5)
+            follower._hints[7] = TriangleRef(99, 5, 4)
+            follower._hints[9] = TriangleRef(99, 6, 2)
             rows = _Columns(np.array([7, 9, 7], dtype=np.uint64), np.array([3, 1, 4]),
                             np.zeros(3), np.zeros(3), False)
             stream = _Stream()
             message = follower._message(_Request([], [], rows), stream)
-            self.assertEqual(list(message.columns.hint_triangle), [5, NO_TRIANGLE, NO_TRIANGLE])
+            self.assertEqual(list(message.columns.hint_triangle), [5, 6, NO_TRIANGLE])
             self.assertEqual(message.columns.hint_pack_id, 99)
+            # One salt for the message: the oldest of its hints' versions.
+            self.assertEqual(message.columns.hint_terrain_version, 2)
             again = follower._message(_Request([], [], rows), stream)
             self.assertEqual(len(again.columns.hint_triangle), 0)
             follower.close()

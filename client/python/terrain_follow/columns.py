@@ -50,7 +50,8 @@ def encode(rows: _Columns, out: "terrain_pb2.EntityColumns", stream_entities: Se
            hints: Dict[int, TriangleRef]) -> None:
     """`rows` into `out`: an entity's first row on a stream (not in stream_entities, which it
     joins) carries its last triangle as the hint. One pack id for the hints (the first hint's;
-    a hint of another terrain would be refused anyway)."""
+    a hint of another terrain would be refused anyway), and one terrain version, their oldest
+    (an older salt is only stricter)."""
     ids = rows.entity_id.tolist()
     out.entity_id.extend(ids)
     out.x.extend(rows.x.tolist())
@@ -67,18 +68,21 @@ def encode(rows: _Columns, out: "terrain_pb2.EntityColumns", stream_entities: Se
         if column is None:
             column = [NO_TRIANGLE] * len(ids)
             out.hint_pack_id = hint.pack_id
+            out.hint_terrain_version = hint.terrain_version
         if hint.pack_id == out.hint_pack_id:
             column[i] = hint.triangle
+            out.hint_terrain_version = min(out.hint_terrain_version, hint.terrain_version)
     if column is not None:
         out.hint_triangle.extend(column)
 
 
 def decode(rows: _Columns, answer: "terrain_pb2.EntityResultColumns",
-           last_delivered: Dict[int, int],
-           hints: Dict[int, TriangleRef]) -> Tuple[ColumnResults, int]:
+           last_delivered: Dict[int, int], hints: Dict[int, TriangleRef],
+           terrain_version: int = 0) -> Tuple[ColumnResults, int]:
     """The answer to `rows` as ColumnResults, without the rows already delivered (by
-    last_delivered, which it advances; hints take each row's triangle), and how many rows it
-    left out. Raises TerrainError when the answer is not the rows' shape."""
+    last_delivered, which it advances; hints take each row's triangle, salted with the
+    answer's `terrain_version`), and how many rows it left out. Raises TerrainError when the
+    answer is not the rows' shape."""
     import numpy as np
 
     ground = answer.ground
@@ -95,7 +99,7 @@ def decode(rows: _Columns, answer: "terrain_pb2.EntityResultColumns",
             continue
         last_delivered[entity] = sequence
         if triangle[i] != NO_TRIANGLE:
-            hints[entity] = TriangleRef(ground.pack_id, int(triangle[i]))
+            hints[entity] = TriangleRef(ground.pack_id, int(triangle[i]), terrain_version)
     triangle[triangle == NO_TRIANGLE] = -1
     position = np.column_stack([rows.x, rows.y])
     if len(answer.stopped_row):

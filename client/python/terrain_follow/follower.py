@@ -390,11 +390,12 @@ class Follower:
         """As _message for columns (columns.encode)."""
         encode(rows, out, stream.entities, self._hints)
 
-    def _deliver_columns(self, request: _Request,
-                         answer: "terrain_pb2.EntityResultColumns") -> ColumnResults:  # held
+    def _deliver_columns(self, request: _Request, answer: "terrain_pb2.EntityResultColumns",
+                         terrain_version: int) -> ColumnResults:  # held
         """Checks a columnar answer against its request (columns.decode) and counts it."""
         assert request.columns is not None
-        result, dropped = decode(request.columns, answer, self._last_delivered, self._hints)
+        result, dropped = decode(request.columns, answer, self._last_delivered, self._hints,
+                                 terrain_version)
         self.duplicates_dropped += dropped
         self.delivered += len(result.entity_id)
         return result
@@ -422,7 +423,8 @@ class Follower:
             self.terrain_version = max(self.terrain_version, response.terrain_version)
             request = self._pending.popleft() if self._pending else None
             if request is not None and request.columns is not None:
-                columns = self._deliver_columns(request, response.columns)
+                columns = self._deliver_columns(request, response.columns,
+                                                response.terrain_version)
                 if self._on_columns is None:
                     self._column_results.append(columns)
                 self._cond.notify_all()
