@@ -161,13 +161,41 @@ def git_commit(repo):
         return "unknown", False
 
 
-class Redis:
+class Listener:
+    """A process of the caller's that listens on a loopback port: waited for until it listens,
+    terminated (then killed) at the end."""
+
+    process = None
+
+    def wait_listening(self, port, name, exit_detail=lambda: ""):
+        import socket
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise Failure(f"{name} exited {self.process.returncode}{exit_detail()}")
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
+                return
+            except OSError:
+                time.sleep(0.05)
+        raise Failure(f"{name} did not listen")
+
+    def stop(self):
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+
+
+class Redis(Listener):
     """A redis-server of the caller's on a free loopback port, its files in `work`, every write
     fsync'd (appendfsync always): the edit feed of replicas (tf-server --edit-feed)."""
 
     def __init__(self, work, binary=None):
         import shutil
-        import socket
         binary = binary or shutil.which("redis-server") or "/usr/bin/redis-server"
         if not os.access(binary, os.X_OK):
             raise Failure(f"redis-server not found ({binary}); scripts/setup installs it")
@@ -178,24 +206,5 @@ class Redis:
              "--appendonly", "yes", "--appendfsync", "always", "--save", "",
              "--logfile", os.path.join(work, "redis.log")],
             stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline:
-            if self.process.poll() is not None:
-                raise Failure(f"redis-server exited {self.process.returncode}")
-            try:
-                socket.create_connection(("127.0.0.1", self.port), timeout=0.2).close()
-                break
-            except OSError:
-                time.sleep(0.05)
-        else:
-            raise Failure("redis-server did not listen")
+        self.wait_listening(self.port, "redis-server")
         self.url = f"redis://127.0.0.1:{self.port}"
-
-    def stop(self):
-        if self.process.poll() is None:
-            self.process.terminate()
-            try:
-                self.process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()

@@ -65,19 +65,12 @@ def log(message):
     procs.log("scaleout-check", message)
 
 
-def free_port():
-    import socket
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class Nginx:
+class Nginx(procs.Listener):
     def __init__(self, binary, work, replicas, restarting=False):
         self.work = work
         for sub in ("body", "proxy", "fastcgi", "uwsgi", "scgi"):
             os.makedirs(os.path.join(work, "tmp", sub), exist_ok=True)
-        self.port = free_port()
+        self.port = procs.free_port()
         # A replica restarted is tried again soon; one killed for good is left alone.
         fail_timeout = "1s" if restarting else "30s"
         servers = "\n".join(f"        server {r.target} max_fails=1 fail_timeout={fail_timeout};"
@@ -89,29 +82,12 @@ class Nginx:
         self.process = subprocess.Popen(
             [binary, "-p", work, "-c", conf, "-e", os.path.join(work, "nginx-error.log")],
             stdout=self.log, stderr=subprocess.STDOUT)
-        import socket
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline:
-            if self.process.poll() is not None:
-                raise Failure(f"nginx exited {self.process.returncode}: "
-                              f"{open(os.path.join(work, 'nginx-error.log')).read()}")
-            try:
-                socket.create_connection(("127.0.0.1", self.port), timeout=0.2).close()
-                break
-            except OSError:
-                time.sleep(0.05)
-        else:
-            raise Failure("nginx did not listen")
+        self.wait_listening(self.port, "nginx", lambda: ": " + open(
+            os.path.join(work, "nginx-error.log")).read())
         self.target = f"127.0.0.1:{self.port}"
 
     def stop(self):
-        if self.process.poll() is None:
-            self.process.terminate()
-            try:
-                self.process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
+        super().stop()
         self.log.close()
 
 
