@@ -9,6 +9,11 @@ round. After each restart:
   - the edit in flight is sent again under its id: applied now, or answered as applied before,
     never twice.
 At the end every edit was applied exactly once. Prints the counts; exits 1 on any violation.
+
+With --edit-feed the server is a replica on an edit feed (a redis-server started here, and
+--edits-dir): an edit is answered once the replica has applied it from the feed, so a kill can
+fall between the feed taking it and the replica's log; after the restart the replica must
+read it from the feed (the edit in flight found applied), never lose or repeat one.
 """
 
 import argparse
@@ -62,6 +67,8 @@ def main():
     parser.add_argument("--build-dir", default=os.path.join(HERE, "build"))
     parser.add_argument("--out", default=os.path.join(HERE, "build", "edit-kill-loop"))
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--edit-feed", action="store_true",
+                        help="a replica on an edit feed (a redis-server started here)")
     options = parser.parse_args()
     rounds = 5 if options.short else options.rounds
     rng = random.Random(options.seed)
@@ -72,8 +79,15 @@ def main():
     pack = os.path.join(options.out, "terrain.pack")
     procs.build_pack(binaries["tf-pack"], os.path.join(HERE, "data", "default_terrain.asc"), pack)
     server_log = os.path.join(options.out, "tf-server.log")
+    extra, log_path, redis = (), os.path.join(pack, "edits.log"), None
+    if options.edit_feed:
+        redis = procs.Redis(os.path.join(options.out, "redis"))
+        edits = os.path.join(options.out, "edits")
+        os.makedirs(edits)
+        extra = ("--edits-dir", edits, "--edit-feed", redis.url)
+        log_path = os.path.join(edits, "terrain.pack.edits")
 
-    server = Server(binaries["tf-server"], pack, server_log)
+    server = Server(binaries["tf-server"], pack, server_log, extra=extra)
     _, info = version(tf_client, server.target)
     # Disks far enough apart that no two overlap, inside the terrain.
     side = 24
@@ -127,7 +141,8 @@ def main():
                 server.kill()
             server.stop()
             # A new server on the same pack: the log must replay.
-            server = Server(binaries["tf-server"], pack, server_log + f".{round_number + 1}")
+            server = Server(binaries["tf-server"], pack, server_log + f".{round_number + 1}",
+                            extra=extra)
             v, _ = version(tf_client, server.target)
             applied_in_flight = in_flight is not None and v == len(acked) + 1
             if v != len(acked) and not applied_in_flight:
@@ -165,8 +180,10 @@ def main():
                 raise Failure(f"edit {i} applied {(now[i] - base[i]) / RAISE:.2f} times")
     finally:
         server.stop()
+        if redis:
+            redis.stop()
     counts["edits_answered"] = len(acked)
-    counts["log_bytes"] = os.path.getsize(os.path.join(pack, "edits.log"))
+    counts["log_bytes"] = os.path.getsize(log_path)
     print(json.dumps(counts))
     log("every answered edit survived every kill, each applied once")
     return 0

@@ -42,3 +42,9 @@ add_test(NAME edits.kill_loop_loses_no_answered_edit
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/edit_kill_loop.py --short
                  --build-dir ${CMAKE_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/edit-kill-loop)
 set_tests_properties(edits.kill_loop_loses_no_answered_edit PROPERTIES TIMEOUT 180)
+# The same for a replica on an edit feed (a redis-server the script starts): a kill between the
+# feed taking an edit and the replica's log is caught up from the feed after the restart.
+add_test(NAME edits.kill_loop_on_a_feed_loses_no_answered_edit
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/edit_kill_loop.py --short --edit-feed
+                 --build-dir ${CMAKE_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/edit-kill-loop-feed)
+set_tests_properties(edits.kill_loop_on_a_feed_loses_no_answered_edit PROPERTIES TIMEOUT 180)
