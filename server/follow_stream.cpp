@@ -47,8 +47,9 @@ grpc::Status FollowStream::ResolveTerrain(const v1::FollowRequest& request) {
                 }
             }
             // A body's contacts likewise, each on its own.
-            for (auto& [id, body] : bodies_)
+            for (auto& [id, body] : bodies_) {
                 totals_.sessions_edited += body.ForgetSessions(changed);
+            }
             ++totals_.edit_switches;
         } else {
             // A reload replaced the terrain: the sessions' triangles belong to the old mesh, so
