@@ -258,11 +258,7 @@ def replica_answers(container):
         return [json.loads(line) for line in out.splitlines() if line.startswith("{")]
 
     info = client("info")[0]
-    probes = []
-    for i in range(400):
-        u, v = (i % 20 + 0.5) / 20, (i // 20 + 0.5) / 20
-        probes += [f"{info['min_x'] + u * (info['max_x'] - info['min_x']):.6f}",
-                   f"{info['min_y'] + v * (info['max_y'] - info['min_y']):.6f}"]
+    probes = procs.probe_grid(info)
     return info["terrain_version"], [line["height"] for line in client("query", "--", *probes)]
 
 

@@ -161,6 +161,17 @@ def git_commit(repo):
         return "unknown", False
 
 
+def probe_grid(info, side=20):
+    """tf-client query's arguments for a side x side grid of points over a terrain's bounds
+    (`info`: tf-client --json info), cell centres: what replicas are compared on."""
+    args = []
+    for i in range(side * side):
+        u, v = (i % side + 0.5) / side, (i // side + 0.5) / side
+        args += [f"{info['min_x'] + u * (info['max_x'] - info['min_x']):.6f}",
+                 f"{info['min_y'] + v * (info['max_y'] - info['min_y']):.6f}"]
+    return args
+
+
 class Listener:
     """A process of the caller's that listens on a loopback port: waited for until it listens,
     terminated (then killed) at the end."""

@@ -144,11 +144,7 @@ def replicas_agree(tf_client, replicas):
             break
         time.sleep(0.1)
     info = client(replicas[0].target, "info")[0]
-    probes = []
-    for i in range(400):
-        u, v = (i % 20 + 0.5) / 20, (i // 20 + 0.5) / 20
-        probes += [f"{info['min_x'] + u * (info['max_x'] - info['min_x']):.6f}",
-                   f"{info['min_y'] + v * (info['max_y'] - info['min_y']):.6f}"]
+    probes = procs.probe_grid(info)
     answers = [[line["height"] for line in client(r.target, "query", "--", *probes)]
                for r in replicas]
     return {"versions": versions, "probes_alike": all(a == answers[0] for a in answers)}
