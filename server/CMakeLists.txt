@@ -24,7 +24,8 @@ add_library(terrain_server
   edit_feed.cpp
   edit_log.cpp
   elevation_api.cpp
-  follow_reactor.cpp
+  follow_call.cpp
+  follow_pollers.cpp
   follow_stream.cpp
   frames.cpp
   ground_columns.cpp

@@ -104,8 +104,9 @@ void RunningServer::Shutdown(std::chrono::milliseconds deadline) {
         }
         server->Shutdown(std::chrono::system_clock::now() + deadline);
         server->Wait();
-        server.reset();
     }
+    if (pollers) pollers->Stop();
+    server.reset();
     metrics.reset();  // stops its threads
     http.reset();
 }
@@ -144,7 +145,12 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
     builder.RegisterService(running->service.get());
     builder.RegisterService(running->admin.get());
     ApplyTransportLimits(builder, config);
+    if (config.follow_threads > 0) {
+        running->pollers =
+            std::make_unique<FollowPollers>(builder, *running->service, config.follow_threads);
+    }
     running->server = builder.BuildAndStart();
+    if (running->server && running->pollers) running->pollers->Start();
     if (!running->server || running->port == 0) {
         throw std::runtime_error("cannot listen on " + config.listen_address +
                                  " (is another server on that port?)");

@@ -9,6 +9,7 @@
 
 #include "admin_service.h"
 #include "catalogue.h"
+#include "follow_pollers.h"
 #include "http_api.h"
 #include "metrics.h"
 #include "reloader.h"
@@ -27,6 +28,9 @@ struct RunningServer {
     // server, so that edits waiting for it are answered.
     std::unique_ptr<EditFeed> feed;
     std::unique_ptr<AdminServiceImpl> admin;
+    // --follow-threads N: Follow streams on our own polled queues; null on the callback API.
+    // Stopped once the server has shut down, destroyed after it (the server uses its queues).
+    std::unique_ptr<FollowPollers> pollers;
     // The HTTP API on config.http.listen; null when that is off. Answers from `service`'s
     // catalogue and accounts, so it stops before them.
     std::unique_ptr<HttpApi> http;

@@ -1,5 +1,6 @@
 #include "terrain_service.h"
 
+#include <google/protobuf/descriptor.h>
 #include <spdlog/spdlog.h>
 
 #include <utility>
@@ -15,13 +16,20 @@ namespace {
 
 constexpr std::chrono::milliseconds kSweepPeriod{1000};
 
+// Follow's index among TerrainService's methods (the generated service registers them in the
+// proto's order).
+int FollowMethodIndex() {
+    static const int index = google::protobuf::DescriptorPool::generated_pool()
+                                 ->FindServiceByName(v1::TerrainService::service_full_name())
+                                 ->FindMethodByName("Follow")
+                                 ->index();
+    return index;
+}
+
 // A Follow stream refused at its start: finished at once with `status`, reads nothing.
 class RefusedStream final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
   public:
-    RefusedStream(const grpc::Status& status, Metrics& metrics) {
-        metrics.Handled(Rpc::kFollow, status.error_code());
-        Finish(status);
-    }
+    explicit RefusedStream(const grpc::Status& status) { Finish(status); }
     void OnDone() override { delete this; }
 };
 
@@ -145,29 +153,58 @@ grpc::ServerUnaryReactor* TerrainServiceImpl::SamplePath(grpc::CallbackServerCon
         });
 }
 
+grpc::Status TerrainServiceImpl::AdmitFollow(grpc::ServerContextBase& context,
+                                             std::shared_ptr<ClientAccount>& account) {
+    metrics_->Started(Rpc::kFollow);
+    const grpc::Status status = [&]() -> grpc::Status {
+        Caller caller;
+        if (grpc::Status refused = authenticator_.Authenticate(context, Scope::kFollow, caller);
+            !refused.ok()) {
+            metrics_->CountAuthFailure(refused.error_code() == grpc::StatusCode::PERMISSION_DENIED);
+            return refused;
+        }
+        if (!metrics_->TryOpenStream(config_.max_streams)) {
+            metrics_->CountRefusal(Limit::kStreams);
+            context.AddTrailingMetadata(kRetryPushbackTrailer, "1000");
+            return TooManyStreams(config_.max_streams);
+        }
+        std::shared_ptr<ClientAccount> client = accounts_.Get(caller.identity);
+        if (const std::optional<Refusal> refusal = client->TryOpenStream()) {
+            metrics_->CloseStream();
+            AddRetryHint(context, *refusal);
+            return Refused(*refusal, caller.identity);
+        }
+        account = std::move(client);
+        return grpc::Status::OK;
+    }();
+    if (!status.ok()) metrics_->Handled(Rpc::kFollow, status.error_code());
+    return status;
+}
+
 grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* TerrainServiceImpl::Follow(
     grpc::CallbackServerContext* context) {
-    metrics_->Started(Rpc::kFollow);
-    Caller caller;
-    if (const grpc::Status status = authenticator_.Authenticate(*context, Scope::kFollow, caller);
-        !status.ok()) {
-        metrics_->CountAuthFailure(status.error_code() == grpc::StatusCode::PERMISSION_DENIED);
-        return new RefusedStream(status, *metrics_);
-    }
-    if (!metrics_->TryOpenStream(config_.max_streams)) {
-        metrics_->CountRefusal(Limit::kStreams);
-        context->AddTrailingMetadata(kRetryPushbackTrailer, "1000");
-        return new RefusedStream(TooManyStreams(config_.max_streams), *metrics_);
-    }
-    std::shared_ptr<ClientAccount> account = accounts_.Get(caller.identity);
-    if (const std::optional<Refusal> refusal = account->TryOpenStream()) {
-        metrics_->CloseStream();
-        AddRetryHint(*context, *refusal);
-        return new RefusedStream(Refused(*refusal, caller.identity), *metrics_);
+    std::shared_ptr<ClientAccount> account;
+    if (const grpc::Status status = AdmitFollow(*context, account); !status.ok()) {
+        return new RefusedStream(status);
     }
     // Deletes itself in OnDone, uncounting its stream there.
     return new FollowReactor(context, catalogue_, config_, *metrics_, housekeeper_,
                              std::move(account));
+}
+
+void TerrainServiceImpl::ServeFollowOnQueues() {
+    // The generated WithRawCallbackMethod_Follow registered a callback handler; without a
+    // handler gRPC registers the method for RequestAsyncBidiStreaming instead (what the
+    // generated WithRawMethod_Follow does). Chosen at run time, so one binary serves either.
+    MarkMethodRawCallback(FollowMethodIndex(), nullptr);
+    MarkMethodRaw(FollowMethodIndex());
+}
+
+void TerrainServiceImpl::RequestFollow(
+    grpc::ServerContext* context,
+    grpc::ServerAsyncReaderWriter<grpc::ByteBuffer, grpc::ByteBuffer>* stream,
+    grpc::ServerCompletionQueue* queue, void* tag) {
+    RequestAsyncBidiStreaming(FollowMethodIndex(), context, stream, queue, queue, tag);
 }
 
 }  // namespace terrain::server

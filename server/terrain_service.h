@@ -2,7 +2,8 @@
 // (byte buffers in and out): the service parses requests itself, so a message that does not
 // parse is INVALID_ARGUMENT with a message, and serializes answers itself, so it knows the
 // bytes it holds for a peer before it sends them. Unary calls are UnaryCalls; each Follow stream
-// gets its own FollowReactor.
+// gets its own FollowCall, driven by a FollowReactor on the callback API or, once
+// ServeFollowOnQueues was called, on the FollowPollers' completion queues.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -39,6 +40,19 @@ class TerrainServiceImpl final : public RawTerrainService {
     [[nodiscard]] LiveCatalogue& catalogue() { return catalogue_; }
     [[nodiscard]] const ServerConfig& config() const { return config_; }
     [[nodiscard]] const Authenticator& authenticator() const { return authenticator_; }
+    [[nodiscard]] Housekeeper& housekeeper() { return housekeeper_; }
+
+    // Follow on completion queues: the method becomes an async one, requested by RequestFollow
+    // (FollowPollers). Call before the server is built.
+    void ServeFollowOnQueues();
+    void RequestFollow(grpc::ServerContext* context,
+                       grpc::ServerAsyncReaderWriter<grpc::ByteBuffer, grpc::ByteBuffer>* stream,
+                       grpc::ServerCompletionQueue* queue, void* tag);
+    // Admits a new Follow stream: authenticated, within the server's and the client's stream
+    // limits. On OK `account` is the client's and the stream is counted (FollowCall::Done
+    // uncounts it); otherwise the status is the refusal to finish the stream with, counted too.
+    [[nodiscard]] grpc::Status AdmitFollow(grpc::ServerContextBase& context,
+                                           std::shared_ptr<ClientAccount>& account);
 
     grpc::ServerUnaryReactor* GetTerrainInfo(grpc::CallbackServerContext* context,
                                              const grpc::ByteBuffer* request,

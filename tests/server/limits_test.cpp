@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "follow_stream.h"
 #include "server_test_support.h"
@@ -42,8 +43,26 @@ std::string TrailerValue(const grpc::ClientContext& context, const std::string& 
     return it == trailers.end() ? "" : std::string(it->second.data(), it->second.size());
 }
 
-TEST(LimitsTest, AClientsSessionsAreBoundedAcrossItsStreams) {
-    ServerConfig config;
+// Every Follow limit holds on both ways of serving streams: gRPC's callback API
+// (--follow-threads 0) and completion queues our own threads poll.
+class FollowLimitsTest : public testing::TestWithParam<uint32_t> {
+  protected:
+    [[nodiscard]] ServerConfig Config() const {
+        ServerConfig config;
+        config.follow_threads = GetParam();
+        return config;
+    }
+};
+
+INSTANTIATE_TEST_SUITE_P(FollowThreads, FollowLimitsTest, testing::Values(0u, 1u, 2u),
+                         [](const testing::TestParamInfo<uint32_t>& threads) {
+                             return threads.param == 0
+                                        ? std::string("CallbackApi")
+                                        : "PolledQueues" + std::to_string(threads.param);
+                         });
+
+TEST_P(FollowLimitsTest, AClientsSessionsAreBoundedAcrossItsStreams) {
+    ServerConfig config = Config();
     config.limits.max_client_session_bytes = 10 * FollowStream::kSessionBytes;
     auto running = Start(config);
     auto stub = StubFor(running->port);
@@ -81,8 +100,8 @@ TEST(LimitsTest, AClientsSessionsAreBoundedAcrossItsStreams) {
     EXPECT_EQ(running->service->metrics()->Refusals(Limit::kClientSessions), 1u);
 }
 
-TEST(LimitsTest, AClientOverItsUpdateRateIsRefusedWithARetryHint) {
-    ServerConfig config;
+TEST_P(FollowLimitsTest, AClientOverItsUpdateRateIsRefusedWithARetryHint) {
+    ServerConfig config = Config();
     config.max_batch_updates = 200;
     config.limits.max_client_updates_per_second = 300;
     auto running = Start(config);
@@ -116,8 +135,8 @@ TEST(LimitsTest, AClientOverItsUpdateRateIsRefusedWithARetryHint) {
     EXPECT_TRUE(stub->QueryHeights(&later, query, &answer).ok());
 }
 
-TEST(LimitsTest, ASilentStreamsSessionsExpireWithoutAnotherMessage) {
-    ServerConfig config;
+TEST_P(FollowLimitsTest, ASilentStreamsSessionsExpireWithoutAnotherMessage) {
+    ServerConfig config = Config();
     config.idle_session_seconds = 1;
     auto running = Start(config);
     auto stub = StubFor(running->port);
@@ -133,8 +152,8 @@ TEST(LimitsTest, ASilentStreamsSessionsExpireWithoutAnotherMessage) {
     EXPECT_TRUE(stream->Finish().ok());
 }
 
-TEST(LimitsTest, AnIdleStreamIsClosedWithAClearStatus) {
-    ServerConfig config;
+TEST_P(FollowLimitsTest, AnIdleStreamIsClosedWithAClearStatus) {
+    ServerConfig config = Config();
     config.idle_stream_seconds = 1;
     auto running = Start(config);
     auto stub = StubFor(running->port);
@@ -152,8 +171,8 @@ TEST(LimitsTest, AnIdleStreamIsClosedWithAClearStatus) {
     EXPECT_EQ(running->service->metrics()->Refusals(Limit::kIdleStream), 1u);
 }
 
-TEST(LimitsTest, AStreamWhosePeerStopsReadingIsCancelledAndItsAnswerFreed) {
-    ServerConfig config;
+TEST_P(FollowLimitsTest, AStreamWhosePeerStopsReadingIsCancelledAndItsAnswerFreed) {
+    ServerConfig config = Config();
     config.write_timeout_seconds = 1;
     config.max_batch_updates = 2000;
     auto running = Start(config);
@@ -246,10 +265,63 @@ TEST(LimitsConfigTest, InconsistentLimitsAreRefused) {
     config = {};
     config.write_timeout_seconds = 0;
     EXPECT_FALSE(Validate(config).empty());
+    config = {};
+    config.follow_threads = 257;
+    ASSERT_FALSE(Validate(config).empty());
+    EXPECT_NE(Validate(config)[0].find("--follow-threads"), std::string::npos);
 }
 
-TEST(StreamLimitTest, AStreamBeyondMaxStreamsIsResourceExhaustedNamingTheLimit) {
-    ServerConfig config;
+// Streams spread over the pollers' queues: each answered in order, and a shutdown with streams
+// open ends them all and returns every session.
+TEST_P(FollowLimitsTest, ConcurrentStreamsAreAnsweredInOrderAndAShutdownEndsTheOpenOnes) {
+    auto running = Start(Config());
+    auto stub = StubFor(running->port);
+    constexpr int kStreams = 8;
+    constexpr uint64_t kMessages = 40;
+    std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
+    std::vector<std::unique_ptr<Stream>> streams;
+    for (int i = 0; i < kStreams; ++i) {
+        contexts.push_back(std::make_unique<grpc::ClientContext>());
+        contexts.back()->set_deadline(std::chrono::system_clock::now() + 20s);
+        streams.push_back(stub->Follow(contexts.back().get()));
+    }
+    std::vector<std::future<uint64_t>> answered;
+    for (int i = 0; i < kStreams; ++i) {
+        answered.push_back(std::async(std::launch::async, [&, i] {
+            const auto id = static_cast<uint64_t>(i + 1);
+            uint64_t in_order = 0;
+            for (uint64_t sequence = 1; sequence <= kMessages; ++sequence) {
+                v1::FollowRequest request;
+                *request.add_updates() = Update(id, sequence, 5.0 + static_cast<double>(sequence),
+                                                5.0 + static_cast<double>(i));
+                v1::FollowResponse response;
+                Stream& stream = *streams[static_cast<size_t>(i)];
+                if (!stream.Write(request) || !stream.Read(&response)) break;
+                if (response.results_size() == 1 && response.results(0).entity_id() == id &&
+                    response.results(0).sequence() == sequence &&
+                    response.results(0).status() == v1::LOCATE_STATUS_OK) {
+                    ++in_order;
+                }
+            }
+            return in_order;
+        }));
+    }
+    for (auto& count : answered) EXPECT_EQ(count.get(), kMessages);
+    EXPECT_EQ(running->service->metrics()->OpenStreams(), static_cast<uint32_t>(kStreams));
+    EXPECT_EQ(running->service->accounts().total_sessions(), static_cast<uint64_t>(kStreams));
+
+    running->Shutdown(100ms);  // the streams are still open
+    for (auto& stream : streams) {
+        v1::FollowResponse response;
+        EXPECT_FALSE(stream->Read(&response));
+        EXPECT_FALSE(stream->Finish().ok());
+    }
+    EXPECT_EQ(running->service->metrics()->OpenStreams(), 0u);
+    EXPECT_EQ(running->service->accounts().total_sessions(), 0u);
+}
+
+TEST_P(FollowLimitsTest, AStreamBeyondMaxStreamsIsResourceExhaustedNamingTheLimit) {
+    ServerConfig config = Config();
     config.max_streams = 2;
     auto running = Start(config);
     auto stub = StubFor(running->port);
@@ -295,8 +367,8 @@ TEST(StreamLimitTest, AStreamBeyondMaxStreamsIsResourceExhaustedNamingTheLimit) 
     EXPECT_TRUE(s1->Finish().ok());
 }
 
-TEST(MessageSizeLimitTest, AMessageOverTheLimitIsResourceExhaustedAndSmallerOnesAreServed) {
-    ServerConfig config;
+TEST_P(FollowLimitsTest, AMessageOverTheLimitIsResourceExhaustedAndSmallerOnesAreServed) {
+    ServerConfig config = Config();
     config.max_message_bytes = 4096;
     auto running = Start(config);
     auto stub = StubFor(running->port);
@@ -342,8 +414,8 @@ TEST(MessageSizeLimitTest, AMessageOverTheLimitIsResourceExhaustedAndSmallerOnes
     }
 }
 
-TEST(NullServiceTest, AnswersEveryUpdateInOrderWithTheFixedAnswerAndNoTests) {
-    auto running = Start(ServerConfig{}, kNullLocator);
+TEST_P(FollowLimitsTest, TheNullServiceAnswersEveryUpdateInOrderWithTheFixedAnswerAndNoTests) {
+    auto running = Start(Config(), kNullLocator);
     auto stub = StubFor(running->port);
     grpc::ClientContext info_context;
     v1::GetTerrainInfoResponse info;

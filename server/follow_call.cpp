@@ -1,4 +1,4 @@
-#include "follow_reactor.h"
+#include "follow_call.h"
 
 #include <spdlog/spdlog.h>
 
@@ -9,29 +9,36 @@
 
 namespace terrain::server {
 
-FollowReactor::FollowReactor(grpc::CallbackServerContext* context, const LiveCatalogue& catalogue,
-                             const ServerConfig& config, Metrics& metrics, Housekeeper& housekeeper,
-                             std::shared_ptr<ClientAccount> account)
+FollowCall::FollowCall(grpc::ServerContextBase* context, FollowIo& io,
+                       const LiveCatalogue& catalogue, const ServerConfig& config,
+                       Metrics& metrics, Housekeeper& housekeeper,
+                       std::shared_ptr<ClientAccount> account)
     : context_(context),
+      io_(io),
       config_(config),
       metrics_(metrics),
       housekeeper_(housekeeper),
       account_(std::move(account)),
       stream_(catalogue, config, account_),
-      last_message_at_(opened_) {
+      last_message_at_(opened_) {}
+
+void FollowCall::Begin() {
     spdlog::info("follow stream opened: peer={} client={}", context_->peer(),
                  EscapeForMessage(account_->identity()));
     housekeeper_.Add(this);
-    read_busy_ = true;
-    StartRead(&read_buffer_);
+    {
+        std::lock_guard lock(mu_);
+        read_busy_ = true;
+    }
+    io_.StartRead(&read_buffer_);
 }
 
-uint32_t FollowReactor::SecondsOpen(Clock::time_point now) const {
+uint32_t FollowCall::SecondsOpen(Clock::time_point now) const {
     return static_cast<uint32_t>(
         std::chrono::duration_cast<std::chrono::seconds>(now - opened_).count());
 }
 
-void FollowReactor::OnReadDone(bool ok) {
+void FollowCall::ReadDone(bool ok) {
     const Clock::time_point now = Clock::now();
     if (!ok) {  // the client finished writing (or the call was cancelled)
         {
@@ -67,17 +74,17 @@ void FollowReactor::OnReadDone(bool ok) {
         End(status);
         return;
     }
-    if (write != nullptr) StartWrite(write);
-    if (read_more) StartRead(&read_buffer_);
+    if (write != nullptr) io_.StartWrite(write);
+    if (read_more) io_.StartRead(&read_buffer_);
 }
 
-grpc::ByteBuffer* FollowReactor::BeginWriteLocked(Clock::time_point now) {
+grpc::ByteBuffer* FollowCall::BeginWriteLocked(Clock::time_point now) {
     write_busy_ = true;
     write_started_at_ = now;
     return &outgoing_[writing_].bytes;
 }
 
-grpc::Status FollowReactor::Answer(Outgoing& out) {
+grpc::Status FollowCall::Answer(Outgoing& out) {
     const size_t bytes = read_buffer_.Length();
     if (!grpc::SerializationTraits<v1::FollowRequest>::Deserialize(&read_buffer_, &request_).ok()) {
         metrics_.CountUnparsable();
@@ -108,7 +115,7 @@ grpc::Status FollowReactor::Answer(Outgoing& out) {
     return grpc::Status::OK;
 }
 
-void FollowReactor::OnWriteDone(bool ok) {
+void FollowCall::WriteDone(bool ok) {
     const Clock::time_point now = Clock::now();
     grpc::ByteBuffer* write = nullptr;
     bool read_more = false, finish = false, lost = false;
@@ -141,12 +148,12 @@ void FollowReactor::OnWriteDone(bool ok) {
         End(grpc::Status::CANCELLED);
         return;
     }
-    if (write != nullptr) StartWrite(write);
-    if (read_more) StartRead(&read_buffer_);
-    if (finish) Finish(final_status_);
+    if (write != nullptr) io_.StartWrite(write);
+    if (read_more) io_.StartRead(&read_buffer_);
+    if (finish) io_.Finish(final_status_);
 }
 
-void FollowReactor::Sweep(Clock::time_point now) {
+void FollowCall::Sweep(Clock::time_point now) {
     bool stalled = false;  // the peer stopped reading: an answer waits past the write timeout
     bool idle = false;     // the peer sent nothing for idle_stream_seconds
     {
@@ -164,14 +171,14 @@ void FollowReactor::Sweep(Clock::time_point now) {
     // Outside mu_: the reactions these cause run on gRPC's threads and take mu_.
     if (stalled) {
         metrics_.CountRefusal(Limit::kWriteTimeout);
-        context_->TryCancel();  // the write in flight fails: OnWriteDone ends the stream
+        context_->TryCancel();  // the write in flight fails: WriteDone ends the stream
     } else if (idle) {
         metrics_.CountRefusal(Limit::kIdleStream);
         End(IdleStream(config_.idle_stream_seconds));
     }
 }
 
-void FollowReactor::End(const grpc::Status& status) {
+void FollowCall::End(const grpc::Status& status) {
     {
         std::lock_guard lock(mu_);
         if (ended_) return;
@@ -181,15 +188,15 @@ void FollowReactor::End(const grpc::Status& status) {
             end_status_ = std::to_string(static_cast<int>(status.error_code())) + " " +
                           status.error_message();
         }
-        // The answers already computed go out first (nothing accepted is lost): OnWriteDone
+        // The answers already computed go out first (nothing accepted is lost): WriteDone
         // finishes after the last one.
         if (write_busy_ || finished_) return;
         finished_ = true;
     }
-    Finish(status);
+    io_.Finish(status);
 }
 
-void FollowReactor::OnDone() {
+void FollowCall::Done() {
     housekeeper_.Remove(this);  // no Sweep runs after this
     const FollowStream::Totals& t = stream_.totals();
     const double seconds = std::chrono::duration<double>(Clock::now() - opened_).count();
@@ -212,9 +219,9 @@ void FollowReactor::OnDone() {
     account_->CloseStream();
     metrics_.CloseStream();
     // Every stream ends through End, unless gRPC cancelled it before a reaction ran.
-    metrics_.Handled(Rpc::kFollow,
-                     ended_ ? final_status_.error_code() : grpc::StatusCode::CANCELLED);
-    delete this;
+    metrics_.Handled(Rpc::kFollow, ended_ && !(cancelled_ && final_status_.ok())
+                                       ? final_status_.error_code()
+                                       : grpc::StatusCode::CANCELLED);
 }
 
 }  // namespace terrain::server
