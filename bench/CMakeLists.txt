@@ -51,3 +51,9 @@ target_compile_definitions(server-bench PRIVATE
 add_executable(tf-query-bench query_throughput.cpp)
 target_link_libraries(tf-query-bench PRIVATE terrain::client CLI11::CLI11 nlohmann_json::nlohmann_json
                       terrain::warnings)
+
+# tf-async-floor: a null Follow service on gRPC's completion-queue API alone, the floor of a
+# single-update message's server CPU that tf-server's Follow threads are measured against.
+add_executable(tf-async-floor async_floor.cpp)
+target_link_libraries(tf-async-floor PRIVATE terrain_proto gRPC::grpc++_reflection CLI11::CLI11
+                      terrain::warnings)

@@ -12,6 +12,12 @@ Scenarios (each run by tf-load against the null service first, then against the 
   crowd-edits the crowd with an edit of the terrain every second (a disk raised or lowered),
               every checked answer against the terrain version it names; the edits' answer
               time and how long until every stream answered from them
+  vr-room-callback-api, crowd-callback-api
+              the VR room and the crowd with Follow on gRPC's callback API threads
+              (--follow-threads 0): the baseline of the default, our own polled queues
+  vr-room-async-floor
+              the VR room against tf-async-floor: a null Follow service on gRPC's
+              completion-queue API alone, the least a message costs gRPC here
   crowd-mtls  the crowd against the same service over TLS with client certificates and a
               token (plaintext first, then secure, in one run: the price of security)
   saturation  the crowd's shape (rows) and the simulation host's (packed columns) at rising
@@ -36,7 +42,7 @@ from procs import Failure, Server
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 SCENARIOS = [
-    # name, what, tf-load arguments
+    # name, what, tf-load arguments[, the servers' variant (SERVER_VARIANTS) when not the default]
     ("vr-room", "VR room: 64 participants at 90 Hz, one per stream",
      ["--entities", "64", "--streams", "64", "--rate", "90", "--batch", "1", "--speed", "1.5"]),
     ("crowd", "Crowd: 10,000 entities at 30 Hz over 100 streams",
@@ -55,6 +61,22 @@ SCENARIOS = [
     ("crowd-edits", "Crowd with a terrain edit every second, answers checked by version",
      ["--entities", "10000", "--streams", "100", "--rate", "30", "--batch", "100",
       "--speed", "1.5", "--edit-every", "1"]),
+]
+# Single-update messages cost the server mostly thread wake-ups (docs/wire-formats.md): the VR
+# room and the crowd again with Follow on gRPC's callback API threads, the baseline of the
+# default polled queues; and the VR room against tf-async-floor, a null Follow service on gRPC's
+# completion-queue API alone (the least a message costs gRPC here), beside tf-server's null
+# service. All in the same run. A variant's service and ceiling: tf-server arguments, or
+# "async-floor".
+SERVER_VARIANTS = {"callback-api": (["--follow-threads=0"], ["--follow-threads=0"]),
+                   "async-floor": ("async-floor", [])}
+SCENARIOS += [
+    ("vr-room-callback-api", "The VR room with Follow on gRPC's callback API (--follow-threads 0)",
+     SCENARIOS[0][2], "callback-api"),
+    ("crowd-callback-api", "The crowd with Follow on gRPC's callback API (--follow-threads 0)",
+     SCENARIOS[1][2], "callback-api"),
+    ("vr-room-async-floor", "The VR room against tf-async-floor (gRPC's floor, no terrain work)",
+     SCENARIOS[0][2], "async-floor"),
 ]
 # The saturation ramps: name, what, tf-load arguments, the first rate (Hz per entity), and the
 # p99 a step must stay under (with 95% of the offered rate answered and every answer right). A
@@ -93,16 +115,36 @@ def run_load(tf_load, args, label, timeout):
 
 
 def measured(servers, work):
-    """Runs work(); returns its result with each server's CPU seconds and memory meanwhile."""
-    before = {name: s.cpu_seconds() for name, s in servers.items()}
+    """Runs work(); returns its result with each server's CPU seconds, context switches and
+    memory meanwhile."""
+    before = {name: (s.cpu_seconds(), s.context_switches()) for name, s in servers.items()}
     started = time.monotonic()
     result = work()
     wall = time.monotonic() - started
     result["server"] = {
-        name: {"cpu_s": round(s.cpu_seconds() - before[name], 3), "wall_s": round(wall, 3),
+        name: {"cpu_s": round(s.cpu_seconds() - before[name][0], 3), "wall_s": round(wall, 3),
+               "context_switches": s.context_switches() - before[name][1],
                **{k.lower() + "_kib": v for k, v in s.memory_kib().items()}}
         for name, s in servers.items()}
     return result
+
+
+def variant_servers(servers, variant, binaries, pack, options):
+    """The service and ceiling of a SERVER_VARIANTS entry, started once into `servers`."""
+    pair = {}
+    for role, locator, setting in zip(("service", "ceiling"), ("nas", "null"),
+                                      SERVER_VARIANTS[variant]):
+        key = f"{role}-{variant}"
+        if key not in servers:
+            log_path = os.path.join(options.out, f"tf-{key}.log")
+            if setting == "async-floor":
+                servers[key] = Server(None, pack, log_path, argv=[
+                    binaries["tf-async-floor"], "--info-from", servers["ceiling"].target])
+            else:
+                servers[key] = Server(binaries["tf-server"], pack, log_path, locator,
+                                      extra=options.server_arg + setting)
+        pair[role] = servers[key]
+    return pair
 
 
 def p99_ok(report, limit_us):
@@ -205,17 +247,20 @@ def write_report(out_dir, results):
              f"walkers inside the terrain's bounds. Latency: each update's round trip from its "
              f"planned send time (open loop), so a backlog shows. Server CPU is in cores "
              f"(its CPU seconds over the wall seconds of its run) and in CPU microseconds per "
-             f"answered update.", "",
+             f"answered update; its context switches (every thread's) per answered update "
+             f"count the wake-ups a message costs. tf-server arguments beyond the pack: "
+             f"`{' '.join(results.get('server_args', [])) or 'none'}`.", "",
              "| scenario | offered/s | answered/s | ceiling answered/s | ratio | p50 ms | p99 ms "
              "| p99.9 ms | max ms | ceiling p99 ms | errors | lost | dup | order | heights "
-             "checked | server cores | server CPU us/update | server RSS MiB |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "checked | server cores | server CPU us/update | server switches/update | server RSS MiB |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     ms = lambda us: f"{us / 1000:.2f}"
     for s in results["scenarios"]:
         r, c = s["service"], s.get("ceiling", {})
         srv = s["server"]["service"]
         cores = srv["cpu_s"] / r["run_s"] if r.get("run_s") else 0
         cpu_us = srv["cpu_s"] * 1e6 / r["answered"] if r["answered"] else 0
+        switches = srv.get("context_switches", 0) / r["answered"] if r["answered"] else 0
         lines.append(
             f"| {s['name']} | {r['offered_per_s']:,.0f} | {r['throughput_per_s']:,.0f} | "
             f"{c.get('throughput_per_s', 0):,.0f} | {s.get('throughput_ratio', 0):.3f} | "
@@ -223,7 +268,8 @@ def write_report(out_dir, results):
             f"{ms(r['latency_us']['p999'])} | {ms(r['latency_us']['max'])} | "
             f"{ms(c['latency_us']['p99']) if c else '-'} | {r['errors']} | {r['lost']} | "
             f"{r['duplicates']} | {r['out_of_order']} | {r['checked'] - r['mismatches']}/"
-            f"{r['checked']} | {cores:.2f} | {cpu_us:.2f} | {srv.get('vmrss_kib', 0) / 1024:.0f} |")
+            f"{r['checked']} | {cores:.2f} | {cpu_us:.2f} | {switches:.2f} | "
+            f"{srv.get('vmrss_kib', 0) / 1024:.0f} |")
     for ramp_result in saturation_ramps(results):
         limit = ramp_result["limit_us"] / 1000
         lines += ["", f"## Saturation: {ramp_result['what']}", "",
@@ -358,19 +404,25 @@ def main():
                         help="3 s runs and a short ramp (about 2 minutes)")
     parser.add_argument("--only", help="comma-separated scenario names (vr-room, crowd, "
                                        "sim-host, sim-host-columns, vehicles, crowd-edits, "
-                                       "crowd-mtls, saturation)")
+                                       "vr-room-callback-api, crowd-callback-api, "
+                                       "vr-room-async-floor, crowd-mtls, "
+                                       "saturation)")
+    parser.add_argument("--server-arg", action="append", default=[], metavar="ARG",
+                        help="one more tf-server argument for the service and the null service "
+                             "(repeat; e.g. --server-arg=--follow-threads=0)")
     parser.add_argument("--time-limit", type=float, default=1800,
                         help="stop everything after this many seconds (default 1800)")
     options = parser.parse_args()
     seconds = 3 if options.quick else options.seconds
     wanted = set(options.only.split(",")) if options.only else None
-    known = {name for name, _, _ in SCENARIOS} | {"saturation", "crowd-mtls"}
+    known = {scenario[0] for scenario in SCENARIOS} | {"saturation", "crowd-mtls"}
     if wanted and not wanted <= known:
         parser.error(f"unknown scenario {', '.join(sorted(wanted - known))}")
     dem = options.dem or procs.default_dem()
     if not dem or not os.path.exists(dem):
         parser.error(f"no DEM at {dem}")
-    binaries = procs.binaries(options.build_dir, ("tf-server", "tf-pack", "tf-load"))
+    binaries = procs.binaries(options.build_dir,
+                              ("tf-server", "tf-pack", "tf-load", "tf-async-floor"))
     os.makedirs(options.out, exist_ok=True)
     signal.signal(signal.SIGALRM, time_limit_reached)
     signal.alarm(int(options.time_limit))
@@ -389,23 +441,33 @@ def main():
                "terrain": {"dem": os.path.relpath(os.path.realpath(dem), os.path.realpath(HERE)),
                            "triangles": int(triangles.group(1).replace(",", "")) if triangles else 0,
                            "pack_build_s": round(pack_seconds, 2)},
-               "scenarios": []}
+               "server_args": options.server_arg, "scenarios": []}
     try:
         servers["service"] = Server(binaries["tf-server"], pack,
-                                    os.path.join(options.out, "tf-server.log"))
+                                    os.path.join(options.out, "tf-server.log"),
+                                    extra=options.server_arg)
         servers["ceiling"] = Server(binaries["tf-server"], pack,
-                                    os.path.join(options.out, "tf-null-server.log"), "null")
+                                    os.path.join(options.out, "tf-null-server.log"), "null",
+                                    extra=options.server_arg)
         timeout = seconds * 2 + 120
-        for name, what, args in SCENARIOS:
+        for name, what, args, *variant in SCENARIOS:
             if wanted and name not in wanted:
                 continue
-            result = measured(servers, lambda: run_load(
+            pair = {"service": servers["service"], "ceiling": servers["ceiling"]}
+            check = ["--check-pack", pack]
+            if variant:
+                pair = variant_servers(servers, variant[0], binaries, pack, options)
+                if variant[0] == "async-floor":
+                    check = []  # its heights are all 0
+            result = measured(pair, lambda: run_load(
                 binaries["tf-load"],
-                ["--server", servers["service"].target, "--null-server",
-                 servers["ceiling"].target, "--duration", str(seconds), "--warmup", "1",
-                 "--check-pack", pack] + args, name, timeout))
+                ["--server", pair["service"].target, "--null-server",
+                 pair["ceiling"].target, "--duration", str(seconds), "--warmup", "1"]
+                + check + args, name, timeout))
             result["name"], result["what"] = name, what
             results["scenarios"].append(result)
+        for key in [key for key in servers if key not in ("service", "ceiling")]:
+            servers.pop(key).stop()
         if not wanted or "crowd-mtls" in wanted:
             servers["secure"], certs = start_secure_server(binaries["tf-server"], pack, options.out)
             results["secure"] = secure(binaries["tf-load"], servers, certs, seconds, pack, timeout)

@@ -45,17 +45,21 @@ class Server:
     """A tf-server process on `listen` (127.0.0.1, port 0 by default): the port it bound is read
     from its port file (--port-file, written once it listens)."""
 
-    def __init__(self, binary, pack, log_path, locator="nas", extra=(), listen="127.0.0.1:0"):
+    def __init__(self, binary, pack, log_path, locator="nas", extra=(), listen="127.0.0.1:0",
+                 argv=None):
+        """argv: another server's whole command line but its --port-file (which it must take),
+        instead of tf-server's."""
         self.log_path = log_path
         self.log = open(log_path, "w")
         self.locator = locator
         port_file = log_path + ".port"
         if os.path.exists(port_file):
             os.unlink(port_file)
-        self.process = subprocess.Popen(
-            [binary, "--pack", pack, "--locator", locator, "--listen", listen,
-             "--port-file", port_file, "--metrics-listen", "off", "--log-level", "info", *extra],
-            stdout=self.log, stderr=subprocess.STDOUT)
+        if argv is None:
+            argv = [binary, "--pack", pack, "--locator", locator, "--listen", listen,
+                    "--metrics-listen", "off", "--log-level", "info", *extra]
+        self.process = subprocess.Popen([*argv, "--port-file", port_file],
+                                        stdout=self.log, stderr=subprocess.STDOUT)
         self.port = None
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and self.process.poll() is None:
@@ -77,6 +81,22 @@ class Server:
         with open(f"/proc/{self.process.pid}/stat") as f:
             fields = f.read().rsplit(")", 1)[1].split()
         return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+    def context_switches(self):
+        """Voluntary and involuntary context switches of every thread alive now: a thread's
+        wake-ups, which is what a message costs when it arrives alone."""
+        total = 0
+        task_dir = f"/proc/{self.process.pid}/task"
+        for task in os.listdir(task_dir):
+            try:
+                with open(f"{task_dir}/{task}/status") as f:
+                    for line in f:
+                        key, _, value = line.partition(":")
+                        if key.endswith("ctxt_switches"):  # voluntary_ and nonvoluntary_
+                            total += int(value)
+            except FileNotFoundError:  # the thread ended meanwhile
+                pass
+        return total
 
     def memory_kib(self):
         values = {}
@@ -120,7 +140,7 @@ def build_pack(tf_pack, source, pack):
 def binaries(build_dir, names):
     paths = {"tf-server": "server/tf-server", "tf-pack": "loader/tf_pack/tf-pack",
              "tf-load": "loadtest/tf-load", "tf-bench": "bench/tf-bench",
-             "tf-client": "client/tf-client"}
+             "tf-client": "client/tf-client", "tf-async-floor": "bench/tf-async-floor"}
     found = {name: os.path.join(build_dir, paths[name]) for name in names}
     for name, path in found.items():
         if not os.access(path, os.X_OK):

@@ -579,6 +579,9 @@ def section_loadtest(data, docs_rel, made, notes):
         per_update = lambda server, report: (f"{server['cpu_s'] * 1e6 / report['answered']:.2f}"
                                              if server.get("cpu_s") is not None
                                              and report.get("answered") else "-")
+        switches = lambda server, report: (
+            f"{server['context_switches'] / report['answered']:.2f}"
+            if server.get("context_switches") is not None and report.get("answered") else "-")
         rows.append([s["name"], s.get("what", ""), f"{r.get('offered_per_s', 0):,.0f}",
                      f"{r['throughput_per_s']:,.0f}", f"{c.get('throughput_per_s', 0):,.0f}",
                      f"{ratio:.3f}" if ratio is not None else "-",
@@ -586,11 +589,12 @@ def section_loadtest(data, docs_rel, made, notes):
                      f"{c['latency_us']['p99'] / 1000:.2f}" if c.get("latency_us") else "-",
                      f"{r.get('errors', 0)} / {r.get('lost', 0)} / {r.get('duplicates', 0)}",
                      f"{per_update(srv, r)} / {per_update(null, c) if c else '-'}",
+                     f"{switches(srv, r)} / {switches(null, c) if c else '-'}",
                      f"{srv.get('vmrss_kib', 0) / 1024:,.0f}"])
     lines += table(["scenario", "what", "offered/s", "answered/s", "ceiling/s", "ratio",
                     "p50 ms", "p99 ms", "p99.9 ms", "max ms", "ceiling p99 ms",
                     "errors / lost / dup", "server CPU us/update (ceiling's)",
-                    "server RSS MiB"], rows)
+                    "server switches/update (ceiling's)", "server RSS MiB"], rows)
     ramps = lt.get("saturation") or []
     ramps = [ramps] if isinstance(ramps, dict) else ramps  # an older report: the crowd's alone
     text = []
