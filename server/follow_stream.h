@@ -1,6 +1,6 @@
 // FollowStream: what one Follow stream knows and does, apart from gRPC's I/O. It owns the
 // stream's entity sessions in a plain map (streams share nothing but the immutable terrain, so no
-// lock sits on the hot path) and answers one FollowRequest at a time. FollowReactor drives it
+// lock sits on the hot path) and answers one FollowRequest at a time. A FollowCall drives it
 // from the network; the fuzz target and the unit tests drive it directly.
 #pragma once
 
