@@ -12,12 +12,12 @@
 //
 // It answers GetTerrainInfo with the bytes of a real server's answer (--info-from HOST:PORT at
 // the start), so tf-load walks the same terrain's bounds; every other method is UNIMPLEMENTED.
-#include <CLI/CLI.hpp>
-#include <grpcpp/generic/async_generic_service.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/generic/async_generic_service.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/impl/codegen/proto_utils.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -139,8 +139,9 @@ class Call {
 }  // namespace
 
 int main(int argc, char** argv) {
-    CLI::App app{"A null Follow service on gRPC's completion-queue API alone: the floor of a "
-                 "message's server CPU"};
+    CLI::App app{
+        "A null Follow service on gRPC's completion-queue API alone: the floor of a "
+        "message's server CPU"};
     std::string listen = "127.0.0.1:0", info_from, port_file;
     unsigned threads = 1;
     app.add_option("--listen", listen, "host:port to serve on")->capture_default_str();

@@ -10,9 +10,8 @@
 namespace terrain::server {
 
 FollowCall::FollowCall(grpc::ServerContextBase* context, FollowIo& io,
-                       const LiveCatalogue& catalogue, const ServerConfig& config,
-                       Metrics& metrics, Housekeeper& housekeeper,
-                       std::shared_ptr<ClientAccount> account)
+                       const LiveCatalogue& catalogue, const ServerConfig& config, Metrics& metrics,
+                       Housekeeper& housekeeper, std::shared_ptr<ClientAccount> account)
     : context_(context),
       io_(io),
       config_(config),

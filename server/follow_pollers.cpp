@@ -84,8 +84,9 @@ class PolledFollowCall final : private FollowIo {
             Finish(status);
             return;
         }
-        call_.emplace(&context_, static_cast<FollowIo&>(*this), service_.catalogue(), service_.config(),
-                      *service_.metrics(), service_.housekeeper(), std::move(account));
+        call_.emplace(&context_, static_cast<FollowIo&>(*this), service_.catalogue(),
+                      service_.config(), *service_.metrics(), service_.housekeeper(),
+                      std::move(account));
         call_->Begin();
     }
     void ReadDone(bool ok) {
