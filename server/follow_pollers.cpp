@@ -176,13 +176,15 @@ FollowPollers::FollowPollers(grpc::ServerBuilder& builder, TerrainServiceImpl& s
 FollowPollers::~FollowPollers() { Stop(); }
 
 void FollowPollers::Start() {
+    // Logged before the threads start, which log too: spdlog's registry is made on first use,
+    // in a library TSan does not see synchronise.
+    spdlog::info("follow streams on {} polled completion queues", queues_.size());
     // Armed here, before anyone can stop the server: a request on a queue already shut down
     // is a fatal assertion in gRPC, and a new thread may start late.
     for (const auto& queue : queues_) PolledFollowCall::Await(service_, queue.get(), *live_);
     for (const auto& queue : queues_) {
         threads_.emplace_back([queue = queue.get()] { Poll(queue); });
     }
-    spdlog::info("follow streams on {} polled completion queues", queues_.size());
 }
 
 void FollowPollers::Stop() {
