@@ -66,10 +66,10 @@ SCENARIOS = [
 # room and the crowd again with Follow on gRPC's callback API threads, the baseline of the
 # default polled queues; and the VR room against tf-async-floor, a null Follow service on gRPC's
 # completion-queue API alone (the least a message costs gRPC here), beside tf-server's null
-# service. All in the same run. A variant's service and ceiling: tf-server arguments, or
-# "async-floor".
+# service. All in the same run. A variant's service and ceiling: tf-server arguments,
+# "async-floor", or None for the default server in that role.
 SERVER_VARIANTS = {"callback-api": (["--follow-threads=0"], ["--follow-threads=0"]),
-                   "async-floor": ("async-floor", [])}
+                   "async-floor": ("async-floor", None)}
 SCENARIOS += [
     ("vr-room-callback-api", "The VR room with Follow on gRPC's callback API (--follow-threads 0)",
      SCENARIOS[0][2], "callback-api"),
@@ -134,6 +134,9 @@ def variant_servers(servers, variant, binaries, pack, options):
     pair = {}
     for role, locator, setting in zip(("service", "ceiling"), ("nas", "null"),
                                       SERVER_VARIANTS[variant]):
+        if setting is None:
+            pair[role] = servers[role]
+            continue
         key = f"{role}-{variant}"
         if key not in servers:
             log_path = os.path.join(options.out, f"tf-{key}.log")
