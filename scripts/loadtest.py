@@ -13,8 +13,8 @@ Scenarios (each run by tf-load against the null service first, then against the 
               every checked answer against the terrain version it names; the edits' answer
               time and how long until every stream answered from them
   vr-room-callback-api, crowd-callback-api
-              the VR room and the crowd with Follow on gRPC's callback API threads
-              (--follow-threads 0): the baseline of the default, our own polled queues
+              the VR room and the crowd with every call on gRPC's callback API threads
+              (--poll-threads 0): the baseline of the default, our own polled queues
   vr-room-async-floor
               the VR room against tf-async-floor: a null Follow service on gRPC's
               completion-queue API alone, the least a message costs gRPC here
@@ -63,17 +63,17 @@ SCENARIOS = [
       "--speed", "1.5", "--edit-every", "1"]),
 ]
 # Single-update messages cost the server mostly thread wake-ups (docs/wire-formats.md): the VR
-# room and the crowd again with Follow on gRPC's callback API threads, the baseline of the
+# room and the crowd again with every call on gRPC's callback API threads, the baseline of the
 # default polled queues; and the VR room against tf-async-floor, a null Follow service on gRPC's
 # completion-queue API alone (the least a message costs gRPC here), beside tf-server's null
 # service. All in the same run. A variant's service and ceiling: tf-server arguments,
 # "async-floor", or None for the default server in that role.
-SERVER_VARIANTS = {"callback-api": (["--follow-threads=0"], ["--follow-threads=0"]),
+SERVER_VARIANTS = {"callback-api": (["--poll-threads=0"], ["--poll-threads=0"]),
                    "async-floor": ("async-floor", None)}
 SCENARIOS += [
-    ("vr-room-callback-api", "The VR room with Follow on gRPC's callback API (--follow-threads 0)",
+    ("vr-room-callback-api", "The VR room on gRPC's callback API (--poll-threads 0)",
      SCENARIOS[0][2], "callback-api"),
-    ("crowd-callback-api", "The crowd with Follow on gRPC's callback API (--follow-threads 0)",
+    ("crowd-callback-api", "The crowd on gRPC's callback API (--poll-threads 0)",
      SCENARIOS[1][2], "callback-api"),
     ("vr-room-async-floor", "The VR room against tf-async-floor (gRPC's floor, no terrain work)",
      SCENARIOS[0][2], "async-floor"),
@@ -412,7 +412,7 @@ def main():
                                        "saturation)")
     parser.add_argument("--server-arg", action="append", default=[], metavar="ARG",
                         help="one more tf-server argument for the service and the null service "
-                             "(repeat; e.g. --server-arg=--follow-threads=0)")
+                             "(repeat; e.g. --server-arg=--poll-threads=0)")
     parser.add_argument("--time-limit", type=float, default=1800,
                         help="stop everything after this many seconds (default 1800)")
     options = parser.parse_args()

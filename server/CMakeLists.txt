@@ -1,4 +1,5 @@
-# terrain_server: terrain.v1.TerrainService on gRPC's callback API; tf-server: the command.
+# terrain_server: terrain.v1.TerrainService (and TerrainAdmin, grpc.health.v1) over gRPC;
+# tf-server: the command.
 find_package(spdlog CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)
@@ -18,6 +19,7 @@ add_library(terrain_server
   admin_service.cpp
   auth.cpp
   body_answers.cpp
+  call_pollers.cpp
   catalogue.cpp
   client_accounts.cpp
   cpu_pinning.cpp
@@ -25,15 +27,17 @@ add_library(terrain_server
   edit_log.cpp
   elevation_api.cpp
   follow_call.cpp
-  follow_pollers.cpp
   follow_stream.cpp
   frames.cpp
   ground_columns.cpp
   handlers.cpp
+  health_service.cpp
   housekeeper.cpp
   http_api.cpp
   info_metrics.cpp
   metrics.cpp
+  polled_call.cpp
+  polled_terrain_calls.cpp
   process_metrics.cpp
   reloader.cpp
   served_terrain.cpp
@@ -48,7 +52,7 @@ add_library(terrain_server
 add_library(terrain::server ALIAS terrain_server)
 target_include_directories(terrain_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terrain_server
-  PUBLIC terrain_proto terrain::core terrain::geo terrain::pack spdlog::spdlog prometheus-cpp::core
+  PUBLIC terrain_proto terrain_health_proto terrain::core terrain::geo terrain::pack spdlog::spdlog prometheus-cpp::core
   PRIVATE terrain::baseline gRPC::grpc++_reflection prometheus-cpp::pull absl::status
           OpenSSL::SSL OpenSSL::Crypto PkgConfig::HTTPLIB nlohmann_json::nlohmann_json PkgConfig::XXHASH PkgConfig::HIREDIS ${CMAKE_DL_LIBS} terrain::warnings)
 if(TERRAIN_SERVER_READERS)

@@ -1,5 +1,6 @@
 #include "admin_service.h"
 
+#include <google/protobuf/descriptor.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -13,7 +14,27 @@ bool IsLocalPeer(const std::string& peer) {
            peer.starts_with("ipv6:[::ffff:127.") || peer.starts_with("unix:");
 }
 
-grpc::Status AdminServiceImpl::Authorize(grpc::CallbackServerContext& context, const char* rpc,
+int AdminServiceImpl::MethodIndex(Rpc rpc) {
+    static const int reload = google::protobuf::DescriptorPool::generated_pool()
+                                  ->FindServiceByName(v1::TerrainAdmin::service_full_name())
+                                  ->FindMethodByName("Reload")
+                                  ->index();
+    static const int edit = google::protobuf::DescriptorPool::generated_pool()
+                                ->FindServiceByName(v1::TerrainAdmin::service_full_name())
+                                ->FindMethodByName("EditTerrain")
+                                ->index();
+    return rpc == Rpc::kReload ? reload : edit;
+}
+
+void AdminServiceImpl::ServeOnQueues() {
+    // As TerrainServiceImpl::ServeOnQueues: no callback handler, so registered as async.
+    for (const Rpc rpc : {Rpc::kReload, Rpc::kEditTerrain}) {
+        MarkMethodCallback(MethodIndex(rpc), nullptr);
+        MarkMethodAsync(MethodIndex(rpc));
+    }
+}
+
+grpc::Status AdminServiceImpl::Authorize(grpc::ServerContextBase& context, const char* rpc,
                                          Caller& caller) const {
     grpc::Status status = authenticator_.Authenticate(context, Scope::kAdmin, caller);
     if (status.ok() && !authenticator_.requires_tokens() && !IsLocalPeer(context.peer())) {
@@ -24,60 +45,66 @@ grpc::Status AdminServiceImpl::Authorize(grpc::CallbackServerContext& context, c
     return status;
 }
 
-grpc::ServerUnaryReactor* AdminServiceImpl::EditTerrain(grpc::CallbackServerContext* context,
-                                                        const v1::EditTerrainRequest* request,
-                                                        v1::EditTerrainResponse* response) {
-    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+void AdminServiceImpl::AnswerEdit(grpc::ServerContextBase& context,
+                                  const v1::EditTerrainRequest& request,
+                                  v1::EditTerrainResponse* response, Answer respond) {
     metrics_->Started(Rpc::kEditTerrain);
     Caller caller;
-    grpc::Status status = Authorize(*context, "EditTerrain", caller);
+    grpc::Status status = Authorize(context, "EditTerrain", caller);
     // Every answer goes through here: now, or from the edit feed's thread once applied.
-    auto finish = [reactor, response, metrics = metrics_, identity = caller.identity,
+    auto finish = [respond = std::move(respond), response, metrics = metrics_,
+                   identity = caller.identity,
                    started = std::chrono::steady_clock::now()](const grpc::Status& outcome) {
         if (outcome.ok() && !response->repeated_edit()) {
             spdlog::info("edit to version {} by {}", response->terrain_version(), identity);
         }
         metrics->Handled(Rpc::kEditTerrain, outcome.error_code());
         metrics->ObserveHandling(Rpc::kEditTerrain, std::chrono::steady_clock::now() - started);
-        reactor->Finish(outcome);
+        respond(outcome);
     };
     if (status.ok() && feed_ != nullptr) {
         FeedDataset dataset;
         bool answered = false;
-        status = CheckFeedEdit(live_, *request, dataset, answered, *response);
+        status = CheckFeedEdit(live_, request, dataset, answered, *response);
         if (status.ok() && !answered) {
-            feed_->Publish(dataset.name, dataset.pack_id, *request,
+            feed_->Publish(dataset.name, dataset.pack_id, request,
                            [finish, response](const grpc::Status& outcome,
                                               const v1::EditTerrainResponse& answer) {
                                *response = answer;
                                finish(outcome);
                            });
-            return reactor;
+            return;
         }
     } else if (status.ok()) {
-        status = EditDataset(live_, *request, *response);
+        status = EditDataset(live_, request, *response);
     }
     finish(status);
+}
+
+grpc::ServerUnaryReactor* AdminServiceImpl::EditTerrain(grpc::CallbackServerContext* context,
+                                                        const v1::EditTerrainRequest* request,
+                                                        v1::EditTerrainResponse* response) {
+    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+    AnswerEdit(*context, *request, response,
+               [reactor](const grpc::Status& status) { reactor->Finish(status); });
     return reactor;
 }
 
-grpc::ServerUnaryReactor* AdminServiceImpl::Reload(grpc::CallbackServerContext* context,
-                                                   const v1::ReloadRequest* /*request*/,
-                                                   v1::ReloadResponse* response) {
-    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+void AdminServiceImpl::AnswerReload(grpc::ServerContextBase& context, v1::ReloadResponse* response,
+                                    Answer respond) {
     metrics_->Started(Rpc::kReload);
     // Every answer goes through here, counted with its code and latency.
-    auto finish = [reactor, metrics = metrics_,
+    auto finish = [respond = std::move(respond), metrics = metrics_,
                    started = std::chrono::steady_clock::now()](const grpc::Status& status) {
         metrics->Handled(Rpc::kReload, status.error_code());
         metrics->ObserveHandling(Rpc::kReload, std::chrono::steady_clock::now() - started);
-        reactor->Finish(status);
+        respond(status);
     };
     Caller caller;
-    const grpc::Status status = Authorize(*context, "Reload", caller);
+    const grpc::Status status = Authorize(context, "Reload", caller);
     if (!status.ok()) {
         finish(status);
-        return reactor;
+        return;
     }
     spdlog::info("reload requested by {}", caller.identity);
     const bool started = reloader_.Start(
@@ -89,6 +116,14 @@ grpc::ServerUnaryReactor* AdminServiceImpl::Reload(grpc::CallbackServerContext* 
         finish({grpc::StatusCode::ABORTED,
                 "TerrainAdmin.Reload: a reload is running; try again when it is done"});
     }
+}
+
+grpc::ServerUnaryReactor* AdminServiceImpl::Reload(grpc::CallbackServerContext* context,
+                                                   const v1::ReloadRequest* /*request*/,
+                                                   v1::ReloadResponse* response) {
+    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+    AnswerReload(*context, response,
+                 [reactor](const grpc::Status& status) { reactor->Finish(status); });
     return reactor;
 }
 

@@ -1,9 +1,11 @@
 // terrain.v1.TerrainAdmin: Reload and EditTerrain, behind the admin scope (or, without tokens, a
-// local peer).
+// local peer). On gRPC's callback API, or once ServeOnQueues was called on our own polled
+// completion queues (polled_terrain_calls.h); AnswerReload and AnswerEdit are the same either way.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
 
+#include <functional>
 #include <memory>
 
 #include "auth.h"
@@ -27,19 +29,39 @@ class AdminServiceImpl final : public v1::TerrainAdmin::CallbackService {
           metrics_(std::move(metrics)),
           feed_(feed) {}
 
-    grpc::ServerUnaryReactor* Reload(grpc::CallbackServerContext* context,
-                                     const v1::ReloadRequest* request,
-                                     v1::ReloadResponse* response) override;
+    // Gives a call's answer (once; from any thread).
+    using Answer = std::function<void(const grpc::Status&)>;
+
+    // Both methods on completion queues, requested by Request (call before the server is built).
+    void ServeOnQueues();
+    template <typename Request, typename Response>
+    void RequestCall(Rpc rpc, grpc::ServerContext* context, Request* request,
+                     grpc::ServerAsyncResponseWriter<Response>* responder,
+                     grpc::ServerCompletionQueue* queue, void* tag) {
+        RequestAsyncUnary(MethodIndex(rpc), context, request, responder, queue, queue, tag);
+    }
+
+    // A reload: started now, answered once done (from the reloader's thread).
+    void AnswerReload(grpc::ServerContextBase& context, v1::ReloadResponse* response,
+                      Answer respond);
     // Applied on the calling thread: an edit takes milliseconds (a copy of the changed tables
     // and an fsync), and edits are one at a time anyway. With an edit feed, published and
     // answered from the feed's thread once this replica applied it in the feed's order.
+    void AnswerEdit(grpc::ServerContextBase& context, const v1::EditTerrainRequest& request,
+                    v1::EditTerrainResponse* response, Answer respond);
+
+    grpc::ServerUnaryReactor* Reload(grpc::CallbackServerContext* context,
+                                     const v1::ReloadRequest* request,
+                                     v1::ReloadResponse* response) override;
     grpc::ServerUnaryReactor* EditTerrain(grpc::CallbackServerContext* context,
                                           const v1::EditTerrainRequest* request,
                                           v1::EditTerrainResponse* response) override;
 
   private:
+    // Reload's or EditTerrain's index among the service's methods.
+    [[nodiscard]] static int MethodIndex(Rpc rpc);
     // The admin scope's check (a token with it, or a local peer when there are no tokens).
-    [[nodiscard]] grpc::Status Authorize(grpc::CallbackServerContext& context, const char* rpc,
+    [[nodiscard]] grpc::Status Authorize(grpc::ServerContextBase& context, const char* rpc,
                                          Caller& caller) const;
 
     const Authenticator& authenticator_;

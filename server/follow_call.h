@@ -2,7 +2,8 @@
 // reads raw byte buffers so that a message that does not parse ends the stream with
 // INVALID_ARGUMENT (gRPC's own parsing would end it as if the client had finished), and answers
 // from its FollowStream. Two drivers move its bytes: FollowReactor on gRPC's callback API and
-// PolledFollowCall on a completion queue that one of our own threads polls (follow_pollers.h).
+// PolledFollowCall on a completion queue that one of our own threads polls
+// (polled_terrain_calls.h).
 //
 // One message read ahead: while answer n is written, message n + 1 is read and answered, so a
 // simulation host's stream keeps the server busy instead of waiting for each write. Then reading

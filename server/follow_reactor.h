@@ -1,5 +1,5 @@
 // FollowReactor: a Follow stream's FollowCall driven by gRPC's callback API, whose threads run
-// the reactions (tf-server --follow-threads 0).
+// the reactions (tf-server --poll-threads 0).
 #pragma once
 
 #include <grpcpp/grpcpp.h>

@@ -1,5 +1,6 @@
 #include "server.h"
 
+#include <grpcpp/ext/health_check_service_server_builder_option.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <pthread.h>
@@ -23,6 +24,7 @@
 #include "cpu_pinning.h"
 #include "follow_stream.h"
 #include "info_metrics.h"
+#include "polled_terrain_calls.h"
 #include "process_metrics.h"
 #include "terrain/text_safety.h"
 #include "transport.h"
@@ -99,8 +101,8 @@ RunningServer::~RunningServer() { Shutdown(std::chrono::milliseconds(0)); }
 void RunningServer::Shutdown(std::chrono::milliseconds deadline) {
     if (feed) feed->Stop();
     if (server) {
-        if (grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService()) {
-            health->SetServingStatus(false);  // load balancers stop sending before we stop taking
+        if (grpc::HealthCheckServiceInterface* checks = server->GetHealthCheckService()) {
+            checks->SetServingStatus(false);  // load balancers stop sending before we stop taking
         }
         server->Shutdown(std::chrono::system_clock::now() + deadline);
         server->Wait();
@@ -118,7 +120,8 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
 
 std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
                                            std::shared_ptr<const Catalogue> catalogue) {
-    // Both are process-wide switches that take effect for builders created afterwards.
+    // Both are process-wide switches that take effect for builders created afterwards; with
+    // polled queues the builder gets our own health service instead.
     grpc::EnableDefaultHealthCheckService(true);
     if (config.reflection) grpc::reflection::InitProtoReflectionServerBuilderPlugin();
 
@@ -145,9 +148,14 @@ std::unique_ptr<RunningServer> BuildServer(const ServerConfig& config,
     builder.RegisterService(running->service.get());
     builder.RegisterService(running->admin.get());
     ApplyTransportLimits(builder, config);
-    if (config.follow_threads > 0) {
-        running->pollers =
-            std::make_unique<FollowPollers>(builder, *running->service, config.follow_threads);
+    if (config.poll_threads > 0) {
+        running->pollers = std::make_unique<CallPollers>(builder, config.poll_threads);
+        ServeOnPollers(*running->pollers, *running->service, *running->admin);
+        running->health = std::make_unique<HealthService>(config.max_streams);
+        builder.RegisterService(running->health.get());
+        builder.SetOption(std::make_unique<grpc::HealthCheckServiceServerBuilderOption>(
+            running->health->Interface()));
+        running->health->ServeOn(*running->pollers);
     }
     running->server = builder.BuildAndStart();
     if (running->server && running->pollers) running->pollers->Start();

@@ -8,8 +8,9 @@
 #include <memory>
 
 #include "admin_service.h"
+#include "call_pollers.h"
 #include "catalogue.h"
-#include "follow_pollers.h"
+#include "health_service.h"
 #include "http_api.h"
 #include "metrics.h"
 #include "reloader.h"
@@ -28,9 +29,11 @@ struct RunningServer {
     // server, so that edits waiting for it are answered.
     std::unique_ptr<EditFeed> feed;
     std::unique_ptr<AdminServiceImpl> admin;
-    // --follow-threads N: Follow streams on our own polled queues; null on the callback API.
-    // Stopped once the server has shut down, destroyed after it (the server uses its queues).
-    std::unique_ptr<FollowPollers> pollers;
+    // --poll-threads N: every call on our own polled queues, health checks included; both null
+    // on the callback API (gRPC's default health service then). Stopped once the server has
+    // shut down, destroyed after it (the server uses the queues and the health service).
+    std::unique_ptr<HealthService> health;
+    std::unique_ptr<CallPollers> pollers;
     // The HTTP API on config.http.listen; null when that is off. Answers from `service`'s
     // catalogue and accounts, so it stops before them.
     std::unique_ptr<HttpApi> http;

@@ -135,7 +135,7 @@ std::vector<std::string> Validate(const ServerConfig& config) {
             fmt::format("--max-body-extent {} is out of range (0, 10000]", config.max_body_extent));
     }
     if (config.cpus > 4096) problems.emplace_back("--cpus must be at most 4096");
-    if (config.follow_threads > 256) problems.emplace_back("--follow-threads must be at most 256");
+    if (config.poll_threads > 256) problems.emplace_back("--poll-threads must be at most 256");
     if (spdlog::level::from_str(config.log_level) == spdlog::level::off &&
         config.log_level != "off") {
         problems.push_back(fmt::format("unknown log level '{}'", config.log_level));
@@ -170,7 +170,7 @@ std::string Describe(const ServerConfig& config) {
         "updates/s {} per client "
         "({} in all), unary calls {} per client ({} in all), answers {} B, pending answers {} B "
         "per client ({} B in all), handshake {} s, connection idle {} s, age {} s, keepalive {} "
-        "s, descriptors {}, cpus {}, follow threads {}, reflection {}, metrics {}",
+        "s, descriptors {}, cpus {}, poll threads {}, reflection {}, metrics {}",
         source, config.listen_address, transport, config.tokens_file.empty() ? "" : ", tokens",
         config.locator, config.max_batch_updates, config.max_entities_per_stream,
         config.max_streams, l.max_client_streams, config.max_message_bytes,
@@ -182,7 +182,7 @@ std::string Describe(const ServerConfig& config) {
         c.max_connection_age_seconds, c.keepalive_seconds,
         c.max_descriptors == 0 ? std::string("auto") : std::to_string(c.max_descriptors),
         config.cpus == 0 ? std::string("all") : std::to_string(config.cpus),
-        config.follow_threads == 0 ? std::string("gRPC's") : std::to_string(config.follow_threads),
+        config.poll_threads == 0 ? std::string("gRPC's") : std::to_string(config.poll_threads),
         config.reflection ? "on" : "off",
         MetricsDisabled(config.metrics_listen) ? std::string("off") : config.metrics_listen);
 }

@@ -92,9 +92,9 @@ struct ServerConfig {
     // in the streams' order (edit_feed.h); "": each server's edits are its own.
     std::string edit_feed{};
     uint32_t cpus = 0;  // tf-server runs on this many CPUs; 0: all
-    // Follow streams on this many threads of our own, each polling its completion queue
-    // (follow_pollers.h); 0: on gRPC's callback API, as the unary calls are.
-    uint32_t follow_threads = 1;
+    // Every call (health checks included) on this many threads of our own, each polling its
+    // completion queue (call_pollers.h); 0: on gRPC's callback API.
+    uint32_t poll_threads = 1;
     std::string log_level = "info";  // trace, debug, info, warn, error, critical, off
     bool reflection = true;          // server reflection (grpcurl)
     // Prometheus GET /metrics, host:port (port 0 picks one); "" or "off": no endpoint. Off in

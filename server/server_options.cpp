@@ -75,8 +75,8 @@ void AddServerOptions(CLI::App& app, ServerConfig& config) {
     Add(app, "--http-threads", config.http.threads, "Requests served at once", kHttp);
     Add(app, "--cpus", config.cpus,
         "Run on this many CPUs (0: all); gRPC's worker threads share them", kService);
-    Add(app, "--follow-threads", config.follow_threads,
-        "Serve Follow streams on this many threads that poll their own completion queues (0: on "
+    Add(app, "--poll-threads", config.poll_threads,
+        "Serve every call on this many threads that poll their own completion queues (0: on "
         "gRPC's callback API threads)",
         kService);
     Add(app, "--log-level", config.log_level, "trace, debug, info, warn, error, critical or off",

@@ -3,6 +3,7 @@
 #include <google/protobuf/descriptor.h>
 #include <spdlog/spdlog.h>
 
+#include <array>
 #include <utility>
 
 #include "follow_reactor.h"
@@ -16,14 +17,24 @@ namespace {
 
 constexpr std::chrono::milliseconds kSweepPeriod{1000};
 
-// Follow's index among TerrainService's methods (the generated service registers them in the
+constexpr Rpc kServiceRpcs[] = {Rpc::kGetTerrainInfo, Rpc::kQueryHeights, Rpc::kSamplePath,
+                                Rpc::kFollow};
+
+// A method's index among TerrainService's methods (the generated service registers them in the
 // proto's order).
-int FollowMethodIndex() {
-    static const int index = google::protobuf::DescriptorPool::generated_pool()
-                                 ->FindServiceByName(v1::TerrainService::service_full_name())
-                                 ->FindMethodByName("Follow")
-                                 ->index();
-    return index;
+int MethodIndex(Rpc rpc) {
+    static const std::array<int, kRpcCount> indices = [] {
+        std::array<int, kRpcCount> found{};
+        const google::protobuf::ServiceDescriptor* service =
+            google::protobuf::DescriptorPool::generated_pool()->FindServiceByName(
+                v1::TerrainService::service_full_name());
+        for (const Rpc method : kServiceRpcs) {
+            found[static_cast<size_t>(method)] =
+                service->FindMethodByName(NameOf(method).method)->index();
+        }
+        return found;
+    }();
+    return indices[static_cast<size_t>(rpc)];
 }
 
 // A Follow stream refused at its start: finished at once with `status`, reads nothing.
@@ -53,104 +64,128 @@ TerrainServiceImpl::TerrainServiceImpl(std::shared_ptr<const Catalogue> catalogu
 TerrainServiceImpl::~TerrainServiceImpl() { housekeeper_.Stop(); }
 
 template <typename Request, typename Response, typename Answer>
-grpc::ServerUnaryReactor* TerrainServiceImpl::Unary(grpc::CallbackServerContext* context,
-                                                    Scope scope, Rpc rpc,
-                                                    const grpc::ByteBuffer* request_bytes,
-                                                    grpc::ByteBuffer* response_bytes,
-                                                    Answer answer) {
-    auto* call = new UnaryCall(context, rpc, housekeeper_, *metrics_,
-                               std::chrono::seconds(config_.write_timeout_seconds));
+void TerrainServiceImpl::Unary(grpc::ServerContextBase& context, UnaryCall& call, Scope scope,
+                               const grpc::ByteBuffer* request_bytes,
+                               grpc::ByteBuffer* response_bytes, Answer answer) {
+    const Rpc rpc = call.rpc();
     Caller caller;
-    if (const grpc::Status status = authenticator_.Authenticate(*context, scope, caller);
+    if (const grpc::Status status = authenticator_.Authenticate(context, scope, caller);
         !status.ok()) {
         metrics_->CountAuthFailure(status.error_code() == grpc::StatusCode::PERMISSION_DENIED);
-        call->Respond(status);
-        return call;
+        call.Respond(status);
+        return;
     }
     std::shared_ptr<ClientAccount> account = accounts_.Get(caller.identity);
     if (const std::optional<Refusal> refusal = account->TryStartUnary()) {
-        AddRetryHint(*context, *refusal);
-        call->Respond(Refused(*refusal, caller.identity));
-        return call;
+        AddRetryHint(context, *refusal);
+        call.Respond(Refused(*refusal, caller.identity));
+        return;
     }
-    call->HoldSlot(account);
+    call.HoldSlot(account);
     Request request;
     grpc::ByteBuffer copy(*request_bytes);  // Deserialize consumes its buffer
     if (!grpc::SerializationTraits<Request>::Deserialize(&copy, &request).ok()) {
         metrics_->CountUnparsable();
-        call->Respond(
+        call.Respond(
             Unparsable(Request::descriptor()->full_name().c_str(), request_bytes->Length()));
-        return call;
+        return;
     }
     Response response;
     std::optional<Refusal> refusal;
     grpc::Status status = answer(request, response, *account, refusal);
-    if (refusal) AddRetryHint(*context, *refusal);
+    if (refusal) AddRetryHint(context, *refusal);
     if (!status.ok()) {
-        call->Respond(status);
-        return call;
+        call.Respond(status);
+        return;
     }
     const size_t bytes = response.ByteSizeLong();
     if (bytes > config_.limits.max_answer_bytes) {
         metrics_->CountRefusal(Limit::kAnswerBytes);
-        call->Respond(AnswerTooLarge(NameOf(rpc).method, bytes, config_.limits.max_answer_bytes));
-        return call;
+        call.Respond(AnswerTooLarge(NameOf(rpc).method, bytes, config_.limits.max_answer_bytes));
+        return;
     }
     if (refusal = account->TryHoldAnswer(bytes); refusal) {
-        AddRetryHint(*context, *refusal);
-        call->Respond(Refused(*refusal, caller.identity));
-        return call;
+        AddRetryHint(context, *refusal);
+        call.Respond(Refused(*refusal, caller.identity));
+        return;
     }
-    call->HoldAnswer(bytes);
+    call.HoldAnswer(bytes);
     bool own_buffer = false;
     status = grpc::SerializationTraits<Response>::Serialize(response, response_bytes, &own_buffer);
     if (!status.ok()) {
-        call->Respond({grpc::StatusCode::INTERNAL, "terrain service: cannot serialize the answer"});
-        return call;
+        call.Respond({grpc::StatusCode::INTERNAL, "terrain service: cannot serialize the answer"});
+        return;
     }
     metrics_->AddResults(rpc, CountResults(response));
-    call->Respond(grpc::Status::OK);
+    call.Respond(grpc::Status::OK);
+}
+
+void TerrainServiceImpl::AnswerUnary(grpc::ServerContextBase& context, UnaryCall& call,
+                                     const grpc::ByteBuffer* request, grpc::ByteBuffer* response) {
+    switch (call.rpc()) {
+        case Rpc::kGetTerrainInfo:
+            Unary<v1::GetTerrainInfoRequest, v1::GetTerrainInfoResponse>(
+                context, call, Scope::kInfo, request, response,
+                [this](const v1::GetTerrainInfoRequest& in, v1::GetTerrainInfoResponse& out,
+                       ClientAccount&, std::optional<Refusal>&) {
+                    return AnswerGetTerrainInfo(*catalogue_.Get(), config_, in, out);
+                });
+            return;
+        case Rpc::kQueryHeights:
+            Unary<v1::QueryHeightsRequest, v1::QueryHeightsResponse>(
+                context, call, Scope::kQuery, request, response,
+                [this](const v1::QueryHeightsRequest& in, v1::QueryHeightsResponse& out,
+                       ClientAccount& account, std::optional<Refusal>& refusal) {
+                    const auto points = static_cast<uint64_t>(in.points_size());
+                    if (points > 0 && points <= config_.max_batch_updates) {
+                        refusal = account.TryUpdates(points);
+                        if (refusal) return Refused(*refusal, account.identity());
+                    }
+                    grpc::Status status = AnswerQueryHeights(*catalogue_.Get(), config_, in, out);
+                    if (status.ok()) metrics_->AddQueryPoints(points);
+                    return status;
+                });
+            return;
+        case Rpc::kSamplePath:
+            Unary<v1::SamplePathRequest, v1::SamplePathResponse>(
+                context, call, Scope::kQuery, request, response,
+                [this](const v1::SamplePathRequest& in, v1::SamplePathResponse& out, ClientAccount&,
+                       std::optional<Refusal>&) {
+                    return AnswerSamplePath(*catalogue_.Get(), config_, in, out);
+                });
+            return;
+        default:
+            call.Respond({grpc::StatusCode::INTERNAL, "terrain service: not a unary method"});
+    }
+}
+
+grpc::ServerUnaryReactor* TerrainServiceImpl::CallbackUnary(grpc::CallbackServerContext* context,
+                                                            Rpc rpc,
+                                                            const grpc::ByteBuffer* request,
+                                                            grpc::ByteBuffer* response) {
+    // Deletes itself once done.
+    auto* call = new CallbackUnaryCall(context, rpc, housekeeper_, *metrics_,
+                                       std::chrono::seconds(config_.write_timeout_seconds));
+    AnswerUnary(*context, *call, request, response);
     return call;
 }
 
 grpc::ServerUnaryReactor* TerrainServiceImpl::GetTerrainInfo(grpc::CallbackServerContext* context,
                                                              const grpc::ByteBuffer* request,
                                                              grpc::ByteBuffer* response) {
-    return Unary<v1::GetTerrainInfoRequest, v1::GetTerrainInfoResponse>(
-        context, Scope::kInfo, Rpc::kGetTerrainInfo, request, response,
-        [this](const v1::GetTerrainInfoRequest& in, v1::GetTerrainInfoResponse& out, ClientAccount&,
-               std::optional<Refusal>&) {
-            return AnswerGetTerrainInfo(*catalogue_.Get(), config_, in, out);
-        });
+    return CallbackUnary(context, Rpc::kGetTerrainInfo, request, response);
 }
 
 grpc::ServerUnaryReactor* TerrainServiceImpl::QueryHeights(grpc::CallbackServerContext* context,
                                                            const grpc::ByteBuffer* request,
                                                            grpc::ByteBuffer* response) {
-    return Unary<v1::QueryHeightsRequest, v1::QueryHeightsResponse>(
-        context, Scope::kQuery, Rpc::kQueryHeights, request, response,
-        [this](const v1::QueryHeightsRequest& in, v1::QueryHeightsResponse& out,
-               ClientAccount& account, std::optional<Refusal>& refusal) {
-            const auto points = static_cast<uint64_t>(in.points_size());
-            if (points > 0 && points <= config_.max_batch_updates) {
-                refusal = account.TryUpdates(points);
-                if (refusal) return Refused(*refusal, account.identity());
-            }
-            grpc::Status status = AnswerQueryHeights(*catalogue_.Get(), config_, in, out);
-            if (status.ok()) metrics_->AddQueryPoints(points);
-            return status;
-        });
+    return CallbackUnary(context, Rpc::kQueryHeights, request, response);
 }
 
 grpc::ServerUnaryReactor* TerrainServiceImpl::SamplePath(grpc::CallbackServerContext* context,
                                                          const grpc::ByteBuffer* request,
                                                          grpc::ByteBuffer* response) {
-    return Unary<v1::SamplePathRequest, v1::SamplePathResponse>(
-        context, Scope::kQuery, Rpc::kSamplePath, request, response,
-        [this](const v1::SamplePathRequest& in, v1::SamplePathResponse& out, ClientAccount&,
-               std::optional<Refusal>&) {
-            return AnswerSamplePath(*catalogue_.Get(), config_, in, out);
-        });
+    return CallbackUnary(context, Rpc::kSamplePath, request, response);
 }
 
 grpc::Status TerrainServiceImpl::AdmitFollow(grpc::ServerContextBase& context,
@@ -192,19 +227,28 @@ grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* TerrainServiceImpl:
                              std::move(account));
 }
 
-void TerrainServiceImpl::ServeFollowOnQueues() {
-    // The generated WithRawCallbackMethod_Follow registered a callback handler; without a
-    // handler gRPC registers the method for RequestAsyncBidiStreaming instead (what the
-    // generated WithRawMethod_Follow does). Chosen at run time, so one binary serves either.
-    MarkMethodRawCallback(FollowMethodIndex(), nullptr);
-    MarkMethodRaw(FollowMethodIndex());
+void TerrainServiceImpl::ServeOnQueues() {
+    // The generated WithRawCallbackMethod_* registered callback handlers; without a handler gRPC
+    // registers a method for RequestAsync* instead (what the generated WithRawMethod_* do).
+    // Chosen at run time, so one binary serves either way.
+    for (const Rpc rpc : kServiceRpcs) {
+        MarkMethodRawCallback(MethodIndex(rpc), nullptr);
+        MarkMethodRaw(MethodIndex(rpc));
+    }
 }
 
 void TerrainServiceImpl::RequestFollow(
     grpc::ServerContext* context,
     grpc::ServerAsyncReaderWriter<grpc::ByteBuffer, grpc::ByteBuffer>* stream,
     grpc::ServerCompletionQueue* queue, void* tag) {
-    RequestAsyncBidiStreaming(FollowMethodIndex(), context, stream, queue, queue, tag);
+    RequestAsyncBidiStreaming(MethodIndex(Rpc::kFollow), context, stream, queue, queue, tag);
+}
+
+void TerrainServiceImpl::RequestUnary(Rpc rpc, grpc::ServerContext* context,
+                                      grpc::ByteBuffer* request,
+                                      grpc::ServerAsyncResponseWriter<grpc::ByteBuffer>* responder,
+                                      grpc::ServerCompletionQueue* queue, void* tag) {
+    RequestAsyncUnary(MethodIndex(rpc), context, request, responder, queue, queue, tag);
 }
 
 }  // namespace terrain::server

@@ -1,9 +1,9 @@
-// TerrainServiceImpl: terrain.v1.TerrainService on gRPC's callback API. Every method is raw
-// (byte buffers in and out): the service parses requests itself, so a message that does not
-// parse is INVALID_ARGUMENT with a message, and serializes answers itself, so it knows the
-// bytes it holds for a peer before it sends them. Unary calls are UnaryCalls; each Follow stream
-// gets its own FollowCall, driven by a FollowReactor on the callback API or, once
-// ServeFollowOnQueues was called, on the FollowPollers' completion queues.
+// TerrainServiceImpl: terrain.v1.TerrainService, on gRPC's callback API or, once ServeOnQueues
+// was called, on our own polled completion queues (call_pollers.h). Every method is raw (byte
+// buffers in and out): the service parses requests itself, so a message that does not parse is
+// INVALID_ARGUMENT with a message, and serializes answers itself, so it knows the bytes it holds
+// for a peer before it sends them. Unary calls are UnaryCalls; each Follow stream gets its own
+// FollowCall, driven by a FollowReactor on the callback API or a PolledFollowCall on a queue.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -18,6 +18,7 @@
 #include "served_terrain.h"
 #include "server_config.h"
 #include "terrain/v1/terrain.grpc.pb.h"
+#include "unary_call.h"
 
 namespace terrain::server {
 
@@ -42,12 +43,19 @@ class TerrainServiceImpl final : public RawTerrainService {
     [[nodiscard]] const Authenticator& authenticator() const { return authenticator_; }
     [[nodiscard]] Housekeeper& housekeeper() { return housekeeper_; }
 
-    // Follow on completion queues: the method becomes an async one, requested by RequestFollow
-    // (FollowPollers). Call before the server is built.
-    void ServeFollowOnQueues();
+    // Every method on completion queues: each becomes an async one, requested by RequestFollow
+    // and RequestUnary (polled_terrain_calls.h). Call before the server is built.
+    void ServeOnQueues();
     void RequestFollow(grpc::ServerContext* context,
                        grpc::ServerAsyncReaderWriter<grpc::ByteBuffer, grpc::ByteBuffer>* stream,
                        grpc::ServerCompletionQueue* queue, void* tag);
+    void RequestUnary(Rpc rpc, grpc::ServerContext* context, grpc::ByteBuffer* request,
+                      grpc::ServerAsyncResponseWriter<grpc::ByteBuffer>* responder,
+                      grpc::ServerCompletionQueue* queue, void* tag);
+    // Answers one unary call of `call.rpc()` (begun): authenticate, take a call slot, parse,
+    // answer into `response`, hold the answer's bytes until the peer has them, Respond.
+    void AnswerUnary(grpc::ServerContextBase& context, UnaryCall& call,
+                     const grpc::ByteBuffer* request, grpc::ByteBuffer* response);
     // Admits a new Follow stream: authenticated, within the server's and the client's stream
     // limits. On OK `account` is the client's and the stream is counted (FollowCall::Done
     // uncounts it); otherwise the status is the refusal to finish the stream with, counted too.
@@ -67,12 +75,14 @@ class TerrainServiceImpl final : public RawTerrainService {
                                          grpc::ByteBuffer* response) override;
 
   private:
-    // One unary call: authenticate, take a call slot, parse, answer, hold the answer's bytes
-    // until the peer has them. `answer` fills the response (or returns why not).
+    // AnswerUnary for one method: `answer` fills the response (or returns why not).
     template <typename Request, typename Response, typename Answer>
-    grpc::ServerUnaryReactor* Unary(grpc::CallbackServerContext* context, Scope scope, Rpc rpc,
-                                    const grpc::ByteBuffer* request, grpc::ByteBuffer* response,
-                                    Answer answer);
+    void Unary(grpc::ServerContextBase& context, UnaryCall& call, Scope scope,
+               const grpc::ByteBuffer* request, grpc::ByteBuffer* response, Answer answer);
+    // A unary call on the callback API.
+    grpc::ServerUnaryReactor* CallbackUnary(grpc::CallbackServerContext* context, Rpc rpc,
+                                            const grpc::ByteBuffer* request,
+                                            grpc::ByteBuffer* response);
 
     LiveCatalogue catalogue_;
     const ServerConfig config_;

@@ -2,13 +2,13 @@
 
 namespace terrain::server {
 
-UnaryCall::UnaryCall(grpc::CallbackServerContext* context, Rpc rpc, Housekeeper& housekeeper,
-                     Metrics& metrics, std::chrono::seconds write_timeout)
-    : context_(context),
-      rpc_(rpc),
-      housekeeper_(housekeeper),
-      metrics_(metrics),
-      write_timeout_(write_timeout) {
+UnaryCall::UnaryCall(Rpc rpc, Housekeeper& housekeeper, Metrics& metrics,
+                     std::chrono::seconds write_timeout)
+    : rpc_(rpc), housekeeper_(housekeeper), metrics_(metrics), write_timeout_(write_timeout) {}
+
+void UnaryCall::Begin() {
+    begun_ = true;
+    started_at_ = Clock::now();
     metrics_.Started(rpc_);
     housekeeper_.Add(this);
 }
@@ -18,7 +18,7 @@ void UnaryCall::Respond(const grpc::Status& status) {
     responded_at_ns_.store(now.time_since_epoch().count());
     metrics_.Handled(rpc_, status.error_code());
     metrics_.ObserveHandling(rpc_, now - started_at_);
-    Finish(status);
+    Send(status);
 }
 
 void UnaryCall::Sweep(Clock::time_point now) {
@@ -28,17 +28,17 @@ void UnaryCall::Sweep(Clock::time_point now) {
         // The peer does not take its answer: it stopped reading. Cancelling frees the answer.
         responded_at_ns_.store(now.time_since_epoch().count());  // once per timeout
         metrics_.CountRefusal(Limit::kWriteTimeout);
-        context_->TryCancel();
+        Cancel();
     }
 }
 
-void UnaryCall::OnDone() {
+void UnaryCall::Release() {
+    if (!begun_) return;
     housekeeper_.Remove(this);
     if (account_) {
         if (held_bytes_ != 0) account_->ReleaseAnswer(held_bytes_);
         account_->EndUnary();
     }
-    delete this;
 }
 
 }  // namespace terrain::server

@@ -9,7 +9,8 @@ target_compile_definitions(terrain_server_testing PRIVATE
 
 # The server in-process on a loopback port, called through the generated stubs on a real channel.
 add_executable(server_tests server_test.cpp metrics_test.cpp rpc_metrics_test.cpp
-               security_test.cpp limits_test.cpp protocol_test.cpp columns_test.cpp)
+               security_test.cpp limits_test.cpp protocol_test.cpp columns_test.cpp
+               serving_modes_test.cpp)
 target_link_libraries(server_tests PRIVATE terrain_server_testing terrain_proto
                       terrain::baseline GTest::gtest_main nlohmann_json::nlohmann_json
                       terrain::warnings)
@@ -35,6 +36,9 @@ set_tests_properties(server.sighup_reloads_the_catalogue PROPERTIES TIMEOUT 60)
 add_test(NAME server.cpus_pins_every_thread
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cpus_pins_threads.sh $<TARGET_FILE:tf-server>)
 set_tests_properties(server.cpus_pins_every_thread PROPERTIES TIMEOUT 60)
+add_test(NAME server.polled_queues_start_no_callback_threads
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/polled_threads.sh $<TARGET_FILE:tf-server>)
+set_tests_properties(server.polled_queues_start_no_callback_threads PROPERTIES TIMEOUT 60)
 
 # Bodies (EntityUpdate.footprint) through FollowStream, against the core's Body and the oracle.
 add_executable(body_serving_tests body_serving_test.cpp)

@@ -44,12 +44,12 @@ std::string TrailerValue(const grpc::ClientContext& context, const std::string& 
 }
 
 // Every Follow limit holds on both ways of serving streams: gRPC's callback API
-// (--follow-threads 0) and completion queues our own threads poll.
+// (--poll-threads 0) and completion queues our own threads poll.
 class FollowLimitsTest : public testing::TestWithParam<uint32_t> {
   protected:
     [[nodiscard]] ServerConfig Config() const {
         ServerConfig config;
-        config.follow_threads = GetParam();
+        config.poll_threads = GetParam();
         return config;
     }
 };
@@ -266,9 +266,9 @@ TEST(LimitsConfigTest, InconsistentLimitsAreRefused) {
     config.write_timeout_seconds = 0;
     EXPECT_FALSE(Validate(config).empty());
     config = {};
-    config.follow_threads = 257;
+    config.poll_threads = 257;
     ASSERT_FALSE(Validate(config).empty());
-    EXPECT_NE(Validate(config)[0].find("--follow-threads"), std::string::npos);
+    EXPECT_NE(Validate(config)[0].find("--poll-threads"), std::string::npos);
 }
 
 // Streams spread over the pollers' queues: each answered in order, and a shutdown with streams
