@@ -43,15 +43,14 @@ class PolledHealthCheck final : public PolledCall {
             return;
         }
         Await(service_, queue_, live_);
+        const std::optional<HealthService::ServingStatus> status =
+            service_.StatusOf(request_.service());
+        if (status) response_.set_status(*status);
         OperationStarted();
-        if (const std::optional<HealthService::ServingStatus> status =
-                service_.StatusOf(request_.service())) {
-            response_.set_status(*status);
-            responder_.Finish(response_, grpc::Status::OK, &finished_);
-        } else {
-            responder_.FinishWithError({grpc::StatusCode::NOT_FOUND, "unknown service"},
-                                       &finished_);
-        }
+        FinishUnary(responder_, response_,
+                    status ? grpc::Status::OK
+                           : grpc::Status(grpc::StatusCode::NOT_FOUND, "unknown service"),
+                    &finished_);
     }
     void FinishDone(bool /*ok*/) { OperationEnded(); }
 

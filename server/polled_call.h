@@ -32,6 +32,17 @@ class Step final : public CompletionTag {
     void (Call::*const react_)(bool ok);
 };
 
+// Ends a unary call: `response` with an OK status, the status alone otherwise.
+template <typename Response>
+void FinishUnary(grpc::ServerAsyncResponseWriter<Response>& responder, const Response& response,
+                 const grpc::Status& status, CompletionTag* tag) {
+    if (status.ok()) {
+        responder.Finish(response, status, tag);
+    } else {
+        responder.FinishWithError(status, tag);
+    }
+}
+
 // Runs every completion of `queue` until it is shut down and drained.
 void Poll(grpc::ServerCompletionQueue* queue);
 

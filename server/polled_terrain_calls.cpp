@@ -114,11 +114,7 @@ class PolledUnaryCall final : public PolledCall, public UnaryCall {
 
     void Send(const grpc::Status& status) override {
         OperationStarted();
-        if (status.ok()) {
-            responder_.Finish(response_, status, &finished_);
-        } else {
-            responder_.FinishWithError(status, &finished_);
-        }
+        FinishUnary(responder_, response_, status, &finished_);
     }
     void Cancel() override { context_.TryCancel(); }  // from the housekeeper's thread
     void Released() override { Release(); }
@@ -162,11 +158,7 @@ class PolledAdminCall final : public PolledCall {
         OperationStarted();  // the answer to come
         serve_(admin_, context_, request_, &response_, [this](const grpc::Status& status) {
             OperationStarted();
-            if (status.ok()) {
-                responder_.Finish(response_, status, &finished_);
-            } else {
-                responder_.FinishWithError(status, &finished_);
-            }
+            FinishUnary(responder_, response_, status, &finished_);
             OperationEnded();  // the answer came
         });
     }
