@@ -36,16 +36,30 @@ bool GridAgrees(const GridSurface& grid, const LocateResult& r, const TriangleMe
 
 }  // namespace
 
-Run Pass(const Locator& locator, const tools::Walk& walk, std::vector<Session>& sessions) {
-    for (size_t w = 0; w < sessions.size(); ++w) {
-        sessions[w] = {};
-        (void)locator.Follow(sessions[w], walk.starts[w]);
-    }
+Run Pass(const Locator& locator, const tools::Walk& walk, std::vector<Session>& sessions,
+         size_t warmup_queries) {
+    const auto seed = [&] {
+        for (size_t w = 0; w < sessions.size(); ++w) {
+            sessions[w] = {};
+            (void)locator.Follow(sessions[w], walk.starts[w]);
+        }
+    };
     std::vector<Session*> pointers;
     for (Session& s : sessions) pointers.push_back(&s);
     std::vector<LocateResult> results(sessions.size());
-    uint64_t tests = 0, nodes = 0, walked = 0, not_ok = 0;
     const size_t w_count = sessions.size();
+    const size_t warmup = std::min(warmup_queries, walk.queries.size() / 4);
+    if (warmup > 0) {
+        seed();
+        for (size_t begin = 0; begin < warmup; begin += w_count) {
+            const size_t n = std::min(w_count, warmup - begin);
+            locator.FollowBatch(std::span(pointers).first(n),
+                                std::span(walk.queries).subspan(begin, n),
+                                std::span(results).first(n));
+        }
+    }
+    seed();
+    uint64_t tests = 0, nodes = 0, walked = 0, not_ok = 0;
     const auto t0 = Clock::now();
     for (size_t begin = 0; begin < walk.queries.size(); begin += w_count) {
         const size_t n = std::min(w_count, walk.queries.size() - begin);

@@ -20,9 +20,12 @@ struct Run {
 
 // One pass over the walk with fresh sessions seeded at the starts (not timed). Each round of
 // the walkers (one position each) goes to the locator as one batch, as a simulation host sends
-// one message per tick; locators without a batch path answer it one by one.
+// one message per tick; locators without a batch path answer it one by one. First, untimed, the
+// walk's first `warmup_queries` (at most a quarter of it) from fresh sessions too: the locators
+// take turns, so without it each would start on caches the one before it filled (on the bundled
+// 88k-triangle DEM a locator after CGAL's measured 8% slower than the same one after nas).
 [[nodiscard]] Run Pass(const Locator& locator, const tools::Walk& walk,
-                       std::vector<Session>& sessions);
+                       std::vector<Session>& sessions, size_t warmup_queries = 0);
 
 // The brute-force oracle's answer to each of the first `sample` queries: the first triangle
 // (in index order) that contains it, or kNoTriangle. The benchmark's terrains have no blocked

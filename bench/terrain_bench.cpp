@@ -21,6 +21,10 @@ using Clock = std::chrono::steady_clock;
 using tools::RandomWaypoints;
 using tools::Walk;
 
+// Untimed queries before each timed pass (Pass): enough for a locator's working set on the
+// in-cache sizes to be back in the caches after the locator before it.
+constexpr size_t kWarmupQueries = 50'000;
+
 double Millis(Clock::time_point since) {
     return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
 }
@@ -176,7 +180,10 @@ void MeasureTerrain(const Spec& spec, Prepared prepared, const Options& o) {
         for (Entry& e : entries) e.ns.clear();
         for (int rep = 0; rep < o.reps; ++rep) {
             for (Entry& e : entries) {
-                e.run = Pass(*e.locator, e.name == "brute" ? short_walk : walk, sessions);
+                // The oracle scans every triangle anyway: no warm-up for it.
+                const bool brute = e.name == "brute";
+                e.run = Pass(*e.locator, brute ? short_walk : walk, sessions,
+                             brute ? 0 : kWarmupQueries);
                 e.ns.push_back(e.run.ns_per_query);
             }
         }
