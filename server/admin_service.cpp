@@ -1,6 +1,5 @@
 #include "admin_service.h"
 
-#include <google/protobuf/descriptor.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -12,18 +11,6 @@ namespace terrain::server {
 bool IsLocalPeer(const std::string& peer) {
     return peer.starts_with("ipv4:127.") || peer.starts_with("ipv6:[::1]") ||
            peer.starts_with("ipv6:[::ffff:127.") || peer.starts_with("unix:");
-}
-
-int AdminServiceImpl::MethodIndex(Rpc rpc) {
-    static const int reload = google::protobuf::DescriptorPool::generated_pool()
-                                  ->FindServiceByName(v1::TerrainAdmin::service_full_name())
-                                  ->FindMethodByName("Reload")
-                                  ->index();
-    static const int edit = google::protobuf::DescriptorPool::generated_pool()
-                                ->FindServiceByName(v1::TerrainAdmin::service_full_name())
-                                ->FindMethodByName("EditTerrain")
-                                ->index();
-    return rpc == Rpc::kReload ? reload : edit;
 }
 
 void AdminServiceImpl::ServeOnQueues() {
@@ -90,8 +77,9 @@ grpc::ServerUnaryReactor* AdminServiceImpl::EditTerrain(grpc::CallbackServerCont
     return reactor;
 }
 
-void AdminServiceImpl::AnswerReload(grpc::ServerContextBase& context, v1::ReloadResponse* response,
-                                    Answer respond) {
+void AdminServiceImpl::AnswerReload(grpc::ServerContextBase& context,
+                                    const v1::ReloadRequest& /*request*/,
+                                    v1::ReloadResponse* response, Answer respond) {
     metrics_->Started(Rpc::kReload);
     // Every answer goes through here, counted with its code and latency.
     auto finish = [respond = std::move(respond), metrics = metrics_,
@@ -119,10 +107,10 @@ void AdminServiceImpl::AnswerReload(grpc::ServerContextBase& context, v1::Reload
 }
 
 grpc::ServerUnaryReactor* AdminServiceImpl::Reload(grpc::CallbackServerContext* context,
-                                                   const v1::ReloadRequest* /*request*/,
+                                                   const v1::ReloadRequest* request,
                                                    v1::ReloadResponse* response) {
     grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-    AnswerReload(*context, response,
+    AnswerReload(*context, *request, response,
                  [reactor](const grpc::Status& status) { reactor->Finish(status); });
     return reactor;
 }

@@ -42,8 +42,8 @@ class AdminServiceImpl final : public v1::TerrainAdmin::CallbackService {
     }
 
     // A reload: started now, answered once done (from the reloader's thread).
-    void AnswerReload(grpc::ServerContextBase& context, v1::ReloadResponse* response,
-                      Answer respond);
+    void AnswerReload(grpc::ServerContextBase& context, const v1::ReloadRequest& request,
+                      v1::ReloadResponse* response, Answer respond);
     // Applied on the calling thread: an edit takes milliseconds (a copy of the changed tables
     // and an fsync), and edits are one at a time anyway. With an edit feed, published and
     // answered from the feed's thread once this replica applied it in the feed's order.
@@ -58,8 +58,6 @@ class AdminServiceImpl final : public v1::TerrainAdmin::CallbackService {
                                           v1::EditTerrainResponse* response) override;
 
   private:
-    // Reload's or EditTerrain's index among the service's methods.
-    [[nodiscard]] static int MethodIndex(Rpc rpc);
     // The admin scope's check (a token with it, or a local peer when there are no tokens).
     [[nodiscard]] grpc::Status Authorize(grpc::ServerContextBase& context, const char* rpc,
                                          Caller& caller) const;

@@ -1,6 +1,7 @@
 #include "metrics.h"
 
 #include <absl/status/status.h>
+#include <google/protobuf/descriptor.h>
 #include <prometheus/exposer.h>
 #include <prometheus/text_serializer.h>
 #include <spdlog/fmt/fmt.h>
@@ -74,6 +75,21 @@ RpcName NameOf(Rpc rpc) {
             return {"terrain.v1.TerrainAdmin", "EditTerrain", "unary"};
     }
     return {"unknown", "unknown", "unknown"};
+}
+
+int MethodIndex(Rpc rpc) {
+    static const std::array<int, kRpcCount> indices = [] {
+        std::array<int, kRpcCount> found{};
+        for (size_t r = 0; r < kRpcCount; ++r) {
+            const RpcName name = NameOf(static_cast<Rpc>(r));
+            found[r] = google::protobuf::DescriptorPool::generated_pool()
+                           ->FindServiceByName(name.service)
+                           ->FindMethodByName(name.method)
+                           ->index();
+        }
+        return found;
+    }();
+    return indices[static_cast<size_t>(rpc)];
 }
 
 std::string StatusCodeName(grpc::StatusCode code) {

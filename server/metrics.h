@@ -71,6 +71,9 @@ struct RpcName {
     const char* type;     // "unary" or "bidi_stream", as go-grpc-prometheus says it
 };
 [[nodiscard]] RpcName NameOf(Rpc rpc);
+// The method's index among its generated service's methods (registered in the proto's order),
+// for gRPC's MarkMethod* and RequestAsync* calls.
+[[nodiscard]] int MethodIndex(Rpc rpc);
 
 // Results counted by the status their client sees (NODATA included), keyed by the proto's enum.
 struct ResultCounts {

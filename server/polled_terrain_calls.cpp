@@ -133,12 +133,12 @@ class PolledUnaryCall final : public PolledCall, public UnaryCall {
 template <typename Request, typename Response>
 class PolledAdminCall final : public PolledCall {
   public:
-    using Serve = std::function<void(AdminServiceImpl&, grpc::ServerContextBase&, const Request&,
-                                     Response*, AdminServiceImpl::Answer)>;
+    using Serve = void (AdminServiceImpl::*)(grpc::ServerContextBase&, const Request&, Response*,
+                                             AdminServiceImpl::Answer);
 
     static void Await(AdminServiceImpl& admin, Rpc rpc, Serve serve,
                       grpc::ServerCompletionQueue* queue, LiveCalls& live) {
-        auto* call = new PolledAdminCall(admin, rpc, std::move(serve), queue, live);
+        auto* call = new PolledAdminCall(admin, rpc, serve, queue, live);
         call->Arm();
         admin.RequestCall(rpc, &call->context_, &call->request_, &call->responder_, queue,
                           &call->accepted_);
@@ -147,7 +147,7 @@ class PolledAdminCall final : public PolledCall {
   private:
     PolledAdminCall(AdminServiceImpl& admin, Rpc rpc, Serve serve,
                     grpc::ServerCompletionQueue* queue, LiveCalls& live)
-        : PolledCall(live), admin_(admin), rpc_(rpc), serve_(std::move(serve)), queue_(queue) {}
+        : PolledCall(live), admin_(admin), rpc_(rpc), serve_(serve), queue_(queue) {}
 
     void Accepted(bool ok) {
         if (!ok) {
@@ -156,7 +156,7 @@ class PolledAdminCall final : public PolledCall {
         }
         Await(admin_, rpc_, serve_, queue_, live_);
         OperationStarted();  // the answer to come
-        serve_(admin_, context_, request_, &response_, [this](const grpc::Status& status) {
+        (admin_.*serve_)(context_, request_, &response_, [this](const grpc::Status& status) {
             OperationStarted();
             FinishUnary(responder_, response_, status, &finished_);
             OperationEnded();  // the answer came
@@ -192,23 +192,10 @@ void ServeOnPollers(CallPollers& pollers, TerrainServiceImpl& service, AdminServ
         });
     }
     pollers.Add([&admin](grpc::ServerCompletionQueue* queue, LiveCalls& live) {
-        PolledReload::Await(
-            admin, Rpc::kReload,
-            [](AdminServiceImpl& a, grpc::ServerContextBase& context, const v1::ReloadRequest&,
-               v1::ReloadResponse* response, AdminServiceImpl::Answer respond) {
-                a.AnswerReload(context, response, std::move(respond));
-            },
-            queue, live);
+        PolledReload::Await(admin, Rpc::kReload, &AdminServiceImpl::AnswerReload, queue, live);
     });
     pollers.Add([&admin](grpc::ServerCompletionQueue* queue, LiveCalls& live) {
-        PolledEdit::Await(
-            admin, Rpc::kEditTerrain,
-            [](AdminServiceImpl& a, grpc::ServerContextBase& context,
-               const v1::EditTerrainRequest& request, v1::EditTerrainResponse* response,
-               AdminServiceImpl::Answer respond) {
-                a.AnswerEdit(context, request, response, std::move(respond));
-            },
-            queue, live);
+        PolledEdit::Await(admin, Rpc::kEditTerrain, &AdminServiceImpl::AnswerEdit, queue, live);
     });
 }
 

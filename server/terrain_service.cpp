@@ -1,9 +1,7 @@
 #include "terrain_service.h"
 
-#include <google/protobuf/descriptor.h>
 #include <spdlog/spdlog.h>
 
-#include <array>
 #include <utility>
 
 #include "follow_reactor.h"
@@ -19,23 +17,6 @@ constexpr std::chrono::milliseconds kSweepPeriod{1000};
 
 constexpr Rpc kServiceRpcs[] = {Rpc::kGetTerrainInfo, Rpc::kQueryHeights, Rpc::kSamplePath,
                                 Rpc::kFollow};
-
-// A method's index among TerrainService's methods (the generated service registers them in the
-// proto's order).
-int MethodIndex(Rpc rpc) {
-    static const std::array<int, kRpcCount> indices = [] {
-        std::array<int, kRpcCount> found{};
-        const google::protobuf::ServiceDescriptor* service =
-            google::protobuf::DescriptorPool::generated_pool()->FindServiceByName(
-                v1::TerrainService::service_full_name());
-        for (const Rpc method : kServiceRpcs) {
-            found[static_cast<size_t>(method)] =
-                service->FindMethodByName(NameOf(method).method)->index();
-        }
-        return found;
-    }();
-    return indices[static_cast<size_t>(rpc)];
-}
 
 // A Follow stream refused at its start: finished at once with `status`, reads nothing.
 class RefusedStream final : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {

@@ -20,8 +20,8 @@ nexting_threads() {
   rm -f "$log"
   echo "$count"
 }
-polled=$(nexting_threads)
-callback=$(nexting_threads --poll-threads 0)
+polled=$(nexting_threads) || exit 1
+callback=$(nexting_threads --poll-threads 0) || exit 1
 echo "callback polling threads: $polled by default, $callback with --poll-threads 0"
 [ "$polled" -eq 0 ] || { echo "the default started gRPC's callback threads" >&2; exit 1; }
 [ "$callback" -gt 0 ] || { echo "no callback threads with --poll-threads 0: test cannot tell" >&2; exit 1; }
